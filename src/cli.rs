@@ -1,0 +1,43 @@
+//! The command line: turns flags into a request and hands it to `commands`. Nothing else.
+
+use crate::commands;
+use clap::{Parser, Subcommand};
+
+/// Can the Milky Way's dark subhaloes erase the stars trapped in the Galactic bar's resonances?
+///
+/// Every command takes an optional SCENARIO (a TOML file; see README.md for its keys). Without
+/// one it runs the embedded fiducial scenario (the paper's CDM model).
+#[derive(Debug, Parser)]
+#[command(name = "erasure", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// The paper's analytic model: resonance, half-widths, population, D_II and t_diff.
+    Analytic(commands::analytic::Args),
+    /// The encounter Monte Carlo: kick an ensemble of resonant stars with sampled subhaloes.
+    Run(commands::run::Args),
+    /// One test-particle flyby in the barred Galaxy, against the impulse approximation.
+    Flyby(commands::flyby::FlybyArgs),
+    /// The paper's (M, b, |w|) grid of flybys and its R^2 table (Table 2).
+    FlybyGrid(commands::flyby::GridArgs),
+    /// Delta I / Delta I_half over (M, r_s) at fixed b and |w|.
+    FlybyMap(commands::flyby::MapArgs),
+    /// Fit a Ferrers bar whose bar-only force matches the analytic bar along the major axis.
+    FerrersFit(commands::flyby::FerrersFitArgs),
+}
+
+/// Run the parsed command.
+pub fn execute(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Analytic(args) => commands::analytic::execute(args),
+        Command::Run(args) => commands::run::execute(args),
+        Command::Flyby(args) => commands::flyby::execute_flyby(args),
+        Command::FlybyGrid(args) => commands::flyby::execute_grid(args),
+        Command::FlybyMap(args) => commands::flyby::execute_map(args),
+        Command::FerrersFit(args) => commands::flyby::execute_ferrers_fit(args),
+    }
+}

@@ -1,0 +1,24 @@
+//! `erasure`: can the dark-matter subhaloes of the Milky Way erase the stars trapped in resonance
+//! with the Galactic bar? A seeded Monte Carlo of subhalo encounters kicking stars librating in
+//! the resonance pendulum, beside the analytic diffusion model and test-particle flybys of
+//! Davies, Dillamore, Belokurov & Necib, "The erasure of Galactic bar resonances by dark matter
+//! subhaloes" (the paper; `shared/paper/erasure_of_bar_resonances.tex`).
+//!
+//! Layers, each using only those above it in this list:
+//! `units`, `rng`, `math` -> `galaxy` -> `resonance` -> `subhalo` -> `diffusion`, `montecarlo`,
+//! `orbit` -> `scenario` -> `output` -> `commands`, `cli`.
+
+pub mod cli;
+pub mod commands;
+pub mod diffusion;
+pub mod galaxy;
+pub mod math;
+pub mod montecarlo;
+pub mod orbit;
+pub mod output;
+pub mod provenance;
+pub mod resonance;
+pub mod rng;
+pub mod scenario;
+pub mod subhalo;
+pub mod units;

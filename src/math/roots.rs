@@ -1,0 +1,47 @@
+//! Bracketed root finding.
+
+/// A root of `f` in [a, b], where f(a) and f(b) differ in sign, by bisection to the
+/// resolution of f64 (at most 200 halvings). Returns `None` if the bracket does not change sign.
+/// Bisection is chosen for robustness: the callers need a handful of roots, not speed.
+pub fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> Option<f64> {
+    let mut fa = f(a);
+    let fb = f(b);
+    if fa == 0.0 {
+        return Some(a);
+    }
+    if fb == 0.0 {
+        return Some(b);
+    }
+    if !(fa.signum() != fb.signum()) || !fa.is_finite() || !fb.is_finite() {
+        return None;
+    }
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if m <= a.min(b) || m >= a.max(b) {
+            break;
+        }
+        let fm = f(m);
+        if fm == 0.0 {
+            return Some(m);
+        }
+        if fm.signum() == fa.signum() {
+            a = m;
+            fa = fm;
+        } else {
+            b = m;
+        }
+    }
+    Some(0.5 * (a + b))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bisection_finds_sqrt_two() {
+        let r = bisect(|x| x * x - 2.0, 0.0, 3.0).unwrap();
+        assert!((r - 2f64.sqrt()).abs() < 1e-15);
+        assert!(bisect(|x| x * x + 1.0, -1.0, 1.0).is_none());
+    }
+}

@@ -1,0 +1,1 @@
+//! Writers: JSON summaries, HDF5 files, tables. They only observe results.

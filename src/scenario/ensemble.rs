@@ -1,6 +1,7 @@
 //! The `[ensemble]` section (the Monte Carlo run, `erasure run`). Owned by the Monte Carlo work.
 
-use super::error::KeyError;
+use super::error::{KeyError, positive};
+use crate::units;
 use serde::{Deserialize, Serialize};
 
 /// Raw `[ensemble]` keys as written in the file (external units).
@@ -44,11 +45,83 @@ pub struct EnsembleConfig {
 impl RawEnsemble {
     /// Fill defaults; the result is what `resolve` validates and what outputs record.
     pub fn with_defaults(&self) -> RawEnsemble {
-        todo!("H3")
+        RawEnsemble {
+            stars: Some(self.stars.unwrap_or(96)),
+            mode: Some(self.mode.clone().unwrap_or_else(|| "pendulum".into())),
+            initial: Some(self.initial.clone().unwrap_or_else(|| "centre".into())),
+            libration_amplitude: Some(self.libration_amplitude.unwrap_or(0.5)),
+            duration_gyr: Some(self.duration_gyr.unwrap_or(8.0)),
+            output_interval_myr: Some(self.output_interval_myr.unwrap_or(100.0)),
+            steps_per_libration: Some(self.steps_per_libration.unwrap_or(256)),
+        }
     }
 
     /// Validate (call on `with_defaults()`'s result).
     pub fn resolve(&self) -> Result<EnsembleConfig, KeyError> {
-        todo!("H3")
+        let d = self.with_defaults();
+        let stars = d.stars.unwrap_or_default();
+        if stars == 0 {
+            return Err(KeyError::new("ensemble.stars", stars, "an integer >= 1"));
+        }
+        let mode = match d.mode.as_deref().unwrap_or_default() {
+            "pendulum" => EnsembleMode::Pendulum,
+            "free" => EnsembleMode::Free,
+            other => {
+                return Err(KeyError::new(
+                    "ensemble.mode",
+                    format!("{other:?}"),
+                    "\"pendulum\" or \"free\"",
+                ));
+            }
+        };
+        let initial = match d.initial.as_deref().unwrap_or_default() {
+            "centre" => InitialCondition::Centre,
+            "island" => InitialCondition::Island,
+            "orbit" => InitialCondition::Orbit,
+            other => {
+                return Err(KeyError::new(
+                    "ensemble.initial",
+                    format!("{other:?}"),
+                    "\"centre\", \"island\" or \"orbit\"",
+                ));
+            }
+        };
+        let amplitude = d.libration_amplitude.unwrap_or_default();
+        if !(amplitude.is_finite() && (0.0..1.0).contains(&amplitude)) {
+            return Err(KeyError::new(
+                "ensemble.libration_amplitude",
+                amplitude,
+                "a fraction of the separatrix action in [0, 1)",
+            ));
+        }
+        let duration = positive("ensemble.duration_gyr", d.duration_gyr.unwrap_or_default())?;
+        let interval = positive(
+            "ensemble.output_interval_myr",
+            d.output_interval_myr.unwrap_or_default(),
+        )?;
+        if interval > duration * 1e3 {
+            return Err(KeyError::new(
+                "ensemble.output_interval_myr",
+                interval,
+                format!("at most duration_gyr x 1000 = {} Myr", duration * 1e3),
+            ));
+        }
+        let steps = d.steps_per_libration.unwrap_or_default();
+        if steps < 8 {
+            return Err(KeyError::new(
+                "ensemble.steps_per_libration",
+                steps,
+                "an integer >= 8",
+            ));
+        }
+        Ok(EnsembleConfig {
+            stars,
+            mode,
+            initial,
+            libration_amplitude: amplitude,
+            duration: units::from_gyr(duration),
+            output_interval: units::from_myr(interval),
+            steps_per_libration: steps,
+        })
     }
 }

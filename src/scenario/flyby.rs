@@ -25,11 +25,12 @@ pub struct RawFlyby {
 pub struct FlybyConfig {}
 
 impl RawFlyby {
+    /// Placeholder defaults until the flyby work fills this section in.
     pub fn with_defaults(&self) -> RawFlyby {
-        todo!("H4")
+        self.clone()
     }
 
     pub fn resolve(&self) -> Result<FlybyConfig, KeyError> {
-        todo!("H4")
+        Ok(FlybyConfig {})
     }
 }

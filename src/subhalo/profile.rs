@@ -110,6 +110,8 @@ impl SubhaloProfile {
     /// arccosh(a/b) = ln(a + sqrt(a^2 - b^2)) - ln b, so tiny b neither overflows nor cancels.
     pub fn impulse_shape(&self, b: f64, r_s: f64) -> f64 {
         match self.kind {
+            // b = 0 is a head-on passage: no transverse kick (and 0/0 for a point mass)
+            ProfileKind::Plummer if b == 0.0 => 0.0,
             ProfileKind::Plummer => b / (b * b + r_s * r_s),
             ProfileKind::Hernquist => hernquist_shape(b, r_s),
         }
@@ -311,6 +313,34 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn attraction_is_minus_the_gradient_of_the_potential() {
+        for prof in [SubhaloProfile::plummer(0.5), SubhaloProfile::hernquist(1.0)] {
+            let m = 3e8;
+            let a = prof.scale_radius(m);
+            for &r in &[1e-3 * a, 0.3 * a, a, 4.0 * a, 300.0 * a] {
+                // central difference: truncation (h^2/6) Phi'''/Phi' ~ 1e-8 relative with
+                // h = 1e-4 r, plus rounding ~1e-16 |Phi| / (h |Phi'|), large where the Plummer
+                // core is flat
+                let h = 1e-4 * r;
+                // attraction = |dPhi/dr| = +dPhi/dr (Phi rises outwards)
+                let fd = (prof.potential(m, r + h) - prof.potential(m, r - h)) / (2.0 * h);
+                let f = prof.attraction(m, r);
+                let tol = 1e-8 + 1e-15 * prof.potential(m, r).abs() / (h * f);
+                assert!(
+                    (f / fd - 1.0).abs() < tol,
+                    "{:?} r/a = {}: {f:e} vs {fd:e}, tol {tol:e}",
+                    prof.kind,
+                    r / a
+                );
+            }
+            // far away both are point masses
+            let r = 1e6 * a;
+            assert!((prof.potential(m, r) * r / (-G * m) - 1.0).abs() < 2e-6);
+        }
+        assert_eq!(SubhaloProfile::plummer(0.0).impulse_shape(0.0, 0.0), 0.0);
     }
 
     #[test]

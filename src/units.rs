@@ -4,8 +4,9 @@
 //! already internal. Actions are kpc km/s. Only the scenario loader and the writers convert;
 //! every factor they use lives here and is built from defining values (DESIGN.md section 1).
 
-/// Metres in one kiloparsec (IAU 2015 B2 parsec, exact by definition of the au and the parsec).
-pub const METRES_PER_KPC: f64 = 3.085_677_581_491_367_3e19;
+/// Metres in one kiloparsec (IAU 2015 B2 parsec, exact by definition of the au and the parsec:
+/// 3.0856775814913673e19 m, which is also the nearest f64).
+pub const METRES_PER_KPC: f64 = 3.085_677_581_491_367e19;
 
 /// Nominal solar mass parameter GM_sun in m^3 s^-2 (IAU 2015 Resolution B3).
 pub const GM_SUN_M3_S2: f64 = 1.327_124_4e20;

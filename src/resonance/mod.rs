@@ -80,16 +80,11 @@ pub fn exact_radius(
         .collect();
     let mut best: Option<f64> = None;
     for w in grid.windows(2) {
-        if g(w[0]).signum() != g(w[1]).signum() {
-            if let Some(root) = bisect(g, w[0], w[1]) {
-                let better = match best {
-                    None => true,
-                    Some(b) => (root - guess).abs() < (b - guess).abs(),
-                };
-                if better {
-                    best = Some(root);
-                }
-            }
+        if g(w[0]).signum() != g(w[1]).signum()
+            && let Some(root) = bisect(g, w[0], w[1])
+            && best.is_none_or(|b| (root - guess).abs() < (b - guess).abs())
+        {
+            best = Some(root);
         }
     }
     best.ok_or_else(|| {

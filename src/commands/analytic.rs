@@ -12,5 +12,9 @@ pub struct Args {
 }
 
 pub fn execute(args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`analytic` is not implemented yet ({args:?})")
+    let scenario = crate::scenario::load(args.scenario.as_deref())?;
+    anyhow::bail!(
+        "`analytic` is not implemented yet (scenario {} loaded)",
+        scenario.source
+    )
 }

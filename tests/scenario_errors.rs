@@ -1,0 +1,268 @@
+//! Every kind of bad scenario input is refused with a message that names the file, the key, the
+//! value and what is allowed (issue 2, item 2). Each test feeds one bad key to `scenario::parse`
+//! and checks all four parts of the message.
+
+use erasure::scenario::{ScenarioError, parse};
+
+const FILE: &str = "scenarios/bad_input.toml";
+
+/// The error for `text`, as the command line prints it.
+fn message(text: &str) -> String {
+    match parse(text, FILE) {
+        Ok(_) => panic!("accepted a bad scenario:\n{text}"),
+        Err(error) => error.to_string(),
+    }
+}
+
+/// Assert the message names the file and contains every one of `parts` (key, value, allowed).
+fn assert_names(text: &str, parts: &[&str]) {
+    let message = message(text);
+    assert!(message.contains(FILE), "no file name in: {message}");
+    for part in parts {
+        assert!(message.contains(part), "`{part}` missing from: {message}");
+    }
+}
+
+#[test]
+fn unknown_top_level_key_is_refused_with_the_keys_allowed() {
+    assert_names(
+        "colour = \"blue\"\n",
+        &["`colour`", "\"blue\"", "seed", "subhaloes"],
+    );
+}
+
+#[test]
+fn unknown_key_in_a_section_is_refused_with_the_keys_allowed() {
+    assert_names(
+        "[galaxy]\ncircular_velocity = 230\n",
+        &[
+            "galaxy.circular_velocity",
+            "230",
+            "circular_velocity_km_s",
+            "core_radius_kpc",
+        ],
+    );
+}
+
+#[test]
+fn unknown_section_is_refused() {
+    assert_names("[halo]\nv0 = 230\n", &["halo", "galaxy", "subhaloes"]);
+}
+
+#[test]
+fn wrong_type_is_refused_with_the_type_expected() {
+    assert_names(
+        "[galaxy]\ncircular_velocity_km_s = \"fast\"\n",
+        &["galaxy.circular_velocity_km_s", "\"fast\"", "a number"],
+    );
+    assert_names("seed = -1\n", &["`seed`", "-1", "an integer >= 0"]);
+    assert_names(
+        "[resonance]\nn_phi = 2.5\n",
+        &["resonance.n_phi", "2.5", "an integer"],
+    );
+}
+
+#[test]
+fn not_a_number_is_refused() {
+    assert_names(
+        "[bar]\nstrength = nan\n",
+        &["bar.strength", "NaN", "finite number in (0, 1)"],
+    );
+}
+
+#[test]
+fn infinity_is_refused() {
+    assert_names(
+        "[subhaloes]\nmass_max_msun = inf\n",
+        &["subhaloes.mass_max_msun", "inf", "finite number > 0"],
+    );
+}
+
+#[test]
+fn negative_or_zero_masses_are_refused() {
+    assert_names(
+        "[subhaloes]\nmass_min_msun = -1e5\n",
+        &["subhaloes.mass_min_msun", "-100000", "finite number > 0"],
+    );
+    assert_names(
+        "[bar]\nferrers_mass_msun = 0.0\n",
+        &["bar.ferrers_mass_msun", "0", "finite number > 0"],
+    );
+}
+
+#[test]
+fn negative_or_zero_radii_are_refused() {
+    assert_names(
+        "[bar]\nscale_length_kpc = 0.0\n",
+        &["bar.scale_length_kpc", "0", "finite number > 0"],
+    );
+    assert_names(
+        "[galaxy]\ncore_radius_kpc = -0.1\n",
+        &["galaxy.core_radius_kpc", "-0.1", "finite number >= 0"],
+    );
+    assert_names(
+        "[subhaloes]\nmax_impact_parameter_kpc = -210.0\n",
+        &[
+            "subhaloes.max_impact_parameter_kpc",
+            "-210",
+            "finite number > 0",
+        ],
+    );
+    assert_names(
+        "[bar]\nvertical_taper_kpc = 0.0\n",
+        &["bar.vertical_taper_kpc", "0", "finite number > 0"],
+    );
+}
+
+#[test]
+fn negative_or_zero_speeds_are_refused() {
+    assert_names(
+        "[subhaloes]\nvelocity_dispersion_km_s = -200.0\n",
+        &[
+            "subhaloes.velocity_dispersion_km_s",
+            "-200",
+            "finite number > 0",
+        ],
+    );
+    assert_names(
+        "[subhaloes]\nstar_speed_km_s = 0.0\n",
+        &["subhaloes.star_speed_km_s", "0", "finite number > 0"],
+    );
+    assert_names(
+        "[galaxy]\ncircular_velocity_km_s = -230.0\n",
+        &["galaxy.circular_velocity_km_s", "-230", "finite number > 0"],
+    );
+    assert_names(
+        "[bar]\npattern_speed_km_s_kpc = 0.0\n",
+        &["bar.pattern_speed_km_s_kpc", "0", "finite number > 0"],
+    );
+}
+
+#[test]
+fn mass_range_must_be_increasing() {
+    assert_names(
+        "[subhaloes]\nmass_min_msun = 1e10\nmass_max_msun = 1e9\n",
+        &[
+            "subhaloes.mass_min_msun",
+            "10000000000",
+            "below subhaloes.mass_max_msun = 1000000000",
+        ],
+    );
+    // Equal ends are an empty range, refused too.
+    assert_names(
+        "[subhaloes]\nmass_min_msun = 1e8\nmass_max_msun = 1e8\n",
+        &["subhaloes.mass_min_msun", "100000000", "below"],
+    );
+}
+
+#[test]
+fn zero_azimuthal_order_is_refused() {
+    assert_names(
+        "[resonance]\nn_phi = 0\n",
+        &["resonance.n_phi", "= 0", "an integer >= 1"],
+    );
+}
+
+#[test]
+fn resonance_absent_for_the_pattern_speed_is_refused() {
+    // n_r = -2, n_phi = 2: 2 Omega - 2 kappa < 0 < 2 Omega_p at every radius of the cored halo.
+    assert_names(
+        "[resonance]\nn_r = -2\n",
+        &[
+            "resonance.n_r",
+            "= -2",
+            "exists for bar.pattern_speed_km_s_kpc = 35",
+        ],
+    );
+    // Co-rotation needs Omega_p below the central Omega = v0/r_core = 2300 km/s/kpc.
+    assert_names(
+        "[bar]\npattern_speed_km_s_kpc = 5000.0\n",
+        &[
+            "resonance.n_r",
+            "= 0",
+            "exists for bar.pattern_speed_km_s_kpc = 5000",
+        ],
+    );
+}
+
+#[test]
+fn unknown_choices_are_refused_with_the_choices_allowed() {
+    assert_names(
+        "[bar]\nnormalisation = \"printed\"\n",
+        &[
+            "bar.normalisation",
+            "\"printed\"",
+            "\"corotation\" or \"as_printed\"",
+        ],
+    );
+    assert_names(
+        "[bar]\nmodel = \"dehnen\"\n",
+        &["bar.model", "\"dehnen\"", "\"analytic\" or \"ferrers\""],
+    );
+    assert_names(
+        "[subhaloes]\nprofile = \"nfw\"\n",
+        &[
+            "subhaloes.profile",
+            "\"nfw\"",
+            "\"plummer\" or \"hernquist\"",
+        ],
+    );
+    assert_names(
+        "[subhaloes]\nradial_normalisation = \"r200\"\n",
+        &[
+            "subhaloes.radial_normalisation",
+            "\"r200\"",
+            "\"within_r200\" or \"all_space\"",
+        ],
+    );
+    assert_names(
+        "[subhaloes]\nkick = \"galactic\"\n",
+        &[
+            "subhaloes.kick",
+            "\"galactic\"",
+            "\"fixed_centre\" or \"tidal\"",
+        ],
+    );
+}
+
+#[test]
+fn out_of_range_dimensionless_values_are_refused() {
+    assert_names(
+        "[bar]\nstrength = 1.5\n",
+        &["bar.strength", "1.5", "(0, 1)"],
+    );
+    assert_names(
+        "[bar]\nferrers_axis_ratio_z = 0.5\n",
+        &[
+            "bar.ferrers_axis_ratio_z",
+            "0.5",
+            "ferrers_axis_ratio_y = 0.4",
+        ],
+    );
+    assert_names(
+        "[subhaloes]\nwdm_mass_kev = 0.0\n",
+        &["subhaloes.wdm_mass_kev", "0", "finite number > 0"],
+    );
+    assert_names(
+        "[subhaloes]\ndensity_scale = -0.5\n",
+        &["subhaloes.density_scale", "-0.5", "finite number > 0"],
+    );
+}
+
+#[test]
+fn toml_syntax_error_names_the_file_and_line() {
+    let message = message("[galaxy]\ncircular_velocity_km_s = = 230\n");
+    assert!(
+        message.contains(FILE) && message.contains("line 2"),
+        "{message}"
+    );
+}
+
+#[test]
+fn missing_file_is_an_io_error_naming_the_path() {
+    let path = std::path::Path::new("scenarios/does_not_exist.toml");
+    match erasure::scenario::load(Some(path)) {
+        Err(ScenarioError::Io { file, .. }) => assert_eq!(file, path.display().to_string()),
+        other => panic!("expected an I/O error, got {other:?}"),
+    }
+}

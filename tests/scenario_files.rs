@@ -1,0 +1,240 @@
+//! Scenario files: defaults, the shipped scenarios, the resolved record (issue 2, item 2).
+
+use erasure::resonance::flat_curve_radius;
+use erasure::scenario::{
+    DEFAULT_SEED, FIDUCIAL_SOURCE, FIDUCIAL_TOML, KickFrame, Scenario, load, parse,
+};
+use erasure::subhalo::{ProfileKind, RadialNormalisation};
+use std::path::{Path, PathBuf};
+
+fn scenario_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")
+}
+
+fn shipped() -> Vec<PathBuf> {
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(scenario_dir())
+        .expect("scenarios/ exists")
+        .map(|entry| entry.expect("readable entry").path())
+        .filter(|path| path.extension().is_some_and(|ext| ext == "toml"))
+        .collect();
+    paths.sort();
+    paths
+}
+
+/// The scenario with its `source` blanked, to compare what two texts mean.
+fn meaning(mut scenario: Scenario) -> Scenario {
+    scenario.source.clear();
+    scenario
+}
+
+#[test]
+fn empty_file_equals_the_embedded_fiducial_scenario() {
+    let empty = parse("", "empty.toml").expect("an empty file is valid");
+    let fiducial = load(None).expect("the embedded fiducial scenario is valid");
+    assert_eq!(fiducial.source, FIDUCIAL_SOURCE);
+    // The embedded text is the shipped file, byte for byte.
+    let shipped = std::fs::read_to_string(scenario_dir().join("fiducial.toml")).unwrap();
+    assert_eq!(FIDUCIAL_TOML, shipped);
+    assert_eq!(meaning(empty), meaning(fiducial));
+}
+
+#[test]
+fn defaults_are_the_papers_fiducial_model() {
+    // The values listed in issue 2 (the paper's sec:discussion, eq. scale_radius, eq. shmf with
+    // the Aquarius m0, and the Einasto fit of Springel et al. 2008).
+    let s = parse("", "empty.toml").unwrap();
+    assert_eq!(s.seed, DEFAULT_SEED);
+    assert_eq!(
+        (s.galaxy.circular_velocity, s.galaxy.core_radius),
+        (230.0, 0.1)
+    );
+    assert_eq!(
+        (s.bar.pattern_speed, s.bar.strength, s.bar.scale_length),
+        (35.0, 0.02, 1.6)
+    );
+    assert_eq!((s.resonance.n_r, s.resonance.n_phi), (0, 2));
+    let h = &s.subhaloes;
+    assert_eq!(h.profile, ProfileKind::Plummer);
+    assert_eq!((h.scale_radius_at_1e8, h.scale_radius_factor), (1.62, 1.0));
+    assert_eq!((h.mass_min, h.mass_max), (1e5, 1e10));
+    assert_eq!(
+        (
+            h.mass_function_amplitude,
+            h.mass_function_pivot,
+            h.mass_function_slope
+        ),
+        (3.26e-5, 2.52e7, 1.9)
+    );
+    assert_eq!((h.wdm_mass_kev, h.wdm_suppression_exponent), (None, 1.3));
+    assert_eq!((h.density_scale, h.velocity_dispersion), (1.0, 200.0));
+    assert_eq!((h.max_impact_parameter, h.host_r200), (210.0, 210.0));
+    assert_eq!(
+        (h.einasto_alpha, h.einasto_r_minus2_over_r200),
+        (0.678, 0.81)
+    );
+    assert_eq!(h.radial_normalisation, RadialNormalisation::WithinR200);
+    assert_eq!(h.kick, KickFrame::FixedCentre);
+    assert_eq!(s.bar.vertical_taper, None);
+    assert!((s.bar.ferrers_mass.log10() - 9.15).abs() < 1e-12);
+}
+
+#[test]
+fn star_speed_defaults_to_the_circular_speed_at_the_resonance() {
+    for text in [
+        "",
+        "[resonance]\nn_r = 1\n",
+        "[galaxy]\ncore_radius_kpc = 3.0\n",
+    ] {
+        let s = parse(text, "t.toml").unwrap();
+        let r = flat_curve_radius(s.order(), s.galaxy.circular_velocity, s.bar.pattern_speed);
+        let v_c = s.halo().circular_velocity(r);
+        assert_eq!(s.subhaloes.star_speed, v_c, "{text}");
+        assert_eq!(s.resolved_json()["subhaloes"]["star_speed_km_s"], v_c);
+    }
+    // Below v0 by the core: v_c(6.571 kpc) = 230 / sqrt(1 + (0.1/6.571)^2) = 229.97 km/s.
+    let s = parse("", "t.toml").unwrap();
+    assert!((s.subhaloes.star_speed - 229.97).abs() < 0.005);
+    let given = parse("[subhaloes]\nstar_speed_km_s = 230.0\n", "t.toml").unwrap();
+    assert_eq!(given.subhaloes.star_speed, 230.0);
+}
+
+#[test]
+fn hernquist_profile_takes_the_hernquist_scale_radius_unless_given() {
+    let s = parse("[subhaloes]\nprofile = \"hernquist\"\n", "t.toml").unwrap();
+    assert_eq!(s.subhaloes.profile, ProfileKind::Hernquist);
+    assert_eq!(s.subhaloes.scale_radius_at_1e8, 1.05);
+    let s = parse(
+        "[subhaloes]\nprofile = \"hernquist\"\nscale_radius_at_1e8_kpc = 2.0\n",
+        "t.toml",
+    )
+    .unwrap();
+    assert_eq!(s.subhaloes.scale_radius_at_1e8, 2.0);
+}
+
+#[test]
+fn every_shipped_scenario_loads_and_says_what_it_reproduces() {
+    let paths = shipped();
+    let names: Vec<String> = paths
+        .iter()
+        .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
+        .collect();
+    for expected in [
+        "fiducial",
+        "wdm_3kev",
+        "wdm_5kev",
+        "concentrated_fs0.3",
+        "hernquist",
+        "as_printed_bar",
+    ] {
+        assert!(
+            names.iter().any(|n| n == expected),
+            "scenarios/{expected}.toml missing"
+        );
+    }
+    for path in &paths {
+        let scenario = load(Some(path)).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(scenario.source, path.display().to_string());
+        let text = std::fs::read_to_string(path).unwrap();
+        let header = text.lines().take_while(|l| l.starts_with('#')).count();
+        assert!(header >= 3, "{}: needs a header comment", path.display());
+        assert!(
+            text.contains("takes"),
+            "{}: header must say how long it takes",
+            path.display()
+        );
+    }
+}
+
+#[test]
+fn shipped_variants_change_only_what_their_names_say() {
+    let fiducial = load(None).unwrap();
+    let file = |name: &str| load(Some(&scenario_dir().join(name))).unwrap();
+    assert_eq!(
+        meaning(file("fiducial.toml")),
+        meaning(fiducial.clone()),
+        "scenarios/fiducial.toml must equal the defaults"
+    );
+    let mut expected = fiducial.subhaloes;
+    expected.wdm_mass_kev = Some(3.0);
+    assert_eq!(file("wdm_3kev.toml").subhaloes, expected);
+    expected.wdm_mass_kev = Some(5.0);
+    assert_eq!(file("wdm_5kev.toml").subhaloes, expected);
+    let mut expected = fiducial.subhaloes;
+    expected.scale_radius_factor = 0.3;
+    assert_eq!(file("concentrated_fs0.3.toml").subhaloes, expected);
+    let mut expected = fiducial.subhaloes;
+    expected.profile = ProfileKind::Hernquist;
+    expected.scale_radius_at_1e8 = 1.05;
+    assert_eq!(file("hernquist.toml").subhaloes, expected);
+    let printed = file("as_printed_bar.toml");
+    assert_eq!(
+        printed.bar.normalisation,
+        erasure::galaxy::BarNormalisation::AsPrinted
+    );
+    assert_eq!(printed.subhaloes, fiducial.subhaloes);
+}
+
+#[test]
+fn resolved_toml_parses_back_to_the_same_scenario() {
+    for path in shipped() {
+        let scenario = load(Some(&path)).unwrap();
+        let again = parse(&scenario.resolved_toml(), "resolved.toml")
+            .unwrap_or_else(|e| panic!("{}: {e}\n{}", path.display(), scenario.resolved_toml()));
+        assert_eq!(meaning(again), meaning(scenario), "{}", path.display());
+    }
+}
+
+#[test]
+fn resolved_json_records_every_key_of_every_section() {
+    let json = load(None).unwrap().resolved_json();
+    let keys = |section: &str| -> Vec<String> {
+        json[section]
+            .as_object()
+            .unwrap_or_else(|| panic!("no section {section}"))
+            .keys()
+            .cloned()
+            .collect()
+    };
+    assert_eq!(json["seed"], DEFAULT_SEED);
+    assert_eq!(
+        keys("galaxy"),
+        ["circular_velocity_km_s", "core_radius_kpc"]
+    );
+    assert_eq!(
+        keys("bar"),
+        [
+            "pattern_speed_km_s_kpc",
+            "strength",
+            "scale_length_kpc",
+            "normalisation",
+            "model",
+            "ferrers_mass_msun",
+            "ferrers_semi_major_axis_kpc",
+            "ferrers_axis_ratio_y",
+            "ferrers_axis_ratio_z",
+            "vertical_taper_kpc",
+        ]
+    );
+    assert_eq!(keys("resonance"), ["n_r", "n_phi"]);
+    assert_eq!(keys("subhaloes").len(), 19);
+    // Absent-by-default keys are recorded as null, not dropped.
+    assert!(json["subhaloes"]["wdm_mass_kev"].is_null());
+    assert!(json["bar"]["vertical_taper_kpc"].is_null());
+    assert!(json["ensemble"].is_object() && json["flyby"].is_object());
+}
+
+#[test]
+fn with_seed_replaces_the_seed_in_the_scenario_and_its_record() {
+    let s = load(None).unwrap().with_seed(7);
+    assert_eq!(s.seed, 7);
+    assert_eq!(s.resolved_json()["seed"], 7);
+    assert_eq!(parse(&s.resolved_toml(), "r.toml").unwrap().seed, 7);
+}
+
+#[test]
+fn resonance_after_load_is_the_one_the_file_asks_for() {
+    let s = parse("[resonance]\nn_r = 1\n", "olr.toml").unwrap();
+    let res = s.resonance().expect("validated at load");
+    assert_eq!((res.order.n_r, res.order.n_phi), (1, 2));
+    assert!((res.radius - 230.0 / 35.0 * (1.0 + 0.5 * 2f64.sqrt())).abs() < 1e-12);
+}

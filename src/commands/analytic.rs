@@ -1,5 +1,25 @@
-//! `erasure analytic [SCENARIO] [--json]`. Owned by the scenario/analytic work (H2).
+//! `erasure analytic [SCENARIO] [--json]`: every analytic number of the paper's model for one
+//! scenario. Owned by the scenario/analytic work (H2).
+//!
+//! [`summary`] computes the numbers (internal units, a typed struct reused by the validation
+//! example and the tests); [`summary_json`] and [`summary_text`] are the writers (they alone
+//! convert to external units); [`execute`] loads, computes and prints.
+//!
+//! Everything here is the paper's analytic diffusion model (`sec:many_subhaloes`): impulse
+//! approximation, straight-line encounters, the Galactic centre held fixed (`kick =
+//! "fixed_centre"`), the bar's epsilon from the analytic bar whatever `[bar] model` says, and
+//! D_II from `diffusion::diffusion_coefficient` with the full B(M).
 
+use crate::diffusion::{
+    diffusion_coefficient, diffusion_strength, diffusion_time, rms_action_change,
+};
+use crate::galaxy::BarNormalisation;
+use crate::output::table::{Table, number};
+use crate::resonance::{Resonance, ResonanceError, ResonanceOrder};
+use crate::scenario::{BarModel, KickFrame, Scenario};
+use crate::subhalo::{ProfileKind, RadialNormalisation};
+use crate::units;
+use serde_json::{Value, json};
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
@@ -11,10 +31,427 @@ pub struct Args {
     pub json: bool,
 }
 
+/// The age of the bar the paper compares t_diff with, Gyr (paper `sec:discussion`, after
+/// Sanders et al. 2024); also the time of the paper's Delta I_rms(t) panel.
+pub const BAR_AGE_GYR: f64 = 8.0;
+
+/// The lowest upper mass of the cumulative table, M_sun (the paper's figures start there).
+pub const CUMULATIVE_MASS_START: f64 = 1e6;
+
+/// The resonances of the paper's Table `tab:resonances` (n_phi = 2): CR, OLR, 1:1, 3:2.
+pub const TABLE1_RESONANCES: [(&str, ResonanceOrder); 4] = [
+    ("CR", ResonanceOrder { n_r: 0, n_phi: 2 }),
+    ("OLR", ResonanceOrder { n_r: 1, n_phi: 2 }),
+    ("1:1", ResonanceOrder { n_r: 2, n_phi: 2 }),
+    ("3:2", ResonanceOrder { n_r: 3, n_phi: 2 }),
+];
+
+/// One row of Table `tab:resonances`: Delta I_half of a resonance over that of co-rotation, for
+/// the scenario's halo and bar (the ratio does not depend on the bar normalisation).
+#[derive(Clone, Debug, PartialEq)]
+pub struct HalfWidthRatio {
+    pub name: &'static str,
+    pub order: ResonanceOrder,
+    /// Flat-curve resonance radius, kpc.
+    pub radius: f64,
+    /// Delta I_half / Delta I_half(CR).
+    pub ratio: f64,
+}
+
+/// What a star at r_res sees of the subhalo population (internal units).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PopulationSummary {
+    /// N_loc(r_res), per kpc^3 (over the mass range, with S(M) and density_scale).
+    pub local_density: f64,
+    /// P(r_res), per kpc^3.
+    pub radial_density: f64,
+    /// V = integral lambda f/u du, s/km.
+    pub velocity_integral: f64,
+    /// <u>, km/s.
+    pub mean_relative_speed: f64,
+    /// Gamma = N_loc <u> pi b_max^2 per star, per internal time unit.
+    pub encounter_rate: f64,
+    /// B(1e8 M_sun), the full impact-parameter integral (dimensionless).
+    pub impact_integral_at_1e8: f64,
+}
+
+/// D_II and what follows from it, counting subhaloes from mass_min up to `mass_max`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CumulativePoint {
+    /// Upper mass of the integral I(<M), M_sun.
+    pub mass_max: f64,
+    /// D_II(<M), kpc^2 (km/s)^2 per internal time unit.
+    pub diffusion: f64,
+    /// t_diff = (2 Delta I_half)^2 / (2 D_II), internal time.
+    pub diffusion_time: f64,
+    /// Delta = (4/pi) tau_lib / t_diff.
+    pub strength: f64,
+    /// Delta I_rms(8 Gyr) = sqrt(2 D_II 8 Gyr), kpc km/s.
+    pub rms_action_change_at_bar_age: f64,
+}
+
+/// Every number of `erasure analytic`, internal units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AnalyticSummary {
+    pub resonance: Resonance,
+    /// Delta I_half, kpc km/s.
+    pub half_width: f64,
+    /// tau_lib, internal time.
+    pub libration_period: f64,
+    pub half_width_ratios: Vec<HalfWidthRatio>,
+    pub population: PopulationSummary,
+    /// One point per half decade in the upper mass, from 1e6 M_sun (or the first half decade
+    /// above mass_min) to mass_max (appended if it is not on a half decade).
+    pub cumulative: Vec<CumulativePoint>,
+}
+
+/// Upper masses of the cumulative table: 10^(k/2) M_sun from 1e6 up to `mass_max`, only those
+/// above `mass_min` (below it D_II is zero), then `mass_max` itself if it is not on the grid.
+pub fn cumulative_masses(mass_min: f64, mass_max: f64) -> Vec<f64> {
+    let half_decade = |k: i32| {
+        // Exact powers of ten for whole decades, so 1e10 is 1e10.
+        let decade = 10f64.powi(k.div_euclid(2));
+        if k.rem_euclid(2) == 0 {
+            decade
+        } else {
+            decade * 10f64.sqrt()
+        }
+    };
+    let tolerance = 1e-12;
+    let mut masses: Vec<f64> = (12..)
+        .map(half_decade)
+        .take_while(|&m| m <= mass_max * (1.0 + tolerance))
+        .filter(|&m| m > mass_min * (1.0 + tolerance))
+        .collect();
+    if masses
+        .last()
+        .is_none_or(|&m| m < mass_max * (1.0 - tolerance))
+    {
+        masses.push(mass_max);
+    }
+    masses
+}
+
+/// The half-width ratios of Table `tab:resonances` for `scenario`'s halo and bar.
+pub fn half_width_ratios(scenario: &Scenario) -> Result<Vec<HalfWidthRatio>, ResonanceError> {
+    let (halo, bar) = (scenario.halo(), scenario.bar());
+    let corotation = Resonance::new(ResonanceOrder::COROTATION, &halo, &bar)?.half_width();
+    TABLE1_RESONANCES
+        .iter()
+        .map(|&(name, order)| {
+            let res = Resonance::new(order, &halo, &bar)?;
+            Ok(HalfWidthRatio {
+                name,
+                order,
+                radius: res.radius,
+                ratio: res.half_width() / corotation,
+            })
+        })
+        .collect()
+}
+
+/// Compute every analytic number for `scenario` (the resonance of `[resonance]`, the population
+/// at its flat-curve radius, the cumulative D_II over mass).
+pub fn summary(scenario: &Scenario) -> Result<AnalyticSummary, ResonanceError> {
+    let resonance = scenario.resonance()?;
+    let population = scenario.population();
+    let r = resonance.radius;
+    let half_width = resonance.half_width();
+    let libration_period = resonance.libration_period();
+    let bar_age = units::from_gyr(BAR_AGE_GYR);
+    let cumulative = cumulative_masses(scenario.subhaloes.mass_min, scenario.subhaloes.mass_max)
+        .into_iter()
+        .map(|mass_max| {
+            let d = diffusion_coefficient(&resonance, &population, mass_max);
+            let t_diff = diffusion_time(half_width, d);
+            CumulativePoint {
+                mass_max,
+                diffusion: d,
+                diffusion_time: t_diff,
+                strength: diffusion_strength(libration_period, t_diff),
+                rms_action_change_at_bar_age: rms_action_change(d, bar_age),
+            }
+        })
+        .collect();
+    Ok(AnalyticSummary {
+        resonance,
+        half_width,
+        libration_period,
+        half_width_ratios: half_width_ratios(scenario)?,
+        population: PopulationSummary {
+            local_density: population.local_number_density(r),
+            radial_density: population.radial.density(r),
+            velocity_integral: population.velocities.velocity_integral(),
+            mean_relative_speed: population.velocities.mean_speed(),
+            encounter_rate: population.encounter_rate(r),
+            impact_integral_at_1e8: population
+                .profile
+                .impact_integral(1e8, population.max_impact_parameter),
+        },
+        cumulative,
+    })
+}
+
+/// A finite number, or JSON null (t_diff is infinite where D_II vanishes).
+fn finite_or_null(x: f64) -> Value {
+    if x.is_finite() { json!(x) } else { Value::Null }
+}
+
+/// The `--json` object (external units; the key set is part of the program's interface).
+pub fn summary_json(scenario: &Scenario, s: &AnalyticSummary) -> Value {
+    let res = &s.resonance;
+    json!({
+        "scenario": scenario.resolved_json(),
+        "resonance": {
+            "n_r": res.order.n_r,
+            "n_phi": res.order.n_phi,
+            "radius_kpc": res.radius,
+            "radius_exact_kpc": res.radius_exact,
+            "alpha_per_kpc2": res.alpha.abs(),
+            "epsilon_km2_s2": res.epsilon,
+            "half_width_kpc_km_s": s.half_width,
+            "libration_period_gyr": units::to_gyr(s.libration_period),
+        },
+        "half_width_ratios": s.half_width_ratios.iter().map(|h| json!({
+            "resonance": h.name,
+            "n_r": h.order.n_r,
+            "n_phi": h.order.n_phi,
+            "radius_kpc": h.radius,
+            "ratio": h.ratio,
+        })).collect::<Vec<_>>(),
+        "population": {
+            "local_density_per_kpc3": s.population.local_density,
+            "radial_density_per_kpc3": s.population.radial_density,
+            "velocity_integral_s_per_km": s.population.velocity_integral,
+            "mean_relative_speed_km_s": s.population.mean_relative_speed,
+            "encounter_rate_per_myr": units::per_time_unit_to_per_myr(s.population.encounter_rate),
+            "impact_integral_at_1e8": s.population.impact_integral_at_1e8,
+        },
+        "cumulative": s.cumulative.iter().map(|c| json!({
+            "mass_max_msun": c.mass_max,
+            "d_ii_kpc2_km2_s2_per_gyr": units::per_time_unit_to_per_gyr(c.diffusion),
+            "t_diff_gyr": finite_or_null(units::to_gyr(c.diffusion_time)),
+            "delta": finite_or_null(c.strength),
+            "delta_i_rms_8gyr_kpc_km_s": c.rms_action_change_at_bar_age,
+        })).collect::<Vec<_>>(),
+    })
+}
+
+/// The model's choices in words, for the head of the table.
+fn describe(scenario: &Scenario) -> Vec<String> {
+    let (b, h) = (&scenario.bar, &scenario.subhaloes);
+    let normalisation = match b.normalisation {
+        BarNormalisation::Corotation => "corotation (|Phi_b(r_CR)| = A v0^2/2)",
+        BarNormalisation::AsPrinted => {
+            "as_printed (the paper's eq. bar_radial literally, r in kpc)"
+        }
+    };
+    let profile = match h.profile {
+        ProfileKind::Plummer => "Plummer",
+        ProfileKind::Hernquist => "Hernquist (exact straight-line impulse)",
+    };
+    let dark_matter = match h.wdm_mass_kev {
+        None => "CDM".to_string(),
+        Some(m) => format!("WDM {} keV", number(m, 3)),
+    };
+    let radial = match h.radial_normalisation {
+        RadialNormalisation::WithinR200 => "within r200",
+        RadialNormalisation::AllSpace => "over all space",
+    };
+    let mut lines = vec![
+        format!(
+            "bar: A = {}, r_b = {} kpc, Omega_p = {} km/s/kpc, normalisation {normalisation}",
+            number(b.strength, 3),
+            number(b.scale_length, 3),
+            number(b.pattern_speed, 3)
+        ),
+        format!(
+            "subhaloes: {dark_matter}, {profile}, r_s(1e8 M_sun) = {} kpc x f_s = {}, \
+             M = {}..{} M_sun, m0 = {} M_sun, density x {}, P(r) normalised {radial}",
+            number(h.scale_radius_at_1e8, 3),
+            number(h.scale_radius_factor, 3),
+            number(h.mass_min, 3),
+            number(h.mass_max, 3),
+            number(h.mass_function_pivot, 3),
+            number(h.density_scale, 3)
+        ),
+        format!(
+            "velocities: sigma = {} km/s, v_* = {} km/s; b_max = {} kpc",
+            number(h.velocity_dispersion, 4),
+            number(h.star_speed, 5),
+            number(h.max_impact_parameter, 4)
+        ),
+        "approximations: impulse approximation on straight lines, diffusion (Fokker-Planck) \
+         limit, Galactic centre held fixed"
+            .to_string(),
+    ];
+    if h.kick == KickFrame::Tidal {
+        lines.push(
+            "note: kick = \"tidal\" is not in the analytic model; these numbers are for the \
+             fixed centre (the Monte Carlo applies the tidal kick)"
+                .to_string(),
+        );
+    }
+    if b.model == BarModel::Ferrers {
+        lines.push(
+            "note: model = \"ferrers\": epsilon here is the analytic bar's; the Ferrers bar is \
+             used by the test-particle commands"
+                .to_string(),
+        );
+    }
+    lines
+}
+
+/// The readable report (units on every number).
+pub fn summary_text(scenario: &Scenario, s: &AnalyticSummary) -> String {
+    let res = &s.resonance;
+    let mut out = format!("erasure analytic: {}\n", scenario.source);
+    for line in describe(scenario) {
+        out.push_str(&format!("  {line}\n"));
+    }
+    out.push('\n');
+
+    let mut t = Table::new(&["quantity", "value", "unit"]).titled(format!(
+        "Resonance n_r = {}, n_phi = {} (paper sec:mathe_background)",
+        res.order.n_r, res.order.n_phi
+    ));
+    let rows = [
+        (
+            "r_res, flat curve (eq. res_radius)",
+            number(res.radius, 5),
+            "kpc",
+        ),
+        (
+            "r_res, exact root in the cored halo",
+            number(res.radius_exact, 5),
+            "kpc",
+        ),
+        ("v_c(r_res)", number(res.circular_velocity, 5), "km/s"),
+        ("|alpha| (eq. alpha)", number(res.alpha.abs(), 4), "kpc^-2"),
+        (
+            "epsilon = |Phi_b(r_res)| (eq. epsilon)",
+            number(res.epsilon, 4),
+            "(km/s)^2",
+        ),
+        (
+            "Delta I_half = sqrt(4 epsilon/|alpha|)",
+            number(s.half_width, 4),
+            "kpc km/s",
+        ),
+        (
+            "tau_lib = 2 pi/sqrt(|alpha| epsilon)",
+            number(units::to_gyr(s.libration_period), 4),
+            "Gyr",
+        ),
+    ];
+    for (name, value, unit) in rows {
+        t.push_row([name.to_string(), value, unit.to_string()]);
+    }
+    out.push_str(&format!("{t}\n"));
+
+    let mut t = Table::new(&[
+        "resonance",
+        "n_r",
+        "n_phi",
+        "r_res [kpc]",
+        "Delta I_half / Delta I_CR",
+    ])
+    .titled(format!(
+        "Half-widths relative to co-rotation (Table tab:resonances) at Omega_p = {} km/s/kpc",
+        number(scenario.bar.pattern_speed, 3)
+    ));
+    for h in &s.half_width_ratios {
+        t.push_row([
+            h.name.to_string(),
+            h.order.n_r.to_string(),
+            h.order.n_phi.to_string(),
+            number(h.radius, 4),
+            format!("{:.3}", h.ratio),
+        ]);
+    }
+    out.push_str(&format!("{t}\n"));
+
+    let p = &s.population;
+    let mut t = Table::new(&["quantity", "value", "unit"])
+        .titled("Subhaloes seen by a star at r_res (sec:many_subhaloes)");
+    let rows = [
+        (
+            "N_loc(r_res), whole mass range",
+            number(p.local_density, 4),
+            "kpc^-3",
+        ),
+        ("P(r_res)", number(p.radial_density, 4), "kpc^-3"),
+        (
+            "V = int lambda f/u du",
+            number(p.velocity_integral, 4),
+            "s/km",
+        ),
+        ("<u>", number(p.mean_relative_speed, 4), "km/s"),
+        (
+            "encounter rate per star (b < b_max)",
+            number(units::per_time_unit_to_per_myr(p.encounter_rate), 4),
+            "per Myr",
+        ),
+        (
+            "B(1e8 M_sun), full form",
+            number(p.impact_integral_at_1e8, 4),
+            "(dimensionless)",
+        ),
+    ];
+    for (name, value, unit) in rows {
+        t.push_row([name.to_string(), value, unit.to_string()]);
+    }
+    out.push_str(&format!("{t}\n"));
+
+    let mut t = Table::new(&[
+        "M_max [M_sun]",
+        "D_II(<M) [kpc^2 (km/s)^2/Gyr]",
+        "t_diff [Gyr]",
+        "Delta",
+        "Delta I_rms(8 Gyr) [kpc km/s]",
+        "/ Delta I_half",
+    ])
+    .titled(format!(
+        "Cumulative over subhalo mass from {} M_sun (eqs. diffusion, t_diff, total_I)",
+        number(scenario.subhaloes.mass_min, 3)
+    ));
+    for c in &s.cumulative {
+        t.push_row([
+            number(c.mass_max, 3),
+            number(units::per_time_unit_to_per_gyr(c.diffusion), 4),
+            number(units::to_gyr(c.diffusion_time), 4),
+            number(c.strength, 3),
+            number(c.rms_action_change_at_bar_age, 4),
+            number(c.rms_action_change_at_bar_age / s.half_width, 3),
+        ]);
+    }
+    out.push_str(&t.to_string());
+    let erased = s
+        .cumulative
+        .iter()
+        .find(|c| units::to_gyr(c.diffusion_time) < BAR_AGE_GYR);
+    out.push_str(&match erased {
+        Some(c) => format!(
+            "  t_diff(<M) falls below the bar age ({BAR_AGE_GYR} Gyr) once subhaloes up to M = {} M_sun are counted.\n",
+            number(c.mass_max, 3)
+        ),
+        None => format!(
+            "  t_diff(<M) stays above the bar age ({BAR_AGE_GYR} Gyr) over the whole mass range.\n"
+        ),
+    });
+    out
+}
+
 pub fn execute(args: Args) -> anyhow::Result<()> {
     let scenario = crate::scenario::load(args.scenario.as_deref())?;
-    anyhow::bail!(
-        "`analytic` is not implemented yet (scenario {} loaded)",
-        scenario.source
-    )
+    let s = summary(&scenario)?;
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&summary_json(&scenario, &s))?
+        );
+    } else {
+        print!("{}", summary_text(&scenario, &s));
+    }
+    Ok(())
 }

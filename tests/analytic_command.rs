@@ -1,0 +1,328 @@
+//! `erasure analytic`: the JSON interface, its agreement with the library, and the paper's
+//! Table `tab:resonances` (issue 2, items 4-5).
+
+use erasure::commands::analytic::{
+    AnalyticSummary, TABLE1_RESONANCES, cumulative_masses, half_width_ratios, summary,
+};
+use erasure::scenario::{Scenario, load, parse};
+use erasure::units;
+use serde_json::Value;
+use std::collections::BTreeSet;
+use std::process::{Command, Output};
+
+fn erasure(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_erasure"))
+        .args(args)
+        .output()
+        .expect("the erasure binary runs")
+}
+
+fn analytic_json(args: &[&str]) -> Value {
+    let mut all = vec!["analytic", "--json"];
+    all.extend_from_slice(args);
+    let out = erasure(&all);
+    assert!(
+        out.status.success(),
+        "erasure {all:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
+}
+
+fn keys(value: &Value) -> BTreeSet<&str> {
+    value
+        .as_object()
+        .expect("a JSON object")
+        .keys()
+        .map(String::as_str)
+        .collect()
+}
+
+fn set<'a>(names: &[&'a str]) -> BTreeSet<&'a str> {
+    names.iter().copied().collect()
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-12 * a.abs().max(b.abs())
+}
+
+#[test]
+fn json_has_exactly_the_documented_keys() {
+    let json = analytic_json(&[]);
+    assert_eq!(
+        keys(&json),
+        set(&[
+            "scenario",
+            "resonance",
+            "half_width_ratios",
+            "population",
+            "cumulative"
+        ])
+    );
+    assert_eq!(
+        keys(&json["resonance"]),
+        set(&[
+            "n_r",
+            "n_phi",
+            "radius_kpc",
+            "radius_exact_kpc",
+            "alpha_per_kpc2",
+            "epsilon_km2_s2",
+            "half_width_kpc_km_s",
+            "libration_period_gyr",
+        ])
+    );
+    assert_eq!(
+        keys(&json["population"]),
+        set(&[
+            "local_density_per_kpc3",
+            "radial_density_per_kpc3",
+            "velocity_integral_s_per_km",
+            "mean_relative_speed_km_s",
+            "encounter_rate_per_myr",
+            "impact_integral_at_1e8",
+        ])
+    );
+    let cumulative = json["cumulative"].as_array().expect("an array");
+    for point in cumulative {
+        assert_eq!(
+            keys(point),
+            set(&[
+                "mass_max_msun",
+                "d_ii_kpc2_km2_s2_per_gyr",
+                "t_diff_gyr",
+                "delta",
+                "delta_i_rms_8gyr_kpc_km_s",
+            ])
+        );
+    }
+    let ratios = json["half_width_ratios"].as_array().expect("an array");
+    assert_eq!(ratios.len(), TABLE1_RESONANCES.len());
+    for ratio in ratios {
+        assert!(keys(ratio).is_superset(&set(&["n_r", "n_phi", "ratio"])));
+    }
+    // The scenario is the resolved one: every section, external-unit keys.
+    assert_eq!(json["scenario"], load(None).unwrap().resolved_json());
+}
+
+/// The JSON's numbers are the library's, converted to the units the key names.
+fn assert_json_matches_library(json: &Value, scenario: &Scenario, s: &AnalyticSummary) {
+    let num = |v: &Value| v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"));
+    let res = &json["resonance"];
+    assert_eq!(res["n_r"], s.resonance.order.n_r);
+    assert_eq!(res["n_phi"], s.resonance.order.n_phi);
+    assert!(close(num(&res["radius_kpc"]), s.resonance.radius));
+    assert!(close(
+        num(&res["radius_exact_kpc"]),
+        s.resonance.radius_exact
+    ));
+    assert!(close(num(&res["alpha_per_kpc2"]), s.resonance.alpha.abs()));
+    assert!(close(num(&res["epsilon_km2_s2"]), s.resonance.epsilon));
+    assert!(close(
+        num(&res["half_width_kpc_km_s"]),
+        s.resonance.half_width()
+    ));
+    assert!(close(
+        num(&res["libration_period_gyr"]),
+        units::to_gyr(s.resonance.libration_period())
+    ));
+    let pop = &json["population"];
+    let population = scenario.population();
+    let r = s.resonance.radius;
+    assert!(close(
+        num(&pop["local_density_per_kpc3"]),
+        population.local_number_density(r)
+    ));
+    assert!(close(
+        num(&pop["radial_density_per_kpc3"]),
+        population.radial.density(r)
+    ));
+    assert!(close(
+        num(&pop["encounter_rate_per_myr"]),
+        units::per_time_unit_to_per_myr(population.encounter_rate(r))
+    ));
+    assert!(close(
+        num(&pop["mean_relative_speed_km_s"]),
+        population.velocities.mean_speed()
+    ));
+    let cumulative = json["cumulative"].as_array().unwrap();
+    assert_eq!(cumulative.len(), s.cumulative.len());
+    for (point, c) in cumulative.iter().zip(&s.cumulative) {
+        let d = erasure::diffusion::diffusion_coefficient(&s.resonance, &population, c.mass_max);
+        assert!(close(num(&point["mass_max_msun"]), c.mass_max));
+        assert!(close(
+            num(&point["d_ii_kpc2_km2_s2_per_gyr"]),
+            units::per_time_unit_to_per_gyr(d)
+        ));
+        // t_diff and Delta follow from D_II and the resonance by the paper's definitions.
+        let half_width = s.resonance.half_width();
+        let t_diff = (2.0 * half_width).powi(2) / (2.0 * d);
+        assert!(close(num(&point["t_diff_gyr"]), units::to_gyr(t_diff)));
+        let delta = 4.0 / std::f64::consts::PI * s.resonance.libration_period() / t_diff;
+        assert!(close(num(&point["delta"]), delta));
+        let rms = (2.0 * d * units::from_gyr(8.0)).sqrt();
+        assert!(close(num(&point["delta_i_rms_8gyr_kpc_km_s"]), rms));
+    }
+}
+
+#[test]
+fn json_numbers_are_the_librarys_for_the_fiducial_scenario() {
+    let json = analytic_json(&[]);
+    let scenario = load(None).unwrap();
+    assert_json_matches_library(&json, &scenario, &summary(&scenario).unwrap());
+}
+
+#[test]
+fn json_numbers_are_the_librarys_for_every_shipped_scenario() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    for name in [
+        "wdm_3kev",
+        "hernquist",
+        "as_printed_bar",
+        "concentrated_fs0.3",
+    ] {
+        let path = dir.join(format!("{name}.toml"));
+        let json = analytic_json(&[path.to_str().unwrap()]);
+        let scenario = load(Some(&path)).unwrap();
+        assert_json_matches_library(&json, &scenario, &summary(&scenario).unwrap());
+    }
+}
+
+#[test]
+fn cumulative_table_has_one_point_per_half_decade_from_1e6_to_mass_max() {
+    let json = analytic_json(&[]);
+    let masses: Vec<f64> = json["cumulative"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["mass_max_msun"].as_f64().unwrap())
+        .collect();
+    assert_eq!(masses.len(), 9);
+    for (k, m) in masses.iter().enumerate() {
+        assert!(close(m.log10(), 6.0 + 0.5 * k as f64), "{m}");
+    }
+    assert_eq!(*masses.last().unwrap(), 1e10);
+    // Counting more subhaloes can only add to D_II.
+    let d: Vec<f64> = json["cumulative"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["d_ii_kpc2_km2_s2_per_gyr"].as_f64().unwrap())
+        .collect();
+    assert!(d.windows(2).all(|w| w[1] > w[0]), "{d:?}");
+    // An off-grid mass_max ends the table, and masses at or below mass_min are left out.
+    assert_eq!(cumulative_masses(1e5, 2e9).last(), Some(&2e9));
+    assert_eq!(cumulative_masses(1e7, 1e8), vec![10f64.powf(7.5), 1e8]);
+}
+
+#[test]
+fn table_output_succeeds_and_labels_its_units() {
+    let out = erasure(&["analytic"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    for label in [
+        "<embedded fiducial>",
+        "kpc km/s",
+        "(km/s)^2",
+        "Gyr",
+        "kpc^-3",
+        "s/km",
+        "per Myr",
+    ] {
+        assert!(text.contains(label), "`{label}` missing from:\n{text}");
+    }
+}
+
+#[test]
+fn bad_scenario_exits_non_zero_naming_the_file_and_key() {
+    let dir = std::env::temp_dir().join(format!("erasure-analytic-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, "[subhaloes]\nmass_min_msun = -1.0\n").unwrap();
+    let out = erasure(&["analytic", "--json", path.to_str().unwrap()]);
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(!out.status.success());
+    assert!(
+        out.stdout.is_empty(),
+        "nothing on stdout when the scenario is bad"
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("bad.toml") && err.contains("subhaloes.mass_min_msun"),
+        "{err}"
+    );
+}
+
+/// Table `tab:resonances` as printed: Omega_p, then Delta I_half / Delta I_CR for n_r = 0..3.
+const TABLE1: [(f64, [f64; 4]); 3] = [
+    (35.0, [1.00, 0.72, 0.56, 0.46]),
+    (40.0, [1.00, 0.75, 0.58, 0.48]),
+    (45.0, [1.00, 0.76, 0.60, 0.50]),
+];
+
+fn ratios_at(pattern_speed: f64, normalisation: &str) -> Vec<f64> {
+    let text = format!(
+        "[bar]\npattern_speed_km_s_kpc = {pattern_speed}\nnormalisation = \"{normalisation}\"\n"
+    );
+    half_width_ratios(&parse(&text, "table1.toml").unwrap())
+        .unwrap()
+        .iter()
+        .map(|h| h.ratio)
+        .collect()
+}
+
+#[test]
+fn half_width_ratios_follow_the_flat_curve_closed_form() {
+    // For r >> r_core: Delta I_half^2 = 4 eps/|alpha| with |alpha| = n_phi (n_phi + sqrt2 n_r) v0^2/(r v0)^2
+    // and eps ~ r^2/(r + r_b)^5, and r/r_CR = 1 + n_r/sqrt2 = (n_phi + sqrt2 n_r)/n_phi, so
+    // ratio^2 = (r/r_CR)^3 ((r_CR + r_b)/(r + r_b))^5. The 0.1 kpc core shifts this by < 1e-3.
+    for (pattern_speed, _) in TABLE1 {
+        let r_cr = 230.0 / pattern_speed;
+        for (n_r, ratio) in ratios_at(pattern_speed, "corotation").iter().enumerate() {
+            let r = r_cr * (1.0 + n_r as f64 / 2f64.sqrt());
+            let closed = ((r / r_cr).powi(3) * ((r_cr + 1.6) / (r + 1.6)).powi(5)).sqrt();
+            assert!(
+                (ratio - closed).abs() < 1e-3,
+                "Omega_p {pattern_speed}, n_r {n_r}"
+            );
+        }
+    }
+}
+
+#[test]
+fn half_width_ratios_do_not_depend_on_the_bar_normalisation() {
+    for (pattern_speed, _) in TABLE1 {
+        let (a, b) = (
+            ratios_at(pattern_speed, "corotation"),
+            ratios_at(pattern_speed, "as_printed"),
+        );
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x - y).abs() < 1e-12, "{a:?} {b:?}");
+        }
+    }
+}
+
+#[test]
+fn half_width_ratios_reproduce_table_1_to_the_printed_two_digits() {
+    for (pattern_speed, printed) in TABLE1 {
+        let computed = ratios_at(pattern_speed, "corotation");
+        for (n_r, (c, p)) in computed.iter().zip(printed).enumerate() {
+            if pattern_speed == 40.0 && n_r == 1 {
+                // The one printed value we do not reproduce: the OLR at Omega_p = 40 km/s/kpc is
+                // 0.742 (0.7419 with r_core = 0, 0.7420 with the exact radius), which rounds to
+                // 0.74, not the printed 0.75. Its neighbours at 35 and 45 agree, so we take it for
+                // a rounding or transcription slip in the table.
+                assert!((c - 0.742).abs() < 0.0005 && (c - p).abs() < 0.01, "{c}");
+                continue;
+            }
+            assert!(
+                (c - p).abs() <= 0.005 + 1e-9,
+                "Omega_p {pattern_speed}, n_r {n_r}: computed {c:.4}, printed {p}"
+            );
+        }
+    }
+}

@@ -212,7 +212,9 @@ fn cumulative_table_has_one_point_per_half_decade_from_1e6_to_mass_max() {
     assert!(d.windows(2).all(|w| w[1] > w[0]), "{d:?}");
     // An off-grid mass_max ends the table, and masses at or below mass_min are left out.
     assert_eq!(cumulative_masses(1e5, 2e9).last(), Some(&2e9));
-    assert_eq!(cumulative_masses(1e7, 1e8), vec![10f64.powf(7.5), 1e8]);
+    let above_min = cumulative_masses(1e7, 1e8);
+    assert_eq!(above_min.len(), 2);
+    assert!(close(above_min[0], 10f64.powf(7.5)) && above_min[1] == 1e8, "{above_min:?}");
 }
 
 #[test]

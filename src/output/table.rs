@@ -89,7 +89,7 @@ impl fmt::Display for Table {
     }
 }
 
-/// `x` to `digits` significant digits: fixed notation for 1e-3 <= |x| < 1e6, scientific
+/// `x` to `digits` significant digits: fixed notation for 1e-3 <= |x| < 1e5, scientific
 /// otherwise (`1.234e7`); "inf", "-inf", "NaN" and "0" as such.
 pub fn number(x: f64, digits: usize) -> String {
     let digits = digits.max(1);
@@ -100,7 +100,7 @@ pub fn number(x: f64, digits: usize) -> String {
         return "0".to_string();
     }
     let exponent = x.abs().log10().floor() as i32;
-    if (-3..6).contains(&exponent) {
+    if (-3..5).contains(&exponent) {
         let decimals = (digits as i32 - 1 - exponent).max(0) as usize;
         format!("{x:.decimals$}")
     } else {

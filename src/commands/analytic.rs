@@ -17,7 +17,7 @@ use crate::galaxy::BarNormalisation;
 use crate::output::table::{Table, number};
 use crate::resonance::{Resonance, ResonanceError, ResonanceOrder};
 use crate::scenario::{BarModel, KickFrame, Scenario};
-use crate::subhalo::{ProfileKind, RadialNormalisation};
+use crate::subhalo::{MassFunction, ProfileKind, RadialNormalisation};
 use crate::units;
 use serde_json::{Value, json};
 use std::path::PathBuf;
@@ -252,7 +252,12 @@ fn describe(scenario: &Scenario) -> Vec<String> {
     };
     let dark_matter = match h.wdm_mass_kev {
         None => "CDM".to_string(),
-        Some(m) => format!("WDM {} keV", number(m, 3)),
+        Some(m) => format!(
+            "WDM {} keV (half-mode mass {} M_sun, beta = {})",
+            number(m, 3),
+            number(MassFunction::half_mode_mass(m), 3),
+            number(h.wdm_suppression_exponent, 3)
+        ),
     };
     let radial = match h.radial_normalisation {
         RadialNormalisation::WithinR200 => "within r200",
@@ -282,9 +287,17 @@ fn describe(scenario: &Scenario) -> Vec<String> {
             number(h.max_impact_parameter, 4)
         ),
         "approximations: impulse approximation on straight lines, diffusion (Fokker-Planck) \
-         limit, Galactic centre held fixed"
+         limit, Galactic centre held fixed; r_res is the flat-curve form (eq. res_radius) \
+         throughout"
             .to_string(),
     ];
+    if scenario.resonance.n_r != 0 {
+        lines.push(
+            "note: n_r != 0: alpha = -n_phi (n_phi + sqrt2 n_r) v0^2/L_z^2 is the paper's rough \
+             estimate, exact only for co-rotation (Chiba & Schoenrich 2022, App. C)"
+                .to_string(),
+        );
+    }
     if h.kick == KickFrame::Tidal {
         lines.push(
             "note: kick = \"tidal\" is not in the analytic model; these numbers are for the \

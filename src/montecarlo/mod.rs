@@ -1,1 +1,24 @@
-//! The encounter Monte Carlo (DESIGN.md 2.5). Owned by the Monte Carlo work (H3).
+//! The encounter Monte Carlo (DESIGN.md 2.5): sample the subhalo encounters a resonant star
+//! meets, kick an ensemble of stars librating in the resonance pendulum, and measure their
+//! diffusion and escape with standard errors, beside the analytic predictions.
+//!
+//! - `encounter`: exact samplers of one encounter and its slow-action kick, behind the
+//!   [`EncounterSampler`] trait (so a faster sampler can stand beside the exact one);
+//! - `star`: per-star state (serialisable), initial conditions, stepping and first passage;
+//! - `ensemble`: stars in parallel, star ranges, results in star order;
+//! - `statistics`: estimators with standard errors;
+//! - `prediction`: free-diffusion survival series and the J Fokker-Planck slow-diffusion limit;
+//! - `tidal`: the analytic D_II of tidal kicks (a numerical integral over encounters).
+//!
+//! Reproducibility: star i of a run with seed s draws only from `crate::rng::star_stream(s, i)`,
+//! in the order documented in `star.rs` and `encounter.rs`.
+
+pub mod encounter;
+pub mod ensemble;
+pub mod prediction;
+pub mod star;
+pub mod statistics;
+
+pub use encounter::{Encounter, EncounterSampler, ExactSampler, KickModel};
+pub use ensemble::{EnsembleSpec, StarRecord};
+pub use star::{Initial, Mode, StarDynamics, StarState};

@@ -1,0 +1,292 @@
+//! Predictions of the escaped fraction to set beside the Monte Carlo (DESIGN.md 2.5).
+//!
+//! (a) Free diffusion of x = I - I_res with diffusion coefficient D between absorbing walls at
+//!     +-L (L = Delta I_half), from x0: the survival probability is the sine series
+//!     S(t) = sum_{n odd} (4 / (n pi)) sin(n pi (x0 + L) / (2L)) exp(-n^2 pi^2 D t / (4 L^2)),
+//!     which for x0 = 0 is DESIGN.md's (4/pi) sum_k (-1)^k/(2k+1) exp(-(2k+1)^2 pi^2 D t/(4 L^2)).
+//!     For small D t the method of images is used instead (the series converges slowly there).
+//!
+//! (b) Slow diffusion inside the pendulum (Delta = (4/pi) tau_lib / t_diff << 1: many librations
+//!     per diffusion time). Kicks change x by independent small amounts at rate D_II per unit
+//!     time in <Delta x^2>/2; in the action-angle variables (theta_lib, J) of the libration, a
+//!     kick Delta x changes J by (dJ/dx) Delta x with dJ/dx = (dJ/dH)(dH/dx) = |alpha| x / omega(J).
+//!     Averaging over the libration phase (phase mixing is fast when Delta << 1), the density
+//!     P(J, t) in J (phase-space area is dJ dtheta_lib, so a uniform island is uniform in J)
+//!     obeys the orbit-averaged Fokker-Planck equation without drift (the kicks preserve phase
+//!     volume, so the uniform density is stationary in the absence of boundaries):
+//!         dP/dt = d/dJ [ D_JJ(J) dP/dJ ],
+//!         D_JJ(J) = D_II <(dJ/dx)^2>_orbit = D_II alpha^2 <x^2>_orbit / omega(J)^2
+//!                 = D_II |alpha| J / omega(J)          (using <x^2> = J omega / |alpha|),
+//!     with zero flux at J = 0 (D_JJ(0) = 0: the centre is a regular point) and P = 0 at the
+//!     separatrix J_sep = 8 sqrt(epsilon/|alpha|)/pi (first passage is escape). The escaped
+//!     fraction is 1 - integral_0^J_sep P dJ. Near the stable point J ~ (|alpha| x^2/2)/omega_0,
+//!     so D_JJ ~ 2 D_II J |alpha| / (2 omega_0): the linear D_JJ of a 2-D isotropic random walk
+//!     in (theta, x) scaled coordinates. (Compare Binney & Tremaine 2008, sec. 7.4.) The limit is
+//!     approximate: it fails near the separatrix (omega -> 0, no phase mixing) and when Delta is
+//!     not small; the Monte Carlo measures where.
+//!
+//! The solver ([`reflecting_absorbing_survival`]) is generic: variable-coefficient diffusion on
+//! [0, L], reflecting at 0, absorbing at L; conservative finite volumes; Crank-Nicolson in time
+//! after four backward-Euler half steps (Rannacher 1984) to damp the start from a delta.
+//! [`libration_survival`] runs it at two resolutions and reports their difference.
+
+use crate::resonance::Pendulum;
+use statrs::function::erf::erf;
+use std::f64::consts::PI;
+
+/// Free-diffusion survival S(t) between absorbing walls at +-`half_width`, from `x0`, diffusion
+/// coefficient `d` (action^2 per time; t in the same time unit).
+pub fn free_survival(d: f64, half_width: f64, x0: f64, t: f64) -> f64 {
+    let l = half_width;
+    if x0.abs() >= l {
+        return 0.0;
+    }
+    if t <= 0.0 || d <= 0.0 {
+        return 1.0;
+    }
+    let rate = PI * PI * d * t / (4.0 * l * l);
+    if rate > 0.05 {
+        // sine series: terms fall as exp(-n^2 rate); stop at exp(-40)
+        let mut s = 0.0;
+        let mut n = 1u64;
+        loop {
+            let nf = n as f64;
+            let decay = (-nf * nf * rate).exp();
+            if decay < 1e-18 {
+                break;
+            }
+            s += 4.0 / (nf * PI) * (nf * PI * (x0 + l) / (2.0 * l)).sin() * decay;
+            n += 2;
+        }
+        s.clamp(0.0, 1.0)
+    } else {
+        // images: x_k = (-1)^k x0 + 2 k L with sign (-1)^k; sigma = sqrt(2 D t) < 0.2 L here
+        let sigma = (2.0 * d * t).sqrt();
+        let cdf = |z: f64| 0.5 * (1.0 + erf(z / std::f64::consts::SQRT_2));
+        let mut s = 0.0;
+        for k in -4i64..=4 {
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            let xk = sign * x0 + 2.0 * k as f64 * l;
+            s += sign * (cdf((l - xk) / sigma) - cdf((-l - xk) / sigma));
+        }
+        s.clamp(0.0, 1.0)
+    }
+}
+
+/// The initial density of the J Fokker-Planck problem.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum InitialAction {
+    /// All at J = 0 (the stable point).
+    Centre,
+    /// Uniform on [0, L] (uniform over the island's area).
+    Uniform,
+    /// All at J = j0.
+    At(f64),
+}
+
+/// Survival probability integral_0^L P dJ at each of `times` (increasing, > 0) for
+/// dP/dt = d/dJ (D(J) dP/dJ) on [0, L], zero flux at 0, P(L) = 0. `cells` finite volumes of width
+/// h = L/cells, D evaluated on the faces (at the absorbing face, at L - h/4, the midpoint of the
+/// half cell, so a D that diverges integrably at L is allowed); `steps` equal Crank-Nicolson steps
+/// over [0, t_last] (each output interval gets its share, at least one).
+pub fn reflecting_absorbing_survival(
+    diffusion: impl Fn(f64) -> f64,
+    length: f64,
+    initial: InitialAction,
+    times: &[f64],
+    cells: usize,
+    steps: usize,
+) -> Vec<f64> {
+    let n = cells.max(2);
+    let h = length / n as f64;
+    // face conductances c_i = D_face / distance between the nodes it joins (per h for the update)
+    let mut face = vec![0.0; n + 1]; // face[i] between cell i-1 and i; face[0] = 0 (reflecting)
+    for (i, f) in face.iter_mut().enumerate().take(n).skip(1) {
+        *f = diffusion(i as f64 * h) / h;
+    }
+    face[n] = diffusion(length - 0.25 * h) / (0.5 * h);
+    // initial cell densities
+    let mut p = vec![0.0; n];
+    match initial {
+        InitialAction::Centre => p[0] = 1.0 / h,
+        InitialAction::Uniform => p.iter_mut().for_each(|v| *v = 1.0 / length),
+        InitialAction::At(j0) => {
+            let i = ((j0 / h).floor() as usize).min(n - 1);
+            p[i] = 1.0 / h;
+        }
+    }
+    // dP_i/dt = (face[i] (P_{i-1} - P_i) + face[i+1] (P_{i+1} - P_i)) / h, P_n = 0
+    let apply = |p: &[f64], out: &mut [f64]| {
+        for i in 0..n {
+            let left = if i > 0 {
+                face[i] * (p[i - 1] - p[i])
+            } else {
+                0.0
+            };
+            let right_p = if i + 1 < n { p[i + 1] } else { 0.0 };
+            out[i] = (left + face[i + 1] * (right_p - p[i])) / h;
+        }
+    };
+    // solve (I - theta dt A) p_new = rhs (tridiagonal, Thomas algorithm)
+    let solve = |rhs: &[f64], theta_dt: f64, out: &mut [f64]| {
+        let mut a = vec![0.0; n]; // sub
+        let mut b = vec![0.0; n]; // diag
+        let mut c = vec![0.0; n]; // super
+        for i in 0..n {
+            let fl = if i > 0 { face[i] } else { 0.0 };
+            let fr = face[i + 1];
+            b[i] = 1.0 + theta_dt * (fl + fr) / h;
+            if i > 0 {
+                a[i] = -theta_dt * fl / h;
+            }
+            if i + 1 < n {
+                c[i] = -theta_dt * fr / h;
+            }
+        }
+        let mut cp = vec![0.0; n];
+        let mut dp = vec![0.0; n];
+        cp[0] = c[0] / b[0];
+        dp[0] = rhs[0] / b[0];
+        for i in 1..n {
+            let m = b[i] - a[i] * cp[i - 1];
+            cp[i] = c[i] / m;
+            dp[i] = (rhs[i] - a[i] * dp[i - 1]) / m;
+        }
+        out[n - 1] = dp[n - 1];
+        for i in (0..n - 1).rev() {
+            out[i] = dp[i] - cp[i] * out[i + 1];
+        }
+    };
+    let t_last = times.last().copied().unwrap_or(0.0);
+    let mut t = 0.0;
+    let mut started = false;
+    let mut ap = vec![0.0; n];
+    let mut rhs = vec![0.0; n];
+    let mut next = vec![0.0; n];
+    let mut out = Vec::with_capacity(times.len());
+    for &t_out in times {
+        let span = t_out - t;
+        let k = ((steps as f64 * span / t_last).round() as usize).max(1);
+        let dt = span / k as f64;
+        for _ in 0..k {
+            if !started {
+                // Rannacher start: four backward-Euler steps of dt/4
+                for _ in 0..4 {
+                    solve(&p, 0.25 * dt, &mut next);
+                    std::mem::swap(&mut p, &mut next);
+                }
+                started = true;
+                continue;
+            }
+            apply(&p, &mut ap);
+            for i in 0..n {
+                rhs[i] = p[i] + 0.5 * dt * ap[i];
+            }
+            solve(&rhs, 0.5 * dt, &mut next);
+            std::mem::swap(&mut p, &mut next);
+        }
+        t = t_out;
+        out.push((p.iter().sum::<f64>() * h).clamp(0.0, 1.0));
+    }
+    out
+}
+
+/// The slow-diffusion (J Fokker-Planck) escaped fraction 1 - S(t) at `times` for the pendulum
+/// `p` kicked with slow-action diffusion coefficient `d_ii`, and the largest change of that
+/// fraction between the resolution used (400 cells, 4000 steps) and half of it: a numerical error
+/// bar for the solve (not for the slow-diffusion approximation itself).
+pub fn libration_escaped_fraction(
+    p: &Pendulum,
+    d_ii: f64,
+    initial: InitialAction,
+    times: &[f64],
+) -> (Vec<f64>, f64) {
+    let j_sep = p.separatrix_action();
+    let d = |j: f64| p.action_diffusion(j, d_ii);
+    let fine = reflecting_absorbing_survival(d, j_sep, initial, times, 400, 4000);
+    let coarse = reflecting_absorbing_survival(d, j_sep, initial, times, 200, 2000);
+    let err = fine
+        .iter()
+        .zip(&coarse)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    (fine.iter().map(|s| 1.0 - s).collect(), err)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn series_and_images_agree_where_both_converge() {
+        // at rate = 0.05 both forms are accurate; evaluate just either side of the switch
+        let (d, l) = (1.0, 1.0);
+        for &x0 in &[0.0, 0.3, -0.7] {
+            let t = 0.05 * 4.0 / (PI * PI);
+            let a = free_survival(d, l, x0, t * (1.0 - 1e-9));
+            let b = free_survival(d, l, x0, t * (1.0 + 1e-9));
+            assert!((a - b).abs() < 1e-8, "x0 {x0}: {a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn free_survival_decays_with_the_slowest_mode() {
+        // late times: S -> (4/pi) exp(-pi^2 D t / (4 L^2))
+        let (d, l) = (2.0, 3.0);
+        let t = 20.0 * 4.0 * l * l / (PI * PI * d) / 10.0;
+        let s = free_survival(d, l, 0.0, t);
+        let lead = 4.0 / PI * (-PI * PI * d * t / (4.0 * l * l)).exp();
+        assert!((s / lead - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn fokker_planck_solver_matches_free_series_for_constant_diffusion() {
+        // reflecting at 0 + absorbing at L is the symmetric half of free diffusion between +-L
+        // from x0 = 0 (centre) and of a uniform start (uniform in |x|); second order in h and dt.
+        let (d, l) = (1.0, 1.0);
+        let times: Vec<f64> = (1..=10).map(|k| 0.1 * k as f64).collect();
+        let fp = reflecting_absorbing_survival(|_| d, l, InitialAction::Centre, &times, 400, 4000);
+        for (t, s) in times.iter().zip(&fp) {
+            let exact = free_survival(d, l, 0.0, *t);
+            assert!((s - exact).abs() < 2e-4, "t {t}: {s} vs {exact}");
+        }
+        // uniform start: average the series over x0 in [0, L) (midpoint rule, 2000 points)
+        let fp = reflecting_absorbing_survival(|_| d, l, InitialAction::Uniform, &times, 400, 4000);
+        for (t, s) in times.iter().zip(&fp) {
+            let m = 2000;
+            let exact = (0..m)
+                .map(|i| free_survival(d, l, (i as f64 + 0.5) / m as f64 * l, *t))
+                .sum::<f64>()
+                / m as f64;
+            assert!((s - exact).abs() < 2e-4, "t {t}: {s} vs {exact}");
+        }
+    }
+
+    #[test]
+    fn fokker_planck_error_falls_at_second_order() {
+        let times = [0.3];
+        let exact = free_survival(1.0, 1.0, 0.0, 0.3);
+        let err = |n: usize| {
+            (reflecting_absorbing_survival(|_| 1.0, 1.0, InitialAction::Centre, &times, n, 10 * n)
+                [0]
+                - exact)
+                .abs()
+        };
+        let ratio = err(50) / err(100);
+        assert!(
+            ratio > 3.0 && ratio < 5.5,
+            "error ratio {ratio} (4 expected)"
+        );
+    }
+
+    #[test]
+    fn libration_prediction_is_converged_and_monotone() {
+        let p = Pendulum::new(0.4, 529.0);
+        let d_ii = 0.02 * p.separatrix_action().powi(2);
+        let times: Vec<f64> = (1..=8).map(|k| k as f64).collect();
+        let (esc, err) = libration_escaped_fraction(&p, d_ii, InitialAction::Centre, &times);
+        assert!(err < 2e-3, "resolution error {err}");
+        assert!(esc.windows(2).all(|w| w[1] >= w[0]));
+        assert!(esc[0] >= 0.0 && esc[7] <= 1.0);
+    }
+}

@@ -1,0 +1,254 @@
+//! Distribution tests of the exact encounter samplers: Kolmogorov-Smirnov against exact CDFs.
+//!
+//! Each test draws N = 200 000 values from a fixed-seed stream and requires the KS p-value to be
+//! above 1e-6. At that level the KS statistic must stay below lambda_c / sqrt(N) with
+//! lambda_c = sqrt(ln(2/1e-6)/2) = 2.69, so each test detects any deviation of the sampled CDF
+//! from the exact one larger than sup |Delta F| = 2.69 / sqrt(2e5) = 0.0060 (stated per test).
+//! With a correct sampler the test fails for one seed in a million.
+
+use erasure::montecarlo::encounter::{
+    FluxSpeedSampler, MassSampler, fisher_cosine, relative_velocity_direction, unit_disc_point,
+};
+use erasure::rng::star_stream;
+use erasure::subhalo::MassFunction;
+use statrs::function::erf::erf;
+use std::f64::consts::{PI, SQRT_2};
+
+const N: usize = 200_000;
+const P_MIN: f64 = 1e-6;
+
+/// The asymptotic Kolmogorov p-value of the KS statistic `d` for `n` samples, with Stephens'
+/// (1970) finite-n correction lambda = (sqrt n + 0.12 + 0.11/sqrt n) d.
+fn ks_p_value(d: f64, n: usize) -> f64 {
+    let sn = (n as f64).sqrt();
+    let lambda = (sn + 0.12 + 0.11 / sn) * d;
+    let mut p = 0.0;
+    for k in 1..200 {
+        let kf = k as f64;
+        let term = 2.0 * (-1f64).powi(k - 1) * (-2.0 * kf * kf * lambda * lambda).exp();
+        p += term;
+        if term.abs() < 1e-16 {
+            break;
+        }
+    }
+    p.clamp(0.0, 1.0)
+}
+
+/// KS statistic of `sample` against `cdf`.
+fn ks_statistic(mut sample: Vec<f64>, cdf: impl Fn(f64) -> f64) -> f64 {
+    sample.sort_by(f64::total_cmp);
+    let n = sample.len() as f64;
+    sample
+        .iter()
+        .enumerate()
+        .map(|(i, &x)| {
+            let f = cdf(x);
+            (f - i as f64 / n).abs().max(((i + 1) as f64 / n - f).abs())
+        })
+        .fold(0.0, f64::max)
+}
+
+fn assert_ks(name: &str, sample: Vec<f64>, cdf: impl Fn(f64) -> f64) {
+    let n = sample.len();
+    let d = ks_statistic(sample, cdf);
+    let p = ks_p_value(d, n);
+    assert!(p > P_MIN, "{name}: KS D = {d:.5}, p = {p:.2e} for N = {n}");
+}
+
+fn mass_function(half_mode_mass: Option<f64>) -> MassFunction {
+    MassFunction {
+        amplitude: 3.26e-5,
+        pivot: 2.52e7,
+        slope: 1.9,
+        half_mode_mass,
+        suppression_exponent: 1.3,
+        mass_min: 1e5,
+        mass_max: 1e10,
+    }
+}
+
+/// integral of M^(-alpha) S(M) dM from lo to m, composite Gauss-Legendre in ln M (40 panels of
+/// 20 nodes per decade: the integrand is smooth in ln M, so this is exact to ~1e-14).
+fn mass_integral(mf: &MassFunction, lo: f64, m: f64) -> f64 {
+    let gl = gauss_quad::GaussLegendre::new(20.try_into().unwrap());
+    let (a, b) = (lo.ln(), m.ln());
+    let panels = ((b - a) / std::f64::consts::LN_10 * 40.0).ceil().max(1.0) as usize;
+    let h = (b - a) / panels as f64;
+    (0..panels)
+        .map(|k| {
+            let (pa, pb) = (a + k as f64 * h, a + (k + 1) as f64 * h);
+            gl.integrate(pa, pb, |t| {
+                let mass = t.exp();
+                let s = mf.half_mode_mass.map_or(1.0, |m_hm| {
+                    (1.0 + m_hm / mass).powf(-mf.suppression_exponent)
+                });
+                mass.powf(-mf.slope) * s * mass
+            })
+        })
+        .sum()
+}
+
+#[test]
+fn cdm_mass_sampler_follows_the_power_law() {
+    // exact CDF (M^(1-a) - lo^(1-a)) / (hi^(1-a) - lo^(1-a)); detects sup |dF| > 0.006
+    let mf = mass_function(None);
+    let sampler = MassSampler::new(&mf);
+    let mut rng = star_stream(11, 0);
+    let sample: Vec<f64> = (0..N).map(|_| sampler.sample(&mut rng).ln()).collect();
+    let q = 1.0 - mf.slope;
+    let (lo, hi) = (mf.mass_min.powf(q), mf.mass_max.powf(q));
+    assert_ks("CDM mass (ln M)", sample, |t| {
+        ((t.exp()).powf(q) - lo) / (hi - lo)
+    });
+}
+
+#[test]
+fn wdm_mass_sampler_follows_the_suppressed_power_law() {
+    // m_WDM = 3 keV: M_hm = 1e10/0.7 * 3^(-10/3) = 3.66e8 M_sun, inside the mass range, so both
+    // pieces of the envelope and the rejection step are exercised. Detects sup |dF| > 0.006.
+    for m_hm in [1e10 / 0.7 * 3f64.powf(-10.0 / 3.0), 3e4, 5e10] {
+        let mf = mass_function(Some(m_hm));
+        let sampler = MassSampler::new(&mf);
+        let mut rng = star_stream(12, 0);
+        let sample: Vec<f64> = (0..N).map(|_| sampler.sample(&mut rng)).collect();
+        // CDF on a log grid, linearly interpolated in ln M (grid spacing 1/400 decade: the
+        // interpolation error is < 1e-6, far below the KS resolution)
+        let grid: Vec<f64> = (0..=2000)
+            .map(|i| 1e5 * 10f64.powf(i as f64 / 400.0))
+            .collect();
+        let mut cum = vec![0.0];
+        for w in grid.windows(2) {
+            let last = *cum.last().unwrap();
+            cum.push(last + mass_integral(&mf, w[0], w[1]));
+        }
+        let total = *cum.last().unwrap();
+        let cdf = |m: f64| {
+            let pos = (m / 1e5).log10() * 400.0;
+            let i = (pos.floor() as usize).min(1999);
+            let f = pos - i as f64;
+            (cum[i] + f * (cum[i + 1] - cum[i])) / total
+        };
+        assert_ks(&format!("WDM mass, M_hm = {m_hm:.2e}"), sample, cdf);
+    }
+}
+
+/// The exact CDF of the flux-weighted speed law u f(u)/<u>, from
+/// int_{-inf}^Y y^2 phi((y - v)/s) dy = s [(v^2 + s^2) Phi(z) - (2 v s + s^2 z) phi(z)], z = (Y - v)/s
+/// (substitute y = v + s z, int z phi = -phi, int z^2 phi = Phi - z phi).
+fn flux_speed_cdf(v: f64, s: f64) -> impl Fn(f64) -> f64 {
+    let big_phi = |z: f64| 0.5 * (1.0 + erf(z / SQRT_2));
+    let phi = |z: f64| (-0.5 * z * z).exp() / (2.0 * PI).sqrt();
+    let h = move |y: f64, v: f64| {
+        let z = (y - v) / s;
+        s * ((v * v + s * s) * big_phi(z) - (2.0 * v * s + s * s * z) * phi(z))
+    };
+    let g = move |u: f64| (h(u, v) - h(0.0, v)) - (h(u, -v) - h(0.0, -v));
+    let total = g(v + 40.0 * s);
+    move |u| g(u) / total
+}
+
+#[test]
+fn flux_weighted_speed_sampler_follows_u_f_of_u() {
+    // fiducial (v_* = 230, sigma = 200) and two extreme ratios; detects sup |dF| > 0.006
+    for (v, s) in [(230.0, 200.0), (20.0, 200.0), (600.0, 100.0)] {
+        let sampler = FluxSpeedSampler::new(v, s);
+        let mut rng = star_stream(13, 0);
+        let sample: Vec<f64> = (0..N).map(|_| sampler.sample(&mut rng)).collect();
+        assert_ks(&format!("speed v={v} s={s}"), sample, flux_speed_cdf(v, s));
+    }
+}
+
+#[test]
+fn flux_speed_cdf_matches_quadrature_of_the_density() {
+    // guards the closed-form CDF used above: d/du of it must be prop. to u^2 [..] (central diff)
+    let (v, s) = (230.0, 200.0);
+    let cdf = flux_speed_cdf(v, s);
+    let dens = |u: f64| {
+        u * u
+            * ((-(u - v) * (u - v) / (2.0 * s * s)).exp()
+                - (-(u + v) * (u + v) / (2.0 * s * s)).exp())
+    };
+    let r1 = (cdf(300.0 + 1e-3) - cdf(300.0 - 1e-3)) / 2e-3 / dens(300.0);
+    let r2 = (cdf(50.0 + 1e-3) - cdf(50.0 - 1e-3)) / 2e-3 / dens(50.0);
+    assert!((r1 / r2 - 1.0).abs() < 1e-6);
+}
+
+#[test]
+fn fisher_cosine_follows_von_mises_fisher() {
+    // CDF (e^(xi mu) - e^(-xi)) / (e^xi - e^(-xi)) = expm1(xi (mu + 1)) / expm1(2 xi);
+    // xi from the slow (u -> 0) to the fast tail; detects sup |dF| > 0.006
+    for xi in [1e-3, 0.5, 1.7, 8.0, 40.0] {
+        let mut rng = star_stream(14, 0);
+        let sample: Vec<f64> = (0..N).map(|_| fisher_cosine(&mut rng, xi)).collect();
+        assert_ks(&format!("Fisher xi={xi}"), sample, |mu| {
+            (xi * (mu + 1.0)).exp_m1() / (2.0 * xi).exp_m1()
+        });
+    }
+}
+
+#[test]
+fn direction_has_fisher_cosine_about_minus_e_phi_and_uniform_azimuth() {
+    let xi = 1.7;
+    let mut rng = star_stream(15, 0);
+    let dirs: Vec<_> = (0..N)
+        .map(|_| relative_velocity_direction(&mut rng, xi))
+        .collect();
+    for d in &dirs {
+        assert!((d.norm() - 1.0).abs() < 1e-12);
+    }
+    assert_ks("direction mu", dirs.iter().map(|d| -d.y).collect(), |mu| {
+        (xi * (mu + 1.0)).exp_m1() / (2.0 * xi).exp_m1()
+    });
+    // azimuth atan2(z, x) uniform on (-pi, pi]; detects sup |dF| > 0.006
+    assert_ks(
+        "direction azimuth",
+        dirs.iter().map(|d| d.z.atan2(d.x)).collect(),
+        |a| (a + PI) / (2.0 * PI),
+    );
+}
+
+#[test]
+fn impact_point_is_uniform_on_the_disc() {
+    // radius CDF rho^2 and angle uniform; detects sup |dF| > 0.006 in either
+    let mut rng = star_stream(16, 0);
+    let pts: Vec<_> = (0..N).map(|_| unit_disc_point(&mut rng)).collect();
+    assert_ks(
+        "disc radius",
+        pts.iter().map(|p| p.2.sqrt()).collect(),
+        |r| r * r,
+    );
+    assert_ks(
+        "disc angle",
+        pts.iter().map(|p| p.1.atan2(p.0)).collect(),
+        |a| (a + PI) / (2.0 * PI),
+    );
+}
+
+#[test]
+fn ks_test_rejects_a_wrong_law() {
+    // the test's own power: a flux-weighted sample tested against the unweighted f(u) law fails
+    let (v, s) = (230.0, 200.0);
+    let sampler = FluxSpeedSampler::new(v, s);
+    let mut rng = star_stream(17, 0);
+    let sample: Vec<f64> = (0..N).map(|_| sampler.sample(&mut rng)).collect();
+    // unweighted f(u) CDF: numerical, from the density by the trapezoid rule on a fine grid
+    let du = 0.05;
+    let f = |u: f64| {
+        u / v
+            * ((-(u - v) * (u - v) / (2.0 * s * s)).exp()
+                - (-(u + v) * (u + v) / (2.0 * s * s)).exp())
+    };
+    let grid: Vec<f64> = (0..=60_000).map(|i| i as f64 * du).collect();
+    let mut cum = vec![0.0];
+    for w in grid.windows(2) {
+        let last = *cum.last().unwrap();
+        cum.push(last + 0.5 * du * (f(w[0]) + f(w[1])));
+    }
+    let total = *cum.last().unwrap();
+    let cdf = |u: f64| {
+        let i = ((u / du) as usize).min(59_999);
+        cum[i] / total
+    };
+    let d = ks_statistic(sample, cdf);
+    assert!(ks_p_value(d, N) < 1e-6, "D = {d}");
+}

@@ -1,0 +1,340 @@
+//! The analytic slow-action diffusion coefficient of tidal kicks (`kick = "tidal"`,
+//! DESIGN.md 2.4): the star's impulse minus the Galactic centre's from the same straight line.
+//!
+//! D = (1/2) integral dGamma Delta I^2 with dGamma = n(M) dM f(u) du p(u_hat | u) du_hat u d^2b
+//! (eq. `eq:dGamma`) and Delta I = (r/n_phi)(2GM/u) F(b) . e_phi, where in the plane
+//! perpendicular to u_hat, with g(b) = h(|b|) b_hat the profile's impulse shape,
+//!     F(b) = g(b) - g(b + d),   d = (r e_R)_perp (the centre sits at -r e_R from the star).
+//! Hence
+//!     D = 2 (r G/n_phi)^2 integral dM n(M) M^2 integral_{-1}^{1} dmu W(mu)
+//!         (1/2 pi) integral_0^{2 pi} dalpha G(M, mu, alpha),
+//!     W(mu) = integral_0^inf f(u)/u p_Fisher(mu | xi(u)) du,
+//!     G = integral_{|b| < b_max} (F(b) . e_phi)^2 d^2b,
+//! with u_hat = (sqrt(1-mu^2) cos alpha, -mu, sqrt(1-mu^2) sin alpha). For the fixed centre
+//! (F = g) G = (1 - mu^2)(pi/2) B(M) and this reduces to eq. `eq:diffusion`: the test
+//! `outer_quadrature_reproduces_the_closed_form_fixed_centre_d` checks exactly that.
+//!
+//! The closed form no longer applies: F falls as r/b^2 for b >> r (the tidal field), so the
+//! ln(b_max) of B is replaced by a logarithm of r/r_s, and G is computed numerically. G is split
+//! along the perpendicular bisector of the two impulse centres (b = 0 and b = -d); each half is
+//! integrated in polar coordinates about its own centre (Gauss-Legendre in ln rho, and in angle
+//! on the two sides of the bisector), so both peaks of width r_s are resolved whatever |d|/r_s
+//! (when |d| < r_s the peaks overlap, F is smooth, and one polar grid about the star is used).
+//! Approximation: the half about the centre is cut at rho < b_max about the centre rather than
+//! at |b| < b_max about the star; F^2 ~ r^2/b^4 there, so the relative error is ~(r/b_max)^3.
+
+use super::encounter::perpendicular_basis;
+use crate::math::quad::gauss_legendre;
+use crate::resonance::Resonance;
+use crate::subhalo::velocity::fisher_cosine_density;
+use crate::subhalo::{SubhaloPopulation, SubhaloProfile};
+use crate::units::G;
+use nalgebra::Vector3;
+use rayon::prelude::*;
+use std::f64::consts::PI;
+
+/// Quadrature resolution of the tidal integral: Gauss-Legendre nodes per panel and panels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TidalQuadrature {
+    /// Nodes per panel in every direction.
+    pub nodes: usize,
+    /// Mass panels per decade (in ln M).
+    pub mass_panels_per_decade: usize,
+    /// Panels over mu in [-1, 1].
+    pub cosine_panels: usize,
+    /// Panels over alpha in [0, pi] (the integrand is even in alpha -> -alpha).
+    pub azimuth_panels: usize,
+    /// e-folds of in-plane radius per panel (ln rho from 1e-3 r_s to the edge).
+    pub radial_efolds_per_panel: f64,
+    /// Panels on each side of the bisector, in the in-plane angle.
+    pub angle_panels: usize,
+}
+
+impl TidalQuadrature {
+    /// The resolution `erasure run` uses; `FINE` doubles every direction (their difference is
+    /// reported as the quadrature error).
+    pub const STANDARD: Self = Self {
+        nodes: 8,
+        mass_panels_per_decade: 1,
+        cosine_panels: 2,
+        azimuth_panels: 1,
+        radial_efolds_per_panel: 3.0,
+        angle_panels: 1,
+    };
+    pub const FINE: Self = Self {
+        nodes: 8,
+        mass_panels_per_decade: 2,
+        cosine_panels: 4,
+        azimuth_panels: 2,
+        radial_efolds_per_panel: 1.5,
+        angle_panels: 2,
+    };
+}
+
+/// Gauss-Legendre nodes and weights for integral_a^b on `panels` equal panels of `n` nodes.
+fn nodes(n: usize, panels: usize, a: f64, b: f64) -> Vec<(f64, f64)> {
+    let rule = gauss_quad::GaussLegendre::new(n.max(1).try_into().expect("n >= 1"));
+    let panels = panels.max(1);
+    let width = (b - a) / panels as f64;
+    (0..panels)
+        .flat_map(|p| {
+            let mid = a + (p as f64 + 0.5) * width;
+            rule.as_node_weight_pairs()
+                .iter()
+                .map(move |&(x, w)| (mid + 0.5 * width * x, 0.5 * width * w))
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+fn integrate(n: &[(f64, f64)], f: impl Fn(f64) -> f64) -> f64 {
+    n.iter().map(|&(x, w)| w * f(x)).sum()
+}
+
+/// G(M, u_hat) = integral over the disc of (F(b) . e_phi)^2 d^2b (kpc^-0: dimensionless), for
+/// the tidal kick (`tidal = true`) or the star's impulse alone.
+pub fn geometric_factor(
+    profile: &SubhaloProfile,
+    b_max: f64,
+    mass: f64,
+    u_hat: &Vector3<f64>,
+    radius: f64,
+    tidal: bool,
+    q: &TidalQuadrature,
+) -> f64 {
+    let r_s = profile.scale_radius(mass);
+    let (p1, p2) = perpendicular_basis(u_hat);
+    let e_phi = Vector3::new(0.0, 1.0, 0.0);
+    let e = (e_phi.dot(&p1), e_phi.dot(&p2));
+    let r_vec = Vector3::new(radius, 0.0, 0.0);
+    let d = (r_vec.dot(&p1), r_vec.dot(&p2));
+    let g_dot_e = |bx: f64, by: f64| {
+        let b = (bx * bx + by * by).sqrt();
+        if b == 0.0 {
+            return 0.0;
+        }
+        profile.impulse_shape(b, r_s) * (bx * e.0 + by * e.1) / b
+    };
+    // (F . e)^2 ~ rho^2 / r_s^4 below r_s, so the disc rho < 1e-3 r_s adds ~1e-12 of G
+    let rho_min = 1e-3 * r_s;
+    let radial = |rho_max: f64, f: &dyn Fn(f64) -> f64| -> f64 {
+        if rho_max <= rho_min {
+            return 0.0;
+        }
+        let (ta, tb) = (rho_min.ln(), rho_max.ln());
+        let panels = ((tb - ta) / q.radial_efolds_per_panel).ceil() as usize;
+        integrate(&nodes(q.nodes, panels, ta, tb), |t| {
+            let rho = t.exp();
+            f(rho) * rho * rho
+        })
+    };
+    let full_circle = nodes(q.nodes, 4 * q.angle_panels, 0.0, 2.0 * PI);
+    let front = nodes(q.nodes, q.angle_panels, -0.5 * PI, 0.5 * PI);
+    let back = nodes(q.nodes, q.angle_panels, 0.5 * PI, 1.5 * PI);
+    if !tidal {
+        // star only: polar about b = 0, full circle
+        let inner = |psi: f64| {
+            let (c, s) = (psi.cos(), psi.sin());
+            radial(b_max, &|rho| g_dot_e(rho * c, rho * s).powi(2))
+        };
+        return integrate(&full_circle, inner);
+    }
+    let dn = (d.0 * d.0 + d.1 * d.1).sqrt();
+    let f_sq = |bx: f64, by: f64| (g_dot_e(bx, by) - g_dot_e(bx + d.0, by + d.1)).powi(2);
+    if dn < 1e-9 * r_s {
+        return 0.0; // the two impulses coincide: no tidal kick
+    }
+    if dn < r_s {
+        // both peaks lie within one scale radius: F is smooth on the scale |d|, no split needed
+        let inner = |psi: f64| {
+            let (c, s) = (psi.cos(), psi.sin());
+            radial(b_max, &|rho| f_sq(rho * c, rho * s))
+        };
+        return integrate(&full_circle, inner);
+    }
+    // half about the star: b = rho (cos, sin)(psi + angle of -d); the bisector is at
+    // rho cos psi = |d|/2 (towards the centre's impulse point).
+    let towards_centre = (-d.1).atan2(-d.0);
+    let half = |origin: (f64, f64), towards: f64| {
+        let inner = |psi: f64| {
+            let (c, s) = ((psi + towards).cos(), (psi + towards).sin());
+            let rho_max = if psi.cos() > 0.0 {
+                (0.5 * dn / psi.cos()).min(b_max)
+            } else {
+                b_max
+            };
+            radial(rho_max, &|rho| f_sq(origin.0 + rho * c, origin.1 + rho * s))
+        };
+        integrate(&front, inner) + integrate(&back, inner)
+    };
+    // the other half, about b = -d, looking back towards the star (angle of +d)
+    half((0.0, 0.0), towards_centre) + half((-d.0, -d.1), d.1.atan2(d.0))
+}
+
+/// W(mu) = integral_0^inf f(u)/u p_Fisher(mu | xi(u)) du, s/km: the speed average of the kick's
+/// 1/u^2 with the Fisher weight of the direction (f(u) ~ u^2 at 0, so the integrand is finite).
+pub fn speed_weight(population: &SubhaloPopulation, mu: f64) -> f64 {
+    let v = &population.velocities;
+    let u_max = v.star_speed + 12.0 * v.sigma;
+    gauss_legendre(
+        |u| {
+            if u <= 0.0 {
+                return 0.0;
+            }
+            v.speed_density(u) / u * fisher_cosine_density(mu, v.concentration(u))
+        },
+        0.0,
+        u_max,
+        16,
+    )
+}
+
+/// D_II of the kick model (`tidal`: star minus centre; otherwise the star alone, the paper's
+/// eq. `eq:diffusion` by quadrature) over the population's mass range, kpc^2 (km/s)^2 per
+/// internal time unit.
+pub fn diffusion_coefficient(
+    resonance: &Resonance,
+    population: &SubhaloPopulation,
+    tidal: bool,
+    q: &TidalQuadrature,
+) -> f64 {
+    let r = resonance.radius;
+    let mf = &population.mass_function;
+    let decades = (mf.mass_max / mf.mass_min).log10();
+    let mass_panels = ((decades * q.mass_panels_per_decade as f64).ceil() as usize).max(1);
+    // mu nodes: 20-point panels; the outer integrals are sums over these nodes
+    let mu_nodes = nodes(q.nodes, q.cosine_panels, -1.0, 1.0);
+    let alpha_nodes = nodes(q.nodes, q.azimuth_panels, 0.0, PI);
+    // W(mu) does not depend on the mass: once per node
+    let weights: Vec<f64> = mu_nodes
+        .iter()
+        .map(|&(mu, _)| speed_weight(population, mu))
+        .collect();
+    // mass integrand: n(M) M^2 <G>
+    let per_mass = |mass: f64| {
+        let angular: f64 = mu_nodes
+            .iter()
+            .zip(&weights)
+            .map(|(&(mu, wmu), &w)| {
+                let s = (1.0 - mu * mu).max(0.0).sqrt();
+                let az = integrate(&alpha_nodes, |alpha| {
+                    let u_hat = Vector3::new(s * alpha.cos(), -mu, s * alpha.sin());
+                    geometric_factor(
+                        &population.profile,
+                        population.max_impact_parameter,
+                        mass,
+                        &u_hat,
+                        r,
+                        tidal,
+                        q,
+                    )
+                }) / PI;
+                wmu * w * az
+            })
+            .sum();
+        population.local_mass_density(r, mass) * mass * mass * angular
+    };
+    // integrate over ln M; evaluate the mass nodes in parallel, sum in node order
+    let (ta, tb) = (mf.mass_min.ln(), mf.mass_max.ln());
+    let mass_nodes = nodes(q.nodes, mass_panels, ta, tb);
+    let values: Vec<f64> = mass_nodes
+        .par_iter()
+        .map(|&(t, w)| {
+            let m = t.exp();
+            w * per_mass(m) * m
+        })
+        .collect();
+    let integral: f64 = values.iter().sum();
+    let kick = r * G / resonance.order.n_phi as f64;
+    2.0 * kick * kick * integral
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::subhalo::ProfileKind;
+
+    fn plummer() -> SubhaloProfile {
+        SubhaloProfile {
+            kind: ProfileKind::Plummer,
+            scale_radius_at_1e8: 1.62,
+            scale_radius_factor: 1.0,
+        }
+    }
+
+    #[test]
+    fn star_only_geometric_factor_matches_closed_form() {
+        // G = (1 - mu^2)(pi/2) B(M) for the fixed centre
+        let p = plummer();
+        for &(mass, mu) in &[(1e5, 0.3), (1e8, -0.8), (1e10, 0.95)] {
+            let s = (1.0f64 - mu * mu).sqrt();
+            let u_hat = Vector3::new(s * 0.4f64.cos(), -mu, s * 0.4f64.sin());
+            let g = geometric_factor(
+                &p,
+                210.0,
+                mass,
+                &u_hat,
+                6.57,
+                false,
+                &TidalQuadrature::STANDARD,
+            );
+            let closed = (1.0 - mu * mu) * 0.5 * PI * p.impact_integral(mass, 210.0);
+            assert!(
+                (g / closed - 1.0).abs() < 1e-6,
+                "M {mass:e}: {g} vs {closed}"
+            );
+        }
+    }
+
+    #[test]
+    fn tidal_geometric_factor_is_converged_and_below_fixed_centre() {
+        let p = plummer();
+        for &(mass, mu, alpha) in &[
+            (1e5, 0.3, 0.4),
+            (1e7, 0.9, 2.0),
+            (1e9, -0.5, 1.0),
+            (1e10, 0.1, 0.05),
+        ] {
+            let s = (1.0f64 - mu * mu).sqrt();
+            let u_hat = Vector3::new(s * f64::cos(alpha), -mu, s * f64::sin(alpha));
+            let a = geometric_factor(
+                &p,
+                210.0,
+                mass,
+                &u_hat,
+                6.57,
+                true,
+                &TidalQuadrature::STANDARD,
+            );
+            let b = geometric_factor(&p, 210.0, mass, &u_hat, 6.57, true, &TidalQuadrature::FINE);
+            let fixed = geometric_factor(
+                &p,
+                210.0,
+                mass,
+                &u_hat,
+                6.57,
+                false,
+                &TidalQuadrature::STANDARD,
+            );
+            assert!((a / b - 1.0).abs() < 1e-3, "M {mass:e}: {a} vs {b}");
+            assert!(a < fixed, "tidal {a} >= fixed {fixed}");
+        }
+    }
+
+    #[test]
+    fn tidal_factor_vanishes_when_centre_and_star_share_the_line() {
+        // u along e_R: d = 0, the two impulses are identical
+        let p = plummer();
+        let u_hat = Vector3::new(1.0, 0.0, 0.0);
+        let g = geometric_factor(
+            &p,
+            210.0,
+            1e8,
+            &u_hat,
+            6.57,
+            true,
+            &TidalQuadrature::STANDARD,
+        );
+        assert_eq!(g, 0.0);
+    }
+}

@@ -18,6 +18,7 @@ pub mod ensemble;
 pub mod prediction;
 pub mod star;
 pub mod statistics;
+pub mod summary;
 pub mod tidal;
 
 pub use encounter::{Encounter, EncounterSampler, ExactSampler, KickModel};

@@ -1,1 +1,3 @@
 //! Writers: JSON summaries, HDF5 files, tables. They only observe results.
+pub mod hdf5;
+pub mod run_json;

@@ -1,0 +1,232 @@
+//! The `erasure run --out FILE.h5` writer: time series, per-star final state, provenance.
+//!
+//! Layout (every dataset has a `units` attribute; names carry their unit):
+//! - root attributes `seed` (u64), `scenario` (the resolved TOML), `version`, `git_commit`,
+//!   `mode`, `kick`;
+//! - `/time_series/`: `times_gyr`, `delta_i_rms_kpc_km_s`(+`_stderr`), `escaped_fraction`(+`_stderr`),
+//!   `untrapped_fraction`(+`_stderr`), `d_ii_measured_kpc2_km2_s2_per_gyr`(+`_stderr`),
+//!   `predicted_escaped_fraction_free`, `predicted_escaped_fraction_libration` (free mode: absent);
+//! - `/stars/`: `theta_rad`, `x_kpc_km_s`, `kick_sum_kpc_km_s`, `escaped` (u8), `escape_time_gyr`
+//!   (NaN if none), `untrapped` (u8), `escaped_by_single_kick` (u8), `encounters`,
+//!   `largest_kick_mass_msun`, `largest_kick_impact_parameter_kpc`, `largest_kick_speed_km_s`,
+//!   `largest_kick_delta_i_kpc_km_s`.
+//!
+//! The file is written to a temporary file in the same directory and renamed into place, so a
+//! failure (or a crash) never leaves a partial file under the requested name.
+
+use crate::montecarlo::ensemble::StarRecord;
+use crate::montecarlo::summary::RunSummary;
+use crate::output::run_json::{kick_name, mode_name};
+use crate::units;
+use hdf5::types::VarLenUnicode;
+use std::path::{Path, PathBuf};
+
+/// Why the HDF5 file could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum Hdf5WriteError {
+    #[error("{path}: {source}")]
+    Hdf5 { path: String, source: hdf5::Error },
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{path}: not a file name")]
+    BadPath { path: String },
+}
+
+fn text(s: &str) -> VarLenUnicode {
+    // VarLenUnicode only refuses interior NUL bytes, which none of our strings contain
+    s.replace('\0', "").parse().expect("a string without NUL")
+}
+
+fn dataset<T: hdf5::H5Type>(
+    group: &hdf5::Group,
+    name: &str,
+    data: &[T],
+    unit: &str,
+) -> hdf5::Result<()> {
+    let ds = group.new_dataset_builder().with_data(data).create(name)?;
+    ds.new_attr::<VarLenUnicode>()
+        .create("units")?
+        .write_scalar(&text(unit))?;
+    Ok(())
+}
+
+fn root_text(file: &hdf5::File, name: &str, value: &str) -> hdf5::Result<()> {
+    file.new_attr::<VarLenUnicode>()
+        .create(name)?
+        .write_scalar(&text(value))
+}
+
+fn write_contents(
+    file: &hdf5::File,
+    summary: &RunSummary,
+    records: &[StarRecord],
+    scenario_toml: &str,
+) -> hdf5::Result<()> {
+    file.new_attr::<u64>()
+        .create("seed")?
+        .write_scalar(&summary.seed)?;
+    root_text(file, "scenario", scenario_toml)?;
+    root_text(file, "version", crate::provenance::VERSION)?;
+    root_text(file, "git_commit", crate::provenance::GIT_COMMIT)?;
+    root_text(file, "mode", mode_name(summary.mode))?;
+    root_text(file, "kick", kick_name(summary.kick))?;
+
+    let ts = file.create_group("time_series")?;
+    let s = &summary.series;
+    let col = |f: &dyn Fn(&crate::montecarlo::statistics::TimeSample) -> f64| -> Vec<f64> {
+        s.iter().map(f).collect()
+    };
+    let per_gyr = units::per_time_unit_to_per_gyr;
+    dataset(&ts, "times_gyr", &col(&|p| units::to_gyr(p.time)), "Gyr")?;
+    dataset(
+        &ts,
+        "delta_i_rms_kpc_km_s",
+        &col(&|p| p.delta_i_rms.value),
+        "kpc km/s",
+    )?;
+    dataset(
+        &ts,
+        "delta_i_rms_stderr_kpc_km_s",
+        &col(&|p| p.delta_i_rms.stderr),
+        "kpc km/s",
+    )?;
+    dataset(&ts, "escaped_fraction", &col(&|p| p.escaped.value), "1")?;
+    dataset(
+        &ts,
+        "escaped_fraction_stderr",
+        &col(&|p| p.escaped.stderr),
+        "1",
+    )?;
+    dataset(&ts, "untrapped_fraction", &col(&|p| p.untrapped.value), "1")?;
+    dataset(
+        &ts,
+        "untrapped_fraction_stderr",
+        &col(&|p| p.untrapped.stderr),
+        "1",
+    )?;
+    let d_unit = "kpc^2 km^2 s^-2 Gyr^-1";
+    dataset(
+        &ts,
+        "d_ii_measured_kpc2_km2_s2_per_gyr",
+        &col(&|p| per_gyr(p.diffusion.value)),
+        d_unit,
+    )?;
+    dataset(
+        &ts,
+        "d_ii_measured_stderr_kpc2_km2_s2_per_gyr",
+        &col(&|p| per_gyr(p.diffusion.stderr)),
+        d_unit,
+    )?;
+    dataset(
+        &ts,
+        "predicted_escaped_fraction_free",
+        &summary.predicted_escaped_free,
+        "1",
+    )?;
+    if let Some(lib) = &summary.predicted_escaped_libration {
+        dataset(&ts, "predicted_escaped_fraction_libration", lib, "1")?;
+    }
+    ts.new_attr::<f64>()
+        .create("d_ii_analytic_kpc2_km2_s2_per_gyr")?
+        .write_scalar(&per_gyr(summary.d_analytic))?;
+
+    let st = file.create_group("stars")?;
+    let f = |g: &dyn Fn(&StarRecord) -> f64| -> Vec<f64> { records.iter().map(g).collect() };
+    let flag = |g: &dyn Fn(&StarRecord) -> bool| -> Vec<u8> {
+        records.iter().map(|r| g(r) as u8).collect()
+    };
+    dataset(&st, "theta_rad", &f(&|r| r.last.theta), "rad")?;
+    dataset(&st, "x_kpc_km_s", &f(&|r| r.last.x), "kpc km/s")?;
+    dataset(
+        &st,
+        "kick_sum_kpc_km_s",
+        &f(&|r| r.last.kick_sum),
+        "kpc km/s",
+    )?;
+    dataset(&st, "escaped", &flag(&|r| r.last.escaped), "1 (boolean)")?;
+    dataset(
+        &st,
+        "escape_time_gyr",
+        &f(&|r| units::to_gyr(r.last.escape_time)),
+        "Gyr",
+    )?;
+    dataset(
+        &st,
+        "untrapped",
+        &flag(&|r| r.last.untrapped),
+        "1 (boolean)",
+    )?;
+    dataset(
+        &st,
+        "escaped_by_single_kick",
+        &flag(&|r| r.last.escaped_by_single_kick),
+        "1 (boolean)",
+    )?;
+    let enc: Vec<u64> = records.iter().map(|r| r.last.encounters).collect();
+    dataset(&st, "encounters", &enc, "1")?;
+    dataset(
+        &st,
+        "largest_kick_mass_msun",
+        &f(&|r| r.last.largest_kick.mass),
+        "M_sun",
+    )?;
+    dataset(
+        &st,
+        "largest_kick_impact_parameter_kpc",
+        &f(&|r| r.last.largest_kick.impact_parameter),
+        "kpc",
+    )?;
+    dataset(
+        &st,
+        "largest_kick_speed_km_s",
+        &f(&|r| r.last.largest_kick.speed),
+        "km/s",
+    )?;
+    dataset(
+        &st,
+        "largest_kick_delta_i_kpc_km_s",
+        &f(&|r| r.last.largest_kick.delta_i),
+        "kpc km/s",
+    )?;
+    Ok(())
+}
+
+/// Write the run to `path` (via a temporary file in the same directory, then rename).
+pub fn write_run(
+    path: &Path,
+    summary: &RunSummary,
+    records: &[StarRecord],
+    scenario_toml: &str,
+) -> Result<(), Hdf5WriteError> {
+    let shown = path.display().to_string();
+    let name = path.file_name().ok_or_else(|| Hdf5WriteError::BadPath {
+        path: shown.clone(),
+    })?;
+    let tmp: PathBuf = path.with_file_name(format!(
+        ".{}.tmp-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| {
+        let file = hdf5::File::create(&tmp)?;
+        write_contents(&file, summary, records, scenario_toml)?;
+        file.close()
+    })();
+    if let Err(source) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(Hdf5WriteError::Hdf5 {
+            path: shown,
+            source,
+        });
+    }
+    std::fs::rename(&tmp, path).map_err(|source| {
+        let _ = std::fs::remove_file(&tmp);
+        Hdf5WriteError::Io {
+            path: shown,
+            source,
+        }
+    })
+}

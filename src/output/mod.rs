@@ -1,3 +1,5 @@
 //! Writers: JSON summaries, HDF5 files, tables. They only observe results.
 
+pub mod hdf5;
+pub mod run_json;
 pub mod table;

@@ -15,6 +15,10 @@
 //! adaptive step cannot step over it: the integration is split at the window's edges and
 //! the step is capped inside it.
 
+// The coefficients are quoted with Hairer's digits; index loops over the N components read
+// like the formulas.
+#![allow(clippy::excessive_precision, clippy::needless_range_loop)]
+
 /// Nodes c_i (Hairer's c2..c16; c14..c16 are the dense-output stages).
 const C: [f64; 16] = [
     0.0,
@@ -608,10 +612,7 @@ mod tests {
             .unwrap();
         assert!((sol.y[0] - (-5f64).exp()).abs() < 1e-11);
         for (i, &t) in [0.37, 2.5, 4.99].iter().enumerate() {
-            assert!(
-                (sol.outputs[i][0] - (-t as f64).exp()).abs() < 1e-11,
-                "t = {t}"
-            );
+            assert!((sol.outputs[i][0] - (-t).exp()).abs() < 1e-11, "t = {t}");
         }
     }
 }

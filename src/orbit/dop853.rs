@@ -611,7 +611,7 @@ mod tests {
             )
             .unwrap();
         assert!((sol.y[0] - (-5f64).exp()).abs() < 1e-11);
-        for (i, &t) in [0.37, 2.5, 4.99].iter().enumerate() {
+        for (i, &t) in [0.37f64, 2.5, 4.99].iter().enumerate() {
             assert!((sol.outputs[i][0] - (-t).exp()).abs() < 1e-11, "t = {t}");
         }
     }

@@ -7,8 +7,10 @@
 //! `bar_fourier` measures a bar's m = 2 amplitude, monopole circular velocity and resonance
 //! radius; `ferrers_fit` fits a Ferrers bar to the analytic one.
 
+pub mod bar_fourier;
 pub mod dop853;
 pub mod ferrers;
+pub mod flyby;
 pub mod leapfrog;
 pub mod potential;
 

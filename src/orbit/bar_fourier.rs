@@ -4,7 +4,7 @@
 
 use super::potential::{HostGalaxy, Potential};
 use crate::math::roots::bisect;
-use crate::resonance::ResonanceOrder;
+use crate::resonance::{Resonance, ResonanceOrder, flat_curve_radius};
 use nalgebra::Vector3;
 use std::f64::consts::PI;
 
@@ -73,6 +73,27 @@ pub fn resonance_radius(host: &HostGalaxy, order: ResonanceOrder, guess: f64) ->
         }
     }
     best
+}
+
+/// The resonance `order` of the host's bar, for any bar: r_res from the full (azimuthally
+/// averaged) potential, epsilon = |Phi_2(r_res)| of the bar alone (DESIGN.md 2.6). alpha is then
+/// the paper's flat-curve form with the halo's v_c at that radius (`Resonance::from_parts`),
+/// an approximation that ignores the bar monopole's (small) change to the rotation-curve slope.
+/// None if there is no bar or no resonance near the flat-curve radius.
+pub fn bar_resonance(host: &HostGalaxy, order: ResonanceOrder) -> Option<Resonance> {
+    let omega_p = host.bar.pattern_speed();
+    if omega_p <= 0.0 {
+        return None;
+    }
+    let guess = flat_curve_radius(order, host.halo.v0, omega_p);
+    if guess <= 0.0 {
+        return None;
+    }
+    let radius = resonance_radius(host, order, guess)?;
+    let epsilon = m2_amplitude(&host.bar, radius).abs();
+    Some(Resonance::from_parts(
+        order, &host.halo, radius, radius, epsilon,
+    ))
 }
 
 #[cfg(test)]

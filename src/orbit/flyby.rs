@@ -304,9 +304,11 @@ pub fn impulse(encounter: &Encounter, b_vec: &Vector3<f64>, u: f64) -> Vector3<f
     2.0 * G * encounter.mass / u * shape / b * b_vec
 }
 
-/// Libration of a sampled L_z(t): (period, half peak-to-peak, mean). The period is the mean
-/// interval between upward crossings of mean + amplitude/2 with hysteresis (re-armed only after
-/// falling below mean - amplitude/2), so epicyclic wiggles on the libration are not counted.
+/// Libration of a sampled L_z(t): (period, half peak-to-peak, mean). Crossings are detected
+/// with hysteresis (upward through mean + amplitude/2, then downward through mean - amplitude/2,
+/// alternately) so epicyclic wiggles on the libration are not counted; with n >= 3 alternating
+/// crossings (n odd after dropping the last if needed) the period is 2 (t_last - t_first)/(n - 1).
+/// None if the run holds less than one full libration.
 pub fn libration(times: &[f64], series: &[f64]) -> (Option<f64>, f64, f64) {
     let mean = series.iter().sum::<f64>() / series.len() as f64;
     let (lo, hi) = series
@@ -316,20 +318,26 @@ pub fn libration(times: &[f64], series: &[f64]) -> (Option<f64>, f64, f64) {
         });
     let amplitude = 0.5 * (hi - lo);
     let (up, down) = (mean + 0.5 * amplitude, mean - 0.5 * amplitude);
-    let mut armed = false;
     let mut crossings = Vec::new();
+    let mut looking_up = series[0] < up;
     for i in 1..series.len() {
-        if series[i] < down {
-            armed = true;
-        }
-        if armed && series[i - 1] < up && series[i] >= up {
-            let f = (up - series[i - 1]) / (series[i] - series[i - 1]);
+        let (level, crossed) = if looking_up {
+            (up, series[i - 1] < up && series[i] >= up)
+        } else {
+            (down, series[i - 1] > down && series[i] <= down)
+        };
+        if crossed {
+            let f = (level - series[i - 1]) / (series[i] - series[i - 1]);
             crossings.push(times[i - 1] + f * (times[i] - times[i - 1]));
-            armed = false;
+            looking_up = !looking_up;
         }
     }
-    let period = (crossings.len() >= 2)
-        .then(|| (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64);
+    if crossings.len() % 2 == 0 && !crossings.is_empty() {
+        crossings.pop();
+    }
+    let period = (crossings.len() >= 3).then(|| {
+        2.0 * (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64
+    });
     (period, amplitude, mean)
 }
 

@@ -10,7 +10,9 @@
 pub mod bar_fourier;
 pub mod dop853;
 pub mod ferrers;
+pub mod ferrers_fit;
 pub mod flyby;
+pub mod grid;
 pub mod leapfrog;
 pub mod potential;
 

@@ -175,13 +175,14 @@ fn json_numbers_are_the_librarys_for_the_fiducial_scenario() {
 #[test]
 fn json_numbers_are_the_librarys_for_every_shipped_scenario() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-    for name in [
-        "wdm_3kev",
-        "hernquist",
-        "as_printed_bar",
-        "concentrated_fs0.3",
-    ] {
-        let path = dir.join(format!("{name}.toml"));
+    let mut paths: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    paths.sort();
+    assert!(paths.len() >= 6);
+    for path in paths {
         let json = analytic_json(&[path.to_str().unwrap()]);
         let scenario = load(Some(&path)).unwrap();
         assert_json_matches_library(&json, &scenario, &summary(&scenario).unwrap());

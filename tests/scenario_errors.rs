@@ -250,6 +250,16 @@ fn out_of_range_dimensionless_values_are_refused() {
 }
 
 #[test]
+fn errors_in_the_ensemble_and_flyby_sections_name_the_file_too() {
+    // Those sections are validated by their owners' `resolve`; the loader adds the file name.
+    assert_names("[ensemble]\nstars = 0\n", &["ensemble.stars", "0", ">= 1"]);
+    assert_names(
+        "[flyby]\nwhatever = 1\n",
+        &["flyby.whatever", "1", "unknown field"],
+    );
+}
+
+#[test]
 fn toml_syntax_error_names_the_file_and_line() {
     let message = message("[galaxy]\ncircular_velocity_km_s = = 230\n");
     assert!(

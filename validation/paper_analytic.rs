@@ -413,9 +413,58 @@ fn main() {
     }
     println!("{t}");
 
-    // 6. The verdict, computed.
+    // 6. Bar properties (sec:discussion, "Impact of bar properties", and the conclusions): the
+    // half-width grows with the pattern speed, shrinks with the bar length, grows with the
+    // strength. With the corotation normalisation |Phi_b(r_CR)| = A v0^2/2 whatever r_b and
+    // Omega_p, so Delta I_half(CR) = v0^2 sqrt(A/2) / Omega_p: only (c) can hold.
+    let mut t = Table::new(&[
+        "change (paper's direction of Delta I_half)",
+        "corotation bar: ratio",
+        "holds",
+        "as_printed bar: ratio",
+        "holds",
+    ])
+    .titled("6. Bar properties: Delta I_half(CR) after / before the change");
+    for (label, key, before, after, grows) in [
+        (
+            "Omega_p 35 -> 45 km/s/kpc (paper: increases)",
+            "pattern_speed_km_s_kpc",
+            "35.0",
+            "45.0",
+            true,
+        ),
+        (
+            "r_b 1.6 -> 2.0 kpc (paper: decreases)",
+            "scale_length_kpc",
+            "1.6",
+            "2.0",
+            false,
+        ),
+        (
+            "A 0.02 -> 0.04 (paper: increases)",
+            "strength",
+            "0.02",
+            "0.04",
+            true,
+        ),
+    ] {
+        let mut row = vec![label.to_string()];
+        for normalisation in ["\"corotation\"", "\"as_printed\""] {
+            let half_width = |value: &str| {
+                let s = scenario(&[("bar", "normalisation", normalisation), ("bar", key, value)]);
+                s.resonance().expect("co-rotation exists").half_width()
+            };
+            let ratio = half_width(after) / half_width(before);
+            row.push(number(ratio, 4));
+            row.push(yes(if grows { ratio > 1.0 } else { ratio < 1.0 }).to_string());
+        }
+        t.push_row(row);
+    }
+    println!("{t}");
+
+    // 7. The verdict, computed.
     let t10 = t_diff(&fiducial, 1e10);
-    println!("6. Verdict");
+    println!("7. Verdict");
     println!(
         "  With the consistent (corotation) bar, CDM t_diff(<1e10 M_sun) = {} {} the {BAR_AGE_GYR} Gyr bar age:",
         gyr(t10),

@@ -109,7 +109,7 @@ pub fn fit_ferrers(
 
 /// Nelder-Mead simplex minimisation (Nelder & Mead 1965, Comput. J. 7, 308; standard
 /// coefficients 1, 2, 1/2, 1/2), from `x0` with initial step `step`, until the spread of f over
-/// the simplex falls below `ftol` (absolute) or `max_iter`. Returns (x_best, iterations).
+/// the simplex falls below `ftol` (absolute) and its size below 1e-9, or `max_iter`. Returns (x_best, iterations).
 pub fn nelder_mead(
     f: &dyn Fn(&[f64]) -> f64,
     x0: &[f64],
@@ -132,7 +132,11 @@ pub fn nelder_mead(
         idx.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
         simplex = idx.iter().map(|&i| simplex[i].clone()).collect();
         values = idx.iter().map(|&i| values[i]).collect();
-        if (values[n] - values[0]).abs() < ftol {
+        let size = (1..=n)
+            .flat_map(|i| (0..n).map(move |d| (i, d)))
+            .map(|(i, d)| (simplex[i][d] - simplex[0][d]).abs())
+            .fold(0.0, f64::max);
+        if (values[n] - values[0]).abs() < ftol && size < 1e-9 {
             break;
         }
         let centroid: Vec<f64> = (0..n)

@@ -1,3 +1,4 @@
 //! Writers: JSON summaries, HDF5 files, tables. They only observe results.
 
+pub mod flyby_hdf5;
 pub mod table;

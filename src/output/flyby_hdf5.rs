@@ -1,0 +1,270 @@
+//! HDF5 files of `erasure flyby-grid` and `erasure flyby-map`.
+//!
+//! Root attributes (provenance, as in the Monte Carlo output): `seed`, `scenario` (the resolved
+//! TOML), `version`, `git_commit`, `command`, plus what was simulated (`geometry`, `bar`,
+//! `approximations`). Every dataset carries a `units` attribute and a unit-suffixed name. The
+//! file is written to a temporary name beside the target and renamed into place, so a reader
+//! never sees a half-written file.
+
+use crate::orbit::flyby::Geometry;
+use crate::orbit::grid::{GridPoint, GridResult};
+use crate::provenance::{GIT_COMMIT, VERSION};
+use crate::units;
+use hdf5::types::VarLenUnicode;
+use std::path::{Path, PathBuf};
+
+/// Why an output file could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum FlybyOutputError {
+    #[error("{path}: HDF5 error: {source}")]
+    Hdf5 { path: PathBuf, source: hdf5::Error },
+    #[error("{path}: cannot move the finished file into place: {source}")]
+    Rename {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+/// What every flyby file records besides its data.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Provenance {
+    pub seed: u64,
+    pub scenario_toml: String,
+    pub command: String,
+    pub bar_description: String,
+    pub approximations: String,
+}
+
+fn geometry_name(g: Geometry) -> &'static str {
+    match g {
+        Geometry::Vertical => "vertical",
+        Geometry::InPlane => "in_plane",
+    }
+}
+
+fn text(s: &str) -> VarLenUnicode {
+    // Rust strings are valid UTF-8 without interior NULs from our own formatting; a NUL would be
+    // a programming error.
+    s.replace('\0', " ")
+        .parse()
+        .expect("a string without NUL is valid VarLenUnicode")
+}
+
+fn attr_text(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
+    loc.new_attr::<VarLenUnicode>()
+        .create(name)?
+        .write_scalar(&text(value))
+}
+
+fn dataset(
+    file: &hdf5::File,
+    name: &str,
+    shape: Vec<usize>,
+    data: &[f64],
+    units_attr: &str,
+    description: &str,
+) -> hdf5::Result<()> {
+    let ds = file.new_dataset::<f64>().shape(shape).create(name)?;
+    ds.write_raw(data)?;
+    attr_text(&ds, "units", units_attr)?;
+    attr_text(&ds, "description", description)
+}
+
+fn write_provenance(file: &hdf5::File, p: &Provenance, geometry: Geometry) -> hdf5::Result<()> {
+    file.new_attr::<u64>()
+        .create("seed")?
+        .write_scalar(&p.seed)?;
+    attr_text(file, "scenario", &p.scenario_toml)?;
+    attr_text(file, "version", VERSION)?;
+    attr_text(file, "git_commit", GIT_COMMIT)?;
+    attr_text(file, "command", &p.command)?;
+    attr_text(file, "geometry", geometry_name(geometry))?;
+    attr_text(file, "bar", &p.bar_description)?;
+    attr_text(file, "approximations", &p.approximations)
+}
+
+fn write_atomically(
+    path: &Path,
+    fill: impl FnOnce(&hdf5::File) -> hdf5::Result<()>,
+) -> Result<(), FlybyOutputError> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(format!(".tmp{}", std::process::id()));
+    let tmp = PathBuf::from(tmp);
+    let h5 = |source| FlybyOutputError::Hdf5 {
+        path: path.to_path_buf(),
+        source,
+    };
+    {
+        let file = hdf5::File::create(&tmp).map_err(h5)?;
+        fill(&file).map_err(h5)?;
+        file.close().map_err(h5)?;
+    }
+    std::fs::rename(&tmp, path).map_err(|source| FlybyOutputError::Rename {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Write the (M, b, |w|) grid, its R^2 table and provenance to `path`.
+pub fn write_grid(
+    path: &Path,
+    grid: &GridResult,
+    delays: &[f64],
+    provenance: &Provenance,
+) -> Result<(), FlybyOutputError> {
+    let (nm, nb, nw, nd) = (
+        grid.axes.masses.len(),
+        grid.axes.impact_parameters.len(),
+        grid.axes.speeds.len(),
+        delays.len(),
+    );
+    let pts = &grid.points;
+    let sim: Vec<f64> = pts.iter().flat_map(|p| p.delta_lz_sim.clone()).collect();
+    let imp: Vec<f64> = pts.iter().map(|p| p.delta_lz_impulse).collect();
+    let rel: Vec<f64> = pts.iter().map(|p| p.relative_speed).collect();
+    let rs: Vec<f64> = (0..nm).map(|i| pts[i * nb * nw].scale_radius).collect();
+    let r2: Vec<f64> = grid.r2_per_mass.iter().flatten().copied().collect();
+    let delays_gyr: Vec<f64> = delays.iter().map(|&d| units::to_gyr(d)).collect();
+    write_atomically(path, |f| {
+        write_provenance(f, provenance, grid.geometry)?;
+        dataset(
+            f,
+            "mass_msun",
+            vec![nm],
+            &grid.axes.masses,
+            "M_sun",
+            "subhalo mass M (axis 0)",
+        )?;
+        dataset(
+            f,
+            "impact_parameter_kpc",
+            vec![nb],
+            &grid.axes.impact_parameters,
+            "kpc",
+            "impact parameter b (axis 1)",
+        )?;
+        dataset(
+            f,
+            "subhalo_speed_km_s",
+            vec![nw],
+            &grid.axes.speeds,
+            "km/s",
+            "subhalo speed |w| in the Galactic frame (axis 2)",
+        )?;
+        dataset(
+            f,
+            "delay_gyr",
+            vec![nd],
+            &delays_gyr,
+            "Gyr",
+            "t - t_enc at which Delta L_z is measured (axis 3)",
+        )?;
+        dataset(
+            f,
+            "scale_radius_kpc",
+            vec![nm],
+            &rs,
+            "kpc",
+            "Plummer/Hernquist r_s(M) per mass",
+        )?;
+        dataset(
+            f,
+            "relative_speed_km_s",
+            vec![nm, nb, nw],
+            &rel,
+            "km/s",
+            "|u| = |w - v_star| at closest approach, mean over slow angles",
+        )?;
+        dataset(
+            f,
+            "delta_lz_sim_kpc_km_s",
+            vec![nm, nb, nw, nd],
+            &sim,
+            "kpc km/s",
+            "L_z(perturbed) - L_z(unperturbed) at t_enc + delay, mean over slow angles",
+        )?;
+        dataset(
+            f,
+            "delta_lz_impulse_kpc_km_s",
+            vec![nm, nb, nw],
+            &imp,
+            "kpc km/s",
+            "impulse approximation (x_star x Delta v)_z, mean over slow angles",
+        )?;
+        dataset(
+            f,
+            "r2_per_mass",
+            vec![nm, nd],
+            &r2,
+            "1",
+            "r2_score(sim, impulse) per mass and delay",
+        )?;
+        dataset(
+            f,
+            "r2_all_masses",
+            vec![nd],
+            &grid.r2_all,
+            "1",
+            "r2_score over all masses, per delay",
+        )
+    })
+}
+
+/// Write the (M, r_s) map of Delta I / (2 Delta I_half) to `path`.
+#[allow(clippy::too_many_arguments)]
+pub fn write_map(
+    path: &Path,
+    masses: &[f64],
+    scale_radii: &[f64],
+    points: &[GridPoint],
+    delta_i_over_width: &[f64],
+    geometry: Geometry,
+    provenance: &Provenance,
+) -> Result<(), FlybyOutputError> {
+    let (nm, nr) = (masses.len(), scale_radii.len());
+    let sim: Vec<f64> = points.iter().map(|p| p.delta_lz_sim[0]).collect();
+    let imp: Vec<f64> = points.iter().map(|p| p.delta_lz_impulse).collect();
+    write_atomically(path, |f| {
+        write_provenance(f, provenance, geometry)?;
+        dataset(
+            f,
+            "mass_msun",
+            vec![nm],
+            masses,
+            "M_sun",
+            "subhalo mass (axis 0)",
+        )?;
+        dataset(
+            f,
+            "scale_radius_kpc",
+            vec![nr],
+            scale_radii,
+            "kpc",
+            "subhalo r_s (axis 1)",
+        )?;
+        dataset(
+            f,
+            "delta_i_over_width",
+            vec![nm, nr],
+            delta_i_over_width,
+            "1",
+            "|Delta I| / (2 Delta I_half) at the reference delay, mean over slow angles",
+        )?;
+        dataset(
+            f,
+            "delta_lz_sim_kpc_km_s",
+            vec![nm, nr],
+            &sim,
+            "kpc km/s",
+            "simulated Delta L_z at the reference delay",
+        )?;
+        dataset(
+            f,
+            "delta_lz_impulse_kpc_km_s",
+            vec![nm, nr],
+            &imp,
+            "kpc km/s",
+            "impulse approximation Delta L_z",
+        )
+    })
+}

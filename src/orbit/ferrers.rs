@@ -141,7 +141,9 @@ impl FerrersBar {
             }
             let step = -f / df;
             lam += step;
-            if step.abs() <= 1e-15 * (lam + a2[2]) {
+            // Quadratic convergence: after a step of 1e-10 relative the error is ~1e-20, far
+            // below rounding (a tighter test could loop forever on rounding noise).
+            if step.abs() <= 1e-10 * (lam + a2[2]) {
                 break;
             }
         }
@@ -163,9 +165,11 @@ impl FerrersBar {
         let (mut pot, mut fx, mut fy, mut fz) = (0.0, 0.0, 0.0, 0.0);
         for &(s, w) in &self.nodes {
             let s2 = s * s;
-            let p1 = 1.0 / (big_a + d1 * s2);
-            let p2 = 1.0 / (big_a + d2 * s2);
-            let jac = w * sqrt_a2 * (p1 * p2).sqrt();
+            // One division and one square root per node: 1/(e1 e2) gives p1, p2 and the Jacobian.
+            let (e1, e2) = (big_a + d1 * s2, big_a + d2 * s2);
+            let inv = 1.0 / (e1 * e2);
+            let (p1, p2) = (e2 * inv, e1 * inv);
+            let jac = w * sqrt_a2 * inv.sqrt();
             let q = 1.0 - s2 * (x2 * p1 + y2 * p2 + z2 * inv_a);
             let q2 = q * q;
             if with_potential {

@@ -94,9 +94,9 @@ fn analytic_bar_libration_period_matches_the_pendulum() {
     );
 }
 
-fn distant_fast(mass: f64) -> Encounter {
+fn distant_fast(mass: f64, kind: ProfileKind) -> Encounter {
     Encounter {
-        kind: ProfileKind::Plummer,
+        kind,
         mass,
         scale_radius: 0.5,
         impact_parameter: 2.0,
@@ -111,20 +111,28 @@ fn distant_fast_subhalo_gives_the_impulse_approximation() {
     // period, so the impulse approximation's errors (star motion during the passage, the bar's
     // torque on the kicked orbit over the 10 Myr delay, the Galactic centre held fixed while the
     // subhalo pulls the star from far away) are each well below 2% of Delta L_z. M = 1e7 keeps
-    // the response linear. Each slow angle is checked.
+    // the response linear. Three slow angles, the second with a Hernquist subhalo (its exact
+    // straight-line impulse from `SubhaloProfile::impulse_shape`).
     let s = setup(
         Bar3d::Analytic(AnalyticBar3d::new(analytic_bar(), None)),
         1e-12,
     );
     let orbit = s.unperturbed(units::from_gyr(2.0), 3, &delays()).unwrap();
-    let enc = distant_fast(1e7);
-    for k in 0..3 {
+    for (k, kind) in [
+        ProfileKind::Plummer,
+        ProfileKind::Hernquist,
+        ProfileKind::Plummer,
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let enc = distant_fast(1e7, kind);
         let t_end = orbit.encounter_times[k] + units::from_gyr(0.2);
         let out = s.perturbed(&enc, &orbit, k, t_end).unwrap();
         let (sim, imp) = (out.delta_lz_sim[1], out.delta_lz_impulse);
         assert!(
             (sim - imp).abs() < 0.02 * imp.abs(),
-            "slow angle {k}: sim {sim} vs impulse {imp} kpc km/s"
+            "slow angle {k}, {kind:?}: sim {sim} vs impulse {imp} kpc km/s"
         );
         // At closest approach only half of the impulse has been delivered.
         let half = out.delta_lz_sim[0];

@@ -1,0 +1,105 @@
+//! The flyby commands end to end: `erasure flyby --json` on the embedded scenario prints the
+//! issue's object, and `flyby-grid` writes an HDF5 file with provenance and units.
+
+use std::process::Command;
+
+fn erasure() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_erasure"))
+}
+
+#[test]
+fn flyby_json_on_the_embedded_scenario_has_one_entry_per_slow_angle_and_delay() {
+    let out = erasure().args(["flyby", "--json"]).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v["slow_angles"].as_array().unwrap();
+    assert_eq!(rows.len(), 8, "default slow_angles = 8");
+    for row in rows {
+        assert_eq!(row["delta_lz_sim_kpc_km_s"].as_array().unwrap().len(), 6);
+        for key in [
+            "relative_speed_km_s",
+            "delta_lz_impulse_kpc_km_s",
+            "delta_i_over_width",
+            "jacobi_before_km2_s2",
+            "jacobi_after_km2_s2",
+            "slow_angle_at_encounter_rad",
+        ] {
+            assert!(row[key].as_f64().unwrap().is_finite(), "{key}");
+        }
+        // Vertical encounter: |u| = sqrt(|w|^2 + v_star^2) >= v_star (DESIGN.md 2.6).
+        assert!(row["relative_speed_km_s"].as_f64().unwrap() >= 200.0);
+    }
+    let u = &v["unperturbed"];
+    assert!(u["libration_period_gyr"].as_f64().unwrap() > 0.5);
+    assert!(u["libration_amplitude_lz_kpc_km_s"].as_f64().unwrap() > 0.0);
+    assert!(u["jacobi_relative_error"].as_f64().unwrap() < 1e-9);
+}
+
+#[test]
+fn flyby_grid_writes_hdf5_with_provenance_and_units_on_every_dataset() {
+    let dir = std::env::temp_dir().join(format!("erasure_h4_grid_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scenario = dir.join("tiny.toml");
+    std::fs::write(
+        &scenario,
+        "[flyby]\ngrid_masses = 2\ngrid_mass_min_msun = 1e6\ngrid_mass_max_msun = 1e9\n\
+         grid_impact_parameters = 2\ngrid_speeds = 2\ngrid_slow_angles = 1\ntolerance = 1e-9\n",
+    )
+    .unwrap();
+    let h5 = dir.join("grid.h5");
+    let out = erasure()
+        .args([
+            "flyby-grid",
+            scenario.to_str().unwrap(),
+            "--out",
+            h5.to_str().unwrap(),
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["r2_per_mass"].as_array().unwrap().len(), 2);
+
+    let file = hdf5::File::open(&h5).unwrap();
+    for attr in [
+        "scenario",
+        "version",
+        "git_commit",
+        "command",
+        "geometry",
+        "bar",
+    ] {
+        let a: hdf5::types::VarLenUnicode = file.attr(attr).unwrap().read_scalar().unwrap();
+        assert!(!a.as_str().is_empty(), "{attr}");
+    }
+    let _seed: u64 = file.attr("seed").unwrap().read_scalar().unwrap();
+    let names = file.member_names().unwrap();
+    assert!(
+        names.contains(&"delta_lz_sim_kpc_km_s".to_string()),
+        "{names:?}"
+    );
+    for name in names {
+        let ds = file.dataset(&name).unwrap();
+        let units: hdf5::types::VarLenUnicode = ds.attr("units").unwrap().read_scalar().unwrap();
+        assert!(!units.as_str().is_empty(), "{name}");
+    }
+    let sim: Vec<f64> = file
+        .dataset("delta_lz_sim_kpc_km_s")
+        .unwrap()
+        .read_raw()
+        .unwrap();
+    assert_eq!(sim.len(), 2 * 2 * 2 * 6);
+    // The resolved scenario round-trips: it records the grid it ran.
+    let toml: hdf5::types::VarLenUnicode = file.attr("scenario").unwrap().read_scalar().unwrap();
+    assert!(toml.as_str().contains("grid_masses = 2"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -6,6 +6,9 @@
 //!     cargo run --release --example flyby_grid -- [SCENARIO] [--quick]
 //! `--quick` uses 12 x 12 (b, |w|) points instead of 40 x 40. See validation/README_flyby.md.
 
+// Table rows and delay columns are indexed together with the paper's table.
+#![allow(clippy::needless_range_loop)]
+
 use erasure::commands::flyby::{PAPER_TABLE2, flyby_setup};
 use erasure::orbit::flyby::{Geometry, r2_score};
 use erasure::orbit::grid::{GridAxes, GridPoint, linear_spaced, log_spaced, run_grid};

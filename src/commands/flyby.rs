@@ -8,7 +8,9 @@ use crate::galaxy::BarNormalisation;
 use crate::orbit::bar_fourier::{bar_resonance, circular_velocity};
 use crate::orbit::ferrers_fit::{FerrersFitSpec, fit_ferrers};
 use crate::orbit::flyby::{Encounter, FlybyOutcome, FlybySetup, Geometry, UnperturbedOrbit};
-use crate::orbit::grid::{GridAxes, GridResult, linear_spaced, log_spaced, run_grid, run_map};
+use crate::orbit::grid::{
+    GridAxes, GridResult, MapAxes, linear_spaced, log_spaced, run_grid, run_map,
+};
 use crate::orbit::{AnalyticBar3d, Bar3d, FerrersBar, HostGalaxy};
 use crate::output::flyby_hdf5::{self, Provenance};
 use crate::output::table::Table;
@@ -554,17 +556,15 @@ pub fn execute_map(args: MapArgs) -> anyhow::Result<()> {
             p.inc(1)
         }
     };
-    let points = run_map(
-        &setup,
-        &orbit,
-        profile.kind,
-        &masses,
-        &radii,
-        m.impact_parameter_over_scale_radius,
-        f.subhalo_speed,
-        f.geometry,
-        &tick,
-    )?;
+    let map_axes = MapAxes {
+        kind: profile.kind,
+        masses: masses.clone(),
+        scale_radii: radii.clone(),
+        b_over_rs: m.impact_parameter_over_scale_radius,
+        speed: f.subhalo_speed,
+        geometry: f.geometry,
+    };
+    let points = run_map(&setup, &orbit, &map_axes, &tick)?;
     if let Some(p) = &pb {
         p.finish_and_clear();
     }

@@ -64,12 +64,11 @@ pub fn resonance_radius(host: &HostGalaxy, order: ResonanceOrder, guess: f64) ->
     for i in 0..n {
         let a = lo * (hi / lo).powf(i as f64 / n as f64);
         let b = lo * (hi / lo).powf((i + 1) as f64 / n as f64);
-        if g(a).signum() != g(b).signum() {
-            if let Some(root) = bisect(g, a, b) {
-                if best.is_none_or(|r| (root - guess).abs() < (r - guess).abs()) {
-                    best = Some(root);
-                }
-            }
+        if g(a).signum() != g(b).signum()
+            && let Some(root) = bisect(g, a, b)
+            && best.is_none_or(|r| (root - guess).abs() < (r - guess).abs())
+        {
+            best = Some(root);
         }
     }
     best

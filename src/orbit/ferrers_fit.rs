@@ -173,9 +173,10 @@ pub fn nelder_mead(
                 simplex[n] = xc;
                 values[n] = fc;
             } else {
+                let best = simplex[0].clone();
                 for i in 1..=n {
-                    for d in 0..n {
-                        simplex[i][d] = simplex[0][d] + 0.5 * (simplex[i][d] - simplex[0][d]);
+                    for (x, b) in simplex[i].iter_mut().zip(&best) {
+                        *x = b + 0.5 * (*x - b);
                     }
                     values[i] = f(&simplex[i]);
                 }

@@ -156,32 +156,38 @@ pub fn run_grid(
     })
 }
 
-/// The (M, r_s) map: Delta L_z^sim at the single delay of `orbit` (build it with the reference
-/// delay alone), averaged over slow angles, at b = `b_over_rs` r_s and the given |w|, geometry.
-/// Returns points in (mass, r_s) row-major order.
+/// The (M, r_s) map's encounters: every mass with every r_s, at b = `b_over_rs` r_s and one
+/// speed |w| (km/s) and geometry.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MapAxes {
+    pub kind: crate::subhalo::ProfileKind,
+    pub masses: Vec<f64>,
+    pub scale_radii: Vec<f64>,
+    pub b_over_rs: f64,
+    pub speed: f64,
+    pub geometry: Geometry,
+}
+
+/// The (M, r_s) map: Delta L_z^sim at the delays of `orbit` (build it with the reference delay
+/// alone), averaged over slow angles. Returns points in (mass, r_s) row-major order.
 pub fn run_map(
     setup: &FlybySetup,
     orbit: &UnperturbedOrbit,
-    kind: crate::subhalo::ProfileKind,
-    masses: &[f64],
-    scale_radii: &[f64],
-    b_over_rs: f64,
-    speed: f64,
-    geometry: Geometry,
+    axes: &MapAxes,
     tick: &(dyn Fn() + Sync),
 ) -> Result<Vec<GridPoint>, IntegrationError> {
-    let nr = scale_radii.len();
-    (0..masses.len() * nr)
+    let nr = axes.scale_radii.len();
+    (0..axes.masses.len() * nr)
         .into_par_iter()
         .map(|idx| {
             let (i, j) = (idx / nr, idx % nr);
             let encounter = Encounter {
-                kind,
-                mass: masses[i],
-                scale_radius: scale_radii[j],
-                impact_parameter: b_over_rs * scale_radii[j],
-                speed,
-                geometry,
+                kind: axes.kind,
+                mass: axes.masses[i],
+                scale_radius: axes.scale_radii[j],
+                impact_parameter: axes.b_over_rs * axes.scale_radii[j],
+                speed: axes.speed,
+                geometry: axes.geometry,
             };
             let p = averaged_encounter(setup, orbit, &encounter);
             tick();

@@ -9,7 +9,7 @@
 //! residual never vanishes; the fit and its residuals are outputs, not hidden constants.
 
 use super::ferrers::FerrersBar;
-use super::potential::{AnalyticBar3d, Potential};
+use super::potential::Potential;
 use nalgebra::Vector3;
 
 /// The fit's inputs: radii (kpc) and which parameters are free.
@@ -58,9 +58,10 @@ fn decode(p: &[f64], start: &FerrersBar, fit_axis_ratios: bool) -> (f64, f64, f6
     (p[0].exp(), p[1].exp(), qy, qz)
 }
 
-/// Fit `start`'s parameters (its pattern speed is kept) to `analytic` along the major axis.
+/// Fit `start`'s parameters (its pattern speed is kept) so that its major-axis force matches
+/// that of the bar-only potential `analytic` (the analytic bar, usually) at t = 0.
 pub fn fit_ferrers(
-    analytic: &AnalyticBar3d,
+    analytic: &dyn Potential,
     start: &FerrersBar,
     spec: &FerrersFitSpec,
 ) -> FerrersFit {
@@ -192,6 +193,24 @@ pub fn nelder_mead(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fit_recovers_the_parameters_of_a_ferrers_target() {
+        // A target that a Ferrers bar can match exactly: the fit must find it (chi^2 -> 0) from
+        // a start 40% off in mass and 20% off in length.
+        let truth = FerrersBar::new(2e9, 4.0, 0.5, 0.3, 35.0).unwrap();
+        let start = FerrersBar::new(1.2e9, 3.2, 0.5, 0.3, 35.0).unwrap();
+        let spec = FerrersFitSpec {
+            r_min: 0.5,
+            r_max: 10.0,
+            radii: 40,
+            fit_axis_ratios: false,
+        };
+        let fit = fit_ferrers(&truth, &start, &spec);
+        assert!((fit.bar.mass / 2e9 - 1.0).abs() < 1e-5, "{}", fit.bar.mass);
+        assert!((fit.bar.semi_axes[0] / 4.0 - 1.0).abs() < 1e-5);
+        assert!(fit.relative_rms_residual < 1e-5);
+    }
 
     #[test]
     fn nelder_mead_finds_the_rosenbrock_minimum() {

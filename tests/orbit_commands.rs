@@ -103,3 +103,54 @@ fn flyby_grid_writes_hdf5_with_provenance_and_units_on_every_dataset() {
     assert!(toml.as_str().contains("grid_masses = 2"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn flyby_map_json_gives_one_ratio_per_mass_and_scale_radius() {
+    let dir = std::env::temp_dir().join(format!("erasure_h4_map_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scenario = dir.join("map.toml");
+    std::fs::write(
+        &scenario,
+        "[flyby]\nmap_masses = 3\nmap_scale_radii = 2\ngrid_slow_angles = 1\ntolerance = 1e-9\n",
+    )
+    .unwrap();
+    let out = erasure()
+        .args(["flyby-map", scenario.to_str().unwrap(), "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v["delta_i_over_width"].as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    // At fixed r_s the kick grows with mass (b = r_s fixed too): each column increases.
+    for j in 0..2 {
+        let col: Vec<f64> = rows.iter().map(|r| r[j].as_f64().unwrap()).collect();
+        assert!(col.windows(2).all(|w| w[1] > w[0]), "{col:?}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn ferrers_fit_prints_its_parameters_and_residual() {
+    let out = erasure().args(["ferrers-fit", "--json"]).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let mass = v["fitted"]["ferrers_mass_msun"].as_f64().unwrap();
+    let a = v["fitted"]["ferrers_semi_major_axis_kpc"].as_f64().unwrap();
+    // A bar of a few 1e9 M_sun and a few kpc, as the authors' 10^9.15 M_sun and 3.5 kpc.
+    assert!(
+        (1e8..1e11).contains(&mass) && (1.0..10.0).contains(&a),
+        "{mass} {a}"
+    );
+    let res = v["relative_rms_residual"].as_f64().unwrap();
+    assert!(res.is_finite() && res < 0.5, "{res}");
+    assert_eq!(v["bars"].as_array().unwrap().len(), 3);
+}

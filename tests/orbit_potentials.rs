@@ -179,3 +179,23 @@ fn ferrers_shell_integrals_are_converged_with_the_default_nodes() {
         assert!((f - g).norm() < 1e-12 * g.norm(), "{x:?}");
     }
 }
+
+#[test]
+fn authors_ferrers_bar_is_weak_at_corotation_as_design_states() {
+    // DESIGN.md 2.6: the authors' Ferrers bar has an m = 2 amplitude of "about 20 (km/s)^2" at
+    // co-rotation (28 times below the A = 0.02 analytic bar's 529), its monopole moves
+    // co-rotation out to "about 6.63 kpc" and its small-amplitude libration period is "about
+    // 5 Gyr". Those are rounded numbers: 10% on epsilon and tau, 0.01 kpc on the radius.
+    use erasure::orbit::bar_fourier::bar_resonance;
+    use erasure::orbit::{Bar3d, HostGalaxy};
+    use erasure::resonance::ResonanceOrder;
+    let host = HostGalaxy {
+        halo: halo(),
+        bar: Bar3d::Ferrers(authors_ferrers()),
+    };
+    let res = bar_resonance(&host, ResonanceOrder::COROTATION).unwrap();
+    assert!((res.radius - 6.63).abs() < 0.01, "{}", res.radius);
+    assert!((res.epsilon / 20.0 - 1.0).abs() < 0.1, "{}", res.epsilon);
+    let tau = erasure::units::to_gyr(res.libration_period());
+    assert!((tau / 5.0 - 1.0).abs() < 0.1, "{tau}");
+}

@@ -31,6 +31,10 @@ use std::f64::consts::PI;
 /// Gauss-Legendre nodes of the shell integrals (see the module docs for the accuracy).
 pub const FERRERS_NODES: usize = 24;
 
+/// Quadrature nodes are processed in blocks of this many independent lanes (the compiler turns
+/// each block into vector divisions and square roots instead of a serial chain).
+const LANES: usize = 4;
+
 /// Why a Ferrers bar cannot be built.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum FerrersError {
@@ -53,8 +57,9 @@ pub struct FerrersBar {
     pub semi_axes: [f64; 3],
     pub pattern_speed: f64,
     central_density: f64,
-    /// (s_k, w_k) on [0, 1].
-    nodes: Vec<(f64, f64)>,
+    /// s_k^2 and w_k of the rule on [0, 1], in blocks of [`LANES`] (padded with w = 0), so the
+    /// node loop runs as independent SIMD lanes.
+    nodes: Vec<([f64; LANES], [f64; LANES])>,
 }
 
 impl FerrersBar {
@@ -93,10 +98,21 @@ impl FerrersBar {
     pub fn with_quadrature_nodes(mut self, n: usize) -> Self {
         let rule =
             gauss_quad::GaussLegendre::new(std::num::NonZeroUsize::new(n.max(1)).expect("n >= 1"));
-        self.nodes = rule
+        let pairs: Vec<(f64, f64)> = rule
             .into_node_weight_pairs()
             .iter()
-            .map(|&(x, w)| (0.5 * (x + 1.0), 0.5 * w))
+            .map(|&(x, w)| ((0.5 * (x + 1.0)).powi(2), 0.5 * w))
+            .collect();
+        self.nodes = pairs
+            .chunks(LANES)
+            .map(|chunk| {
+                let (mut s2, mut w) = ([0.0; LANES], [0.0; LANES]);
+                for (l, &(a, b)) in chunk.iter().enumerate() {
+                    s2[l] = a;
+                    w[l] = b;
+                }
+                (s2, w)
+            })
             .collect();
         self
     }
@@ -129,9 +145,16 @@ impl FerrersBar {
         }
         let x2 = [xb.x * xb.x, xb.y * xb.y, xb.z * xb.z];
         let a2: [f64; 3] = self.semi_axes.map(|a| a * a);
-        // f(lambda) = sum x_i^2/(a_i^2 + lambda) - 1 is convex and decreasing, and
-        // f(r^2 - a1^2) >= 0, so Newton from there approaches the root from the left.
-        let mut lam = (x2.iter().sum::<f64>() - a2[0]).max(0.0);
+        // f(lambda) = sum x_i^2/(a_i^2 + lambda) - 1 is convex and decreasing with its root in
+        // [max(0, r^2 - a1^2), r^2 - a3^2]. Start from the far-field expansion
+        // lambda ~ r^2 - sum x_i^2 a_i^2 / r^2 (exact to O(a^4/r^2)), clamped into the bracket;
+        // a Newton step from the right lands left of the root (convexity), after which Newton
+        // converges monotonically. Far from the bar this takes 2-3 steps.
+        let r2: f64 = x2.iter().sum();
+        let lo = (r2 - a2[0]).max(0.0);
+        let hi = r2 - a2[2];
+        let guess = r2 - (x2[0] * a2[0] + x2[1] * a2[1] + x2[2] * a2[2]) / r2;
+        let mut lam = guess.clamp(lo, hi);
         for _ in 0..100 {
             let (mut f, mut df) = (-1.0, 0.0);
             for i in 0..3 {
@@ -140,7 +163,7 @@ impl FerrersBar {
                 df -= x2[i] * inv * inv;
             }
             let step = -f / df;
-            lam += step;
+            lam = (lam + step).max(lo);
             // Quadratic convergence: after a step of 1e-10 relative the error is ~1e-20, far
             // below rounding (a tighter test could loop forever on rounding noise).
             if step.abs() <= 1e-10 * (lam + a2[2]) {
@@ -153,7 +176,7 @@ impl FerrersBar {
     /// Quadrature of the shell integrals at a bar-frame position: returns
     /// (int (1-m^2)^3 du/Delta, [int (1-m^2)^2 du/((a_i^2+u) Delta)]_i), kpc^-1 and kpc^-3.
     #[inline]
-    fn shell_integrals(&self, xb: &Vector3<f64>, with_potential: bool) -> (f64, [f64; 3]) {
+    fn shell_integrals<const WITH_POTENTIAL: bool>(&self, xb: &Vector3<f64>) -> (f64, [f64; 3]) {
         let lam = self.lambda(xb);
         let [a1, a2, a3] = self.semi_axes;
         let big_a = a3 * a3 + lam;
@@ -162,38 +185,44 @@ impl FerrersBar {
         let sqrt_a2 = 2.0 * big_a.sqrt();
         let (x2, y2, z2) = (xb.x * xb.x, xb.y * xb.y, xb.z * xb.z);
         let inv_a = 1.0 / big_a;
-        let (mut pot, mut fx, mut fy, mut fz) = (0.0, 0.0, 0.0, 0.0);
-        for &(s, w) in &self.nodes {
-            let s2 = s * s;
-            // One division and one square root per node: 1/(e1 e2) gives p1, p2 and the Jacobian.
-            let (e1, e2) = (big_a + d1 * s2, big_a + d2 * s2);
-            let inv = 1.0 / (e1 * e2);
-            let (p1, p2) = (e2 * inv, e1 * inv);
-            let jac = w * sqrt_a2 * inv.sqrt();
-            let q = 1.0 - s2 * (x2 * p1 + y2 * p2 + z2 * inv_a);
-            let q2 = q * q;
-            if with_potential {
-                pot += jac * q2 * q;
+        let (mut pot, mut fx, mut fy, mut fz) =
+            ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
+        for (s2v, wv) in &self.nodes {
+            for l in 0..LANES {
+                let (s2, w) = (s2v[l], wv[l]);
+                // One division and one square root per node: 1/(e1 e2) gives p1, p2 and the
+                // Jacobian.
+                let (e1, e2) = (big_a + d1 * s2, big_a + d2 * s2);
+                let inv = 1.0 / (e1 * e2);
+                let (p1, p2) = (e2 * inv, e1 * inv);
+                let jac = w * sqrt_a2 * inv.sqrt();
+                let q = 1.0 - s2 * (x2 * p1 + y2 * p2 + z2 * inv_a);
+                let q2 = q * q;
+                if WITH_POTENTIAL {
+                    pot[l] += jac * q2 * q;
+                }
+                let c = jac * q2 * s2;
+                fx[l] += c * p1;
+                fy[l] += c * p2;
+                fz[l] += c * inv_a;
             }
-            let c = jac * q2 * s2;
-            fx += c * p1;
-            fy += c * p2;
-            fz += c * inv_a;
         }
+        let sum = |v: [f64; LANES]| v.iter().sum::<f64>();
+        let (pot, fx, fy, fz) = (sum(pot), sum(fx), sum(fy), sum(fz));
         (pot, [fx, fy, fz])
     }
 
     /// Potential at a bar-frame position, (km/s)^2.
     pub fn potential_in_bar_frame(&self, xb: &Vector3<f64>) -> f64 {
         let abc: f64 = self.semi_axes.iter().product();
-        let (pot, _) = self.shell_integrals(xb, true);
+        let (pot, _) = self.shell_integrals::<true>(xb);
         -PI * G * abc * self.central_density / 3.0 * pot
     }
 
     /// Force per unit mass at a bar-frame position, (km/s)^2/kpc.
     pub fn force_in_bar_frame(&self, xb: &Vector3<f64>) -> Vector3<f64> {
         let abc: f64 = self.semi_axes.iter().product();
-        let (_, w) = self.shell_integrals(xb, false);
+        let (_, w) = self.shell_integrals::<false>(xb);
         let k = -2.0 * PI * G * abc * self.central_density;
         Vector3::new(k * xb.x * w[0], k * xb.y * w[1], k * xb.z * w[2])
     }

@@ -2,7 +2,8 @@
 //! geometries, with R^2 next to the paper's, and the diagnostics that explain the disagreements
 //! (R^2 without the |w| = 0 column, without the b = 0 row, and for |w| >= 100 km/s).
 //!
-//! Run (about 2-4 minutes per geometry on 2 cores for the analytic bar):
+//! Run (about 2 minutes for both geometries on 2 cores with the analytic bar, ~8 with the
+//! Ferrers bar):
 //!     cargo run --release --example flyby_grid -- [SCENARIO] [--quick]
 //! `--quick` uses 12 x 12 (b, |w|) points instead of 40 x 40. See validation/README_flyby.md.
 

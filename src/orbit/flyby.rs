@@ -203,7 +203,13 @@ impl FlybySetup {
             Geometry::InPlane => encounter.speed * v.normalize(),
         };
         let u = w - v;
-        let u_hat = u.normalize();
+        // A subhalo co-moving with the star (u = 0) has no closest approach; keep b_vec in the
+        // plane then (its impulse prediction is infinite and says so).
+        let u_hat = if u.norm() > 0.0 {
+            u.normalize()
+        } else {
+            Vector3::z()
+        };
         let phi = y[1].atan2(y[0]);
         let e_phi = Vector3::new(-phi.sin(), phi.cos(), 0.0);
         let b0 = encounter.impact_parameter * e_phi;

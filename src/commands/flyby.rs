@@ -596,6 +596,10 @@ pub fn execute_map(args: MapArgs) -> anyhow::Result<()> {
     let nr = radii.len();
     if args.json {
         let rows: Vec<Vec<f64>> = ratio.chunks(nr).map(|c| c.to_vec()).collect();
+        let half_rows: Vec<Vec<f64>> = ratio
+            .chunks(nr)
+            .map(|c| c.iter().map(|v| 2.0 * v).collect())
+            .collect();
         let out = json!({
             "command": "flyby-map",
             "scenario_source": s.source,
@@ -610,6 +614,7 @@ pub fn execute_map(args: MapArgs) -> anyhow::Result<()> {
             "scale_radii_kpc": radii,
             "scenario_scale_radius_kpc": cdm,
             "delta_i_over_width": rows,
+            "delta_i_over_half_width": half_rows,
             "approximations": APPROXIMATIONS,
         });
         println!("{}", serde_json::to_string_pretty(&out)?);

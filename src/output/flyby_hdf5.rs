@@ -250,6 +250,15 @@ pub fn write_map(
             "1",
             "|Delta I| / (2 Delta I_half) at the reference delay, mean over slow angles",
         )?;
+        let half: Vec<f64> = delta_i_over_width.iter().map(|v| 2.0 * v).collect();
+        dataset(
+            f,
+            "delta_i_over_half_width",
+            vec![nm, nr],
+            &half,
+            "1",
+            "|Delta I| / Delta I_half at the reference delay, mean over slow angles",
+        )?;
         dataset(
             f,
             "delta_lz_sim_kpc_km_s",

@@ -114,8 +114,15 @@ fn flyby_map_json_gives_one_ratio_per_mass_and_scale_radius() {
         "[flyby]\nmap_masses = 3\nmap_scale_radii = 2\ngrid_slow_angles = 1\ntolerance = 1e-9\n",
     )
     .unwrap();
+    let h5 = dir.join("map.h5");
     let out = erasure()
-        .args(["flyby-map", scenario.to_str().unwrap(), "--json"])
+        .args([
+            "flyby-map",
+            scenario.to_str().unwrap(),
+            "--json",
+            "--out",
+            h5.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(
@@ -131,6 +138,17 @@ fn flyby_map_json_gives_one_ratio_per_mass_and_scale_radius() {
         let col: Vec<f64> = rows.iter().map(|r| r[j].as_f64().unwrap()).collect();
         assert!(col.windows(2).all(|w| w[1] > w[0]), "{col:?}");
     }
+    // The HDF5 file holds the same numbers, with units.
+    let file = hdf5::File::open(&h5).unwrap();
+    let ds = file.dataset("delta_i_over_width").unwrap();
+    let units: hdf5::types::VarLenUnicode = ds.attr("units").unwrap().read_scalar().unwrap();
+    assert_eq!(units.as_str(), "1");
+    let stored: Vec<f64> = ds.read_raw().unwrap();
+    let printed: Vec<f64> = rows
+        .iter()
+        .flat_map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()))
+        .collect();
+    assert_eq!(stored, printed);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

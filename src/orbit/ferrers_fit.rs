@@ -9,7 +9,7 @@
 //! residual never vanishes; the fit and its residuals are outputs, not hidden constants.
 
 use super::ferrers::FerrersBar;
-use super::potential::{AnalyticBar3d, Potential};
+use super::potential::Potential;
 use nalgebra::Vector3;
 
 /// The fit's inputs: radii (kpc) and which parameters are free.
@@ -58,9 +58,10 @@ fn decode(p: &[f64], start: &FerrersBar, fit_axis_ratios: bool) -> (f64, f64, f6
     (p[0].exp(), p[1].exp(), qy, qz)
 }
 
-/// Fit `start`'s parameters (its pattern speed is kept) to `analytic` along the major axis.
+/// Fit `start`'s parameters (its pattern speed is kept) so that its major-axis force matches
+/// that of the bar-only potential `analytic` (the analytic bar, usually) at t = 0.
 pub fn fit_ferrers(
-    analytic: &AnalyticBar3d,
+    analytic: &dyn Potential,
     start: &FerrersBar,
     spec: &FerrersFitSpec,
 ) -> FerrersFit {
@@ -109,7 +110,7 @@ pub fn fit_ferrers(
 
 /// Nelder-Mead simplex minimisation (Nelder & Mead 1965, Comput. J. 7, 308; standard
 /// coefficients 1, 2, 1/2, 1/2), from `x0` with initial step `step`, until the spread of f over
-/// the simplex falls below `ftol` (absolute) or `max_iter`. Returns (x_best, iterations).
+/// the simplex falls below `ftol` (absolute) and its size below 1e-9, or `max_iter`. Returns (x_best, iterations).
 pub fn nelder_mead(
     f: &dyn Fn(&[f64]) -> f64,
     x0: &[f64],
@@ -132,7 +133,11 @@ pub fn nelder_mead(
         idx.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
         simplex = idx.iter().map(|&i| simplex[i].clone()).collect();
         values = idx.iter().map(|&i| values[i]).collect();
-        if (values[n] - values[0]).abs() < ftol {
+        let size = (1..=n)
+            .flat_map(|i| (0..n).map(move |d| (i, d)))
+            .map(|(i, d)| (simplex[i][d] - simplex[0][d]).abs())
+            .fold(0.0, f64::max);
+        if (values[n] - values[0]).abs() < ftol && size < 1e-9 {
             break;
         }
         let centroid: Vec<f64> = (0..n)
@@ -169,9 +174,10 @@ pub fn nelder_mead(
                 simplex[n] = xc;
                 values[n] = fc;
             } else {
+                let best = simplex[0].clone();
                 for i in 1..=n {
-                    for d in 0..n {
-                        simplex[i][d] = simplex[0][d] + 0.5 * (simplex[i][d] - simplex[0][d]);
+                    for (x, b) in simplex[i].iter_mut().zip(&best) {
+                        *x = b + 0.5 * (*x - b);
                     }
                     values[i] = f(&simplex[i]);
                 }
@@ -187,6 +193,24 @@ pub fn nelder_mead(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fit_recovers_the_parameters_of_a_ferrers_target() {
+        // A target that a Ferrers bar can match exactly: the fit must find it (chi^2 -> 0) from
+        // a start 40% off in mass and 20% off in length.
+        let truth = FerrersBar::new(2e9, 4.0, 0.5, 0.3, 35.0).unwrap();
+        let start = FerrersBar::new(1.2e9, 3.2, 0.5, 0.3, 35.0).unwrap();
+        let spec = FerrersFitSpec {
+            r_min: 0.5,
+            r_max: 10.0,
+            radii: 40,
+            fit_axis_ratios: false,
+        };
+        let fit = fit_ferrers(&truth, &start, &spec);
+        assert!((fit.bar.mass / 2e9 - 1.0).abs() < 1e-5, "{}", fit.bar.mass);
+        assert!((fit.bar.semi_axes[0] / 4.0 - 1.0).abs() < 1e-5);
+        assert!(fit.relative_rms_residual < 1e-5);
+    }
 
     #[test]
     fn nelder_mead_finds_the_rosenbrock_minimum() {

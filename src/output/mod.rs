@@ -2,4 +2,5 @@
 
 pub mod hdf5;
 pub mod run_json;
+pub mod flyby_hdf5;
 pub mod table;

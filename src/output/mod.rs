@@ -1,6 +1,6 @@
 //! Writers: JSON summaries, HDF5 files, tables. They only observe results.
 
+pub mod flyby_hdf5;
 pub mod hdf5;
 pub mod run_json;
-pub mod flyby_hdf5;
 pub mod table;

@@ -28,7 +28,6 @@ use crate::subhalo::{MassFunction, SubhaloPopulation, SubhaloProfile};
 use crate::units::G;
 use nalgebra::Vector3;
 use rand::{Rng, RngExt};
-use rand_distr::{Distribution, StandardNormal};
 
 /// In which frame the star is kicked (DESIGN.md 2.4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -88,6 +87,7 @@ struct PowerLawPiece {
     hi: f64,
     /// 1 - p
     q: f64,
+    inv_q: f64,
     lo_q: f64,
     hi_q: f64,
 }
@@ -99,6 +99,7 @@ impl PowerLawPiece {
             lo,
             hi,
             q,
+            inv_q: 1.0 / q,
             lo_q: lo.powf(q),
             hi_q: hi.powf(q),
         }
@@ -118,7 +119,8 @@ impl PowerLawPiece {
         if self.q.abs() < 1e-12 {
             return self.lo * (self.hi / self.lo).powf(u);
         }
-        let m = (self.lo_q + u * (self.hi_q - self.lo_q)).powf(1.0 / self.q);
+        // x^(1/q) as exp(ln(x)/q): cheaper than powf in the hot loop, same accuracy here
+        let m = ((self.lo_q + u * (self.hi_q - self.lo_q)).ln() * self.inv_q).exp();
         m.clamp(self.lo, self.hi)
     }
 }
@@ -197,65 +199,80 @@ impl MassSampler {
 
 /// Sampler of the flux-weighted relative speed, density g(u) = u f(u) / <u>
 /// proportional to u^2 [exp(-(u - v)^2/2 s^2) - exp(-(u + v)^2/2 s^2)] on u > 0
-/// (v = v_*, s = sigma; eq. `eq:f(u)` times u).
+/// (v = v_*, s = sigma; eq. `eq:f(u)` times u), exactly and without rejection.
 ///
-/// Write g(u) = c [h(u) - h(-u)] with h(y) = y^2 exp(-(y - v)^2 / 2 s^2) on the real line.
-/// Step 1 draws y from the density proportional to h, i.e. y = v + s z with z of density
-/// (a + z)^2 phi(z) / (1 + a^2), a = v/s, phi the standard normal density: propose z from the
-/// mixture m(z) = [a^2 phi(z) + z^2 phi(z)] / (1 + a^2) (with probability a^2/(1 + a^2) a standard
-/// normal, otherwise a chi(3) variate with a random sign, whose density is z^2 phi(z)), and accept
-/// with (a + z)^2 / (2 (a^2 + z^2)) <= 1 (since (a + z)^2 <= 2 (a^2 + z^2)): the proven bound 2.
-/// Step 2 keeps y > 0 with probability 1 - h(-y)/h(y) = 1 - exp(-2 y v / s^2) in [0, 1): the
-/// accepted density is h(y) - h(-y) on y > 0, that is g. Expected proposals: 2 (1 + a^2) s^3
-/// sqrt(2 pi) / (integral of h(u) - h(-u) over u > 0), 2.2 for the fiducial v/s = 1.15.
+/// Derivation: g(u) = 2 u^2 e^{-(u^2 + v^2)/2s^2} sinh(u v / s^2); expanding the sinh,
+/// g(u) is proportional to sum_k [(v/s^2)^{2k+1} / (2k+1)!] u^{2k+3} e^{-u^2/2s^2}, a mixture
+/// of terms each of which is the law of u = s sqrt(2 T) with T ~ Gamma(k + 2, 1) (substitute
+/// t = u^2/2s^2: u^{2k+3} du = s^{2k+4} 2^{k+1} t^{k+1} dt). The mixture weight of term k is
+/// proportional to w_k = (2 a^2)^k (k+1)! / (2k+1)!, a = v/s, with
+/// w_{k+1}/w_k = a^2 (k+2) / ((2k+3)(k+1)) (w_0 = 1): k is drawn by sequential inversion
+/// (the weights fall faster than geometrically; mean k ~ a^2/2 + 1), and T as the sum of k + 2
+/// standard exponentials, -ln(U_1 ... U_{k+2}) (a product of at most 32 uniforms cannot
+/// underflow; beyond that, a sum of logarithms). For the fiducial a = 1.15, about 5 uniforms and
+/// one logarithm per speed. The normalisation sum_k w_k is summed once, to round-off.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FluxSpeedSampler {
     /// v_*, km/s
     pub star_speed: f64,
     /// sigma, km/s
     pub sigma: f64,
-    a: f64,
-    normal_share: f64,
+    /// a^2 = (v_*/sigma)^2
+    a2: f64,
+    /// sum_k w_k
+    total_weight: f64,
 }
 
 impl FluxSpeedSampler {
     pub fn new(star_speed: f64, sigma: f64) -> Self {
-        let a = star_speed / sigma;
+        let a2 = (star_speed / sigma).powi(2);
+        let (mut w, mut total, mut k) = (1.0_f64, 0.0_f64, 0u64);
+        loop {
+            total += w;
+            let next = w * a2 * (k as f64 + 2.0) / ((2.0 * k as f64 + 3.0) * (k as f64 + 1.0));
+            // stop once the remaining terms cannot change the sum (they fall faster than
+            // geometrically once the ratio is below 1/2)
+            if next < 1e-18 * total && next < w {
+                break;
+            }
+            w = next;
+            k += 1;
+        }
         Self {
             star_speed,
             sigma,
-            a,
-            normal_share: a * a / (1.0 + a * a),
+            a2,
+            total_weight: total,
         }
     }
 
     /// Draw u (km/s).
+    #[inline]
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
-        let a = self.a;
-        loop {
-            let z: f64 = if rng.random::<f64>() < self.normal_share {
-                StandardNormal.sample(rng)
-            } else {
-                let (n1, n2, n3): (f64, f64, f64) = (
-                    StandardNormal.sample(rng),
-                    StandardNormal.sample(rng),
-                    StandardNormal.sample(rng),
-                );
-                let r = (n1 * n1 + n2 * n2 + n3 * n3).sqrt();
-                if rng.random::<bool>() { r } else { -r }
-            };
-            let t = a + z;
-            if 2.0 * (a * a + z * z) * rng.random::<f64>() >= t * t {
-                continue;
+        // k by sequential inversion of the weights w_k / total
+        let mut u = rng.random::<f64>() * self.total_weight;
+        let (mut w, mut k) = (1.0_f64, 0u64);
+        while u >= w {
+            u -= w;
+            let next = w * self.a2 * (k as f64 + 2.0) / ((2.0 * k as f64 + 3.0) * (k as f64 + 1.0));
+            if next <= 0.0 {
+                break; // round-off left u just above the last representable weight
             }
-            // y = v + s z = s t; keep y > 0 with probability 1 - exp(-2 y v / s^2) = 1 - exp(-2 t a)
-            if t <= 0.0 {
-                continue;
-            }
-            if rng.random::<f64>() < -(-2.0 * t * a).exp_m1() {
-                return self.sigma * t;
-            }
+            w = next;
+            k += 1;
         }
+        // T ~ Gamma(k + 2, 1) as a sum of k + 2 exponentials
+        let shape = k + 2;
+        let t = if shape <= 32 {
+            let mut product = 1.0_f64;
+            for _ in 0..shape {
+                product *= 1.0 - rng.random::<f64>();
+            }
+            -product.ln()
+        } else {
+            (0..shape).map(|_| -(1.0 - rng.random::<f64>()).ln()).sum()
+        };
+        self.sigma * (2.0 * t).sqrt()
     }
 }
 
@@ -264,12 +281,21 @@ impl FluxSpeedSampler {
 /// Exact inversion of its CDF (Wood 1994): mu = 1 + ln(U + (1 - U) e^(-2 xi)) / xi, written as
 /// 1 + ln1p(W expm1(-2 xi)) / xi with W = 1 - U in (0, 1], which stays accurate as xi -> 0
 /// (where it tends to 1 - 2W, the uniform law) and does not overflow for large xi.
+///
+/// For xi >= 1e-3 the plain ln(1 - W (1 - e^{-2 xi})) is used (faster than expm1/ln1p; its
+/// absolute error in mu is ~1e-16/xi <= 1e-13).
+#[inline]
 pub fn fisher_cosine<R: Rng + ?Sized>(rng: &mut R, xi: f64) -> f64 {
     let w = 1.0 - rng.random::<f64>();
     if xi < 1e-8 {
         return 1.0 - 2.0 * w;
     }
-    (1.0 + (w * (-2.0 * xi).exp_m1()).ln_1p() / xi).clamp(-1.0, 1.0)
+    let mu = if xi < 1e-3 {
+        1.0 + (w * (-2.0 * xi).exp_m1()).ln_1p() / xi
+    } else {
+        1.0 + (1.0 - w * (1.0 - (-2.0 * xi).exp())).ln() / xi
+    };
+    mu.clamp(-1.0, 1.0)
 }
 
 /// A point uniform on the unit disc by rejection from the square [-1, 1]^2 (acceptance pi/4,
@@ -420,6 +446,7 @@ pub fn mass_bin(edges: &[f64], m: f64) -> usize {
 mod tests {
     use super::*;
     use crate::rng::star_stream;
+    use rand_distr::{Distribution, StandardNormal};
 
     #[test]
     fn decade_edges_cover_the_range() {

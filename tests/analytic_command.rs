@@ -214,7 +214,10 @@ fn cumulative_table_has_one_point_per_half_decade_from_1e6_to_mass_max() {
     assert_eq!(cumulative_masses(1e5, 2e9).last(), Some(&2e9));
     let above_min = cumulative_masses(1e7, 1e8);
     assert_eq!(above_min.len(), 2);
-    assert!(close(above_min[0], 10f64.powf(7.5)) && above_min[1] == 1e8, "{above_min:?}");
+    assert!(
+        close(above_min[0], 10f64.powf(7.5)) && above_min[1] == 1e8,
+        "{above_min:?}"
+    );
 }
 
 #[test]

@@ -343,6 +343,8 @@ pub struct ExactSampler {
     kick_scale: f64,
     rate: f64,
     mass_edges: Vec<f64>,
+    /// Only encounters with u >= this (km/s); 0 for the full process.
+    speed_cut: f64,
 }
 
 impl ExactSampler {
@@ -361,7 +363,19 @@ impl ExactSampler {
             kick_scale: resonance.radius / resonance.order.n_phi as f64 * 2.0 * G,
             rate: population.encounter_rate(resonance.radius),
             mass_edges: decade_edges(mf.mass_min, mf.mass_max),
+            speed_cut: 0.0,
         }
+    }
+
+    /// The same process restricted to encounters with u >= `u_min` (km/s): the rate is
+    /// multiplied by P(u >= u_min) of the flux-weighted law and u is drawn from that law
+    /// truncated (rejection from the full law: exact). Used to compare with an analytic D under
+    /// the same cut, which removes the heavy 1/u tail of the kick distribution (DESIGN.md 2.5).
+    pub fn with_speed_cut(mut self, population: &SubhaloPopulation, u_min: f64) -> Self {
+        let kept = 1.0 - population.velocities.flux_weighted_speed_cdf(u_min);
+        self.rate *= kept;
+        self.speed_cut = u_min;
+        self
     }
 }
 
@@ -388,7 +402,10 @@ impl EncounterSampler for ExactSampler {
     #[inline]
     fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Encounter {
         let mass = self.mass.sample(rng);
-        let u = self.speed.sample(rng);
+        let mut u = self.speed.sample(rng);
+        while u < self.speed_cut {
+            u = self.speed.sample(rng);
+        }
         let u_hat = relative_velocity_direction(rng, u * self.concentration_per_speed);
         let (e1, e2) = perpendicular_basis(&u_hat);
         let (px, py, rho2) = unit_disc_point(rng);

@@ -12,7 +12,8 @@
 //!     G = integral_{|b| < b_max} (F(b) . e_phi)^2 d^2b,
 //! with u_hat = (sqrt(1-mu^2) cos alpha, -mu, sqrt(1-mu^2) sin alpha). For the fixed centre
 //! (F = g) G = (1 - mu^2)(pi/2) B(M) and this reduces to eq. `eq:diffusion`: the test
-//! `outer_quadrature_reproduces_the_closed_form_fixed_centre_d` checks exactly that.
+//! `outer_quadrature_reproduces_the_closed_form_fixed_centre_d` (tests/montecarlo_diffusion.rs)
+//! checks exactly that.
 //!
 //! The closed form no longer applies: F falls as r/b^2 for b >> r (the tidal field), so the
 //! ln(b_max) of B is replaced by a logarithm of r/r_s, and G is computed numerically. G is split
@@ -173,9 +174,12 @@ pub fn geometric_factor(
 
 /// W(mu) = integral_0^inf f(u)/u p_Fisher(mu | xi(u)) du, s/km: the speed average of the kick's
 /// 1/u^2 with the Fisher weight of the direction (f(u) ~ u^2 at 0, so the integrand is finite).
-pub fn speed_weight(population: &SubhaloPopulation, mu: f64) -> f64 {
+pub fn speed_weight(population: &SubhaloPopulation, mu: f64, u_min: f64) -> f64 {
     let v = &population.velocities;
     let u_max = v.star_speed + 12.0 * v.sigma;
+    if u_min >= u_max {
+        return 0.0;
+    }
     gauss_legendre(
         |u| {
             if u <= 0.0 {
@@ -183,7 +187,7 @@ pub fn speed_weight(population: &SubhaloPopulation, mu: f64) -> f64 {
             }
             v.speed_density(u) / u * fisher_cosine_density(mu, v.concentration(u))
         },
-        0.0,
+        u_min.max(0.0),
         u_max,
         16,
     )
@@ -198,6 +202,17 @@ pub fn diffusion_coefficient(
     tidal: bool,
     q: &TidalQuadrature,
 ) -> f64 {
+    diffusion_coefficient_with_speed_cut(resonance, population, tidal, q, 0.0)
+}
+
+/// As [`diffusion_coefficient`], counting only encounters with u >= `u_min` (km/s).
+pub fn diffusion_coefficient_with_speed_cut(
+    resonance: &Resonance,
+    population: &SubhaloPopulation,
+    tidal: bool,
+    q: &TidalQuadrature,
+    u_min: f64,
+) -> f64 {
     let r = resonance.radius;
     let mf = &population.mass_function;
     let decades = (mf.mass_max / mf.mass_min).log10();
@@ -208,7 +223,7 @@ pub fn diffusion_coefficient(
     // W(mu) does not depend on the mass: once per node
     let weights: Vec<f64> = mu_nodes
         .iter()
-        .map(|&(mu, _)| speed_weight(population, mu))
+        .map(|&(mu, _)| speed_weight(population, mu, u_min))
         .collect();
     // mass integrand: n(M) M^2 <G>
     let per_mass = |mass: f64| {

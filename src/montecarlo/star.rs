@@ -77,8 +77,8 @@ pub struct StarState {
     pub kick_sum: f64,
     /// Has the star ever passed above the separatrix (H > epsilon; free mode: |x| > Delta I_half)?
     pub escaped: bool,
-    /// The time of that first passage (NaN if none).
-    pub escape_time: f64,
+    /// The time of that first passage (None if none).
+    pub escape_time: Option<f64>,
     /// Did the escaping kick alone have |Delta I| >= the single-kick threshold?
     pub escaped_by_single_kick: bool,
     /// Currently outside the separatrix (a circulating star can be kicked back in).
@@ -128,7 +128,7 @@ impl StarState {
             x,
             kick_sum: 0.0,
             escaped: false,
-            escape_time: f64::NAN,
+            escape_time: None,
             escaped_by_single_kick: false,
             untrapped: false,
             largest_kick: Encounter::default(),
@@ -222,7 +222,7 @@ impl StarState {
             }
             if !self.escaped && self.x * self.x > x2_limit {
                 self.escaped = true;
-                self.escape_time = self.next_encounter;
+                self.escape_time = Some(self.next_encounter);
                 self.escaped_by_single_kick = e.delta_i.abs() >= dynamics.single_kick_threshold;
             }
             let gap: f64 = Exp1.sample(&mut self.rng);

@@ -150,7 +150,7 @@ fn write_contents(
     dataset(
         &st,
         "escape_time_gyr",
-        &f(&|r| units::to_gyr(r.last.escape_time)),
+        &f(&|r| r.last.escape_time.map_or(f64::NAN, units::to_gyr)),
         "Gyr",
     )?;
     dataset(

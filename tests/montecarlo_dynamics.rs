@@ -1,0 +1,258 @@
+//! The star machinery: first passage, stepping, energy conservation, determinism and restarts.
+//!
+//! Where a test checks the machinery rather than the subhalo physics it uses a Gaussian kick
+//! process (`GaussianKicks`) through the same `EncounterSampler` boundary as the exact sampler:
+//! its D = Gamma sigma^2 / 2 is known exactly and its kicks have no heavy tail.
+
+use erasure::montecarlo::encounter::{Encounter, EncounterSampler, ExactSampler, KickModel};
+use erasure::montecarlo::ensemble::{self, EnsembleSpec, StarRecord};
+use erasure::montecarlo::prediction::free_survival;
+use erasure::montecarlo::star::{Initial, Mode, StarDynamics, StarState};
+use erasure::montecarlo::statistics::time_series;
+use erasure::resonance::Pendulum;
+use erasure::units;
+use rand::Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+struct GaussianKicks {
+    rate: f64,
+    sigma: f64,
+    edges: Vec<f64>,
+}
+
+impl GaussianKicks {
+    fn new(rate: f64, sigma: f64) -> Self {
+        Self {
+            rate,
+            sigma,
+            edges: vec![0.5, 2.0],
+        }
+    }
+    fn diffusion(&self) -> f64 {
+        0.5 * self.rate * self.sigma * self.sigma
+    }
+}
+
+impl EncounterSampler for GaussianKicks {
+    fn rate(&self) -> f64 {
+        self.rate
+    }
+    fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Encounter {
+        let z: f64 = StandardNormal.sample(rng);
+        Encounter {
+            mass: 1.0,
+            impact_parameter: 1.0,
+            speed: 1.0,
+            delta_i: self.sigma * z,
+        }
+    }
+    fn mass_bin_edges(&self) -> &[f64] {
+        &self.edges
+    }
+}
+
+fn dynamics(mode: Mode, pendulum: Pendulum, steps_per_libration: f64) -> StarDynamics {
+    StarDynamics {
+        mode,
+        pendulum,
+        max_step: 2.0 * std::f64::consts::PI
+            / pendulum.small_oscillation_frequency()
+            / steps_per_libration,
+        single_kick_threshold: 0.5 * pendulum.half_width(),
+    }
+}
+
+#[test]
+fn free_mode_survival_matches_the_series() {
+    // walls at +-1 (|alpha| = 4, epsilon = 1), D = 2, t_diff = 1; kicks sigma = 0.02 = L/50.
+    // The discrete walk overshoots the wall: to first order the wall moves out by
+    // 0.5826 sigma (Siegmund 1979), changing S by < 0.007 here, one binomial stderr at N = 2000;
+    // so the series must agree within 5 binomial stderr at every time.
+    let pendulum = Pendulum::new(4.0, 1.0);
+    let kicks = GaussianKicks::new(1e4, 0.02);
+    let dynamics = dynamics(Mode::Free, pendulum, 64.0);
+    let spec = EnsembleSpec {
+        seed: 5,
+        stars: 2000,
+        initial: Initial::Centre,
+        duration: 0.5,
+        output_interval: 0.05,
+    };
+    let records = ensemble::run(&spec, &dynamics, &kicks, Some(2), &|| {}).unwrap();
+    let series = time_series(&records, &spec.output_times());
+    for p in &series {
+        let predicted = 1.0 - free_survival(kicks.diffusion(), 1.0, 0.0, p.time);
+        let se = (predicted * (1.0 - predicted) / 2000.0)
+            .sqrt()
+            .max(1.0 / 2000.0);
+        assert!(
+            (p.escaped.value - predicted).abs() < 5.0 * se,
+            "t = {}: escaped {} vs series {predicted}",
+            p.time,
+            p.escaped.value
+        );
+    }
+    // and the measured D is the sampler's
+    let last = series.last().unwrap();
+    assert!((last.diffusion.value - kicks.diffusion()).abs() < 5.0 * last.diffusion.stderr);
+    // the late-time escaped fraction is substantial, so the test has power
+    assert!(last.escaped.value > 0.5);
+}
+
+fn pendulum_run(steps_per_libration: f64) -> Vec<StarRecord> {
+    // Delta = (4/pi) tau_lib / t_diff = 0.04; 12 libration periods
+    let pendulum = Pendulum::new(4.0, 1.0);
+    let kicks = GaussianKicks::new(1000.0, (2.0 * 0.02 / 1000.0f64).sqrt());
+    let dynamics = dynamics(Mode::Pendulum, pendulum, steps_per_libration);
+    let spec = EnsembleSpec {
+        seed: 9,
+        stars: 1000,
+        initial: Initial::Island,
+        duration: 12.0 * std::f64::consts::PI,
+        output_interval: 3.0 * std::f64::consts::PI,
+    };
+    ensemble::run(&spec, &dynamics, &kicks, Some(2), &|| {}).unwrap()
+}
+
+#[test]
+fn halving_the_step_changes_no_escape_measurably() {
+    // The same seeds give the same kicks at the same times; only the libration phase a kick
+    // meets moves (by < dt). Paired comparison (McNemar): if the step does not matter, the
+    // stars that escape with one step and not the other split evenly, and
+    // |n_10 - n_01| < 5 sqrt(n_10 + n_01).
+    let coarse = pendulum_run(32.0);
+    let fine = pendulum_run(64.0);
+    let (mut n10, mut n01, mut escaped) = (0i64, 0i64, 0);
+    for (a, b) in coarse.iter().zip(&fine) {
+        escaped += a.last.escaped as i64;
+        match (a.last.escaped, b.last.escaped) {
+            (true, false) => n10 += 1,
+            (false, true) => n01 += 1,
+            _ => {}
+        }
+    }
+    assert!(escaped > 100, "only {escaped} escapes: no power");
+    let d = (n10 - n01).abs() as f64;
+    assert!(
+        d <= 5.0 * ((n10 + n01) as f64).sqrt(),
+        "n10 {n10} n01 {n01}"
+    );
+    // escape times agree too where both escaped
+    let both: Vec<f64> = coarse
+        .iter()
+        .zip(&fine)
+        .filter(|(a, b)| a.last.escaped && b.last.escaped)
+        .map(|(a, b)| a.last.escape_time.unwrap() - b.last.escape_time.unwrap())
+        .collect();
+    let mean = both.iter().sum::<f64>() / both.len() as f64;
+    let sd = (both.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / both.len() as f64).sqrt();
+    assert!(mean.abs() <= 5.0 * sd / (both.len() as f64).sqrt() + 1e-12);
+}
+
+#[test]
+fn pendulum_without_kicks_conserves_energy_over_8_gyr() {
+    // the fiducial pendulum, 256 steps per libration, no encounters in 8 Gyr (rate 1e-12)
+    let scenario = erasure::scenario::load(None).unwrap();
+    let res = scenario.resonance().unwrap();
+    let pendulum = res.pendulum();
+    let kicks = GaussianKicks::new(1e-12, 0.0);
+    let dynamics = dynamics(Mode::Pendulum, pendulum, 256.0);
+    for amplitude in [0.1, 0.5, 0.9] {
+        let mut star = StarState::new(3, 0, Initial::Orbit { amplitude }, &dynamics, &kicks);
+        let h0 = star.energy(&dynamics);
+        let mut worst: f64 = 0.0;
+        for k in 1..=80 {
+            star.advance_to(units::from_gyr(0.1 * k as f64), &dynamics, &kicks);
+            worst = worst.max((star.energy(&dynamics) - h0).abs());
+        }
+        assert_eq!(star.encounters, 0);
+        assert!(
+            worst < 1e-6 * pendulum.epsilon,
+            "amplitude {amplitude}: {worst}"
+        );
+    }
+}
+
+fn real_run(seed: u64, threads: usize) -> Vec<StarRecord> {
+    let scenario = erasure::scenario::load(None).unwrap();
+    let res = scenario.resonance().unwrap();
+    let mut pop = scenario.population();
+    pop.mass_function.mass_min = 1e7; // ~30 encounters per Myr: fast
+    let sampler = ExactSampler::new(&res, &pop, KickModel::Tidal);
+    let dynamics = dynamics(Mode::Pendulum, res.pendulum(), 64.0);
+    let spec = EnsembleSpec {
+        seed,
+        stars: 12,
+        initial: Initial::Island,
+        duration: units::from_gyr(0.3),
+        output_interval: units::from_gyr(0.1),
+    };
+    ensemble::run(&spec, &dynamics, &sampler, Some(threads), &|| {}).unwrap()
+}
+
+fn bits(records: &[StarRecord]) -> String {
+    // JSON of f64 is the shortest round-tripping form: equal strings <=> equal bits (NaN -> null)
+    serde_json::to_string(records).unwrap()
+}
+
+#[test]
+fn one_and_two_threads_give_identical_bits() {
+    assert_eq!(bits(&real_run(77, 1)), bits(&real_run(77, 2)));
+}
+
+#[test]
+fn same_seed_repeats_and_a_different_seed_differs() {
+    let a = real_run(78, 2);
+    assert_eq!(bits(&a), bits(&real_run(78, 2)));
+    let c = real_run(79, 2);
+    assert_ne!(bits(&a), bits(&c));
+    // not only the bits: the kick sums of every star differ
+    assert!(
+        a.iter()
+            .zip(&c)
+            .all(|(x, y)| x.last.kick_sum != y.last.kick_sum)
+    );
+}
+
+#[test]
+fn checkpoint_restart_is_bit_identical() {
+    let scenario = erasure::scenario::load(None).unwrap();
+    let res = scenario.resonance().unwrap();
+    let mut pop = scenario.population();
+    pop.mass_function.mass_min = 1e7;
+    let sampler = ExactSampler::new(&res, &pop, KickModel::FixedCentre);
+    let dynamics = dynamics(Mode::Pendulum, res.pendulum(), 64.0);
+    let (t1, t2) = (units::from_gyr(0.13), units::from_gyr(0.4));
+    let mut continuous = StarState::new(4, 2, Initial::Island, &dynamics, &sampler);
+    continuous.advance_to(t1, &dynamics, &sampler);
+    let saved = serde_json::to_string(&continuous).unwrap();
+    continuous.advance_to(t2, &dynamics, &sampler);
+    let mut restarted: StarState = serde_json::from_str(&saved).unwrap();
+    restarted.advance_to(t2, &dynamics, &sampler);
+    assert!(continuous.encounters > 1000);
+    assert_eq!(
+        serde_json::to_string(&continuous).unwrap(),
+        serde_json::to_string(&restarted).unwrap()
+    );
+}
+
+#[test]
+fn a_star_range_run_alone_matches_the_whole_run() {
+    let scenario = erasure::scenario::load(None).unwrap();
+    let res = scenario.resonance().unwrap();
+    let mut pop = scenario.population();
+    pop.mass_function.mass_min = 1e8;
+    let sampler = ExactSampler::new(&res, &pop, KickModel::FixedCentre);
+    let dynamics = dynamics(Mode::Pendulum, res.pendulum(), 64.0);
+    let spec = EnsembleSpec {
+        seed: 1,
+        stars: 10,
+        initial: Initial::Centre,
+        duration: units::from_gyr(0.2),
+        output_interval: units::from_gyr(0.1),
+    };
+    let whole = ensemble::run(&spec, &dynamics, &sampler, Some(2), &|| {}).unwrap();
+    let mut parts = ensemble::run_range(&spec, &dynamics, &sampler, 0..4, Some(1), &|| {}).unwrap();
+    parts.extend(ensemble::run_range(&spec, &dynamics, &sampler, 4..10, Some(2), &|| {}).unwrap());
+    assert_eq!(bits(&whole), bits(&parts));
+}

@@ -46,12 +46,14 @@ impl RawEnsemble {
     /// Fill defaults; the result is what `resolve` validates and what outputs record.
     pub fn with_defaults(&self) -> RawEnsemble {
         RawEnsemble {
-            stars: Some(self.stars.unwrap_or(96)),
+            // 24 stars x 8 Gyr of the fiducial CDM process (1.8e3 encounters per Myr per star) is
+            // 3.5e8 encounters: about a minute on 2 cores (README's `erasure run`).
+            stars: Some(self.stars.unwrap_or(24)),
             mode: Some(self.mode.clone().unwrap_or_else(|| "pendulum".into())),
             initial: Some(self.initial.clone().unwrap_or_else(|| "centre".into())),
             libration_amplitude: Some(self.libration_amplitude.unwrap_or(0.5)),
             duration_gyr: Some(self.duration_gyr.unwrap_or(8.0)),
-            output_interval_myr: Some(self.output_interval_myr.unwrap_or(100.0)),
+            output_interval_myr: Some(self.output_interval_myr.unwrap_or(250.0)),
             steps_per_libration: Some(self.steps_per_libration.unwrap_or(256)),
         }
     }

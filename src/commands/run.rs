@@ -95,6 +95,9 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
     let threads = args.threads.unwrap_or_else(rayon::current_num_threads);
     anyhow::ensure!(threads >= 1, "--threads must be at least 1");
     let setup = setup(&scenario)?;
+    if let Some(out) = &args.out {
+        crate::output::hdf5::check_writable(out)?;
+    }
 
     let bar = if std::io::stderr().is_terminal() {
         let bar = indicatif::ProgressBar::new(setup.spec.stars);

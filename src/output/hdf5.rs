@@ -31,7 +31,7 @@ pub enum Hdf5WriteError {
         path: String,
         source: std::io::Error,
     },
-    #[error("{path}: not a file name")]
+    #[error("{path}: not a file name (a directory, or no name)")]
     BadPath { path: String },
 }
 
@@ -194,6 +194,38 @@ fn write_contents(
     Ok(())
 }
 
+/// Check before a long run that a file can be created beside `path` (creates and removes the
+/// temporary file), so a bad `--out` fails in a second rather than after the run.
+pub fn check_writable(path: &Path) -> Result<(), Hdf5WriteError> {
+    let shown = path.display().to_string();
+    let tmp = temporary_path(path)?;
+    std::fs::File::create(&tmp).map_err(|source| Hdf5WriteError::Io {
+        path: shown.clone(),
+        source,
+    })?;
+    std::fs::remove_file(&tmp).map_err(|source| Hdf5WriteError::Io {
+        path: shown,
+        source,
+    })?;
+    if path.is_dir() {
+        return Err(Hdf5WriteError::BadPath {
+            path: path.display().to_string(),
+        });
+    }
+    Ok(())
+}
+
+fn temporary_path(path: &Path) -> Result<PathBuf, Hdf5WriteError> {
+    let name = path.file_name().ok_or_else(|| Hdf5WriteError::BadPath {
+        path: path.display().to_string(),
+    })?;
+    Ok(path.with_file_name(format!(
+        ".{}.tmp-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    )))
+}
+
 /// Write the run to `path` (via a temporary file in the same directory, then rename).
 pub fn write_run(
     path: &Path,
@@ -202,14 +234,7 @@ pub fn write_run(
     scenario_toml: &str,
 ) -> Result<(), Hdf5WriteError> {
     let shown = path.display().to_string();
-    let name = path.file_name().ok_or_else(|| Hdf5WriteError::BadPath {
-        path: shown.clone(),
-    })?;
-    let tmp: PathBuf = path.with_file_name(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
+    let tmp = temporary_path(path)?;
     let result = (|| {
         let file = hdf5::File::create(&tmp)?;
         write_contents(&file, summary, records, scenario_toml)?;

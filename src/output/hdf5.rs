@@ -198,6 +198,9 @@ fn write_contents(
 /// temporary file), so a bad `--out` fails in a second rather than after the run.
 pub fn check_writable(path: &Path) -> Result<(), Hdf5WriteError> {
     let shown = path.display().to_string();
+    if path.is_dir() {
+        return Err(Hdf5WriteError::BadPath { path: shown });
+    }
     let tmp = temporary_path(path)?;
     std::fs::File::create(&tmp).map_err(|source| Hdf5WriteError::Io {
         path: shown.clone(),

@@ -14,9 +14,104 @@
 
 use erasure::commands::run::{run_scenario, setup};
 use erasure::galaxy::BarNormalisation;
+use erasure::montecarlo::encounter::{Encounter, EncounterSampler};
 use erasure::montecarlo::encounter::{decade_edges, mass_bin};
+use erasure::montecarlo::ensemble::{self, EnsembleSpec};
+use erasure::montecarlo::prediction::{InitialAction, free_survival, libration_escaped_fraction};
+use erasure::montecarlo::star::{Initial, Mode, StarDynamics};
+use erasure::montecarlo::statistics::time_series;
+use erasure::resonance::Pendulum;
 use erasure::units;
+use rand::Rng;
+use rand_distr::{Distribution, StandardNormal};
 use std::time::Instant;
+
+/// Gaussian kicks of rms `sigma` at `rate`: D = rate sigma^2 / 2 exactly, no heavy tail.
+struct GaussianKicks {
+    rate: f64,
+    sigma: f64,
+    edges: [f64; 2],
+}
+
+impl EncounterSampler for GaussianKicks {
+    fn rate(&self) -> f64 {
+        self.rate
+    }
+    fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Encounter {
+        let z: f64 = StandardNormal.sample(rng);
+        Encounter {
+            mass: 1.0,
+            impact_parameter: 1.0,
+            speed: 1.0,
+            delta_i: self.sigma * z,
+        }
+    }
+    fn mass_bin_edges(&self) -> &[f64] {
+        &self.edges
+    }
+}
+
+/// The J Fokker-Planck prediction against the pendulum Monte Carlo where the slow-diffusion
+/// limit must hold: Gaussian kicks (sigma = Delta I_half / 200), Delta = 0.04 and 0.01.
+fn slow_diffusion_check() -> anyhow::Result<()> {
+    println!(
+        "## J Fokker-Planck vs pendulum Monte Carlo in the slow-diffusion limit (Gaussian kicks)\n"
+    );
+    println!("Pendulum |alpha| = 4, epsilon = 1 (Delta I_half = 1, tau_lib = pi); 2000 stars.\n");
+    println!("| Delta | initial | t / t_diff | escaped (MC) | J Fokker-Planck | free series |");
+    println!("|---|---|---|---|---|---|");
+    let pendulum = Pendulum::new(4.0, 1.0);
+    let tau = std::f64::consts::PI;
+    for delta in [0.04, 0.01] {
+        let t_diff = 4.0 / std::f64::consts::PI * tau / delta;
+        let d = 4.0 / (2.0 * t_diff); // (2 Delta I_half)^2 / (2 D) = t_diff
+        let sigma = 1.0 / 200.0;
+        let kicks = GaussianKicks {
+            rate: 2.0 * d / (sigma * sigma),
+            sigma,
+            edges: [0.5, 2.0],
+        };
+        let dynamics = StarDynamics {
+            mode: Mode::Pendulum,
+            pendulum,
+            max_step: tau / 64.0,
+            single_kick_threshold: 0.5,
+        };
+        for (initial, action) in [
+            (Initial::Centre, InitialAction::Centre),
+            (Initial::Island, InitialAction::Uniform),
+        ] {
+            let spec = EnsembleSpec {
+                seed: 31,
+                stars: 2000,
+                initial,
+                duration: 0.5 * t_diff,
+                output_interval: 0.125 * t_diff,
+            };
+            let records = ensemble::run(&spec, &dynamics, &kicks, None, &|| {})?;
+            let times = spec.output_times();
+            let series = time_series(&records, &times);
+            let (lib, _) = libration_escaped_fraction(&pendulum, d, action, &times);
+            for (k, p) in series.iter().enumerate() {
+                let free: f64 = records
+                    .iter()
+                    .map(|r| 1.0 - free_survival(d, 1.0, r.initial.1, p.time))
+                    .sum::<f64>()
+                    / records.len() as f64;
+                println!(
+                    "| {delta} | {initial:?} | {:.3} | {:.4} +- {:.4} | {:.4} | {:.4} |",
+                    p.time / t_diff,
+                    p.escaped.value,
+                    p.escaped.stderr,
+                    lib[k],
+                    free
+                );
+            }
+        }
+    }
+    println!();
+    Ok(())
+}
 
 fn main() -> anyhow::Result<()> {
     let stars: u64 = std::env::args()
@@ -29,6 +124,7 @@ fn main() -> anyhow::Result<()> {
     println!(
         "# Encounter Monte Carlo validation ({stars} stars per scenario, seed from each file)\n"
     );
+    slow_diffusion_check()?;
     for file in ["fiducial.toml", "wdm_5kev.toml", "wdm_3kev.toml"] {
         for normalisation in [BarNormalisation::Corotation, BarNormalisation::AsPrinted] {
             let mut scenario = erasure::scenario::load(Some(&root.join(file)))?;

@@ -256,3 +256,46 @@ fn a_star_range_run_alone_matches_the_whole_run() {
     parts.extend(ensemble::run_range(&spec, &dynamics, &sampler, 4..10, Some(2), &|| {}).unwrap());
     assert_eq!(bits(&whole), bits(&parts));
 }
+
+#[test]
+fn libration_fokker_planck_matches_the_pendulum_in_the_slow_diffusion_limit() {
+    // Delta = (4/pi) tau_lib / t_diff = 0.04 (25 librations per t_diff), Gaussian kicks of
+    // Delta I_half/100: the J Fokker-Planck escaped fraction must match the Monte Carlo within
+    // 5 binomial stderr (1500 stars: stderr <= 0.013) at t/t_diff = 1/8 .. 1/2, from the
+    // centre and from a uniform island. (The validation run shows the O(Delta) and O(kick)
+    // systematics are below one stderr here.) The free series differs by up to 0.22.
+    use erasure::montecarlo::prediction::{InitialAction, libration_escaped_fraction};
+    let pendulum = Pendulum::new(4.0, 1.0);
+    let tau = std::f64::consts::PI;
+    let t_diff = 4.0 / std::f64::consts::PI * tau / 0.04;
+    let d = 4.0 / (2.0 * t_diff);
+    let sigma = 0.01;
+    let kicks = GaussianKicks::new(2.0 * d / (sigma * sigma), sigma);
+    let dynamics = dynamics(Mode::Pendulum, pendulum, 64.0);
+    for (initial, action) in [
+        (Initial::Centre, InitialAction::Centre),
+        (Initial::Island, InitialAction::Uniform),
+    ] {
+        let spec = EnsembleSpec {
+            seed: 12,
+            stars: 1500,
+            initial,
+            duration: 0.5 * t_diff,
+            output_interval: 0.125 * t_diff,
+        };
+        let records = ensemble::run(&spec, &dynamics, &kicks, Some(2), &|| {}).unwrap();
+        let times = spec.output_times();
+        let series = time_series(&records, &times);
+        let (predicted, err) = libration_escaped_fraction(&pendulum, d, action, &times);
+        assert!(err < 2e-3);
+        for (p, q) in series.iter().zip(&predicted) {
+            let se = (q * (1.0 - q) / 1500.0).sqrt().max(1.0 / 1500.0);
+            assert!(
+                (p.escaped.value - q).abs() < 5.0 * se,
+                "{initial:?} t = {}: MC {} vs J-FP {q}",
+                p.time / t_diff,
+                p.escaped.value
+            );
+        }
+    }
+}

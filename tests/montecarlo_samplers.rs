@@ -252,3 +252,58 @@ fn ks_test_rejects_a_wrong_law() {
     let d = ks_statistic(sample, cdf);
     assert!(ks_p_value(d, N) < 1e-6, "D = {d}");
 }
+
+#[test]
+fn fixed_centre_kicks_equal_the_full_geometry_in_law() {
+    // The sampler's fixed-centre path draws only mu (not the azimuth of u) and projects e_phi
+    // onto the encounter plane analytically; the full 3-D construction (direction, orthonormal
+    // basis, impact vector, b_vec . e_phi) must give the same law of Delta I. Two-sample KS on
+    // Delta I / (kick scale M / u): with N = M = 2e5 it detects |dF| > 2.69 sqrt(2/N) = 0.0085.
+    use erasure::montecarlo::encounter::{
+        EncounterSampler, ExactSampler, KickModel, perpendicular_basis,
+    };
+    let scenario = erasure::scenario::load(None).unwrap();
+    let res = scenario.resonance().unwrap();
+    let pop = scenario.population();
+    let sampler = ExactSampler::new(&res, &pop, KickModel::FixedCentre);
+    let mut rng = star_stream(18, 0);
+    let scale = res.radius / res.order.n_phi as f64 * 2.0 * erasure::units::G;
+    let reduced: Vec<f64> = (0..N)
+        .map(|_| {
+            let e = sampler.sample(&mut rng);
+            e.delta_i / (scale * e.mass / e.speed)
+        })
+        .collect();
+    let speed = FluxSpeedSampler::new(pop.velocities.star_speed, pop.velocities.sigma);
+    let mass = MassSampler::new(&pop.mass_function);
+    let xi_per_u = pop.velocities.star_speed / pop.velocities.sigma.powi(2);
+    let b_max = pop.max_impact_parameter;
+    let full: Vec<f64> = (0..N)
+        .map(|_| {
+            let m = mass.sample(&mut rng);
+            let u = speed.sample(&mut rng);
+            let u_hat = relative_velocity_direction(&mut rng, u * xi_per_u);
+            let (e1, e2) = perpendicular_basis(&u_hat);
+            let (px, py, _) = unit_disc_point(&mut rng);
+            let b_vec = (e1 * px + e2 * py) * b_max;
+            let b = b_vec.norm();
+            pop.profile.impulse_shape(b, pop.profile.scale_radius(m)) * b_vec.y / b
+        })
+        .collect();
+    let mut a = reduced;
+    let mut b = full;
+    a.sort_by(f64::total_cmp);
+    b.sort_by(f64::total_cmp);
+    // two-sample KS statistic by merging
+    let (mut i, mut j, mut d) = (0usize, 0usize, 0.0f64);
+    while i < a.len() && j < b.len() {
+        if a[i] <= b[j] {
+            i += 1;
+        } else {
+            j += 1;
+        }
+        d = d.max((i as f64 / a.len() as f64 - j as f64 / b.len() as f64).abs());
+    }
+    let p = ks_p_value(d, N / 2);
+    assert!(p > P_MIN, "two-sample KS D = {d}, p = {p:e}");
+}

@@ -13,6 +13,14 @@
 //! 4. the impact vector b uniform on the disc of radius b_max perpendicular to u
 //!    ([`unit_disc_point`] in an orthonormal basis of the plane perpendicular to u_hat).
 //!
+//! Draw by draw (so another program can reproduce a star): every U is `rng.random::<f64>()` of
+//! rand 0.10, i.e. (next_u64 >> 11) * 2^-53 in [0, 1), and waiting times are rand_distr 0.6's
+//! `Exp1` (ziggurat). Mass: [U (choose the envelope piece; WDM with M_hm inside the range only)],
+//! U (invert the piece), [U (accept; WDM only)], repeated until accepted. Speed: U (mixture
+//! index k), then k + 2 values U (Gamma(k + 2) as -ln prod(1 - U)), repeated while u < the speed
+//! cut if one is set. Direction: U (Fisher cosine, W = 1 - U), then pairs (U, U) until a point of
+//! the unit disc (azimuth). Impact point: pairs (U, U) until a point of the unit disc.
+//!
 //! Then Delta v from the profile's impulse and Delta I = (r/n_phi) Delta v . e_phi
 //! (`KickModel::FixedCentre`), or with the impulse on the Galactic centre from the same straight
 //! line subtracted (`KickModel::Tidal`, DESIGN.md 2.4).
@@ -406,24 +414,42 @@ impl EncounterSampler for ExactSampler {
         while u < self.speed_cut {
             u = self.speed.sample(rng);
         }
-        let u_hat = relative_velocity_direction(rng, u * self.concentration_per_speed);
-        let (e1, e2) = perpendicular_basis(&u_hat);
-        let (px, py, rho2) = unit_disc_point(rng);
+        let xi = u * self.concentration_per_speed;
         let b_max = self.max_impact_parameter;
-        let b_vec = (e1 * px + e2 * py) * b_max;
-        let b = b_max * rho2.sqrt();
         let r_s = self.profile.scale_radius(mass);
         // Delta v = (2 G M / u) h(b) b_hat; only the e_phi (y) component matters.
-        let mut shape_phi = self.profile.impulse_shape(b, r_s) * b_vec.y / b;
-        if self.kick == KickModel::Tidal {
-            // The centre sits at -r e_R: the subhalo passes it at b_vec + r e_R + u t, whose
-            // perpendicular part is the centre's impact vector.
-            let mut c = b_vec;
-            c.x += self.radius;
-            let c_perp = c - u_hat * c.dot(&u_hat);
-            let b_c = c_perp.norm();
-            shape_phi -= self.profile.impulse_shape(b_c, r_s) * c_perp.y / b_c;
-        }
+        let (b, shape_phi) = match self.kick {
+            KickModel::FixedCentre => {
+                // Only mu matters: in the encounter plane, take the first axis along the
+                // projection of e_phi (length sqrt(1 - mu^2)); the impact point is isotropic in
+                // the plane, so b_vec . e_phi = b_max p_x sqrt(1 - mu^2) exactly, and the
+                // azimuth of u_hat about e_phi need not be drawn.
+                let mu = fisher_cosine(rng, xi);
+                let (px, _, rho2) = unit_disc_point(rng);
+                let rho = rho2.sqrt();
+                let b = b_max * rho;
+                let e_perp = (1.0 - mu * mu).max(0.0).sqrt();
+                (b, self.profile.impulse_shape(b, r_s) * px / rho * e_perp)
+            }
+            KickModel::Tidal => {
+                let u_hat = relative_velocity_direction(rng, xi);
+                let (e1, e2) = perpendicular_basis(&u_hat);
+                let (px, py, rho2) = unit_disc_point(rng);
+                let b_vec = (e1 * px + e2 * py) * b_max;
+                let b = b_max * rho2.sqrt();
+                // The centre sits at -r e_R: the subhalo passes it at b_vec + r e_R + u t, whose
+                // perpendicular part is the centre's impact vector.
+                let mut c = b_vec;
+                c.x += self.radius;
+                let c_perp = c - u_hat * c.dot(&u_hat);
+                let b_c = c_perp.norm();
+                let star = self.profile.impulse_shape(b, r_s) * b_vec.y / b;
+                (
+                    b,
+                    star - self.profile.impulse_shape(b_c, r_s) * c_perp.y / b_c,
+                )
+            }
+        };
         Encounter {
             mass,
             impact_parameter: b,

@@ -13,6 +13,14 @@
 //! 4. the impact vector b uniform on the disc of radius b_max perpendicular to u
 //!    ([`unit_disc_point`] in an orthonormal basis of the plane perpendicular to u_hat).
 //!
+//! Draw by draw (so another program can reproduce a star): every U is `rng.random::<f64>()` of
+//! rand 0.10, i.e. (next_u64 >> 11) * 2^-53 in [0, 1), and waiting times are rand_distr 0.6's
+//! `Exp1` (ziggurat). Mass: [U (choose the envelope piece; WDM with M_hm inside the range only)],
+//! U (invert the piece), [U (accept; WDM only)], repeated until accepted. Speed: U (mixture
+//! index k), then k + 2 values U (Gamma(k + 2) as -ln prod(1 - U)), repeated while u < the speed
+//! cut if one is set. Direction: U (Fisher cosine, W = 1 - U), then pairs (U, U) until a point of
+//! the unit disc (azimuth). Impact point: pairs (U, U) until a point of the unit disc.
+//!
 //! Then Delta v from the profile's impulse and Delta I = (r/n_phi) Delta v . e_phi
 //! (`KickModel::FixedCentre`), or with the impulse on the Galactic centre from the same straight
 //! line subtracted (`KickModel::Tidal`, DESIGN.md 2.4).
@@ -28,7 +36,6 @@ use crate::subhalo::{MassFunction, SubhaloPopulation, SubhaloProfile};
 use crate::units::G;
 use nalgebra::Vector3;
 use rand::{Rng, RngExt};
-use rand_distr::{Distribution, StandardNormal};
 
 /// In which frame the star is kicked (DESIGN.md 2.4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -88,6 +95,7 @@ struct PowerLawPiece {
     hi: f64,
     /// 1 - p
     q: f64,
+    inv_q: f64,
     lo_q: f64,
     hi_q: f64,
 }
@@ -99,6 +107,7 @@ impl PowerLawPiece {
             lo,
             hi,
             q,
+            inv_q: 1.0 / q,
             lo_q: lo.powf(q),
             hi_q: hi.powf(q),
         }
@@ -118,7 +127,8 @@ impl PowerLawPiece {
         if self.q.abs() < 1e-12 {
             return self.lo * (self.hi / self.lo).powf(u);
         }
-        let m = (self.lo_q + u * (self.hi_q - self.lo_q)).powf(1.0 / self.q);
+        // x^(1/q) as exp(ln(x)/q): cheaper than powf in the hot loop, same accuracy here
+        let m = ((self.lo_q + u * (self.hi_q - self.lo_q)).ln() * self.inv_q).exp();
         m.clamp(self.lo, self.hi)
     }
 }
@@ -197,65 +207,80 @@ impl MassSampler {
 
 /// Sampler of the flux-weighted relative speed, density g(u) = u f(u) / <u>
 /// proportional to u^2 [exp(-(u - v)^2/2 s^2) - exp(-(u + v)^2/2 s^2)] on u > 0
-/// (v = v_*, s = sigma; eq. `eq:f(u)` times u).
+/// (v = v_*, s = sigma; eq. `eq:f(u)` times u), exactly and without rejection.
 ///
-/// Write g(u) = c [h(u) - h(-u)] with h(y) = y^2 exp(-(y - v)^2 / 2 s^2) on the real line.
-/// Step 1 draws y from the density proportional to h, i.e. y = v + s z with z of density
-/// (a + z)^2 phi(z) / (1 + a^2), a = v/s, phi the standard normal density: propose z from the
-/// mixture m(z) = [a^2 phi(z) + z^2 phi(z)] / (1 + a^2) (with probability a^2/(1 + a^2) a standard
-/// normal, otherwise a chi(3) variate with a random sign, whose density is z^2 phi(z)), and accept
-/// with (a + z)^2 / (2 (a^2 + z^2)) <= 1 (since (a + z)^2 <= 2 (a^2 + z^2)): the proven bound 2.
-/// Step 2 keeps y > 0 with probability 1 - h(-y)/h(y) = 1 - exp(-2 y v / s^2) in [0, 1): the
-/// accepted density is h(y) - h(-y) on y > 0, that is g. Expected proposals: 2 (1 + a^2) s^3
-/// sqrt(2 pi) / (integral of h(u) - h(-u) over u > 0), 2.2 for the fiducial v/s = 1.15.
+/// Derivation: g(u) = 2 u^2 e^{-(u^2 + v^2)/2s^2} sinh(u v / s^2); expanding the sinh,
+/// g(u) is proportional to sum_k [(v/s^2)^{2k+1} / (2k+1)!] u^{2k+3} e^{-u^2/2s^2}, a mixture
+/// of terms each of which is the law of u = s sqrt(2 T) with T ~ Gamma(k + 2, 1) (substitute
+/// t = u^2/2s^2: u^{2k+3} du = s^{2k+4} 2^{k+1} t^{k+1} dt). The mixture weight of term k is
+/// proportional to w_k = (2 a^2)^k (k+1)! / (2k+1)!, a = v/s, with
+/// w_{k+1}/w_k = a^2 (k+2) / ((2k+3)(k+1)) (w_0 = 1): k is drawn by sequential inversion
+/// (the weights fall faster than geometrically; mean k ~ a^2/2 + 1), and T as the sum of k + 2
+/// standard exponentials, -ln(U_1 ... U_{k+2}) (a product of at most 32 uniforms cannot
+/// underflow; beyond that, a sum of logarithms). For the fiducial a = 1.15, about 5 uniforms and
+/// one logarithm per speed. The normalisation sum_k w_k is summed once, to round-off.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FluxSpeedSampler {
     /// v_*, km/s
     pub star_speed: f64,
     /// sigma, km/s
     pub sigma: f64,
-    a: f64,
-    normal_share: f64,
+    /// a^2 = (v_*/sigma)^2
+    a2: f64,
+    /// sum_k w_k
+    total_weight: f64,
 }
 
 impl FluxSpeedSampler {
     pub fn new(star_speed: f64, sigma: f64) -> Self {
-        let a = star_speed / sigma;
+        let a2 = (star_speed / sigma).powi(2);
+        let (mut w, mut total, mut k) = (1.0_f64, 0.0_f64, 0u64);
+        loop {
+            total += w;
+            let next = w * a2 * (k as f64 + 2.0) / ((2.0 * k as f64 + 3.0) * (k as f64 + 1.0));
+            // stop once the remaining terms cannot change the sum (they fall faster than
+            // geometrically once the ratio is below 1/2)
+            if next < 1e-18 * total && next < w {
+                break;
+            }
+            w = next;
+            k += 1;
+        }
         Self {
             star_speed,
             sigma,
-            a,
-            normal_share: a * a / (1.0 + a * a),
+            a2,
+            total_weight: total,
         }
     }
 
     /// Draw u (km/s).
+    #[inline]
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
-        let a = self.a;
-        loop {
-            let z: f64 = if rng.random::<f64>() < self.normal_share {
-                StandardNormal.sample(rng)
-            } else {
-                let (n1, n2, n3): (f64, f64, f64) = (
-                    StandardNormal.sample(rng),
-                    StandardNormal.sample(rng),
-                    StandardNormal.sample(rng),
-                );
-                let r = (n1 * n1 + n2 * n2 + n3 * n3).sqrt();
-                if rng.random::<bool>() { r } else { -r }
-            };
-            let t = a + z;
-            if 2.0 * (a * a + z * z) * rng.random::<f64>() >= t * t {
-                continue;
+        // k by sequential inversion of the weights w_k / total
+        let mut u = rng.random::<f64>() * self.total_weight;
+        let (mut w, mut k) = (1.0_f64, 0u64);
+        while u >= w {
+            u -= w;
+            let next = w * self.a2 * (k as f64 + 2.0) / ((2.0 * k as f64 + 3.0) * (k as f64 + 1.0));
+            if next <= 0.0 {
+                break; // round-off left u just above the last representable weight
             }
-            // y = v + s z = s t; keep y > 0 with probability 1 - exp(-2 y v / s^2) = 1 - exp(-2 t a)
-            if t <= 0.0 {
-                continue;
-            }
-            if rng.random::<f64>() < -(-2.0 * t * a).exp_m1() {
-                return self.sigma * t;
-            }
+            w = next;
+            k += 1;
         }
+        // T ~ Gamma(k + 2, 1) as a sum of k + 2 exponentials
+        let shape = k + 2;
+        let t = if shape <= 32 {
+            let mut product = 1.0_f64;
+            for _ in 0..shape {
+                product *= 1.0 - rng.random::<f64>();
+            }
+            -product.ln()
+        } else {
+            (0..shape).map(|_| -(1.0 - rng.random::<f64>()).ln()).sum()
+        };
+        self.sigma * (2.0 * t).sqrt()
     }
 }
 
@@ -264,12 +289,21 @@ impl FluxSpeedSampler {
 /// Exact inversion of its CDF (Wood 1994): mu = 1 + ln(U + (1 - U) e^(-2 xi)) / xi, written as
 /// 1 + ln1p(W expm1(-2 xi)) / xi with W = 1 - U in (0, 1], which stays accurate as xi -> 0
 /// (where it tends to 1 - 2W, the uniform law) and does not overflow for large xi.
+///
+/// For xi >= 1e-3 the plain ln(1 - W (1 - e^{-2 xi})) is used (faster than expm1/ln1p; its
+/// absolute error in mu is ~1e-16/xi <= 1e-13).
+#[inline]
 pub fn fisher_cosine<R: Rng + ?Sized>(rng: &mut R, xi: f64) -> f64 {
     let w = 1.0 - rng.random::<f64>();
     if xi < 1e-8 {
         return 1.0 - 2.0 * w;
     }
-    (1.0 + (w * (-2.0 * xi).exp_m1()).ln_1p() / xi).clamp(-1.0, 1.0)
+    let mu = if xi < 1e-3 {
+        1.0 + (w * (-2.0 * xi).exp_m1()).ln_1p() / xi
+    } else {
+        1.0 + (1.0 - w * (1.0 - (-2.0 * xi).exp())).ln() / xi
+    };
+    mu.clamp(-1.0, 1.0)
 }
 
 /// A point uniform on the unit disc by rejection from the square [-1, 1]^2 (acceptance pi/4,
@@ -317,6 +351,8 @@ pub struct ExactSampler {
     kick_scale: f64,
     rate: f64,
     mass_edges: Vec<f64>,
+    /// Only encounters with u >= this (km/s); 0 for the full process.
+    speed_cut: f64,
 }
 
 impl ExactSampler {
@@ -335,7 +371,19 @@ impl ExactSampler {
             kick_scale: resonance.radius / resonance.order.n_phi as f64 * 2.0 * G,
             rate: population.encounter_rate(resonance.radius),
             mass_edges: decade_edges(mf.mass_min, mf.mass_max),
+            speed_cut: 0.0,
         }
+    }
+
+    /// The same process restricted to encounters with u >= `u_min` (km/s): the rate is
+    /// multiplied by P(u >= u_min) of the flux-weighted law and u is drawn from that law
+    /// truncated (rejection from the full law: exact). Used to compare with an analytic D under
+    /// the same cut, which removes the heavy 1/u tail of the kick distribution (DESIGN.md 2.5).
+    pub fn with_speed_cut(mut self, population: &SubhaloPopulation, u_min: f64) -> Self {
+        let kept = 1.0 - population.velocities.flux_weighted_speed_cdf(u_min);
+        self.rate *= kept;
+        self.speed_cut = u_min;
+        self
     }
 }
 
@@ -362,25 +410,46 @@ impl EncounterSampler for ExactSampler {
     #[inline]
     fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Encounter {
         let mass = self.mass.sample(rng);
-        let u = self.speed.sample(rng);
-        let u_hat = relative_velocity_direction(rng, u * self.concentration_per_speed);
-        let (e1, e2) = perpendicular_basis(&u_hat);
-        let (px, py, rho2) = unit_disc_point(rng);
+        let mut u = self.speed.sample(rng);
+        while u < self.speed_cut {
+            u = self.speed.sample(rng);
+        }
+        let xi = u * self.concentration_per_speed;
         let b_max = self.max_impact_parameter;
-        let b_vec = (e1 * px + e2 * py) * b_max;
-        let b = b_max * rho2.sqrt();
         let r_s = self.profile.scale_radius(mass);
         // Delta v = (2 G M / u) h(b) b_hat; only the e_phi (y) component matters.
-        let mut shape_phi = self.profile.impulse_shape(b, r_s) * b_vec.y / b;
-        if self.kick == KickModel::Tidal {
-            // The centre sits at -r e_R: the subhalo passes it at b_vec + r e_R + u t, whose
-            // perpendicular part is the centre's impact vector.
-            let mut c = b_vec;
-            c.x += self.radius;
-            let c_perp = c - u_hat * c.dot(&u_hat);
-            let b_c = c_perp.norm();
-            shape_phi -= self.profile.impulse_shape(b_c, r_s) * c_perp.y / b_c;
-        }
+        let (b, shape_phi) = match self.kick {
+            KickModel::FixedCentre => {
+                // Only mu matters: in the encounter plane, take the first axis along the
+                // projection of e_phi (length sqrt(1 - mu^2)); the impact point is isotropic in
+                // the plane, so b_vec . e_phi = b_max p_x sqrt(1 - mu^2) exactly, and the
+                // azimuth of u_hat about e_phi need not be drawn.
+                let mu = fisher_cosine(rng, xi);
+                let (px, _, rho2) = unit_disc_point(rng);
+                let rho = rho2.sqrt();
+                let b = b_max * rho;
+                let e_perp = (1.0 - mu * mu).max(0.0).sqrt();
+                (b, self.profile.impulse_shape(b, r_s) * px / rho * e_perp)
+            }
+            KickModel::Tidal => {
+                let u_hat = relative_velocity_direction(rng, xi);
+                let (e1, e2) = perpendicular_basis(&u_hat);
+                let (px, py, rho2) = unit_disc_point(rng);
+                let b_vec = (e1 * px + e2 * py) * b_max;
+                let b = b_max * rho2.sqrt();
+                // The centre sits at -r e_R: the subhalo passes it at b_vec + r e_R + u t, whose
+                // perpendicular part is the centre's impact vector.
+                let mut c = b_vec;
+                c.x += self.radius;
+                let c_perp = c - u_hat * c.dot(&u_hat);
+                let b_c = c_perp.norm();
+                let star = self.profile.impulse_shape(b, r_s) * b_vec.y / b;
+                (
+                    b,
+                    star - self.profile.impulse_shape(b_c, r_s) * c_perp.y / b_c,
+                )
+            }
+        };
         Encounter {
             mass,
             impact_parameter: b,
@@ -420,6 +489,7 @@ pub fn mass_bin(edges: &[f64], m: f64) -> usize {
 mod tests {
     use super::*;
     use crate::rng::star_stream;
+    use rand_distr::{Distribution, StandardNormal};
 
     #[test]
     fn decade_edges_cover_the_range() {

@@ -445,6 +445,10 @@ fn r2_text(grid: &GridResult, delays_gyr: &[f64]) -> String {
 }
 
 pub fn execute_grid(args: GridArgs) -> anyhow::Result<()> {
+    // Refuse a bad output path before the orbits, not after them.
+    if let Some(path) = &args.out {
+        crate::output::h5file::check_writable(path)?;
+    }
     let s = crate::scenario::load(args.scenario.as_deref())?;
     let (setup, bar) = flyby_setup(&s)?;
     let f = &s.flyby;
@@ -541,6 +545,10 @@ pub fn execute_grid(args: GridArgs) -> anyhow::Result<()> {
 }
 
 pub fn execute_map(args: MapArgs) -> anyhow::Result<()> {
+    // Refuse a bad output path before the orbits, not after them.
+    if let Some(path) = &args.out {
+        crate::output::h5file::check_writable(path)?;
+    }
     let s = crate::scenario::load(args.scenario.as_deref())?;
     let (setup, bar) = flyby_setup(&s)?;
     let f = &s.flyby;

@@ -3,27 +3,19 @@
 //! Root attributes (provenance, as in the Monte Carlo output): `seed`, `scenario` (the resolved
 //! TOML), `version`, `git_commit`, `command`, plus what was simulated (`geometry`, `bar`,
 //! `approximations`). Every dataset carries a `units` attribute and a unit-suffixed name. The
-//! file is written to a temporary name beside the target and renamed into place, so a reader
-//! never sees a half-written file.
+//! file is written atomically (`output::h5file::write_atomically`): a reader never sees a
+//! half-written file, and a failure leaves none behind.
 
 use crate::orbit::flyby::Geometry;
 use crate::orbit::grid::{GridPoint, GridResult};
-use crate::provenance::{GIT_COMMIT, VERSION};
+use crate::output::h5file::{
+    Hdf5WriteError, write_atomically, write_dataset, write_provenance, write_text_attr,
+};
 use crate::units;
-use hdf5::types::VarLenUnicode;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// Why an output file could not be written.
-#[derive(Debug, thiserror::Error)]
-pub enum FlybyOutputError {
-    #[error("{path}: HDF5 error: {source}")]
-    Hdf5 { path: PathBuf, source: hdf5::Error },
-    #[error("{path}: cannot move the finished file into place: {source}")]
-    Rename {
-        path: PathBuf,
-        source: std::io::Error,
-    },
-}
+/// Why an output file could not be written (shared with the Monte Carlo writer).
+pub type FlybyOutputError = Hdf5WriteError;
 
 /// What every flyby file records besides its data.
 #[derive(Clone, Debug, PartialEq)]
@@ -42,20 +34,6 @@ fn geometry_name(g: Geometry) -> &'static str {
     }
 }
 
-fn text(s: &str) -> VarLenUnicode {
-    // Rust strings are valid UTF-8 without interior NULs from our own formatting; a NUL would be
-    // a programming error.
-    s.replace('\0', " ")
-        .parse()
-        .expect("a string without NUL is valid VarLenUnicode")
-}
-
-fn attr_text(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
-    loc.new_attr::<VarLenUnicode>()
-        .create(name)?
-        .write_scalar(&text(value))
-}
-
 fn dataset(
     file: &hdf5::File,
     name: &str,
@@ -64,45 +42,19 @@ fn dataset(
     units_attr: &str,
     description: &str,
 ) -> hdf5::Result<()> {
-    let ds = file.new_dataset::<f64>().shape(shape).create(name)?;
-    ds.write_raw(data)?;
-    attr_text(&ds, "units", units_attr)?;
-    attr_text(&ds, "description", description)
+    write_dataset(file, name, &shape, data, units_attr, Some(description))
 }
 
-fn write_provenance(file: &hdf5::File, p: &Provenance, geometry: Geometry) -> hdf5::Result<()> {
-    file.new_attr::<u64>()
-        .create("seed")?
-        .write_scalar(&p.seed)?;
-    attr_text(file, "scenario", &p.scenario_toml)?;
-    attr_text(file, "version", VERSION)?;
-    attr_text(file, "git_commit", GIT_COMMIT)?;
-    attr_text(file, "command", &p.command)?;
-    attr_text(file, "geometry", geometry_name(geometry))?;
-    attr_text(file, "bar", &p.bar_description)?;
-    attr_text(file, "approximations", &p.approximations)
-}
-
-fn write_atomically(
-    path: &Path,
-    fill: impl FnOnce(&hdf5::File) -> hdf5::Result<()>,
-) -> Result<(), FlybyOutputError> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(format!(".tmp{}", std::process::id()));
-    let tmp = PathBuf::from(tmp);
-    let h5 = |source| FlybyOutputError::Hdf5 {
-        path: path.to_path_buf(),
-        source,
-    };
-    {
-        let file = hdf5::File::create(&tmp).map_err(h5)?;
-        fill(&file).map_err(h5)?;
-        file.close().map_err(h5)?;
-    }
-    std::fs::rename(&tmp, path).map_err(|source| FlybyOutputError::Rename {
-        path: path.to_path_buf(),
-        source,
-    })
+fn write_flyby_provenance(
+    file: &hdf5::File,
+    p: &Provenance,
+    geometry: Geometry,
+) -> hdf5::Result<()> {
+    write_provenance(file, p.seed, &p.scenario_toml)?;
+    write_text_attr(file, "command", &p.command)?;
+    write_text_attr(file, "geometry", geometry_name(geometry))?;
+    write_text_attr(file, "bar", &p.bar_description)?;
+    write_text_attr(file, "approximations", &p.approximations)
 }
 
 /// Write the (M, b, |w|) grid, its R^2 table and provenance to `path`.
@@ -126,7 +78,7 @@ pub fn write_grid(
     let r2: Vec<f64> = grid.r2_per_mass.iter().flatten().copied().collect();
     let delays_gyr: Vec<f64> = delays.iter().map(|&d| units::to_gyr(d)).collect();
     write_atomically(path, |f| {
-        write_provenance(f, provenance, grid.geometry)?;
+        write_flyby_provenance(f, provenance, grid.geometry)?;
         dataset(
             f,
             "mass_msun",
@@ -225,7 +177,7 @@ pub fn write_map(
     let sim: Vec<f64> = points.iter().map(|p| p.delta_lz_sim[0]).collect();
     let imp: Vec<f64> = points.iter().map(|p| p.delta_lz_impulse).collect();
     write_atomically(path, |f| {
-        write_provenance(f, provenance, geometry)?;
+        write_flyby_provenance(f, provenance, geometry)?;
         dataset(
             f,
             "mass_msun",

@@ -16,29 +16,11 @@
 
 use crate::montecarlo::ensemble::StarRecord;
 use crate::montecarlo::summary::RunSummary;
+pub use crate::output::h5file::{Hdf5WriteError, check_writable};
+use crate::output::h5file::{write_atomically, write_dataset, write_provenance, write_text_attr};
 use crate::output::run_json::{kick_name, mode_name};
 use crate::units;
-use hdf5::types::VarLenUnicode;
-use std::path::{Path, PathBuf};
-
-/// Why the HDF5 file could not be written.
-#[derive(Debug, thiserror::Error)]
-pub enum Hdf5WriteError {
-    #[error("{path}: {source}")]
-    Hdf5 { path: String, source: hdf5::Error },
-    #[error("{path}: {source}")]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
-    #[error("{path}: not a file name (a directory, or no name)")]
-    BadPath { path: String },
-}
-
-fn text(s: &str) -> VarLenUnicode {
-    // VarLenUnicode only refuses interior NUL bytes, which none of our strings contain
-    s.replace('\0', "").parse().expect("a string without NUL")
-}
+use std::path::Path;
 
 fn dataset<T: hdf5::H5Type>(
     group: &hdf5::Group,
@@ -46,17 +28,7 @@ fn dataset<T: hdf5::H5Type>(
     data: &[T],
     unit: &str,
 ) -> hdf5::Result<()> {
-    let ds = group.new_dataset_builder().with_data(data).create(name)?;
-    ds.new_attr::<VarLenUnicode>()
-        .create("units")?
-        .write_scalar(&text(unit))?;
-    Ok(())
-}
-
-fn root_text(file: &hdf5::File, name: &str, value: &str) -> hdf5::Result<()> {
-    file.new_attr::<VarLenUnicode>()
-        .create(name)?
-        .write_scalar(&text(value))
+    write_dataset(group, name, &[data.len()], data, unit, None)
 }
 
 fn write_contents(
@@ -65,14 +37,9 @@ fn write_contents(
     records: &[StarRecord],
     scenario_toml: &str,
 ) -> hdf5::Result<()> {
-    file.new_attr::<u64>()
-        .create("seed")?
-        .write_scalar(&summary.seed)?;
-    root_text(file, "scenario", scenario_toml)?;
-    root_text(file, "version", crate::provenance::VERSION)?;
-    root_text(file, "git_commit", crate::provenance::GIT_COMMIT)?;
-    root_text(file, "mode", mode_name(summary.mode))?;
-    root_text(file, "kick", kick_name(summary.kick))?;
+    write_provenance(file, summary.seed, scenario_toml)?;
+    write_text_attr(file, "mode", mode_name(summary.mode))?;
+    write_text_attr(file, "kick", kick_name(summary.kick))?;
 
     let ts = file.create_group("time_series")?;
     let s = &summary.series;
@@ -194,41 +161,6 @@ fn write_contents(
     Ok(())
 }
 
-/// Check before a long run that a file can be created beside `path` (creates and removes the
-/// temporary file), so a bad `--out` fails in a second rather than after the run.
-pub fn check_writable(path: &Path) -> Result<(), Hdf5WriteError> {
-    let shown = path.display().to_string();
-    if path.is_dir() {
-        return Err(Hdf5WriteError::BadPath { path: shown });
-    }
-    let tmp = temporary_path(path)?;
-    std::fs::File::create(&tmp).map_err(|source| Hdf5WriteError::Io {
-        path: shown.clone(),
-        source,
-    })?;
-    std::fs::remove_file(&tmp).map_err(|source| Hdf5WriteError::Io {
-        path: shown,
-        source,
-    })?;
-    if path.is_dir() {
-        return Err(Hdf5WriteError::BadPath {
-            path: path.display().to_string(),
-        });
-    }
-    Ok(())
-}
-
-fn temporary_path(path: &Path) -> Result<PathBuf, Hdf5WriteError> {
-    let name = path.file_name().ok_or_else(|| Hdf5WriteError::BadPath {
-        path: path.display().to_string(),
-    })?;
-    Ok(path.with_file_name(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    )))
-}
-
 /// Write the run to `path` (via a temporary file in the same directory, then rename).
 pub fn write_run(
     path: &Path,
@@ -236,25 +168,7 @@ pub fn write_run(
     records: &[StarRecord],
     scenario_toml: &str,
 ) -> Result<(), Hdf5WriteError> {
-    let shown = path.display().to_string();
-    let tmp = temporary_path(path)?;
-    let result = (|| {
-        let file = hdf5::File::create(&tmp)?;
-        write_contents(&file, summary, records, scenario_toml)?;
-        file.close()
-    })();
-    if let Err(source) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Hdf5WriteError::Hdf5 {
-            path: shown,
-            source,
-        });
-    }
-    std::fs::rename(&tmp, path).map_err(|source| {
-        let _ = std::fs::remove_file(&tmp);
-        Hdf5WriteError::Io {
-            path: shown,
-            source,
-        }
+    write_atomically(path, |file| {
+        write_contents(file, summary, records, scenario_toml)
     })
 }

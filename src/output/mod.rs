@@ -1,6 +1,7 @@
 //! Writers: JSON summaries, HDF5 files, tables. They only observe results.
 
 pub mod flyby_hdf5;
+pub mod h5file;
 pub mod hdf5;
 pub mod run_json;
 pub mod table;

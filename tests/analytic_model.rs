@@ -9,10 +9,7 @@ use erasure::diffusion::{
 use erasure::galaxy::{AnalyticBar, BarNormalisation, CoredLogHalo};
 use erasure::resonance::{Resonance, ResonanceOrder};
 use erasure::subhalo::velocity::fisher_cosine_density;
-use erasure::subhalo::{
-    MassFunction, RadialDistribution, RadialNormalisation, RelativeVelocityLaw, SubhaloPopulation,
-    SubhaloProfile,
-};
+use erasure::subhalo::{SubhaloPopulation, SubhaloProfile};
 use gauss_quad::legendre::GaussLegendre;
 use nalgebra::Vector3;
 use std::f64::consts::PI;
@@ -21,17 +18,7 @@ fn fiducial(profile: SubhaloProfile) -> (Resonance, SubhaloPopulation) {
     let halo = CoredLogHalo::new(230.0, 0.1);
     let bar = AnalyticBar::new(0.02, 1.6, 35.0, BarNormalisation::Corotation, &halo);
     let res = Resonance::new(ResonanceOrder::COROTATION, &halo, &bar).unwrap();
-    let pop = SubhaloPopulation {
-        mass_function: MassFunction::aquarius_cdm(),
-        radial: RadialDistribution::aquarius(RadialNormalisation::WithinR200),
-        density_scale: 1.0,
-        profile,
-        velocities: RelativeVelocityLaw {
-            sigma: 200.0,
-            star_speed: res.circular_velocity,
-        },
-        max_impact_parameter: 210.0,
-    };
+    let pop = SubhaloPopulation::paper_fiducial(profile, res.circular_velocity);
     (res, pop)
 }
 

@@ -158,25 +158,14 @@ mod tests {
     use super::*;
     use crate::galaxy::{AnalyticBar, BarNormalisation, CoredLogHalo};
     use crate::resonance::ResonanceOrder;
-    use crate::subhalo::{
-        MassFunction, RadialDistribution, RadialNormalisation, RelativeVelocityLaw, SubhaloProfile,
-    };
+    use crate::subhalo::SubhaloProfile;
 
     fn fiducial() -> (Resonance, SubhaloPopulation) {
         let halo = CoredLogHalo::new(230.0, 0.1);
         let bar = AnalyticBar::new(0.02, 1.6, 35.0, BarNormalisation::Corotation, &halo);
         let res = Resonance::new(ResonanceOrder::COROTATION, &halo, &bar).unwrap();
-        let pop = SubhaloPopulation {
-            mass_function: MassFunction::aquarius_cdm(),
-            radial: RadialDistribution::aquarius(RadialNormalisation::WithinR200),
-            density_scale: 1.0,
-            profile: SubhaloProfile::plummer(1.0),
-            velocities: RelativeVelocityLaw {
-                sigma: 200.0,
-                star_speed: res.circular_velocity,
-            },
-            max_impact_parameter: 210.0,
-        };
+        let pop =
+            SubhaloPopulation::paper_fiducial(SubhaloProfile::plummer(1.0), res.circular_velocity);
         (res, pop)
     }
 

@@ -242,6 +242,24 @@ pub struct SubhaloPopulation {
 }
 
 impl SubhaloPopulation {
+    /// The paper's fiducial CDM population seen by a star moving at `star_speed` (km/s):
+    /// Aquarius mass function (m0 = 2.52e7 M_sun), P(r) normalised within r200, Plummer
+    /// subhaloes with r_s(1e8 M_sun) = 1.62 kpc, sigma = 200 km/s, b_max = 210 kpc, with the
+    /// subhalo `profile` given (e.g. `SubhaloProfile::plummer(1.0)`).
+    pub fn paper_fiducial(profile: SubhaloProfile, star_speed: f64) -> Self {
+        Self {
+            mass_function: MassFunction::aquarius_cdm(),
+            radial: RadialDistribution::aquarius(RadialNormalisation::WithinR200),
+            density_scale: 1.0,
+            profile,
+            velocities: RelativeVelocityLaw {
+                sigma: 200.0,
+                star_speed,
+            },
+            max_impact_parameter: 210.0,
+        }
+    }
+
     /// n(M) = P(r) dN/dM S(M) x density_scale, per kpc^3 per M_sun (eq. `eq:dn_dM_relation`).
     pub fn local_mass_density(&self, r: f64, mass: f64) -> f64 {
         self.radial.density(r) * self.mass_function.density(mass) * self.density_scale

@@ -1,5 +1,6 @@
 //! `erasure analytic`: the JSON interface, its agreement with the library, and the paper's
-//! Table `tab:resonances` (issue 2, items 4-5).
+//! Table `tab:resonances` (issue 2, items 4-5); the bars side by side and the Ferrers bar's
+//! resonance (issue 4, item 2; DESIGN.md 2.6).
 
 use erasure::commands::analytic::{
     AnalyticSummary, TABLE1_RESONANCES, cumulative_masses, half_width_ratios, summary,
@@ -56,7 +57,9 @@ fn json_has_exactly_the_documented_keys() {
             "resonance",
             "half_width_ratios",
             "population",
-            "cumulative"
+            "cumulative",
+            // Issue 4's one extension of issue 2's object: the bars side by side.
+            "bars",
         ])
     );
     assert_eq!(
@@ -101,9 +104,35 @@ fn json_has_exactly_the_documented_keys() {
     for ratio in ratios {
         assert!(keys(ratio).is_superset(&set(&["n_r", "n_phi", "ratio"])));
     }
+    for row in json["bars"].as_array().expect("an array") {
+        assert_eq!(keys(row), set(&BAR_ROW_KEYS));
+    }
     // The scenario is the resolved one: every section, external-unit keys.
     assert_eq!(json["scenario"], load(None).unwrap().resolved_json());
 }
+
+const BAR_ROW_KEYS: [&str; 20] = [
+    "bar",
+    "scenario_bar",
+    "provenance",
+    "ferrers_mass_msun",
+    "ferrers_semi_major_axis_kpc",
+    "ferrers_axis_ratio_y",
+    "ferrers_axis_ratio_z",
+    "fit_relative_rms_residual",
+    "radius_kpc",
+    "circular_velocity_km_s",
+    "alpha_per_kpc2",
+    "epsilon_km2_s2",
+    "half_width_kpc_km_s",
+    "libration_period_gyr",
+    "mass_max_msun",
+    "d_ii_kpc2_km2_s2_per_gyr",
+    "t_diff_below_1e8_msun_gyr",
+    "t_diff_gyr",
+    "delta",
+    "unavailable",
+];
 
 /// The JSON's numbers are the library's, converted to the units the key names.
 fn assert_json_matches_library(json: &Value, scenario: &Scenario, s: &AnalyticSummary) {
@@ -199,10 +228,12 @@ fn cumulative_table_has_one_point_per_half_decade_from_1e6_to_mass_max() {
         .map(|p| p["mass_max_msun"].as_f64().unwrap())
         .collect();
     assert_eq!(masses.len(), 9);
+    // Relative tolerances throughout: 10^(k/2) for odd k is a product of roundings, and the
+    // printed JSON need not give back the same last bit on every platform.
     for (k, m) in masses.iter().enumerate() {
         assert!(close(m.log10(), 6.0 + 0.5 * k as f64), "{m}");
     }
-    assert_eq!(*masses.last().unwrap(), 1e10);
+    assert!(close(*masses.last().unwrap(), 1e10));
     // Counting more subhaloes can only add to D_II.
     let d: Vec<f64> = json["cumulative"]
         .as_array()
@@ -212,11 +243,11 @@ fn cumulative_table_has_one_point_per_half_decade_from_1e6_to_mass_max() {
         .collect();
     assert!(d.windows(2).all(|w| w[1] > w[0]), "{d:?}");
     // An off-grid mass_max ends the table, and masses at or below mass_min are left out.
-    assert_eq!(cumulative_masses(1e5, 2e9).last(), Some(&2e9));
+    assert!(close(*cumulative_masses(1e5, 2e9).last().unwrap(), 2e9));
     let above_min = cumulative_masses(1e7, 1e8);
     assert_eq!(above_min.len(), 2);
     assert!(
-        close(above_min[0], 10f64.powf(7.5)) && above_min[1] == 1e8,
+        close(above_min[0], 10f64.powf(7.5)) && close(above_min[1], 1e8),
         "{above_min:?}"
     );
 }
@@ -331,4 +362,155 @@ fn half_width_ratios_reproduce_table_1_to_the_printed_two_digits() {
             );
         }
     }
+}
+
+fn bar_row<'a>(json: &'a Value, bar: &str) -> &'a Value {
+    json["bars"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|row| row["bar"] == bar)
+        .unwrap_or_else(|| panic!("no `{bar}` row in bars"))
+}
+
+fn num(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+/// The row's resonance numbers are those of a main `resonance` block.
+fn assert_row_is_resonance_block(row: &Value, res: &Value) {
+    for key in [
+        "radius_kpc",
+        "alpha_per_kpc2",
+        "epsilon_km2_s2",
+        "half_width_kpc_km_s",
+        "libration_period_gyr",
+    ] {
+        assert!(
+            close(num(&row[key]), num(&res[key])),
+            "{key}: {row} vs {res}"
+        );
+    }
+}
+
+fn scenario_path(name: &str) -> String {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name)
+        .to_string_lossy()
+        .into_owned()
+}
+
+#[test]
+fn bars_compare_both_normalisations_and_both_ferrers_bars_marking_the_scenarios_own() {
+    let json = analytic_json(&[]);
+    let rows = json["bars"].as_array().unwrap();
+    let names: Vec<&str> = rows.iter().map(|r| r["bar"].as_str().unwrap()).collect();
+    assert_eq!(
+        names,
+        [
+            "analytic_corotation",
+            "analytic_as_printed",
+            "ferrers",
+            "ferrers_fitted"
+        ]
+    );
+    // The fiducial scenario's own bar is the corotation-normalised analytic one, and its row is
+    // the main resonance block, its D_II(<mass_max) the last cumulative point's and its
+    // t_diff(<1e8) the cumulative point at 1e8.
+    let own: Vec<&str> = rows
+        .iter()
+        .filter(|r| r["scenario_bar"] == true)
+        .map(|r| r["bar"].as_str().unwrap())
+        .collect();
+    assert_eq!(own, ["analytic_corotation"]);
+    let corotation = bar_row(&json, "analytic_corotation");
+    assert_row_is_resonance_block(corotation, &json["resonance"]);
+    let cumulative = json["cumulative"].as_array().unwrap();
+    let last = cumulative.last().unwrap();
+    for (row_key, point_key) in [
+        ("d_ii_kpc2_km2_s2_per_gyr", "d_ii_kpc2_km2_s2_per_gyr"),
+        ("t_diff_gyr", "t_diff_gyr"),
+        ("delta", "delta"),
+    ] {
+        assert!(
+            close(num(&corotation[row_key]), num(&last[point_key])),
+            "{row_key}"
+        );
+    }
+    let at_1e8 = cumulative
+        .iter()
+        .find(|p| close(num(&p["mass_max_msun"]), 1e8))
+        .unwrap();
+    assert!(close(
+        num(&corotation["t_diff_below_1e8_msun_gyr"]),
+        num(&at_1e8["t_diff_gyr"])
+    ));
+    // The as_printed row is what the as_printed scenario's own resonance block says.
+    let printed = analytic_json(&[&scenario_path("as_printed_bar.toml")]);
+    assert_row_is_resonance_block(bar_row(&json, "analytic_as_printed"), &printed["resonance"]);
+    // Every row's t_diff and Delta follow from its own Delta I_half, tau_lib and D_II by the
+    // paper's definitions (eqs. t_diff and Delta), whichever bar gave them.
+    for row in rows {
+        let d_per_gyr = num(&row["d_ii_kpc2_km2_s2_per_gyr"]);
+        let t_diff_gyr = (2.0 * num(&row["half_width_kpc_km_s"])).powi(2) / (2.0 * d_per_gyr);
+        assert!(close(num(&row["t_diff_gyr"]), t_diff_gyr), "{row}");
+        let delta = 4.0 / std::f64::consts::PI * num(&row["libration_period_gyr"]) / t_diff_gyr;
+        assert!(close(num(&row["delta"]), delta), "{row}");
+        assert!(row["unavailable"].is_null(), "{row}");
+    }
+    // The Ferrers rows carry their parameters; the fitted one its residual.
+    let ferrers = bar_row(&json, "ferrers");
+    assert!(close(num(&ferrers["ferrers_mass_msun"]), 10f64.powf(9.15)));
+    assert!(ferrers["fit_relative_rms_residual"].is_null());
+    let fitted = bar_row(&json, "ferrers_fitted");
+    let residual = num(&fitted["fit_relative_rms_residual"]);
+    assert!(residual > 0.0 && residual < 1.0, "{residual}");
+}
+
+#[test]
+fn ferrers_scenario_takes_its_resonance_from_the_ferrers_bar_and_marks_that_row() {
+    let path = scenario_path("ferrers_bar.toml");
+    let json = analytic_json(&[&path]);
+    let scenario = load(Some(std::path::Path::new(&path))).unwrap();
+    let res = scenario.resonance().unwrap();
+    // The main block is the Ferrers bar's (r_res from the full potential, not the flat curve).
+    assert!(close(
+        num(&json["resonance"]["epsilon_km2_s2"]),
+        res.epsilon
+    ));
+    assert!(close(num(&json["resonance"]["radius_kpc"]), res.radius));
+    assert!(num(&json["resonance"]["radius_kpc"]) > 230.0 / 35.0);
+    let ferrers = bar_row(&json, "ferrers");
+    assert_eq!(ferrers["scenario_bar"], true);
+    assert_row_is_resonance_block(ferrers, &json["resonance"]);
+    assert_eq!(bar_row(&json, "analytic_corotation")["scenario_bar"], false);
+    // And the corotation row is the fiducial scenario's resonance block: only the bar differs.
+    let fiducial = analytic_json(&[]);
+    assert_row_is_resonance_block(
+        bar_row(&json, "analytic_corotation"),
+        &fiducial["resonance"],
+    );
+}
+
+#[test]
+fn ferrers_scenario_prints_where_epsilon_and_r_res_came_from() {
+    let path = scenario_path("ferrers_bar.toml");
+    let out = erasure(&["analytic", &path]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let provenance = load(Some(std::path::Path::new(&path)))
+        .unwrap()
+        .resonance_provenance();
+    assert!(provenance.contains("ferrers") && provenance.contains("m = 2"));
+    assert!(
+        text.contains(&provenance),
+        "provenance line missing from:\n{text}"
+    );
+    assert!(text.contains("The bars side by side"), "{text}");
+    assert!(text.contains("* Ferrers (ferrers_* keys)"), "{text}");
 }

@@ -1,8 +1,11 @@
-//! Scenario files: defaults, the shipped scenarios, the resolved record (issue 2, item 2).
+//! Scenario files: defaults, the shipped scenarios, the resolved record (issue 2, item 2), and
+//! the resonance of a Ferrers-barred scenario (issue 4, item 2; DESIGN.md 2.6).
 
+use erasure::galaxy::BarNormalisation;
+use erasure::orbit::bar_fourier::{circular_velocity, m2_amplitude};
 use erasure::resonance::flat_curve_radius;
 use erasure::scenario::{
-    DEFAULT_SEED, FIDUCIAL_SOURCE, FIDUCIAL_TOML, KickFrame, Scenario, load, parse,
+    BarModel, DEFAULT_SEED, FIDUCIAL_SOURCE, FIDUCIAL_TOML, KickFrame, Scenario, load, parse,
 };
 use erasure::subhalo::{ProfileKind, RadialNormalisation};
 use std::path::{Path, PathBuf};
@@ -125,6 +128,7 @@ fn every_shipped_scenario_loads_and_says_what_it_reproduces() {
         "concentrated_fs0.3",
         "hernquist",
         "as_printed_bar",
+        "ferrers_bar",
     ] {
         assert!(
             names.iter().any(|n| n == expected),
@@ -172,6 +176,14 @@ fn shipped_variants_change_only_what_their_names_say() {
         erasure::galaxy::BarNormalisation::AsPrinted
     );
     assert_eq!(printed.subhaloes, fiducial.subhaloes);
+    // The Ferrers scenario writes its bar's keys out, but they are the defaults: only the model
+    // changes.
+    let ferrers = file("ferrers_bar.toml");
+    assert_eq!(ferrers.bar.model, BarModel::Ferrers);
+    assert_eq!(
+        meaning(ferrers.with_bar(BarModel::Analytic, BarNormalisation::Corotation)),
+        meaning(fiducial)
+    );
 }
 
 #[test]
@@ -237,4 +249,127 @@ fn resonance_after_load_is_the_one_the_file_asks_for() {
     let res = s.resonance().expect("validated at load");
     assert_eq!((res.order.n_r, res.order.n_phi), (1, 2));
     assert!((res.radius - 230.0 / 35.0 * (1.0 + 0.5 * 2f64.sqrt())).abs() < 1e-12);
+}
+
+fn ferrers() -> Scenario {
+    parse("[bar]\nmodel = \"ferrers\"\n", "ferrers.toml").unwrap()
+}
+
+#[test]
+fn ferrers_resonance_has_the_numbers_design_states_for_the_authors_bar() {
+    // DESIGN.md 2.6 states these to the digits checked here: the authors' Ferrers bar has an
+    // m = 2 amplitude "of only about 20 (km/s)^2" at co-rotation (one digit: 15..25), its
+    // monopole raises v_c at r_res "by about 2 km/s" (1.5..2.5) and moves co-rotation "to about
+    // 6.63 kpc" (three digits), and tau_lib is "about 5 Gyr" (4.5..5.5).
+    let s = ferrers();
+    let res = s.resonance().expect("validated at load");
+    assert!(
+        (res.radius - 6.63).abs() < 0.005,
+        "r_res = {} kpc",
+        res.radius
+    );
+    assert!(
+        (15.0..25.0).contains(&res.epsilon),
+        "epsilon = {}",
+        res.epsilon
+    );
+    let tau = erasure::units::to_gyr(res.libration_period());
+    assert!((4.5..5.5).contains(&tau), "tau_lib = {tau} Gyr");
+    let host = s.host_galaxy().unwrap();
+    let raised = circular_velocity(&host, res.radius) - s.halo().circular_velocity(res.radius);
+    assert!((1.5..2.5).contains(&raised), "v_c raised by {raised} km/s");
+    // The analytic bar of the same scenario is the one DESIGN.md compares with (epsilon = 529).
+    let analytic = s
+        .with_bar(BarModel::Analytic, BarNormalisation::Corotation)
+        .resonance()
+        .unwrap();
+    assert!((analytic.epsilon - 529.0).abs() < 0.5);
+}
+
+#[test]
+fn ferrers_resonance_is_corotation_of_the_full_potential_with_its_m2_amplitude() {
+    let s = ferrers();
+    let res = s.resonance().unwrap();
+    let host = s.host_galaxy().unwrap();
+    // Co-rotation: Omega = v_c/R of the azimuthally averaged halo + bar equals Omega_p, to the
+    // bisection's resolution (the residual of v_c/R is ~1e-16 relative; 1e-10 allows for the
+    // 128-point azimuthal average's rounding).
+    let omega = circular_velocity(&host, res.radius) / res.radius;
+    assert!((omega / s.bar.pattern_speed - 1.0).abs() < 1e-10, "{omega}");
+    assert_eq!(res.radius_exact, res.radius);
+    let phi2 = m2_amplitude(&s.ferrers_bar().unwrap(), res.radius);
+    assert!(
+        phi2 < 0.0,
+        "the bar's quadrupole is a trough along its major axis"
+    );
+    assert!((res.epsilon - phi2.abs()).abs() <= 1e-12 * res.epsilon);
+    // alpha is the paper's flat-curve form at that radius with the halo's v_c.
+    let lz = res.radius * s.halo().circular_velocity(res.radius);
+    assert!((res.alpha + 4.0 * 230.0f64.powi(2) / (lz * lz)).abs() < 1e-12 * res.alpha.abs());
+}
+
+#[test]
+fn ferrers_resonance_tends_to_the_halo_corotation_as_the_bar_mass_vanishes() {
+    // A light bar's monopole shifts r_res by ~ G M / v0^2 ~ 1e-8 kpc for M = 1e3 M_sun, so r_res
+    // is the halo's exact co-rotation radius sqrt((v0/Omega_p)^2 - r_core^2) to 1e-6 kpc; the
+    // potential is linear in M, so epsilon/M does not depend on M (to the same ~1e-8).
+    let light = |m: f64| {
+        parse(
+            &format!("[bar]\nmodel = \"ferrers\"\nferrers_mass_msun = {m}\n"),
+            "light.toml",
+        )
+        .unwrap()
+        .resonance()
+        .unwrap()
+    };
+    let (a, b) = (light(1e3), light(2e3));
+    let halo_root = ((230.0f64 / 35.0).powi(2) - 0.1f64.powi(2)).sqrt();
+    assert!(
+        (a.radius - halo_root).abs() < 1e-6,
+        "{} vs {halo_root}",
+        a.radius
+    );
+    assert!(
+        (b.epsilon / a.epsilon - 2.0).abs() < 1e-6,
+        "{} {}",
+        a.epsilon,
+        b.epsilon
+    );
+}
+
+#[test]
+fn ferrers_bar_that_places_no_resonance_is_rejected_at_load_naming_the_key() {
+    // 1e13 M_sun inside 3.5 kpc: Omega exceeds Omega_p everywhere between 0.2 and 5 r_CR.
+    let err = parse(
+        "[bar]\nmodel = \"ferrers\"\nferrers_mass_msun = 1e13\n",
+        "heavy.toml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("heavy.toml") && err.contains("bar.model") && err.contains("ferrers_*"),
+        "{err}"
+    );
+    // The same keys with the analytic model load: the check is the Ferrers model's.
+    assert!(parse("[bar]\nferrers_mass_msun = 1e13\n", "heavy.toml").is_ok());
+}
+
+#[test]
+fn resonance_provenance_says_which_bar_gave_epsilon_and_r_res() {
+    let analytic = load(None).unwrap().resonance_provenance();
+    assert!(analytic.contains("\"analytic\"") && analytic.contains("corotation"));
+    assert!(analytic.contains("flat-curve") && analytic.contains("|Phi_b(r_res)|"));
+    let ferrers = ferrers().resonance_provenance();
+    assert!(ferrers.contains("\"ferrers\"") && ferrers.contains("full potential"));
+    assert!(ferrers.contains("m = 2"));
+}
+
+#[test]
+fn bar_replacements_are_recorded_so_the_record_parses_back_to_them() {
+    let s = load(None)
+        .unwrap()
+        .with_bar(BarModel::Ferrers, BarNormalisation::AsPrinted)
+        .with_ferrers(1e9, 4.0, 0.5, 0.25);
+    let again = parse(&s.resolved_toml(), "resolved.toml").unwrap();
+    assert_eq!(meaning(again), meaning(s));
 }

@@ -7,13 +7,22 @@
 //!
 //! Everything here is the paper's analytic diffusion model (`sec:many_subhaloes`): impulse
 //! approximation, straight-line encounters, the Galactic centre held fixed (`kick =
-//! "fixed_centre"`), the bar's epsilon from the analytic bar whatever `[bar] model` says, and
-//! D_II from `diffusion::diffusion_coefficient` with the full B(M).
+//! "fixed_centre"`), and D_II from `diffusion::diffusion_coefficient` with the full B(M). The
+//! resonance (r_res, epsilon, alpha) comes from the bar of `[bar] model`
+//! ([`Scenario::resonance`], which says where in [`Scenario::resonance_provenance`]).
+//!
+//! DESIGN.md 2.6: the three bars (analytic with `corotation` normalisation, analytic
+//! `as_printed`, the Ferrers bar of the `ferrers_*` keys) and the Ferrers bar fitted to the
+//! analytic one are not the same bar, and the paper's conclusions hinge on which is used, so
+//! [`bar_comparison`] puts epsilon, Delta I_half, tau_lib and t_diff of each side by side
+//! (JSON key `bars`).
 
 use crate::diffusion::{
     diffusion_coefficient, diffusion_strength, diffusion_time, rms_action_change,
 };
 use crate::galaxy::BarNormalisation;
+use crate::orbit::AnalyticBar3d;
+use crate::orbit::ferrers_fit::{FerrersFitSpec, fit_ferrers};
 use crate::output::table::{Table, number};
 use crate::resonance::{Resonance, ResonanceError, ResonanceOrder};
 use crate::scenario::{BarModel, KickFrame, Scenario};
@@ -103,6 +112,194 @@ pub struct AnalyticSummary {
     /// One point per half decade in the upper mass, from 1e6 M_sun (or the first half decade
     /// above mass_min) to mass_max (appended if it is not on a half decade).
     pub cumulative: Vec<CumulativePoint>,
+    /// The three bars (and the fitted Ferrers bar) side by side, DESIGN.md 2.6.
+    pub bars: Vec<BarComparisonRow>,
+}
+
+/// Which bar a row of [`bar_comparison`] is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BarKind {
+    /// The analytic bar, `normalisation = "corotation"` (DESIGN.md 2.1, the consistent one).
+    AnalyticCorotation,
+    /// The analytic bar, `normalisation = "as_printed"` (the paper's eq. bar_radial literally).
+    AnalyticAsPrinted,
+    /// The Ferrers bar of the scenario's `ferrers_*` keys (the authors' simulation bar by default).
+    Ferrers,
+    /// The Ferrers bar fitted to the scenario's analytic bar along the major axis, exactly as
+    /// `erasure ferrers-fit` does with its default options.
+    FerrersFitted,
+}
+
+impl BarKind {
+    /// The JSON name of the row.
+    pub fn key(self) -> &'static str {
+        match self {
+            BarKind::AnalyticCorotation => "analytic_corotation",
+            BarKind::AnalyticAsPrinted => "analytic_as_printed",
+            BarKind::Ferrers => "ferrers",
+            BarKind::FerrersFitted => "ferrers_fitted",
+        }
+    }
+}
+
+/// Parameters of a Ferrers row: M (M_sun), a (kpc), b/a, c/a.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FerrersParameters {
+    pub mass: f64,
+    pub semi_major_axis: f64,
+    pub axis_ratio_y: f64,
+    pub axis_ratio_z: f64,
+}
+
+/// The numbers of one bar of the comparison, internal units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BarNumbers {
+    pub resonance: Resonance,
+    /// Delta I_half, kpc km/s.
+    pub half_width: f64,
+    /// tau_lib, internal time.
+    pub libration_period: f64,
+    /// D_II(<mass_max), kpc^2 (km/s)^2 per internal time unit.
+    pub diffusion: f64,
+    /// t_diff counting subhaloes up to min(1e8 M_sun, mass_max), internal time (infinite if
+    /// none are counted).
+    pub diffusion_time_below_1e8: f64,
+    /// t_diff(<mass_max), internal time.
+    pub diffusion_time: f64,
+    /// Delta(<mass_max) = (4/pi) tau_lib / t_diff.
+    pub strength: f64,
+}
+
+/// One row of the three-bar comparison.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BarComparisonRow {
+    pub kind: BarKind,
+    /// Whether this is the bar the scenario's own analytic model uses (`[bar] model` and
+    /// `normalisation`).
+    pub is_scenario_bar: bool,
+    /// Where r_res and epsilon came from ([`Scenario::resonance_provenance`] of that bar).
+    pub provenance: String,
+    /// Set for the Ferrers rows.
+    pub ferrers: Option<FerrersParameters>,
+    /// rms(F_Ferrers - F_analytic)/rms(F_analytic) along the major axis, fitted row only.
+    pub fit_relative_rms_residual: Option<f64>,
+    /// None when the bar places no such resonance (the reason is given).
+    pub numbers: Result<BarNumbers, String>,
+}
+
+/// The subhalo mass up to which the comparison's first t_diff column counts, M_sun (the
+/// paper's statements are about subhaloes above and below 1e8 M_sun).
+pub const COMPARISON_MASS: f64 = 1e8;
+
+/// The Ferrers bar fitted to `scenario`'s analytic bar along its major axis, with the defaults
+/// of `erasure ferrers-fit` (R from r_b to 1.5 r_CR, 96 radii, axis ratios held at the
+/// scenario's `ferrers_axis_ratio_*`). Takes about 0.1 s.
+pub fn fitted_ferrers(scenario: &Scenario) -> Result<(FerrersParameters, f64), String> {
+    let analytic = scenario.bar();
+    let start = scenario.ferrers_bar().map_err(|e| e.to_string())?;
+    let spec = FerrersFitSpec {
+        r_min: analytic.scale_length,
+        r_max: 1.5 * analytic.corotation_radius,
+        radii: 96,
+        fit_axis_ratios: false,
+    };
+    let fit = fit_ferrers(&AnalyticBar3d::new(analytic, None), &start, &spec);
+    let [a1, a2, a3] = fit.bar.semi_axes;
+    Ok((
+        FerrersParameters {
+            mass: fit.bar.mass,
+            semi_major_axis: a1,
+            axis_ratio_y: a2 / a1,
+            axis_ratio_z: a3 / a1,
+        },
+        fit.relative_rms_residual,
+    ))
+}
+
+/// epsilon, Delta I_half, tau_lib, D_II and t_diff for the resonance of `scenario` (whose
+/// `[bar]` says which bar), with its subhaloes.
+fn bar_numbers(scenario: &Scenario) -> Result<BarNumbers, String> {
+    let resonance = scenario.resonance().map_err(|e| e.to_string())?;
+    let population = scenario.population();
+    let half_width = resonance.half_width();
+    let libration_period = resonance.libration_period();
+    let mass_max = scenario.subhaloes.mass_max;
+    let diffusion = diffusion_coefficient(&resonance, &population, mass_max);
+    let below = diffusion_coefficient(&resonance, &population, COMPARISON_MASS.min(mass_max));
+    let t_diff = diffusion_time(half_width, diffusion);
+    Ok(BarNumbers {
+        resonance,
+        half_width,
+        libration_period,
+        diffusion,
+        diffusion_time_below_1e8: diffusion_time(half_width, below),
+        diffusion_time: t_diff,
+        strength: diffusion_strength(libration_period, t_diff),
+    })
+}
+
+/// The bars of DESIGN.md 2.6 side by side for `scenario`'s galaxy, resonance and subhaloes:
+/// the analytic bar with each normalisation, the Ferrers bar of the `ferrers_*` keys, and the
+/// Ferrers bar fitted to the scenario's analytic bar (as `erasure ferrers-fit`). Everything but
+/// the bar is the scenario's, including v_* (so D_II differs between bars only through r_res).
+/// Takes about 0.3 s, most of it the fit and the Ferrers resonance radii.
+pub fn bar_comparison(scenario: &Scenario) -> Vec<BarComparisonRow> {
+    let own = |model: BarModel, normalisation: Option<BarNormalisation>| {
+        scenario.bar.model == model && normalisation.is_none_or(|n| n == scenario.bar.normalisation)
+    };
+    let ferrers_keys = |s: &Scenario| FerrersParameters {
+        mass: s.bar.ferrers_mass,
+        semi_major_axis: s.bar.ferrers_semi_major_axis,
+        axis_ratio_y: s.bar.ferrers_axis_ratio_y,
+        axis_ratio_z: s.bar.ferrers_axis_ratio_z,
+    };
+    let mut rows = Vec::new();
+    for (kind, normalisation) in [
+        (BarKind::AnalyticCorotation, BarNormalisation::Corotation),
+        (BarKind::AnalyticAsPrinted, BarNormalisation::AsPrinted),
+    ] {
+        let s = scenario.with_bar(BarModel::Analytic, normalisation);
+        rows.push(BarComparisonRow {
+            kind,
+            is_scenario_bar: own(BarModel::Analytic, Some(normalisation)),
+            provenance: s.resonance_provenance(),
+            ferrers: None,
+            fit_relative_rms_residual: None,
+            numbers: bar_numbers(&s),
+        });
+    }
+    let s = scenario.with_bar(BarModel::Ferrers, scenario.bar.normalisation);
+    rows.push(BarComparisonRow {
+        kind: BarKind::Ferrers,
+        is_scenario_bar: own(BarModel::Ferrers, None),
+        provenance: s.resonance_provenance(),
+        ferrers: Some(ferrers_keys(&s)),
+        fit_relative_rms_residual: None,
+        numbers: bar_numbers(&s),
+    });
+    let fitted = fitted_ferrers(scenario).map(|(p, residual)| {
+        let fitted = s.with_ferrers(p.mass, p.semi_major_axis, p.axis_ratio_y, p.axis_ratio_z);
+        (fitted, p, residual)
+    });
+    rows.push(match fitted {
+        Ok((fitted, p, residual)) => BarComparisonRow {
+            kind: BarKind::FerrersFitted,
+            is_scenario_bar: false,
+            provenance: fitted.resonance_provenance(),
+            ferrers: Some(p),
+            fit_relative_rms_residual: Some(residual),
+            numbers: bar_numbers(&fitted),
+        },
+        Err(reason) => BarComparisonRow {
+            kind: BarKind::FerrersFitted,
+            is_scenario_bar: false,
+            provenance: "no fit".to_string(),
+            ferrers: None,
+            fit_relative_rms_residual: None,
+            numbers: Err(reason),
+        },
+    });
+    rows
 }
 
 /// Upper masses of the cumulative table: 10^(k/2) M_sun from 1e6 up to `mass_max`, only those
@@ -178,6 +375,7 @@ pub fn summary(scenario: &Scenario) -> Result<AnalyticSummary, ResonanceError> {
         half_width,
         libration_period,
         half_width_ratios: half_width_ratios(scenario)?,
+        bars: bar_comparison(scenario),
         population: PopulationSummary {
             local_density: population.local_number_density(r),
             radial_density: population.radial.density(r),
@@ -195,6 +393,36 @@ pub fn summary(scenario: &Scenario) -> Result<AnalyticSummary, ResonanceError> {
 /// A finite number, or JSON null (t_diff is infinite where D_II vanishes).
 fn finite_or_null(x: f64) -> Value {
     if x.is_finite() { json!(x) } else { Value::Null }
+}
+
+/// One row of `bars` in the `--json` object (external units). A bar that places no such
+/// resonance has null numbers and says why in `unavailable`.
+pub fn bar_row_json(scenario: &Scenario, row: &BarComparisonRow) -> Value {
+    let numbers = row.numbers.as_ref().ok();
+    let field =
+        |f: &dyn Fn(&BarNumbers) -> f64| numbers.map_or(Value::Null, |n| finite_or_null(f(n)));
+    json!({
+        "bar": row.kind.key(),
+        "scenario_bar": row.is_scenario_bar,
+        "provenance": row.provenance,
+        "ferrers_mass_msun": row.ferrers.map(|p| p.mass),
+        "ferrers_semi_major_axis_kpc": row.ferrers.map(|p| p.semi_major_axis),
+        "ferrers_axis_ratio_y": row.ferrers.map(|p| p.axis_ratio_y),
+        "ferrers_axis_ratio_z": row.ferrers.map(|p| p.axis_ratio_z),
+        "fit_relative_rms_residual": row.fit_relative_rms_residual,
+        "radius_kpc": field(&|n| n.resonance.radius),
+        "circular_velocity_km_s": field(&|n| n.resonance.circular_velocity),
+        "alpha_per_kpc2": field(&|n| n.resonance.alpha.abs()),
+        "epsilon_km2_s2": field(&|n| n.resonance.epsilon),
+        "half_width_kpc_km_s": field(&|n| n.half_width),
+        "libration_period_gyr": field(&|n| units::to_gyr(n.libration_period)),
+        "mass_max_msun": scenario.subhaloes.mass_max,
+        "d_ii_kpc2_km2_s2_per_gyr": field(&|n| units::per_time_unit_to_per_gyr(n.diffusion)),
+        "t_diff_below_1e8_msun_gyr": field(&|n| units::to_gyr(n.diffusion_time_below_1e8)),
+        "t_diff_gyr": field(&|n| units::to_gyr(n.diffusion_time)),
+        "delta": field(&|n| n.strength),
+        "unavailable": row.numbers.as_ref().err(),
+    })
 }
 
 /// The `--json` object (external units; the key set is part of the program's interface).
@@ -234,6 +462,7 @@ pub fn summary_json(scenario: &Scenario, s: &AnalyticSummary) -> Value {
             "delta": finite_or_null(c.strength),
             "delta_i_rms_8gyr_kpc_km_s": c.rms_action_change_at_bar_age,
         })).collect::<Vec<_>>(),
+        "bars": s.bars.iter().map(|row| bar_row_json(scenario, row)).collect::<Vec<_>>(),
     })
 }
 
@@ -286,9 +515,9 @@ fn describe(scenario: &Scenario) -> Vec<String> {
             number(h.star_speed, 5),
             number(h.max_impact_parameter, 4)
         ),
+        format!("resonance: {}", scenario.resonance_provenance()),
         "approximations: impulse approximation on straight lines, diffusion (Fokker-Planck) \
-         limit, Galactic centre held fixed; r_res is the flat-curve form (eq. res_radius) \
-         throughout"
+         limit, Galactic centre held fixed"
             .to_string(),
     ];
     if scenario.resonance.n_r != 0 {
@@ -307,8 +536,9 @@ fn describe(scenario: &Scenario) -> Vec<String> {
     }
     if b.model == BarModel::Ferrers {
         lines.push(
-            "note: model = \"ferrers\": epsilon here is the analytic bar's; the Ferrers bar is \
-             used by the test-particle commands"
+            "note: model = \"ferrers\": the analytic bar's A, r_b and normalisation enter only the \
+             Table 1 half-width ratios and the comparison of bars; v_* defaults to the halo's v_c at \
+             the flat-curve radius, not at the Ferrers r_res"
                 .to_string(),
         );
     }
@@ -318,6 +548,7 @@ fn describe(scenario: &Scenario) -> Vec<String> {
 /// The readable report (units on every number).
 pub fn summary_text(scenario: &Scenario, s: &AnalyticSummary) -> String {
     let res = &s.resonance;
+    let ferrers = scenario.bar.model == BarModel::Ferrers;
     let mut out = format!("erasure analytic: {}\n", scenario.source);
     for line in describe(scenario) {
         out.push_str(&format!("  {line}\n"));
@@ -328,24 +559,25 @@ pub fn summary_text(scenario: &Scenario, s: &AnalyticSummary) -> String {
         "Resonance n_r = {}, n_phi = {} (paper sec:mathe_background)",
         res.order.n_r, res.order.n_phi
     ));
-    let rows = [
+    let (radius_label, exact_label, epsilon_label) = if ferrers {
+        (
+            "r_res, root in the halo + Ferrers potential",
+            "r_res, exact root (the same)",
+            "epsilon = |m = 2 amplitude of Phi_Ferrers(r_res)|",
+        )
+    } else {
         (
             "r_res, flat curve (eq. res_radius)",
-            number(res.radius, 5),
-            "kpc",
-        ),
-        (
             "r_res, exact root in the cored halo",
-            number(res.radius_exact, 5),
-            "kpc",
-        ),
-        ("v_c(r_res)", number(res.circular_velocity, 5), "km/s"),
-        ("|alpha| (eq. alpha)", number(res.alpha.abs(), 4), "kpc^-2"),
-        (
             "epsilon = |Phi_b(r_res)| (eq. epsilon)",
-            number(res.epsilon, 4),
-            "(km/s)^2",
-        ),
+        )
+    };
+    let rows = [
+        (radius_label, number(res.radius, 5), "kpc"),
+        (exact_label, number(res.radius_exact, 5), "kpc"),
+        ("v_c(r_res), halo", number(res.circular_velocity, 5), "km/s"),
+        ("|alpha| (eq. alpha)", number(res.alpha.abs(), 4), "kpc^-2"),
+        (epsilon_label, number(res.epsilon, 4), "(km/s)^2"),
         (
             "Delta I_half = sqrt(4 epsilon/|alpha|)",
             number(s.half_width, 4),
@@ -370,7 +602,8 @@ pub fn summary_text(scenario: &Scenario, s: &AnalyticSummary) -> String {
         "Delta I_half / Delta I_CR",
     ])
     .titled(format!(
-        "Half-widths relative to co-rotation (Table tab:resonances) at Omega_p = {} km/s/kpc",
+        "Half-widths relative to co-rotation (Table tab:resonances; analytic bar, any \
+         normalisation) at Omega_p = {} km/s/kpc",
         number(scenario.bar.pattern_speed, 3)
     ));
     for h in &s.half_width_ratios {
@@ -452,6 +685,94 @@ pub fn summary_text(scenario: &Scenario, s: &AnalyticSummary) -> String {
             "  t_diff(<M) stays above the bar age ({BAR_AGE_GYR} Gyr) over the whole mass range.\n"
         ),
     });
+    out.push('\n');
+    out.push_str(&bar_comparison_text(scenario, &s.bars));
+    out
+}
+
+fn bar_label(kind: BarKind) -> &'static str {
+    match kind {
+        BarKind::AnalyticCorotation => "analytic, corotation",
+        BarKind::AnalyticAsPrinted => "analytic, as_printed",
+        BarKind::Ferrers => "Ferrers (ferrers_* keys)",
+        BarKind::FerrersFitted => "Ferrers fitted to analytic",
+    }
+}
+
+/// The three-bar table (DESIGN.md 2.6), with a line per bar saying what it is; `*` marks the
+/// scenario's own bar.
+pub fn bar_comparison_text(scenario: &Scenario, rows: &[BarComparisonRow]) -> String {
+    let mass_max = number(scenario.subhaloes.mass_max, 3);
+    let below = number(COMPARISON_MASS.min(scenario.subhaloes.mass_max), 3);
+    let h_dii = format!("D_II(<{mass_max}) [kpc^2 (km/s)^2/Gyr]");
+    let h_below = format!("t_diff(<{below}) [Gyr]");
+    let h_tdiff = format!("t_diff(<{mass_max}) [Gyr]");
+    let h_delta = format!("Delta(<{mass_max})");
+    let mut t = Table::new(&[
+        "bar",
+        "r_res [kpc]",
+        "epsilon [(km/s)^2]",
+        "Delta I_half [kpc km/s]",
+        "tau_lib [Gyr]",
+        &h_dii,
+        &h_below,
+        &h_tdiff,
+        &h_delta,
+    ])
+    .titled(
+        "The bars side by side (DESIGN.md 2.6: they are not the same bar); * = this scenario's bar"
+            .to_string(),
+    );
+    for row in rows {
+        let mark = if row.is_scenario_bar { "* " } else { "  " };
+        let mut cells = vec![format!("{mark}{}", bar_label(row.kind))];
+        match &row.numbers {
+            Ok(n) => cells.extend([
+                number(n.resonance.radius, 4),
+                number(n.resonance.epsilon, 4),
+                number(n.half_width, 4),
+                number(units::to_gyr(n.libration_period), 3),
+                number(units::per_time_unit_to_per_gyr(n.diffusion), 4),
+                number(units::to_gyr(n.diffusion_time_below_1e8), 4),
+                number(units::to_gyr(n.diffusion_time), 4),
+                number(n.strength, 3),
+            ]),
+            Err(_) => cells.extend(std::iter::repeat_n("-".to_string(), 8)),
+        }
+        t.push_row(cells);
+    }
+    let mut out = t.to_string();
+    for row in rows {
+        let what = match (&row.numbers, row.ferrers, row.fit_relative_rms_residual) {
+            (Err(reason), ..) => format!("unavailable: {reason}"),
+            (Ok(_), Some(p), residual) => {
+                let fit = residual.map_or(String::new(), |r| {
+                    format!(
+                        " (fit as `erasure ferrers-fit`: R from r_b to 1.5 r_CR, axis ratios held; \
+                         rms force residual {} of the analytic force)",
+                        number(r, 3)
+                    )
+                });
+                format!(
+                    "M = {} M_sun, a = {} kpc, b/a = {}, c/a = {}{fit}; r_res from the full \
+                     potential, epsilon from its m = 2 component",
+                    number(p.mass, 4),
+                    number(p.semi_major_axis, 4),
+                    number(p.axis_ratio_y, 3),
+                    number(p.axis_ratio_z, 3)
+                )
+            }
+            (Ok(_), None, _) => format!(
+                "A = {}, r_b = {} kpc; r_res flat-curve, epsilon = |Phi_b(r_res)|",
+                number(scenario.bar.strength, 3),
+                number(scenario.bar.scale_length, 3)
+            ),
+        };
+        out.push_str(&format!("  {}: {what}\n", bar_label(row.kind)));
+    }
+    out.push_str(
+        "  Everything but the bar (halo, resonance order, subhaloes, v_*) is this scenario's.\n",
+    );
     out
 }
 

@@ -283,7 +283,7 @@ impl RawScenario {
             .unwrap_or_default()
             .with_defaults()
             .resolve()?;
-        Ok(Scenario {
+        let scenario = Scenario {
             seed: d.seed.unwrap_or(DEFAULT_SEED),
             galaxy,
             bar,
@@ -293,7 +293,23 @@ impl RawScenario {
             flyby,
             resolved: d,
             source: source.to_string(),
-        })
+        };
+        // With a Ferrers bar the resonance is placed in the full potential (issue 4): check
+        // that it exists there too, so `resonance()` cannot fail after loading.
+        if scenario.bar.model == BarModel::Ferrers
+            && let Err(e) = scenario.resonance()
+        {
+            return Err(KeyError::new(
+                "bar.model",
+                "\"ferrers\"",
+                format!(
+                    "\"analytic\", or \"ferrers\" with bar.ferrers_* keys whose bar places the \
+                     resonance (n_r = {}, n_phi = {}); this one does not: {e}",
+                    scenario.resonance.n_r, scenario.resonance.n_phi
+                ),
+            ));
+        }
+        Ok(scenario)
     }
 }
 

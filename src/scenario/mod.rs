@@ -20,6 +20,8 @@ pub use file::{
 pub use flyby::FlybyConfig;
 
 use crate::galaxy::{AnalyticBar, BarNormalisation, CoredLogHalo};
+use crate::orbit::bar_fourier::bar_resonance;
+use crate::orbit::{AnalyticBar3d, Bar3d, FerrersBar, FerrersError, HostGalaxy};
 use crate::resonance::{Resonance, ResonanceError, ResonanceOrder};
 use crate::subhalo::{
     MassFunction, ProfileKind, RadialDistribution, RadialNormalisation, RelativeVelocityLaw,
@@ -140,10 +142,152 @@ impl Scenario {
         }
     }
 
-    /// The resonance of `[resonance]` in the analytic bar. Loading already checked that it
-    /// exists, so after `load`/`parse` this does not fail.
+    /// The Ferrers (n = 2) bar of the `[bar] ferrers_*` keys, rotating at Omega_p (built
+    /// whatever `[bar] model` says, so commands can compare it with the analytic bar).
+    pub fn ferrers_bar(&self) -> Result<FerrersBar, FerrersError> {
+        let b = &self.bar;
+        FerrersBar::new(
+            b.ferrers_mass,
+            b.ferrers_semi_major_axis,
+            b.ferrers_axis_ratio_y,
+            b.ferrers_axis_ratio_z,
+            b.pattern_speed,
+        )
+    }
+
+    /// The 3-D host Galaxy of `[bar] model`: the halo plus the analytic bar (with its vertical
+    /// taper, if any) or the Ferrers bar.
+    pub fn host_galaxy(&self) -> Result<HostGalaxy, FerrersError> {
+        let bar = match self.bar.model {
+            BarModel::Analytic => {
+                Bar3d::Analytic(AnalyticBar3d::new(self.bar(), self.bar.vertical_taper))
+            }
+            BarModel::Ferrers => Bar3d::Ferrers(self.ferrers_bar()?),
+        };
+        Ok(HostGalaxy {
+            halo: self.halo(),
+            bar,
+        })
+    }
+
+    /// The resonance of `[resonance]` in the bar of `[bar] model` (issue 4; DESIGN.md 2.6).
+    ///
+    /// - `model = "analytic"`: the paper's model, r_res the flat-curve form (eq. `eq:res_radius`),
+    ///   epsilon = |Phi_b(r_res)| (eq. `eq:epsilon`), alpha from eq. `alpha`.
+    /// - `model = "ferrers"`: r_res the root of n_phi Omega + n_r kappa = n_phi Omega_p in the
+    ///   azimuthally averaged halo + Ferrers potential (so the bar's monopole moves it), epsilon the
+    ///   m = 2 Fourier amplitude of the Ferrers potential in the plane at that radius
+    ///   (`orbit::bar_fourier::bar_resonance`); alpha the flat-curve form with the halo's v_c at
+    ///   r_res, an approximation that ignores the monopole's small change to the curve's slope.
+    ///   Both `radius` and `radius_exact` are then that root. This costs a few milliseconds.
+    ///
+    /// Loading already checked that the resonance exists, so after `load`/`parse` this does not
+    /// fail.
     pub fn resonance(&self) -> Result<Resonance, ResonanceError> {
-        Resonance::new(self.order(), &self.halo(), &self.bar())
+        match self.bar.model {
+            BarModel::Analytic => Resonance::new(self.order(), &self.halo(), &self.bar()),
+            BarModel::Ferrers => {
+                let order = self.order();
+                if order.n_phi <= 0 {
+                    return Err(ResonanceError::NonPositiveAzimuthalOrder(order.n_phi));
+                }
+                let no = |reason: String| ResonanceError::DoesNotExist {
+                    n_r: order.n_r,
+                    n_phi: order.n_phi,
+                    pattern_speed: self.bar.pattern_speed,
+                    reason,
+                };
+                let host = self.host_galaxy().map_err(|e| no(e.to_string()))?;
+                bar_resonance(&host, order).ok_or_else(|| {
+                    no(
+                        "in the halo + Ferrers bar, n_phi Omega + n_r kappa never equals \
+                        n_phi Omega_p between 0.2 and 5 times the flat-curve radius"
+                            .to_string(),
+                    )
+                })
+            }
+        }
+    }
+
+    /// Where [`Scenario::resonance`] took r_res, epsilon and alpha from, in words (with the bar's
+    /// parameters), for commands to print beside the numbers.
+    pub fn resonance_provenance(&self) -> String {
+        let b = &self.bar;
+        match b.model {
+            BarModel::Analytic => {
+                let normalisation = match b.normalisation {
+                    BarNormalisation::Corotation => "corotation",
+                    BarNormalisation::AsPrinted => "as_printed",
+                };
+                format!(
+                    "bar model \"analytic\" (A = {}, r_b = {} kpc, normalisation \"{normalisation}\"): \
+                     r_res from the flat-curve form (v0/Omega_p)(1 + sqrt2 n_r/n_phi) (eq. res_radius), \
+                     epsilon = |Phi_b(r_res)| of the analytic bar (eq. epsilon), alpha from eq. alpha",
+                    b.strength, b.scale_length
+                )
+            }
+            BarModel::Ferrers => format!(
+                "bar model \"ferrers\" (Ferrers n = 2, M = {:.4e} M_sun, a = {} kpc, b/a = {}, \
+                 c/a = {:.4}): r_res from the full potential (root of n_phi Omega + n_r kappa = \
+                 n_phi Omega_p in the azimuthally averaged halo + Ferrers bar, monopole included), \
+                 epsilon = |m = 2 Fourier amplitude of the Ferrers potential in the plane at r_res|, \
+                 alpha from the flat-curve form of eq. alpha with the halo's v_c(r_res) (approximate: \
+                 ignores the monopole's change to the rotation-curve slope)",
+                b.ferrers_mass,
+                b.ferrers_semi_major_axis,
+                b.ferrers_axis_ratio_y,
+                b.ferrers_axis_ratio_z
+            ),
+        }
+    }
+
+    /// A copy whose analytic model uses another bar: `[bar] model` and `normalisation`
+    /// replaced (in `resolved` too), everything else kept. For the three-bar comparison.
+    pub fn with_bar(&self, model: BarModel, normalisation: BarNormalisation) -> Scenario {
+        let mut scenario = self.clone();
+        scenario.bar.model = model;
+        scenario.bar.normalisation = normalisation;
+        if let Some(bar) = scenario.resolved.bar.as_mut() {
+            bar.model = Some(
+                match model {
+                    BarModel::Analytic => "analytic",
+                    BarModel::Ferrers => "ferrers",
+                }
+                .to_string(),
+            );
+            bar.normalisation = Some(
+                match normalisation {
+                    BarNormalisation::Corotation => "corotation",
+                    BarNormalisation::AsPrinted => "as_printed",
+                }
+                .to_string(),
+            );
+        }
+        scenario
+    }
+
+    /// A copy with the Ferrers bar's parameters replaced (in `resolved` too): mass M_sun,
+    /// semi-major axis kpc, axis ratios b/a and c/a. For comparing a fitted Ferrers bar.
+    pub fn with_ferrers(
+        &self,
+        mass: f64,
+        semi_major_axis: f64,
+        axis_ratio_y: f64,
+        axis_ratio_z: f64,
+    ) -> Scenario {
+        let mut scenario = self.clone();
+        let b = &mut scenario.bar;
+        b.ferrers_mass = mass;
+        b.ferrers_semi_major_axis = semi_major_axis;
+        b.ferrers_axis_ratio_y = axis_ratio_y;
+        b.ferrers_axis_ratio_z = axis_ratio_z;
+        if let Some(bar) = scenario.resolved.bar.as_mut() {
+            bar.ferrers_mass_msun = Some(mass);
+            bar.ferrers_semi_major_axis_kpc = Some(semi_major_axis);
+            bar.ferrers_axis_ratio_y = Some(axis_ratio_y);
+            bar.ferrers_axis_ratio_z = Some(axis_ratio_z);
+        }
+        scenario
     }
 
     /// The subhalo population of `[subhaloes]`, with v_* resolved (v_c(r_res) by default).

@@ -5,10 +5,12 @@
 //!
 //! (about a second after the build). See validation/README.md for how to read the output.
 //! Every variant below (bar normalisation, m0, P(r) normalisation, density scale, WDM, f_s,
-//! Hernquist) is built as a scenario from the fiducial one and computed here; nothing is copied
-//! by hand.
+//! Hernquist, and the Ferrers bars of DESIGN.md 2.6) is built as a scenario from the fiducial
+//! one and computed here; nothing is copied by hand.
 
-use erasure::commands::analytic::{BAR_AGE_GYR, half_width_ratios, summary};
+use erasure::commands::analytic::{
+    BAR_AGE_GYR, bar_comparison, bar_comparison_text, half_width_ratios, summary,
+};
 use erasure::diffusion::{diffusion_coefficient, diffusion_strength, diffusion_time};
 use erasure::math::roots::bisect;
 use erasure::output::table::{Table, number};
@@ -53,7 +55,14 @@ fn delta(s: &Scenario, m_max: f64) -> f64 {
 /// None if it stays above it up to mass_max.
 fn erasure_mass(s: &Scenario) -> Option<f64> {
     let (lo, hi) = (s.subhaloes.mass_min * 1.001, s.subhaloes.mass_max);
-    let g = |log_m: f64| t_diff(s, log_m.exp()).ln() - BAR_AGE_GYR.ln();
+    // The resonance once (a Ferrers bar's takes ~0.1 s to place), then bisect in M.
+    let res = s.resonance().expect("validated at load");
+    let population = s.population();
+    let t_diff = |m: f64| {
+        let d = diffusion_coefficient(&res, &population, m);
+        units::to_gyr(diffusion_time(res.half_width(), d))
+    };
+    let g = |log_m: f64| t_diff(log_m.exp()).ln() - BAR_AGE_GYR.ln();
     if g(hi.ln()) > 0.0 {
         return None;
     }
@@ -462,9 +471,27 @@ fn main() {
     }
     println!("{t}");
 
-    // 7. The verdict, computed.
+    // 7. The bars side by side (DESIGN.md 2.6, issue 4): the fiducial galaxy, co-rotation and
+    // CDM subhaloes with each bar; only r_res and epsilon (and so alpha, Delta I_half, tau_lib,
+    // D_II through r_res) change.
+    println!("7. The bars side by side (DESIGN.md 2.6): fiducial halo, co-rotation, CDM subhaloes");
+    println!(
+        "{}",
+        bar_comparison_text(&fiducial, &bar_comparison(&fiducial))
+    );
+    let ferrers = scenario(&[("bar", "model", "\"ferrers\"")]);
+    println!(
+        "  With the authors' simulation bar (Ferrers, model = \"ferrers\"): t_diff(<1e7) = {}, \
+         t_diff(<1e8) = {}, t_diff(<1e10) = {}; t_diff reaches the bar age at M = {}.\n",
+        gyr(t_diff(&ferrers, 1e7)),
+        gyr(t_diff(&ferrers, 1e8)),
+        gyr(t_diff(&ferrers, 1e10)),
+        msun(erasure_mass(&ferrers))
+    );
+
+    // 8. The verdict, computed.
     let t10 = t_diff(&fiducial, 1e10);
-    println!("7. Verdict");
+    println!("8. Verdict");
     println!(
         "  With the consistent (corotation) bar, CDM t_diff(<1e10 M_sun) = {} {} the {BAR_AGE_GYR} Gyr bar age:",
         gyr(t10),

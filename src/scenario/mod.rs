@@ -122,8 +122,9 @@ impl Scenario {
         CoredLogHalo::new(self.galaxy.circular_velocity, self.galaxy.core_radius)
     }
 
-    /// The analytic bar of `[bar]` (whatever `[bar] model` says: the analytic model's epsilon
-    /// comes from this bar; the Ferrers bar is built by the orbit code from `BarConfig`).
+    /// The analytic bar of `[bar]`, whatever `[bar] model` says (with `model = "ferrers"` the
+    /// analytic model takes its resonance from [`Scenario::ferrers_bar`] instead; see
+    /// [`Scenario::resonance`]).
     pub fn bar(&self) -> AnalyticBar {
         AnalyticBar::new(
             self.bar.strength,

@@ -111,7 +111,7 @@ fn json_has_exactly_the_documented_keys() {
     assert_eq!(json["scenario"], load(None).unwrap().resolved_json());
 }
 
-const BAR_ROW_KEYS: [&str; 20] = [
+const BAR_ROW_KEYS: [&str; 21] = [
     "bar",
     "scenario_bar",
     "provenance",
@@ -120,6 +120,7 @@ const BAR_ROW_KEYS: [&str; 20] = [
     "ferrers_axis_ratio_y",
     "ferrers_axis_ratio_z",
     "fit_relative_rms_residual",
+    "fitted_to_normalisation",
     "radius_kpc",
     "circular_velocity_km_s",
     "alpha_per_kpc2",
@@ -466,6 +467,8 @@ fn bars_compare_both_normalisations_and_both_ferrers_bars_marking_the_scenarios_
     let fitted = bar_row(&json, "ferrers_fitted");
     let residual = num(&fitted["fit_relative_rms_residual"]);
     assert!(residual > 0.0 && residual < 1.0, "{residual}");
+    assert_eq!(fitted["fitted_to_normalisation"], "corotation");
+    assert!(ferrers["fitted_to_normalisation"].is_null());
 }
 
 #[test]

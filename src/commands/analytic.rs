@@ -410,7 +410,15 @@ pub fn bar_row_json(scenario: &Scenario, row: &BarComparisonRow) -> Value {
         "ferrers_axis_ratio_y": row.ferrers.map(|p| p.axis_ratio_y),
         "ferrers_axis_ratio_z": row.ferrers.map(|p| p.axis_ratio_z),
         "fit_relative_rms_residual": row.fit_relative_rms_residual,
+        // The fit is to the scenario's analytic bar, as `erasure ferrers-fit` does.
+        "fitted_to_normalisation": (row.kind == BarKind::FerrersFitted).then_some(
+            match scenario.bar.normalisation {
+                BarNormalisation::Corotation => "corotation",
+                BarNormalisation::AsPrinted => "as_printed",
+            },
+        ),
         "radius_kpc": field(&|n| n.resonance.radius),
+        // The halo's v_c at r_res (what alpha uses; a Ferrers monopole is not in it).
         "circular_velocity_km_s": field(&|n| n.resonance.circular_velocity),
         "alpha_per_kpc2": field(&|n| n.resonance.alpha.abs()),
         "epsilon_km2_s2": field(&|n| n.resonance.epsilon),
@@ -690,12 +698,17 @@ pub fn summary_text(scenario: &Scenario, s: &AnalyticSummary) -> String {
     out
 }
 
-fn bar_label(kind: BarKind) -> &'static str {
+/// The row's name; the fitted Ferrers bar names the normalisation of the bar it was fitted to
+/// (the scenario's, as in `erasure ferrers-fit`).
+fn bar_label(kind: BarKind, scenario: &Scenario) -> &'static str {
     match kind {
         BarKind::AnalyticCorotation => "analytic, corotation",
         BarKind::AnalyticAsPrinted => "analytic, as_printed",
         BarKind::Ferrers => "Ferrers (ferrers_* keys)",
-        BarKind::FerrersFitted => "Ferrers fitted to analytic",
+        BarKind::FerrersFitted => match scenario.bar.normalisation {
+            BarNormalisation::Corotation => "Ferrers fitted to corotation",
+            BarNormalisation::AsPrinted => "Ferrers fitted to as_printed",
+        },
     }
 }
 
@@ -725,7 +738,7 @@ pub fn bar_comparison_text(scenario: &Scenario, rows: &[BarComparisonRow]) -> St
     );
     for row in rows {
         let mark = if row.is_scenario_bar { "* " } else { "  " };
-        let mut cells = vec![format!("{mark}{}", bar_label(row.kind))];
+        let mut cells = vec![format!("{mark}{}", bar_label(row.kind, scenario))];
         match &row.numbers {
             Ok(n) => cells.extend([
                 number(n.resonance.radius, 4),
@@ -768,7 +781,7 @@ pub fn bar_comparison_text(scenario: &Scenario, rows: &[BarComparisonRow]) -> St
                 number(scenario.bar.scale_length, 3)
             ),
         };
-        out.push_str(&format!("  {}: {what}\n", bar_label(row.kind)));
+        out.push_str(&format!("  {}: {what}\n", bar_label(row.kind, scenario)));
     }
     out.push_str(
         "  Everything but the bar (halo, resonance order, subhaloes, v_*) is this scenario's.\n",

@@ -15,7 +15,7 @@ use crate::orbit::{AnalyticBar3d, Bar3d, FerrersBar, HostGalaxy};
 use crate::output::flyby_hdf5::{self, Provenance};
 use crate::output::table::Table;
 use crate::resonance::{Resonance, ResonanceOrder};
-use crate::scenario::{BarModel, Scenario};
+use crate::scenario::{BarModel, ResonanceConfig, Scenario};
 use crate::subhalo::ProfileKind;
 use crate::units;
 use anyhow::Context;
@@ -86,59 +86,45 @@ DESIGN.md 2.6 started at the flat-curve co-rotation radius with the halo's v_c; 
 /// The host Galaxy of `[bar]`, the resonance of that bar (epsilon, Delta I_half, tau_lib), and a
 /// one-line description of the bar for outputs.
 pub fn flyby_host(s: &Scenario) -> anyhow::Result<(HostGalaxy, Resonance, String)> {
-    let halo = s.halo();
-    let analytic = s.bar();
-    match s.bar.model {
+    let host = s.host_galaxy()?;
+    // The flyby star of DESIGN.md 2.6 is in co-rotation whatever `[resonance]` says.
+    let mut corotation = s.clone();
+    corotation.resonance = ResonanceConfig {
+        n_r: ResonanceOrder::COROTATION.n_r,
+        n_phi: ResonanceOrder::COROTATION.n_phi,
+    };
+    let res = corotation
+        .resonance()
+        .context("no co-rotation resonance in this barred Galaxy")?;
+    let b = &s.bar;
+    let description = match b.model {
         BarModel::Analytic => {
-            let host = HostGalaxy {
-                halo,
-                bar: Bar3d::Analytic(AnalyticBar3d::new(analytic, s.bar.vertical_taper)),
-            };
-            let res = Resonance::new(ResonanceOrder::COROTATION, &halo, &analytic)?;
-            let norm = match analytic.normalisation {
+            let norm = match b.normalisation {
                 BarNormalisation::Corotation => "corotation",
                 BarNormalisation::AsPrinted => "as_printed",
             };
-            let taper = s
-                .bar
+            let taper = b
                 .vertical_taper
                 .map_or("no vertical taper".to_string(), |z| {
                     format!("vertical taper z_b = {z} kpc")
                 });
-            let d = format!(
+            format!(
                 "analytic bar (A = {}, r_b = {} kpc, Omega_p = {} km/s/kpc, normalisation {norm}, {taper}); \
                  epsilon = |Phi_b(r_res)|",
-                analytic.strength, analytic.scale_length, analytic.pattern_speed
-            );
-            Ok((host, res, d))
+                b.strength, b.scale_length, b.pattern_speed
+            )
         }
-        BarModel::Ferrers => {
-            let b = &s.bar;
-            let ferrers = FerrersBar::new(
-                b.ferrers_mass,
-                b.ferrers_semi_major_axis,
-                b.ferrers_axis_ratio_y,
-                b.ferrers_axis_ratio_z,
-                b.pattern_speed,
-            )?;
-            let host = HostGalaxy {
-                halo,
-                bar: Bar3d::Ferrers(ferrers),
-            };
-            let res = bar_resonance(&host, ResonanceOrder::COROTATION)
-                .context("no co-rotation resonance in the Ferrers-barred Galaxy")?;
-            let d = format!(
-                "Ferrers n = 2 bar (M = {:.4e} M_sun, a = {} kpc, b/a = {}, c/a = {:.4}, Omega_p = {} km/s/kpc); \
-                 epsilon = |m = 2 amplitude| at r_res of the full potential",
-                b.ferrers_mass,
-                b.ferrers_semi_major_axis,
-                b.ferrers_axis_ratio_y,
-                b.ferrers_axis_ratio_z,
-                b.pattern_speed
-            );
-            Ok((host, res, d))
-        }
-    }
+        BarModel::Ferrers => format!(
+            "Ferrers n = 2 bar (M = {:.4e} M_sun, a = {} kpc, b/a = {}, c/a = {:.4}, Omega_p = {} km/s/kpc); \
+             epsilon = |m = 2 amplitude| at r_res of the full potential",
+            b.ferrers_mass,
+            b.ferrers_semi_major_axis,
+            b.ferrers_axis_ratio_y,
+            b.ferrers_axis_ratio_z,
+            b.pattern_speed
+        ),
+    };
+    Ok((host, res, description))
 }
 
 /// The star and host of the scenario's flyby (DESIGN.md 2.6).

@@ -125,7 +125,8 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
         crate::output::hdf5::write_run(out, &summary, &records, &scenario.resolved_toml())?;
     }
     if args.json {
-        let value = run_json(&summary, threads, scenario.resolved_json());
+        let mut value = run_json(&summary, threads, scenario.resolved_json());
+        value["resonance_provenance"] = scenario.resonance_provenance().into();
         println!("{}", serde_json::to_string_pretty(&value)?);
     } else {
         print_table(&summary, &scenario, threads, args.out.as_ref());
@@ -144,6 +145,7 @@ fn print_table(s: &RunSummary, scenario: &Scenario, threads: usize, out: Option<
         mode_name(s.mode),
         kick_name(s.kick)
     );
+    println!("resonance: {}", scenario.resonance_provenance());
     println!(
         "encounters: {} ({:.4e} per star per Myr); Delta I_half = {:.4} kpc km/s; tau_lib = {:.4} Gyr",
         s.encounters,

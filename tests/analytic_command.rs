@@ -58,8 +58,10 @@ fn json_has_exactly_the_documented_keys() {
             "half_width_ratios",
             "population",
             "cumulative",
-            // Issue 4's one extension of issue 2's object: the bars side by side.
+            // Issue 4's extension of issue 2's object: the bars side by side.
             "bars",
+            // Issue 3's: the tidal D_II beside the fixed-centre one.
+            "tidal",
         ])
     );
     assert_eq!(
@@ -516,4 +518,51 @@ fn ferrers_scenario_prints_where_epsilon_and_r_res_came_from() {
     );
     assert!(text.contains("The bars side by side"), "{text}");
     assert!(text.contains("* Ferrers (ferrers_* keys)"), "{text}");
+}
+
+#[test]
+fn tidal_block_is_the_tidal_quadrature_beside_the_closed_form_fixed_centre_d() {
+    use erasure::commands::analytic::tidal_summary;
+    use erasure::montecarlo::tidal::{TidalQuadrature, diffusion_coefficient};
+    let json = analytic_json(&[]);
+    let tidal = &json["tidal"];
+    let scenario = erasure::scenario::load(None).unwrap();
+    let (res, pop) = (scenario.resonance().unwrap(), scenario.population());
+    let per_gyr = erasure::units::per_time_unit_to_per_gyr;
+    let expected = per_gyr(diffusion_coefficient(
+        &res,
+        &pop,
+        true,
+        &TidalQuadrature::STANDARD,
+    ));
+    assert!(close(
+        tidal["d_ii_kpc2_km2_s2_per_gyr"].as_f64().unwrap(),
+        expected
+    ));
+    // The fixed-centre value is the one the cumulative table ends on (same mass range).
+    let last = json["cumulative"]
+        .as_array()
+        .unwrap()
+        .last()
+        .unwrap()
+        .clone();
+    assert!(close(
+        tidal["d_ii_fixed_centre_kpc2_km2_s2_per_gyr"]
+            .as_f64()
+            .unwrap(),
+        last["d_ii_kpc2_km2_s2_per_gyr"].as_f64().unwrap()
+    ));
+    // The quadrature reproduces the fixed-centre closed form: the accuracy the block reports.
+    let check = tidal_summary(&res, &pop).quadrature_check;
+    assert!(
+        check < 1e-6,
+        "tidal quadrature misses the fixed-centre closed form by {check:e}"
+    );
+    // Subtracting the centre's kick can only remove the distant (common) part: D falls.
+    assert!(
+        expected
+            < tidal["d_ii_fixed_centre_kpc2_km2_s2_per_gyr"]
+                .as_f64()
+                .unwrap()
+    );
 }

@@ -114,6 +114,45 @@ pub struct AnalyticSummary {
     pub cumulative: Vec<CumulativePoint>,
     /// The three bars (and the fitted Ferrers bar) side by side, DESIGN.md 2.6.
     pub bars: Vec<BarComparisonRow>,
+    /// D_II with the tidal kick (issue 3, DESIGN.md 2.4), over the whole mass range.
+    pub tidal: TidalSummary,
+}
+
+/// The tidal D_II (`kick = "tidal"`: the star's impulse minus the Galactic centre's from the
+/// same straight line), a numerical integral over the encounter distribution
+/// (`montecarlo::tidal`, standard quadrature), beside the fixed-centre D_II, over
+/// [mass_min, mass_max]. Its accuracy is shown by the same quadrature run on the fixed-centre
+/// kick, whose closed form is known: `quadrature_check` is their relative difference.
+/// (`erasure run` also compares the standard with a fine quadrature, 30 times dearer.)
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TidalSummary {
+    /// kpc^2 (km/s)^2 per internal time unit.
+    pub diffusion: f64,
+    /// The fixed-centre D_II over the same range (closed form, eq. `eq:diffusion`), same unit.
+    pub fixed_centre: f64,
+    /// |quadrature(fixed centre) / closed form - 1|.
+    pub quadrature_check: f64,
+    /// t_diff with the tidal D_II, internal time.
+    pub diffusion_time: f64,
+}
+
+/// The tidal and fixed-centre D_II of the scenario over its whole mass range.
+pub fn tidal_summary(
+    resonance: &Resonance,
+    population: &crate::subhalo::SubhaloPopulation,
+) -> TidalSummary {
+    use crate::montecarlo::tidal::{TidalQuadrature, diffusion_coefficient as by_quadrature};
+    let q = &TidalQuadrature::STANDARD;
+    let diffusion = by_quadrature(resonance, population, true, q);
+    let fixed_centre =
+        diffusion_coefficient(resonance, population, population.mass_function.mass_max);
+    let fixed_by_quadrature = by_quadrature(resonance, population, false, q);
+    TidalSummary {
+        diffusion,
+        fixed_centre,
+        quadrature_check: (fixed_by_quadrature / fixed_centre - 1.0).abs(),
+        diffusion_time: diffusion_time(resonance.half_width(), diffusion),
+    }
 }
 
 /// Which bar a row of [`bar_comparison`] is.
@@ -376,6 +415,7 @@ pub fn summary(scenario: &Scenario) -> Result<AnalyticSummary, ResonanceError> {
         libration_period,
         half_width_ratios: half_width_ratios(scenario)?,
         bars: bar_comparison(scenario),
+        tidal: tidal_summary(&resonance, &population),
         population: PopulationSummary {
             local_density: population.local_number_density(r),
             radial_density: population.radial.density(r),
@@ -471,6 +511,13 @@ pub fn summary_json(scenario: &Scenario, s: &AnalyticSummary) -> Value {
             "delta_i_rms_8gyr_kpc_km_s": c.rms_action_change_at_bar_age,
         })).collect::<Vec<_>>(),
         "bars": s.bars.iter().map(|row| bar_row_json(scenario, row)).collect::<Vec<_>>(),
+        "tidal": {
+            "mass_max_msun": scenario.subhaloes.mass_max,
+            "d_ii_kpc2_km2_s2_per_gyr": units::per_time_unit_to_per_gyr(s.tidal.diffusion),
+            "quadrature_relative_check": s.tidal.quadrature_check,
+            "d_ii_fixed_centre_kpc2_km2_s2_per_gyr": units::per_time_unit_to_per_gyr(s.tidal.fixed_centre),
+            "t_diff_gyr": finite_or_null(units::to_gyr(s.tidal.diffusion_time)),
+        },
     })
 }
 
@@ -537,8 +584,9 @@ fn describe(scenario: &Scenario) -> Vec<String> {
     }
     if h.kick == KickFrame::Tidal {
         lines.push(
-            "note: kick = \"tidal\" is not in the analytic model; these numbers are for the \
-             fixed centre (the Monte Carlo applies the tidal kick)"
+            "note: kick = \"tidal\": the paper's closed form (and so every D_II below but the \
+             tidal line) is for the fixed centre; the tidal D_II is the numerical integral shown \
+             after the cumulative table, and the Monte Carlo applies the tidal kick"
                 .to_string(),
         );
     }
@@ -693,6 +741,18 @@ pub fn summary_text(scenario: &Scenario, s: &AnalyticSummary) -> String {
             "  t_diff(<M) stays above the bar age ({BAR_AGE_GYR} Gyr) over the whole mass range.\n"
         ),
     });
+    let tidal = &s.tidal;
+    out.push_str(&format!(
+        "  tidal kick (star minus Galactic centre, same straight line; numerical integral): \
+         D_II(<{} M_sun) = {} kpc^2 (km/s)^2/Gyr, {:.3} of the fixed-centre {}; t_diff = {} Gyr \
+         (the same quadrature on the fixed-centre kick is within {:.1e} of its closed form)\n",
+        number(scenario.subhaloes.mass_max, 3),
+        number(units::per_time_unit_to_per_gyr(tidal.diffusion), 4),
+        tidal.diffusion / tidal.fixed_centre,
+        number(units::per_time_unit_to_per_gyr(tidal.fixed_centre), 4),
+        number(units::to_gyr(tidal.diffusion_time), 4),
+        tidal.quadrature_check,
+    ));
     out.push('\n');
     out.push_str(&bar_comparison_text(scenario, &s.bars));
     out

@@ -4,52 +4,13 @@
 //! process (`GaussianKicks`) through the same `EncounterSampler` boundary as the exact sampler:
 //! its D = Gamma sigma^2 / 2 is known exactly and its kicks have no heavy tail.
 
-use erasure::montecarlo::encounter::{Encounter, EncounterSampler, ExactSampler, KickModel};
+use erasure::montecarlo::encounter::{ExactSampler, GaussianKicks, KickModel};
 use erasure::montecarlo::ensemble::{self, EnsembleSpec, StarRecord};
 use erasure::montecarlo::prediction::free_survival;
 use erasure::montecarlo::star::{Initial, Mode, StarDynamics, StarState};
 use erasure::montecarlo::statistics::time_series;
 use erasure::resonance::Pendulum;
 use erasure::units;
-use rand::Rng;
-use rand_distr::{Distribution, StandardNormal};
-
-struct GaussianKicks {
-    rate: f64,
-    sigma: f64,
-    edges: Vec<f64>,
-}
-
-impl GaussianKicks {
-    fn new(rate: f64, sigma: f64) -> Self {
-        Self {
-            rate,
-            sigma,
-            edges: vec![0.5, 2.0],
-        }
-    }
-    fn diffusion(&self) -> f64 {
-        0.5 * self.rate * self.sigma * self.sigma
-    }
-}
-
-impl EncounterSampler for GaussianKicks {
-    fn rate(&self) -> f64 {
-        self.rate
-    }
-    fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Encounter {
-        let z: f64 = StandardNormal.sample(rng);
-        Encounter {
-            mass: 1.0,
-            impact_parameter: 1.0,
-            speed: 1.0,
-            delta_i: self.sigma * z,
-        }
-    }
-    fn mass_bin_edges(&self) -> &[f64] {
-        &self.edges
-    }
-}
 
 fn dynamics(mode: Mode, pendulum: Pendulum, steps_per_libration: f64) -> StarDynamics {
     StarDynamics {
@@ -270,7 +231,7 @@ fn libration_fokker_planck_matches_the_pendulum_in_the_slow_diffusion_limit() {
     let t_diff = 4.0 / std::f64::consts::PI * tau / 0.04;
     let d = 4.0 / (2.0 * t_diff);
     let sigma = 0.01;
-    let kicks = GaussianKicks::new(2.0 * d / (sigma * sigma), sigma);
+    let kicks = GaussianKicks::with_diffusion(d, sigma);
     let dynamics = dynamics(Mode::Pendulum, pendulum, 64.0);
     for (initial, action) in [
         (Initial::Centre, InitialAction::Centre),

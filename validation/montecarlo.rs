@@ -14,42 +14,14 @@
 
 use erasure::commands::run::{run_scenario, setup};
 use erasure::galaxy::BarNormalisation;
-use erasure::montecarlo::encounter::{Encounter, EncounterSampler};
-use erasure::montecarlo::encounter::{decade_edges, mass_bin};
+use erasure::montecarlo::encounter::{GaussianKicks, decade_edges, mass_bin};
 use erasure::montecarlo::ensemble::{self, EnsembleSpec};
 use erasure::montecarlo::prediction::{InitialAction, free_survival, libration_escaped_fraction};
 use erasure::montecarlo::star::{Initial, Mode, StarDynamics};
 use erasure::montecarlo::statistics::time_series;
 use erasure::resonance::Pendulum;
 use erasure::units;
-use rand::Rng;
-use rand_distr::{Distribution, StandardNormal};
 use std::time::Instant;
-
-/// Gaussian kicks of rms `sigma` at `rate`: D = rate sigma^2 / 2 exactly, no heavy tail.
-struct GaussianKicks {
-    rate: f64,
-    sigma: f64,
-    edges: [f64; 2],
-}
-
-impl EncounterSampler for GaussianKicks {
-    fn rate(&self) -> f64 {
-        self.rate
-    }
-    fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Encounter {
-        let z: f64 = StandardNormal.sample(rng);
-        Encounter {
-            mass: 1.0,
-            impact_parameter: 1.0,
-            speed: 1.0,
-            delta_i: self.sigma * z,
-        }
-    }
-    fn mass_bin_edges(&self) -> &[f64] {
-        &self.edges
-    }
-}
 
 /// The J Fokker-Planck prediction against the pendulum Monte Carlo where the slow-diffusion
 /// limit must hold: Gaussian kicks (sigma = Delta I_half / 200), Delta = 0.04 and 0.01.
@@ -66,11 +38,7 @@ fn slow_diffusion_check() -> anyhow::Result<()> {
         let t_diff = 4.0 / std::f64::consts::PI * tau / delta;
         let d = 4.0 / (2.0 * t_diff); // (2 Delta I_half)^2 / (2 D) = t_diff
         let sigma = 1.0 / 200.0;
-        let kicks = GaussianKicks {
-            rate: 2.0 * d / (sigma * sigma),
-            sigma,
-            edges: [0.5, 2.0],
-        };
+        let kicks = GaussianKicks::with_diffusion(d, sigma);
         let dynamics = StarDynamics {
             mode: Mode::Pendulum,
             pendulum,

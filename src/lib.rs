@@ -6,10 +6,11 @@
 //!
 //! Layers, each using only those above it in this list:
 //! `units`, `rng`, `math` -> `galaxy` -> `resonance` -> `subhalo` -> `diffusion`, `montecarlo`,
-//! `orbit` -> `scenario` -> `output` -> `commands`, `cli`.
+//! `orbit` -> `scenario` -> `report` (one pure, serialisable result per command) -> `output`
+//! (JSON, text, HDF5) and `provenance`. The command line (`cli`, `commands`: clap, progress
+//! bars, printing) is private to the binary (`src/main.rs`); validation, tests and benches
+//! reach results through `report`.
 
-pub mod cli;
-pub mod commands;
 pub mod diffusion;
 pub mod galaxy;
 pub mod math;
@@ -17,6 +18,7 @@ pub mod montecarlo;
 pub mod orbit;
 pub mod output;
 pub mod provenance;
+pub mod report;
 pub mod resonance;
 pub mod rng;
 pub mod scenario;

@@ -1,5 +1,15 @@
+//! The `erasure` command line: parse the flags (`cli`), run one command (`commands`), print
+//! the error chain and set the exit code. Both modules are private to the binary; they reach
+//! the library through the glob import below (`crate::scenario`, `crate::report`, ... are the
+//! library's).
+
 use clap::Parser;
+#[allow(unused_imports)]
+use erasure::*;
 use std::process::ExitCode;
+
+mod cli;
+mod commands;
 
 fn main() -> ExitCode {
     // Rust ignores SIGPIPE, so printing into a closed pipe (`erasure analytic | head`) would
@@ -9,8 +19,8 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    let cli = erasure::cli::Cli::parse();
-    match erasure::cli::execute(cli) {
+    let cli = cli::Cli::parse();
+    match cli::execute(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
             eprintln!("erasure: error: {error}");

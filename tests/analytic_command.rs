@@ -2,9 +2,8 @@
 //! Table `tab:resonances` (issue 2, items 4-5); the bars side by side and the Ferrers bar's
 //! resonance (issue 4, item 2; DESIGN.md 2.6).
 
-use erasure::commands::analytic::{
-    AnalyticSummary, TABLE1_RESONANCES, cumulative_masses, half_width_ratios, summary,
-};
+use erasure::report::analytic::{cumulative_masses, half_width_ratios};
+use erasure::report::paper::{TABLE1_HALF_WIDTH_RATIOS, TABLE1_RESONANCES};
 use erasure::scenario::{Scenario, load, parse};
 use erasure::units;
 use serde_json::Value;
@@ -53,6 +52,12 @@ fn json_has_exactly_the_documented_keys() {
     assert_eq!(
         keys(&json),
         set(&[
+            // Issue 7: one provenance in every output, the model in words, the erasure mass.
+            "provenance",
+            "scenario_source",
+            "description",
+            "bar_age_gyr",
+            "erasure_mass_msun",
             "scenario",
             "resonance",
             "half_width_ratios",
@@ -71,6 +76,7 @@ fn json_has_exactly_the_documented_keys() {
             "n_phi",
             "radius_kpc",
             "radius_exact_kpc",
+            "circular_velocity_km_s",
             "alpha_per_kpc2",
             "epsilon_km2_s2",
             "half_width_kpc_km_s",
@@ -86,6 +92,8 @@ fn json_has_exactly_the_documented_keys() {
             "mean_relative_speed_km_s",
             "encounter_rate_per_myr",
             "impact_integral_at_1e8",
+            "mass_min_msun",
+            "mass_max_msun",
         ])
     );
     let cumulative = json["cumulative"].as_array().expect("an array");
@@ -137,30 +145,29 @@ const BAR_ROW_KEYS: [&str; 21] = [
     "unavailable",
 ];
 
-/// The JSON's numbers are the library's, converted to the units the key names.
-fn assert_json_matches_library(json: &Value, scenario: &Scenario, s: &AnalyticSummary) {
+/// The JSON's numbers are the physics library's, converted to the units the key names, and the
+/// whole object (provenance aside) is `serde_json` of `report::analytic`'s struct.
+fn assert_json_matches_library(json: &Value, scenario: &Scenario) {
     let num = |v: &Value| v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"));
+    let resonance = scenario.resonance().unwrap();
     let res = &json["resonance"];
-    assert_eq!(res["n_r"], s.resonance.order.n_r);
-    assert_eq!(res["n_phi"], s.resonance.order.n_phi);
-    assert!(close(num(&res["radius_kpc"]), s.resonance.radius));
-    assert!(close(
-        num(&res["radius_exact_kpc"]),
-        s.resonance.radius_exact
-    ));
-    assert!(close(num(&res["alpha_per_kpc2"]), s.resonance.alpha.abs()));
-    assert!(close(num(&res["epsilon_km2_s2"]), s.resonance.epsilon));
+    assert_eq!(res["n_r"], resonance.order.n_r);
+    assert_eq!(res["n_phi"], resonance.order.n_phi);
+    assert!(close(num(&res["radius_kpc"]), resonance.radius));
+    assert!(close(num(&res["radius_exact_kpc"]), resonance.radius_exact));
+    assert!(close(num(&res["alpha_per_kpc2"]), resonance.alpha.abs()));
+    assert!(close(num(&res["epsilon_km2_s2"]), resonance.epsilon));
     assert!(close(
         num(&res["half_width_kpc_km_s"]),
-        s.resonance.half_width()
+        resonance.half_width()
     ));
     assert!(close(
         num(&res["libration_period_gyr"]),
-        units::to_gyr(s.resonance.libration_period())
+        units::to_gyr(resonance.libration_period())
     ));
     let pop = &json["population"];
     let population = scenario.population();
-    let r = s.resonance.radius;
+    let r = resonance.radius;
     assert!(close(
         num(&pop["local_density_per_kpc3"]),
         population.local_number_density(r)
@@ -178,30 +185,36 @@ fn assert_json_matches_library(json: &Value, scenario: &Scenario, s: &AnalyticSu
         population.velocities.mean_speed()
     ));
     let cumulative = json["cumulative"].as_array().unwrap();
-    assert_eq!(cumulative.len(), s.cumulative.len());
-    for (point, c) in cumulative.iter().zip(&s.cumulative) {
-        let d = erasure::diffusion::diffusion_coefficient(&s.resonance, &population, c.mass_max);
-        assert!(close(num(&point["mass_max_msun"]), c.mass_max));
+    let masses = cumulative_masses(scenario.subhaloes.mass_min, scenario.subhaloes.mass_max);
+    assert_eq!(cumulative.len(), masses.len());
+    for (point, &mass_max) in cumulative.iter().zip(&masses) {
+        let d = erasure::diffusion::diffusion_coefficient(&resonance, &population, mass_max);
+        assert!(close(num(&point["mass_max_msun"]), mass_max));
         assert!(close(
             num(&point["d_ii_kpc2_km2_s2_per_gyr"]),
             units::per_time_unit_to_per_gyr(d)
         ));
         // t_diff and Delta follow from D_II and the resonance by the paper's definitions.
-        let half_width = s.resonance.half_width();
+        let half_width = resonance.half_width();
         let t_diff = (2.0 * half_width).powi(2) / (2.0 * d);
         assert!(close(num(&point["t_diff_gyr"]), units::to_gyr(t_diff)));
-        let delta = 4.0 / std::f64::consts::PI * s.resonance.libration_period() / t_diff;
+        let delta = 4.0 / std::f64::consts::PI * resonance.libration_period() / t_diff;
         assert!(close(num(&point["delta"]), delta));
         let rms = (2.0 * d * units::from_gyr(8.0)).sqrt();
         assert!(close(num(&point["delta_i_rms_8gyr_kpc_km_s"]), rms));
     }
+    // The command prints the library's report and nothing else (serde_json's float_roundtrip
+    // makes the comparison exact).
+    let mut printed = json.clone();
+    printed.as_object_mut().unwrap().remove("provenance");
+    let library = serde_json::to_value(erasure::report::analytic(scenario).unwrap()).unwrap();
+    assert_eq!(printed, library);
 }
 
 #[test]
 fn json_numbers_are_the_librarys_for_the_fiducial_scenario() {
     let json = analytic_json(&[]);
-    let scenario = load(None).unwrap();
-    assert_json_matches_library(&json, &scenario, &summary(&scenario).unwrap());
+    assert_json_matches_library(&json, &load(None).unwrap());
 }
 
 #[test]
@@ -216,9 +229,83 @@ fn json_numbers_are_the_librarys_for_every_shipped_scenario() {
     assert!(paths.len() >= 6);
     for path in paths {
         let json = analytic_json(&[path.to_str().unwrap()]);
-        let scenario = load(Some(&path)).unwrap();
-        assert_json_matches_library(&json, &scenario, &summary(&scenario).unwrap());
+        assert_json_matches_library(&json, &load(Some(&path)).unwrap());
     }
+}
+
+/// An independent root of t_diff(<M) = t_age: geometric bisection on the cumulative D_II of the
+/// physics library, written here without the report's code, to 1e-6 in ln M.
+fn independent_erasure_mass(scenario: &Scenario) -> Option<f64> {
+    let res = scenario.resonance().unwrap();
+    let pop = scenario.population();
+    let t_diff_gyr = |m: f64| {
+        let d = erasure::diffusion::diffusion_coefficient(&res, &pop, m);
+        units::to_gyr((2.0 * res.half_width()).powi(2) / (2.0 * d))
+    };
+    let (mut lo, mut hi) = (
+        scenario.subhaloes.mass_min * 1.0001,
+        scenario.subhaloes.mass_max,
+    );
+    if t_diff_gyr(hi) > 8.0 {
+        return None;
+    }
+    assert!(t_diff_gyr(lo) > 8.0, "the root is not bracketed");
+    while (hi / lo).ln() > 1e-6 {
+        let mid = (lo * hi).sqrt();
+        if t_diff_gyr(mid) > 8.0 {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    Some((lo * hi).sqrt())
+}
+
+#[test]
+fn erasure_mass_is_null_for_the_fiducial_bar_and_near_1e8_for_the_printed_one() {
+    // DESIGN.md 2.4: with the consistent (corotation) bar the paper's own formulae give
+    // t_diff(<1e10 M_sun) far above the 8 Gyr bar age, so no mass erases co-rotation; the printed
+    // bar formula puts the crossing near 1e8 M_sun (the paper's headline).
+    let fiducial = analytic_json(&[]);
+    assert_eq!(fiducial["bar_age_gyr"], 8.0);
+    assert!(
+        fiducial["erasure_mass_msun"].is_null(),
+        "{}",
+        fiducial["erasure_mass_msun"]
+    );
+    assert_eq!(independent_erasure_mass(&load(None).unwrap()), None);
+
+    let path = scenario_path("as_printed_bar.toml");
+    let printed = analytic_json(&[&path]);
+    let mass = num(&printed["erasure_mass_msun"]);
+    let independent = independent_erasure_mass(&load(Some(std::path::Path::new(&path))).unwrap())
+        .expect("the printed bar erases co-rotation below 1e10 M_sun");
+    // Both roots are converged far below 1e-5 relative; they differ only by bisection ends.
+    assert!(
+        (mass / independent - 1.0).abs() < 1e-5,
+        "{mass} vs {independent}"
+    );
+    assert!((mass / 1.1e8 - 1.0).abs() < 0.01, "{mass}");
+    // It is a root: t_diff at the mass is the bar age (the last cumulative point below it has
+    // t_diff above 8 Gyr, the first above it below).
+    for point in printed["cumulative"].as_array().unwrap() {
+        let (m, t) = (num(&point["mass_max_msun"]), num(&point["t_diff_gyr"]));
+        assert_eq!(
+            m < mass,
+            t > 8.0,
+            "M = {m}: t_diff = {t} Gyr, erasure mass {mass}"
+        );
+    }
+    // The text table states the same number.
+    let out = erasure(&["analytic", &path]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains(&format!(
+            "at M = {} M_sun",
+            erasure::output::table::number(mass, 3)
+        )),
+        "{text}"
+    );
 }
 
 #[test]
@@ -298,11 +385,7 @@ fn bad_scenario_exits_non_zero_naming_the_file_and_key() {
 }
 
 /// Table `tab:resonances` as printed: Omega_p, then Delta I_half / Delta I_CR for n_r = 0..3.
-const TABLE1: [(f64, [f64; 4]); 3] = [
-    (35.0, [1.00, 0.72, 0.56, 0.46]),
-    (40.0, [1.00, 0.75, 0.58, 0.48]),
-    (45.0, [1.00, 0.76, 0.60, 0.50]),
-];
+const TABLE1: [(f64, [f64; 4]); 3] = TABLE1_HALF_WIDTH_RATIOS;
 
 fn ratios_at(pattern_speed: f64, normalisation: &str) -> Vec<f64> {
     let text = format!(
@@ -522,8 +605,8 @@ fn ferrers_scenario_prints_where_epsilon_and_r_res_came_from() {
 
 #[test]
 fn tidal_block_is_the_tidal_quadrature_beside_the_closed_form_fixed_centre_d() {
-    use erasure::commands::analytic::tidal_summary;
     use erasure::montecarlo::tidal::{TidalQuadrature, diffusion_coefficient};
+    use erasure::report::analytic::tidal_block;
     let json = analytic_json(&[]);
     let tidal = &json["tidal"];
     let scenario = erasure::scenario::load(None).unwrap();
@@ -553,7 +636,7 @@ fn tidal_block_is_the_tidal_quadrature_beside_the_closed_form_fixed_centre_d() {
         last["d_ii_kpc2_km2_s2_per_gyr"].as_f64().unwrap()
     ));
     // The quadrature reproduces the fixed-centre closed form: the accuracy the block reports.
-    let check = tidal_summary(&res, &pop).quadrature_check;
+    let check = tidal_block(&res, &pop).quadrature_relative_check;
     assert!(
         check < 1e-6,
         "tidal quadrature misses the fixed-centre closed form by {check:e}"

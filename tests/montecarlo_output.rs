@@ -1,8 +1,8 @@
 //! `erasure run`'s writers: the HDF5 file read back in Rust, atomic writing, the JSON keys.
 
-use erasure::commands::run::{run_scenario, setup};
 use erasure::output::hdf5::write_run;
 use erasure::output::run_json::run_json;
+use erasure::report::run::{run_scenario, setup};
 use hdf5::types::VarLenUnicode;
 
 fn small_scenario() -> erasure::scenario::Scenario {

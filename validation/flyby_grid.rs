@@ -10,9 +10,10 @@
 // Table rows and delay columns are indexed together with the paper's table.
 #![allow(clippy::needless_range_loop)]
 
-use erasure::commands::flyby::{PAPER_TABLE2, flyby_setup};
 use erasure::orbit::flyby::{Geometry, r2_score};
 use erasure::orbit::grid::{GridAxes, GridPoint, linear_spaced, log_spaced, run_grid};
+use erasure::report::flyby::{bar_description, flyby_setup};
+use erasure::report::paper::{TABLE2_DELAYS_GYR, TABLE2_R2};
 use erasure::units;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -34,7 +35,8 @@ fn main() -> anyhow::Result<()> {
         .find(|a| !a.starts_with("--"))
         .map(PathBuf::from);
     let s = erasure::scenario::load(path.as_deref())?;
-    let (setup, bar) = flyby_setup(&s)?;
+    let setup = flyby_setup(&s)?;
+    let bar = bar_description(&s);
     let f = &s.flyby;
     let n = if quick { 12 } else { 40 };
     let axes = GridAxes {
@@ -42,7 +44,7 @@ fn main() -> anyhow::Result<()> {
         impact_parameters: linear_spaced(0.0, 10.0, n),
         speeds: linear_spaced(0.0, 500.0, n),
     };
-    let delays: Vec<f64> = erasure::scenario::flyby::PAPER_DELAYS_GYR
+    let delays: Vec<f64> = TABLE2_DELAYS_GYR
         .iter()
         .map(|&d| units::from_gyr(d))
         .collect();
@@ -66,7 +68,7 @@ fn main() -> anyhow::Result<()> {
         println!(
             "R^2 per delay (Gyr): ours / paper Table 2; then ours without |w| = 0, without b = 0, with |w| >= 100 km/s"
         );
-        let dl = erasure::scenario::flyby::PAPER_DELAYS_GYR;
+        let dl = TABLE2_DELAYS_GYR;
         print!("{:>10}", "M [M_sun]");
         for d in dl {
             print!(" | {:>15}", format!("dt={d}"));
@@ -93,7 +95,7 @@ fn main() -> anyhow::Result<()> {
                 } else {
                     grid.r2_all[d]
                 };
-                print!(" | {:>7.2} / {:>5.2}", ours, PAPER_TABLE2[i][d]);
+                print!(" | {:>7.2} / {:>5.2}", ours, TABLE2_R2[i][d]);
             }
             println!();
             print!("{:>10}", "");

@@ -12,13 +12,13 @@
 //! D_measured and D_II and how many escaped stars took their largest kick from that decade.
 //! Times are wall-clock on the shared 2-core machine; about 1.5 s per star per scenario.
 
-use erasure::commands::run::{run_scenario, setup};
 use erasure::galaxy::BarNormalisation;
 use erasure::montecarlo::encounter::{GaussianKicks, decade_edges, mass_bin};
 use erasure::montecarlo::ensemble::{self, EnsembleSpec};
 use erasure::montecarlo::prediction::{InitialAction, free_survival, libration_escaped_fraction};
 use erasure::montecarlo::star::{Initial, Mode, StarDynamics};
 use erasure::montecarlo::statistics::time_series;
+use erasure::report::run::{run_scenario, setup};
 use erasure::resonance::Pendulum;
 use erasure::units;
 use std::time::Instant;

@@ -8,12 +8,10 @@
 //! Hernquist, and the Ferrers bars of DESIGN.md 2.6) is built as a scenario from the fiducial
 //! one and computed here; nothing is copied by hand.
 
-use erasure::commands::analytic::{
-    BAR_AGE_GYR, bar_comparison, bar_comparison_text, half_width_ratios, summary,
-};
 use erasure::diffusion::{diffusion_coefficient, diffusion_strength, diffusion_time};
-use erasure::math::roots::bisect;
-use erasure::output::table::{Table, number};
+use erasure::output::table::{Table, bar_comparison_text, number};
+use erasure::report::analytic::{bar_comparison, half_width_ratios};
+use erasure::report::paper::{BAR_AGE_GYR, TABLE1_HALF_WIDTH_RATIOS};
 use erasure::scenario::{Scenario, parse};
 use erasure::units;
 
@@ -51,22 +49,12 @@ fn delta(s: &Scenario, m_max: f64) -> f64 {
     diffusion_strength(res.libration_period(), units::from_gyr(t_diff(s, m_max)))
 }
 
-/// The upper mass M at which t_diff(<M) falls to the bar age (t_diff(<M) decreases with M), or
-/// None if it stays above it up to mass_max.
+/// The upper mass M at which t_diff(<M) falls to the bar age, or None if it stays above it up to
+/// mass_max: the library's one definition (`report::analytic::erasure_mass`, also the JSON
+/// `erasure_mass_msun` of `erasure analytic`).
 fn erasure_mass(s: &Scenario) -> Option<f64> {
-    let (lo, hi) = (s.subhaloes.mass_min * 1.001, s.subhaloes.mass_max);
-    // The resonance once (a Ferrers bar's takes ~0.1 s to place), then bisect in M.
     let res = s.resonance().expect("validated at load");
-    let population = s.population();
-    let t_diff = |m: f64| {
-        let d = diffusion_coefficient(&res, &population, m);
-        units::to_gyr(diffusion_time(res.half_width(), d))
-    };
-    let g = |log_m: f64| t_diff(log_m.exp()).ln() - BAR_AGE_GYR.ln();
-    if g(hi.ln()) > 0.0 {
-        return None;
-    }
-    bisect(g, lo.ln(), hi.ln()).map(f64::exp)
+    erasure::report::analytic::erasure_mass(&res, &s.population(), units::from_gyr(BAR_AGE_GYR))
 }
 
 fn gyr(t: f64) -> String {
@@ -169,11 +157,6 @@ fn main() {
     println!("{t}");
 
     // 2. Table tab:resonances.
-    const TABLE1: [(f64, [f64; 4]); 3] = [
-        (35.0, [1.00, 0.72, 0.56, 0.46]),
-        (40.0, [1.00, 0.75, 0.58, 0.48]),
-        (45.0, [1.00, 0.76, 0.60, 0.50]),
-    ];
     let mut t = Table::new(&[
         "Omega_p [km/s/kpc]",
         "resonance",
@@ -183,7 +166,7 @@ fn main() {
         "agrees (2 digits)",
     ])
     .titled("2. Table tab:resonances: Delta I_half / Delta I_CR (any bar normalisation)");
-    for (pattern_speed, printed) in TABLE1 {
+    for (pattern_speed, printed) in TABLE1_HALF_WIDTH_RATIOS {
         let s = scenario(&[(
             "bar",
             "pattern_speed_km_s_kpc",
@@ -202,8 +185,8 @@ fn main() {
             };
             t.push_row([
                 number(pattern_speed, 2),
-                h.name.to_string(),
-                number(h.radius, 4),
+                h.resonance.to_string(),
+                number(h.radius_kpc, 4),
                 format!("{p:.2}"),
                 format!("{:.4}", h.ratio),
                 verdict.to_string(),
@@ -217,37 +200,45 @@ fn main() {
     let printed = with(&[&printed_bar]);
     let mut t = Table::new(&["quantity", "corotation bar", "as_printed bar", "unit"])
         .titled("3. Co-rotation resonance of the fiducial model (Omega_p = 35 km/s/kpc, A = 0.02, r_b = 1.6 kpc)");
-    let (a, b) = (summary(&fiducial).unwrap(), summary(&printed).unwrap());
+    let (a, b) = (
+        erasure::report::analytic(&fiducial).unwrap(),
+        erasure::report::analytic(&printed).unwrap(),
+    );
     for (name, x, y, unit) in [
         (
             "r_res (flat curve)",
-            a.resonance.radius,
-            b.resonance.radius,
+            a.resonance.radius_kpc,
+            b.resonance.radius_kpc,
             "kpc",
         ),
         (
             "r_res (exact root)",
-            a.resonance.radius_exact,
-            b.resonance.radius_exact,
+            a.resonance.radius_exact_kpc,
+            b.resonance.radius_exact_kpc,
             "kpc",
         ),
         (
             "|alpha|",
-            a.resonance.alpha.abs(),
-            b.resonance.alpha.abs(),
+            a.resonance.alpha_per_kpc2,
+            b.resonance.alpha_per_kpc2,
             "kpc^-2",
         ),
         (
             "epsilon",
-            a.resonance.epsilon,
-            b.resonance.epsilon,
+            a.resonance.epsilon_km2_s2,
+            b.resonance.epsilon_km2_s2,
             "(km/s)^2",
         ),
-        ("Delta I_half", a.half_width, b.half_width, "kpc km/s"),
+        (
+            "Delta I_half",
+            a.resonance.half_width_kpc_km_s,
+            b.resonance.half_width_kpc_km_s,
+            "kpc km/s",
+        ),
         (
             "tau_lib",
-            units::to_gyr(a.libration_period),
-            units::to_gyr(b.libration_period),
+            a.resonance.libration_period_gyr,
+            b.resonance.libration_period_gyr,
             "Gyr",
         ),
     ] {
@@ -387,11 +378,11 @@ fn main() {
         number(m0_ratio, 4),
         yes((m0_ratio - (2.25f64 / 2.52).powf(1.9)).abs() < 1e-9).to_string(),
     ]);
-    let p_ratio = fiducial.population().radial.density(a.resonance.radius)
+    let p_ratio = fiducial.population().radial.density(a.resonance.radius_kpc)
         / with(&[&all_space])
             .population()
             .radial
-            .density(a.resonance.radius);
+            .density(a.resonance.radius_kpc);
     t.push_row([
         "P(r) normalised within r200 vs all space".to_string(),
         "P(r_CR) ratio".to_string(),
@@ -401,23 +392,27 @@ fn main() {
     let rms7 = a
         .cumulative
         .iter()
-        .find(|c| c.mass_max == 1e7)
-        .map(|c| c.rms_action_change_at_bar_age);
+        .find(|c| c.mass_max_msun == 1e7)
+        .map(|c| c.delta_i_rms_8gyr_kpc_km_s);
     let rms7_printed = b
         .cumulative
         .iter()
-        .find(|c| c.mass_max == 1e7)
-        .map(|c| c.rms_action_change_at_bar_age);
+        .find(|c| c.mass_max_msun == 1e7)
+        .map(|c| c.delta_i_rms_8gyr_kpc_km_s);
     if let (Some(x), Some(y)) = (rms7, rms7_printed) {
         t.push_row([
             "insensitive up to ~1e7 (Delta I_rms(8 Gyr) < Delta I_half)".to_string(),
             "Delta I_rms(<1e7)/Delta I_half: corotation, as_printed".to_string(),
             format!(
                 "{}, {}",
-                number(x / a.half_width, 3),
-                number(y / b.half_width, 3)
+                number(x / a.resonance.half_width_kpc_km_s, 3),
+                number(y / b.resonance.half_width_kpc_km_s, 3)
             ),
-            format!("{}, {}", yes(x < a.half_width), yes(y < b.half_width)),
+            format!(
+                "{}, {}",
+                yes(x < a.resonance.half_width_kpc_km_s),
+                yes(y < b.resonance.half_width_kpc_km_s)
+            ),
         ]);
     }
     println!("{t}");
@@ -475,10 +470,7 @@ fn main() {
     // CDM subhaloes with each bar; only r_res and epsilon (and so alpha, Delta I_half, tau_lib,
     // D_II through r_res) change.
     println!("7. The bars side by side (DESIGN.md 2.6): fiducial halo, co-rotation, CDM subhaloes");
-    println!(
-        "{}",
-        bar_comparison_text(&fiducial, &bar_comparison(&fiducial))
-    );
+    println!("{}", bar_comparison_text(&bar_comparison(&fiducial)));
     let ferrers = scenario(&[("bar", "model", "\"ferrers\"")]);
     println!(
         "  With the authors' simulation bar (Ferrers, model = \"ferrers\"): t_diff(<1e7) = {}, \

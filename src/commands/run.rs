@@ -2,14 +2,10 @@
 //! load the scenario, run the encounter Monte Carlo, print the summary (table or JSON), and
 //! optionally write the HDF5 file. `--threads` never changes a number in the results.
 
-use crate::montecarlo::encounter::KickModel;
-use crate::montecarlo::ensemble::{self, EnsembleSpec, StarRecord};
-use crate::montecarlo::star::{Initial, Mode};
-use crate::montecarlo::summary::{RunSetup, RunSummary, summarise};
+use crate::montecarlo::summary::RunSummary;
 use crate::output::run_json::{kick_name, mode_name, run_json};
-use crate::scenario::{self, EnsembleMode, InitialCondition, KickFrame, Scenario};
+use crate::scenario::{self, Scenario};
 use crate::units;
-use anyhow::Context;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -34,51 +30,9 @@ pub struct Args {
     pub json: bool,
 }
 
-/// The run's setup from a validated scenario (internal units).
-pub fn setup(scenario: &Scenario) -> anyhow::Result<RunSetup> {
-    let resonance = scenario.resonance()?;
-    let e = &scenario.ensemble;
-    Ok(RunSetup {
-        resonance,
-        population: scenario.population(),
-        kick: match scenario.subhaloes.kick {
-            KickFrame::FixedCentre => KickModel::FixedCentre,
-            KickFrame::Tidal => KickModel::Tidal,
-        },
-        mode: match e.mode {
-            EnsembleMode::Pendulum => Mode::Pendulum,
-            EnsembleMode::Free => Mode::Free,
-        },
-        spec: EnsembleSpec {
-            seed: scenario.seed,
-            stars: e.stars,
-            initial: match e.initial {
-                InitialCondition::Centre => Initial::Centre,
-                InitialCondition::Island => Initial::Island,
-                InitialCondition::Orbit => Initial::Orbit {
-                    amplitude: e.libration_amplitude,
-                },
-            },
-            duration: e.duration,
-            output_interval: e.output_interval,
-        },
-        steps_per_libration: e.steps_per_libration,
-    })
-}
-
-/// Run a whole scenario; `progress` is called once per finished star.
-pub fn run_scenario(
-    setup: &RunSetup,
-    threads: Option<usize>,
-    progress: &(dyn Fn() + Sync),
-) -> anyhow::Result<(Vec<StarRecord>, RunSummary)> {
-    let sampler = setup.sampler();
-    let dynamics = setup.dynamics();
-    let records = ensemble::run(&setup.spec, &dynamics, &sampler, threads, progress)
-        .context("cannot start the worker threads")?;
-    let summary = summarise(setup, &records);
-    Ok((records, summary))
-}
+// The run's setup and ensemble are the library's (`report::run`), shared with validation/ and
+// tests/.
+use crate::report::run::{run_scenario, setup};
 
 pub fn execute(args: Args) -> anyhow::Result<()> {
     let mut scenario = scenario::load(args.scenario.as_deref())?;
@@ -127,6 +81,7 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
     if args.json {
         let mut value = run_json(&summary, threads, scenario.resolved_json());
         value["resonance_provenance"] = scenario.resonance_provenance().into();
+        value["provenance"] = serde_json::to_value(crate::provenance::Provenance::of(&scenario))?;
         println!("{}", serde_json::to_string_pretty(&value)?);
     } else {
         print_table(&summary, &scenario, threads, args.out.as_ref());

@@ -1,38 +1,23 @@
-//! HDF5 files of `erasure flyby-grid` and `erasure flyby-map`.
+//! HDF5 files of `erasure flyby-grid` and `erasure flyby-map`: views of
+//! [`FlybyGridReport`] and [`FlybyMapReport`].
 //!
-//! Root attributes (provenance, as in the Monte Carlo output): `seed`, `scenario` (the resolved
-//! TOML), `version`, `git_commit`, `command`, plus what was simulated (`geometry`, `bar`,
-//! `approximations`). Every dataset carries a `units` attribute and a unit-suffixed name. The
-//! file is written atomically (`output::h5file::write_atomically`): a reader never sees a
-//! half-written file, and a failure leaves none behind.
+//! Layout, the same convention as the Monte Carlo's file: root attributes the provenance
+//! (`command`, `version`, `git_commit`, `seed`, `scenario` = the resolved TOML;
+//! `output::h5file::write_provenance_record`), plus what was simulated (`geometry`, `bar`,
+//! `approximations`). Every dataset has a unit-suffixed name (or is dimensionless) and a `units`
+//! and a `description` attribute. The file is written atomically
+//! (`output::h5file::write_atomically`): a reader never sees a half-written file, and a failure
+//! leaves none behind.
 
-use crate::orbit::flyby::Geometry;
-use crate::orbit::grid::{GridPoint, GridResult};
 use crate::output::h5file::{
-    Hdf5WriteError, write_atomically, write_dataset, write_provenance, write_text_attr,
+    Hdf5WriteError, write_atomically, write_dataset, write_provenance_record, write_text_attr,
 };
-use crate::units;
+use crate::provenance::Provenance;
+use crate::report::flyby::{APPROXIMATIONS, FlybyGridReport, FlybyMapReport};
 use std::path::Path;
 
 /// Why an output file could not be written (shared with the Monte Carlo writer).
 pub type FlybyOutputError = Hdf5WriteError;
-
-/// What every flyby file records besides its data.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Provenance {
-    pub seed: u64,
-    pub scenario_toml: String,
-    pub command: String,
-    pub bar_description: String,
-    pub approximations: String,
-}
-
-fn geometry_name(g: Geometry) -> &'static str {
-    match g {
-        Geometry::Vertical => "vertical",
-        Geometry::InPlane => "in_plane",
-    }
-}
 
 fn dataset(
     file: &hdf5::File,
@@ -48,27 +33,26 @@ fn dataset(
 fn write_flyby_provenance(
     file: &hdf5::File,
     p: &Provenance,
-    geometry: Geometry,
+    geometry: &str,
+    bar: &str,
 ) -> hdf5::Result<()> {
-    write_provenance(file, p.seed, &p.scenario_toml)?;
-    write_text_attr(file, "command", &p.command)?;
-    write_text_attr(file, "geometry", geometry_name(geometry))?;
-    write_text_attr(file, "bar", &p.bar_description)?;
-    write_text_attr(file, "approximations", &p.approximations)
+    write_provenance_record(file, p)?;
+    write_text_attr(file, "geometry", geometry)?;
+    write_text_attr(file, "bar", bar)?;
+    write_text_attr(file, "approximations", APPROXIMATIONS)
 }
 
 /// Write the (M, b, |w|) grid, its R^2 table and provenance to `path`.
 pub fn write_grid(
     path: &Path,
-    grid: &GridResult,
-    delays: &[f64],
+    grid: &FlybyGridReport,
     provenance: &Provenance,
 ) -> Result<(), FlybyOutputError> {
     let (nm, nb, nw, nd) = (
-        grid.axes.masses.len(),
-        grid.axes.impact_parameters.len(),
-        grid.axes.speeds.len(),
-        delays.len(),
+        grid.masses_msun.len(),
+        grid.impact_parameters_kpc.len(),
+        grid.subhalo_speeds_km_s.len(),
+        grid.delays_gyr.len(),
     );
     let pts = &grid.points;
     let sim: Vec<f64> = pts.iter().flat_map(|p| p.delta_lz_sim.clone()).collect();
@@ -76,14 +60,13 @@ pub fn write_grid(
     let rel: Vec<f64> = pts.iter().map(|p| p.relative_speed).collect();
     let rs: Vec<f64> = (0..nm).map(|i| pts[i * nb * nw].scale_radius).collect();
     let r2: Vec<f64> = grid.r2_per_mass.iter().flatten().copied().collect();
-    let delays_gyr: Vec<f64> = delays.iter().map(|&d| units::to_gyr(d)).collect();
     write_atomically(path, |f| {
-        write_flyby_provenance(f, provenance, grid.geometry)?;
+        write_flyby_provenance(f, provenance, grid.geometry, &grid.bar)?;
         dataset(
             f,
             "mass_msun",
             vec![nm],
-            &grid.axes.masses,
+            &grid.masses_msun,
             "M_sun",
             "subhalo mass M (axis 0)",
         )?;
@@ -91,7 +74,7 @@ pub fn write_grid(
             f,
             "impact_parameter_kpc",
             vec![nb],
-            &grid.axes.impact_parameters,
+            &grid.impact_parameters_kpc,
             "kpc",
             "impact parameter b (axis 1)",
         )?;
@@ -99,7 +82,7 @@ pub fn write_grid(
             f,
             "subhalo_speed_km_s",
             vec![nw],
-            &grid.axes.speeds,
+            &grid.subhalo_speeds_km_s,
             "km/s",
             "subhalo speed |w| in the Galactic frame (axis 2)",
         )?;
@@ -107,7 +90,7 @@ pub fn write_grid(
             f,
             "delay_gyr",
             vec![nd],
-            &delays_gyr,
+            &grid.delays_gyr,
             "Gyr",
             "t - t_enc at which Delta L_z is measured (axis 3)",
         )?;
@@ -155,7 +138,7 @@ pub fn write_grid(
             f,
             "r2_all_masses",
             vec![nd],
-            &grid.r2_all,
+            &grid.r2_all_masses,
             "1",
             "r2_score over all masses, per delay",
         )
@@ -163,26 +146,20 @@ pub fn write_grid(
 }
 
 /// Write the (M, r_s) map of Delta I / (2 Delta I_half) to `path`.
-#[allow(clippy::too_many_arguments)]
 pub fn write_map(
     path: &Path,
-    masses: &[f64],
-    scale_radii: &[f64],
-    points: &[GridPoint],
-    delta_i_over_width: &[f64],
-    geometry: Geometry,
+    map: &FlybyMapReport,
     provenance: &Provenance,
 ) -> Result<(), FlybyOutputError> {
-    let (nm, nr) = (masses.len(), scale_radii.len());
-    let sim: Vec<f64> = points.iter().map(|p| p.delta_lz_sim[0]).collect();
-    let imp: Vec<f64> = points.iter().map(|p| p.delta_lz_impulse).collect();
+    let (nm, nr) = (map.masses_msun.len(), map.scale_radii_kpc.len());
+    let flat = |rows: &[Vec<f64>]| -> Vec<f64> { rows.iter().flatten().copied().collect() };
     write_atomically(path, |f| {
-        write_flyby_provenance(f, provenance, geometry)?;
+        write_flyby_provenance(f, provenance, map.geometry, &map.bar)?;
         dataset(
             f,
             "mass_msun",
             vec![nm],
-            masses,
+            &map.masses_msun,
             "M_sun",
             "subhalo mass (axis 0)",
         )?;
@@ -190,24 +167,31 @@ pub fn write_map(
             f,
             "scale_radius_kpc",
             vec![nr],
-            scale_radii,
+            &map.scale_radii_kpc,
             "kpc",
             "subhalo r_s (axis 1)",
         )?;
         dataset(
             f,
+            "scenario_scale_radius_kpc",
+            vec![nm],
+            &map.scenario_scale_radius_kpc,
+            "kpc",
+            "the scenario's r_s(M) per mass (axis 0)",
+        )?;
+        dataset(
+            f,
             "delta_i_over_width",
             vec![nm, nr],
-            delta_i_over_width,
+            &flat(&map.delta_i_over_width),
             "1",
             "|Delta I| / (2 Delta I_half) at the reference delay, mean over slow angles",
         )?;
-        let half: Vec<f64> = delta_i_over_width.iter().map(|v| 2.0 * v).collect();
         dataset(
             f,
             "delta_i_over_half_width",
             vec![nm, nr],
-            &half,
+            &flat(&map.delta_i_over_half_width),
             "1",
             "|Delta I| / Delta I_half at the reference delay, mean over slow angles",
         )?;
@@ -215,17 +199,17 @@ pub fn write_map(
             f,
             "delta_lz_sim_kpc_km_s",
             vec![nm, nr],
-            &sim,
+            &flat(&map.delta_lz_sim_kpc_km_s),
             "kpc km/s",
-            "simulated Delta L_z at the reference delay",
+            "simulated Delta L_z at the reference delay, mean over slow angles",
         )?;
         dataset(
             f,
             "delta_lz_impulse_kpc_km_s",
             vec![nm, nr],
-            &imp,
+            &flat(&map.delta_lz_impulse_kpc_km_s),
             "kpc km/s",
-            "impulse approximation Delta L_z",
+            "impulse approximation Delta L_z, mean over slow angles",
         )
     })
 }

@@ -62,12 +62,29 @@ pub fn write_dataset<T: hdf5::H5Type>(
 }
 
 /// The provenance every output file carries as root attributes: `seed` (u64), `scenario` (the
-/// resolved TOML, every key with its value), `version` and `git_commit` of the program.
+/// resolved TOML, every key with its value), `version` and `git_commit` of the program, and
+/// `command` (this process's command line, `Provenance::new`).
 pub fn write_provenance(file: &hdf5::File, seed: u64, scenario_toml: &str) -> hdf5::Result<()> {
-    file.new_attr::<u64>().create("seed")?.write_scalar(&seed)?;
-    write_text_attr(file, "scenario", scenario_toml)?;
-    write_text_attr(file, "version", crate::provenance::VERSION)?;
-    write_text_attr(file, "git_commit", crate::provenance::GIT_COMMIT)
+    write_provenance_record(
+        file,
+        &crate::provenance::Provenance::new(seed, scenario_toml.to_string()),
+    )
+}
+
+/// `provenance` as root attributes: `command`, `version`, `git_commit`, `seed` (u64) and
+/// `scenario` (the resolved TOML), the same record as the `"provenance"` of every `--json`.
+pub fn write_provenance_record(
+    file: &hdf5::File,
+    provenance: &crate::provenance::Provenance,
+) -> hdf5::Result<()> {
+    let p = provenance;
+    write_text_attr(file, "command", &p.command)?;
+    write_text_attr(file, "version", p.version)?;
+    write_text_attr(file, "git_commit", p.git_commit)?;
+    file.new_attr::<u64>()
+        .create("seed")?
+        .write_scalar(&p.seed)?;
+    write_text_attr(file, "scenario", &p.scenario_toml)
 }
 
 fn temporary_path(path: &Path) -> Result<PathBuf, Hdf5WriteError> {

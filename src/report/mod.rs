@@ -1,0 +1,46 @@
+//! The report layer: for every command one pure function of a [`Scenario`] returning a typed,
+//! serialisable result in external units with unit-suffixed field names (DESIGN.md 3). The
+//! `--json` output of a command is `serde_json` of its report (beside the
+//! [`crate::provenance::Provenance`]); text tables (`output::table`) and HDF5 files
+//! (`output::flyby_hdf5`) are views of the same structs. Nothing here prints, draws a progress
+//! bar or writes a file: long computations take a `progress` callback, and the command line
+//! owns the terminal.
+//!
+//! - [`analytic()`] ([`analytic::AnalyticReport`]): the paper's analytic model, the erasure mass,
+//!   the bars side by side, the tidal D_II;
+//! - [`flyby()`], [`flyby_grid`], [`flyby_map`] ([`flyby`] module): test-particle flybys;
+//! - [`ferrers_fit()`] ([`ferrers_fit::FerrersFitReport`]): a Ferrers bar fitted to the analytic one;
+//! - [`run`]: the Monte Carlo's setup and ensemble (its summary is `montecarlo::summary`);
+//! - [`paper`]: the paper's tables and constants with their sources.
+//!
+//! [`Scenario`]: crate::scenario::Scenario
+
+pub mod analytic;
+pub mod ferrers_fit;
+pub mod flyby;
+pub mod paper;
+pub mod run;
+
+pub use analytic::analytic;
+pub use ferrers_fit::ferrers_fit;
+pub use flyby::{flyby, flyby_grid, flyby_map};
+
+/// Why a report could not be computed.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error(transparent)]
+    Resonance(#[from] crate::resonance::ResonanceError),
+    #[error("the Ferrers bar of [bar] is invalid")]
+    Ferrers(#[from] crate::orbit::FerrersError),
+    #[error("an orbit integration failed")]
+    Integration(#[from] crate::orbit::dop853::IntegrationError),
+    #[error("{0}")]
+    FlybySpan(String),
+    #[error("cannot start the worker threads")]
+    Threads(#[from] rayon::ThreadPoolBuildError),
+}
+
+/// A finite number, or None (JSON null: t_diff is infinite where D_II vanishes).
+pub(crate) fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}

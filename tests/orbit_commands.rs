@@ -172,3 +172,37 @@ fn ferrers_fit_prints_its_parameters_and_residual() {
     assert!(res.is_finite() && res < 0.5, "{res}");
     assert_eq!(v["bars"].as_array().unwrap().len(), 3);
 }
+
+#[test]
+fn flyby_grid_without_out_leaves_the_working_directory_unchanged() {
+    let dir = std::env::temp_dir().join(format!("erasure_h4_no_out_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("tiny.toml"),
+        "[flyby]\ngrid_masses = 1\ngrid_mass_min_msun = 1e6\ngrid_mass_max_msun = 1e6\n\
+         grid_impact_parameters = 2\ngrid_speeds = 2\ngrid_slow_angles = 1\ntolerance = 1e-9\n",
+    )
+    .unwrap();
+    let listing = || {
+        let mut names: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        names.sort();
+        names
+    };
+    let before = listing();
+    let out = erasure()
+        .current_dir(&dir)
+        .args(["flyby-grid", "tiny.toml"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("R^2"));
+    assert_eq!(listing(), before, "flyby-grid wrote a file without --out");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

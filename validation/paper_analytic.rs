@@ -5,28 +5,32 @@
 //!
 //! (about a second after the build). See validation/README.md for how to read the output.
 //! Every variant below (bar normalisation, m0, P(r) normalisation, density scale, WDM, f_s,
-//! Hernquist, and the Ferrers bars of DESIGN.md 2.6) is built as a scenario from the fiducial
-//! one and computed here; nothing is copied by hand.
+//! Hernquist, and the Ferrers bars of DESIGN.md 2.6) is built from the fiducial scenario by
+//! overrides (`Scenario::with_overrides`, as `--set` does) and computed here; nothing is copied
+//! by hand.
 
 use erasure::diffusion::{diffusion_coefficient, diffusion_strength, diffusion_time};
 use erasure::output::table::{Table, bar_comparison_text, number};
 use erasure::report::analytic::{bar_comparison, half_width_ratios};
 use erasure::report::paper::{BAR_AGE_GYR, TABLE1_HALF_WIDTH_RATIOS};
-use erasure::scenario::{Scenario, parse};
+use erasure::scenario::{Scenario, parse, parse_assignment};
 use erasure::units;
 
-/// The fiducial scenario with `overrides`, each `(section, key, TOML value)`.
+/// The fiducial model with `overrides`, each `(section, key, TOML value)`, applied as
+/// `erasure --set section.key=value` does (`Scenario::with_overrides`, validated as a file is).
 fn scenario(overrides: &[(&str, &str, &str)]) -> Scenario {
-    let mut sections: Vec<&str> = overrides.iter().map(|o| o.0).collect();
-    sections.dedup();
-    let mut text = String::new();
-    for section in sections {
-        text.push_str(&format!("[{section}]\n"));
-        for (_, key, value) in overrides.iter().filter(|o| o.0 == section) {
-            text.push_str(&format!("{key} = {value}\n"));
-        }
-    }
-    parse(&text, "<paper_analytic variant>")
+    let overrides: Vec<_> = overrides
+        .iter()
+        .map(|(section, key, value)| {
+            parse_assignment(&format!("{section}.{key}={value}")).expect("KEY=VALUE")
+        })
+        .collect();
+    // An empty file (every key its default, the fiducial model), not `scenarios/fiducial.toml`:
+    // that file writes every key, so a default that follows another key (the Hernquist r_8 =
+    // 1.05 kpc follows `profile`) would stay at the file's value.
+    parse("", "<paper_analytic variant>")
+        .expect("the defaults are valid")
+        .with_overrides(&overrides)
         .unwrap_or_else(|e| panic!("variant {overrides:?} is invalid: {e}"))
 }
 

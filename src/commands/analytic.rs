@@ -4,19 +4,18 @@
 
 use crate::output::stdout::emit;
 use crate::provenance::{Provenance, json_with_provenance};
-use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Scenario file (TOML); the embedded fiducial scenario if absent.
-    pub scenario: Option<PathBuf>,
+    #[command(flatten)]
+    pub scenario: super::ScenarioArgs,
     /// Print one JSON object on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
 }
 
 pub fn execute(args: Args) -> anyhow::Result<()> {
-    let scenario = crate::scenario::load(args.scenario.as_deref())?;
+    let scenario = args.scenario.load(&[])?;
     let report = crate::report::analytic(&scenario)?;
     let text = if args.json {
         json_with_provenance(&Provenance::of(&scenario), &report)?

@@ -4,21 +4,20 @@
 //! `--out` asked for one (so a failed write loses nothing else). No file is written without
 //! `--out`.
 
-use crate::orbit::flyby::Geometry;
+use super::ScenarioArgs;
 use crate::output::flyby_hdf5;
 use crate::output::stdout::emit;
 use crate::output::table;
 use crate::provenance::{Provenance, json_with_provenance};
 use crate::report::ferrers_fit::FitOptions;
-use crate::report::flyby::geometry_name;
 use crate::scenario::Scenario;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
 pub struct FlybyArgs {
-    /// Scenario file (TOML); the embedded fiducial scenario if absent.
-    pub scenario: Option<PathBuf>,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
     /// Print one JSON object on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -26,23 +25,24 @@ pub struct FlybyArgs {
 
 #[derive(Debug, clap::Args)]
 pub struct GridArgs {
-    /// Scenario file (TOML); the embedded fiducial scenario if absent.
-    pub scenario: Option<PathBuf>,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
     /// Write the grid to this HDF5 file (none without it).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Print one JSON object on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
-    /// Override `[flyby] geometry` ("vertical" or "in_plane"; recorded in the resolved scenario).
+    /// Override `[flyby] geometry` ("vertical" or "in_plane"): a shorthand for
+    /// `--set flyby.geometry=...`, recorded in the resolved scenario.
     #[arg(long)]
     pub geometry: Option<String>,
 }
 
 #[derive(Debug, clap::Args)]
 pub struct MapArgs {
-    /// Scenario file (TOML); the embedded fiducial scenario if absent.
-    pub scenario: Option<PathBuf>,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
     /// Print one JSON object on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -53,8 +53,8 @@ pub struct MapArgs {
 
 #[derive(Debug, clap::Args)]
 pub struct FerrersFitArgs {
-    /// Scenario file (TOML); the embedded fiducial scenario if absent.
-    pub scenario: Option<PathBuf>,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
     /// Print one JSON object on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -100,28 +100,10 @@ fn render<R: serde::Serialize>(
 }
 
 pub fn execute_flyby(args: FlybyArgs) -> anyhow::Result<()> {
-    let s = crate::scenario::load(args.scenario.as_deref())?;
+    let s = args.scenario.load(&[])?;
     let report = crate::report::flyby(&s)?;
     emit(&render(args.json, &s, &report, table::flyby_text)?)?;
     Ok(())
-}
-
-fn parse_geometry(name: &str) -> anyhow::Result<Geometry> {
-    match name {
-        "vertical" => Ok(Geometry::Vertical),
-        "in_plane" => Ok(Geometry::InPlane),
-        other => anyhow::bail!("--geometry {other:?}: allowed: \"vertical\" or \"in_plane\""),
-    }
-}
-
-/// The scenario with `[flyby] geometry` replaced, in the resolved record too (so the
-/// provenance records the geometry that ran).
-fn with_geometry(mut s: Scenario, geometry: Geometry) -> Scenario {
-    s.flyby.geometry = geometry;
-    if let Some(flyby) = s.resolved.flyby.as_mut() {
-        flyby.geometry = Some(geometry_name(geometry).to_string());
-    }
-    s
 }
 
 pub fn execute_grid(args: GridArgs) -> anyhow::Result<()> {
@@ -129,10 +111,12 @@ pub fn execute_grid(args: GridArgs) -> anyhow::Result<()> {
     if let Some(path) = &args.out {
         crate::output::h5file::check_writable(path)?;
     }
-    let mut s = crate::scenario::load(args.scenario.as_deref())?;
-    if let Some(g) = &args.geometry {
-        s = with_geometry(s, parse_geometry(g)?);
-    }
+    // `--geometry` is a shorthand for `--set flyby.geometry=...` (checked as the file's key is).
+    let geometry = args
+        .geometry
+        .iter()
+        .map(|g| ("flyby.geometry".to_string(), toml::Value::String(g.clone())));
+    let s = args.scenario.load(&geometry.collect::<Vec<_>>())?;
     let g = &s.flyby.grid;
     let pb = progress_bar((g.masses * g.impact_parameters * g.speeds) as u64);
     let tick = || {
@@ -157,7 +141,7 @@ pub fn execute_map(args: MapArgs) -> anyhow::Result<()> {
     if let Some(path) = &args.out {
         crate::output::h5file::check_writable(path)?;
     }
-    let s = crate::scenario::load(args.scenario.as_deref())?;
+    let s = args.scenario.load(&[])?;
     let m = &s.flyby.map;
     let pb = progress_bar((m.masses * m.scale_radii) as u64);
     let tick = || {
@@ -178,7 +162,7 @@ pub fn execute_map(args: MapArgs) -> anyhow::Result<()> {
 }
 
 pub fn execute_ferrers_fit(args: FerrersFitArgs) -> anyhow::Result<()> {
-    let s = crate::scenario::load(args.scenario.as_deref())?;
+    let s = args.scenario.load(&[])?;
     let options = FitOptions {
         fit_axis_ratios: args.fit_axis_ratios,
         r_min: args.r_min_kpc,

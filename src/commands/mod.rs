@@ -3,3 +3,28 @@
 pub mod analytic;
 pub mod flyby;
 pub mod run;
+
+use crate::scenario::{Override, Scenario, parse_assignment};
+use std::path::PathBuf;
+
+/// The scenario of every command: a file (or the embedded fiducial one) and `--set` overrides.
+#[derive(Debug, clap::Args)]
+pub struct ScenarioArgs {
+    /// Scenario file (TOML); the embedded fiducial scenario if absent.
+    pub scenario: Option<PathBuf>,
+    /// Override one scenario key, e.g. `--set subhaloes.wdm_mass_kev=3 --set ensemble.stars=100`
+    /// (repeatable; the value is TOML, or a bare word taken as a string; recorded in every
+    /// output's resolved scenario).
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_assignment)]
+    pub set: Vec<Override>,
+}
+
+impl ScenarioArgs {
+    /// The scenario with the `--set` overrides and then `extra` (a command's shorthand flags)
+    /// applied, validated as a file is.
+    pub fn load(&self, extra: &[Override]) -> anyhow::Result<Scenario> {
+        let scenario = crate::scenario::load(self.scenario.as_deref())?;
+        let overrides: Vec<Override> = self.set.iter().chain(extra).cloned().collect();
+        Ok(scenario.with_overrides(&overrides)?)
+    }
+}

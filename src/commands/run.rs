@@ -4,19 +4,19 @@
 
 use crate::montecarlo::summary::RunSummary;
 use crate::output::run_json::{kick_name, mode_name, run_json};
-use crate::scenario::{self, Scenario};
+use crate::scenario::Scenario;
 use crate::units;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Scenario file (TOML); the embedded fiducial scenario if absent.
-    pub scenario: Option<PathBuf>,
-    /// Override the scenario's seed.
+    #[command(flatten)]
+    pub scenario: super::ScenarioArgs,
+    /// Override the scenario's seed (shorthand for `--set seed=N`).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Override `[ensemble] stars`.
+    /// Override `[ensemble] stars` (shorthand for `--set ensemble.stars=N`).
     #[arg(long)]
     pub stars: Option<u64>,
     /// Worker threads (never changes a number in the results).
@@ -35,17 +35,23 @@ pub struct Args {
 use crate::report::run::{run_scenario, setup};
 
 pub fn execute(args: Args) -> anyhow::Result<()> {
-    let mut scenario = scenario::load(args.scenario.as_deref())?;
-    if let Some(seed) = args.seed {
-        scenario = scenario.with_seed(seed);
-    }
     if let Some(stars) = args.stars {
         anyhow::ensure!(stars >= 1, "--stars must be at least 1");
-        scenario.ensemble.stars = stars;
-        if let Some(e) = scenario.resolved.ensemble.as_mut() {
-            e.stars = Some(stars);
-        }
     }
+    // `--seed` and `--stars` are shorthands for `--set`, applied after it.
+    let integer = |flag: &str, n: u64| {
+        i64::try_from(n).map(toml::Value::Integer).map_err(|_| {
+            anyhow::anyhow!("{flag} {n}: allowed: at most {} (a TOML integer)", i64::MAX)
+        })
+    };
+    let mut shorthands = Vec::new();
+    if let Some(seed) = args.seed {
+        shorthands.push(("seed".to_string(), integer("--seed", seed)?));
+    }
+    if let Some(stars) = args.stars {
+        shorthands.push(("ensemble.stars".to_string(), integer("--stars", stars)?));
+    }
+    let scenario = args.scenario.load(&shorthands)?;
     let threads = args.threads.unwrap_or_else(rayon::current_num_threads);
     anyhow::ensure!(threads >= 1, "--threads must be at least 1");
     let setup = setup(&scenario)?;

@@ -292,6 +292,7 @@ impl RawScenario {
             ensemble,
             flyby,
             resolved: d,
+            given: self.clone(),
             source: source.to_string(),
         };
         // With a Ferrers bar the resonance is placed in the full potential (issue 4): check

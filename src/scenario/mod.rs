@@ -9,6 +9,7 @@ pub mod ensemble;
 pub mod error;
 mod file;
 pub mod flyby;
+mod overrides;
 
 pub use ensemble::{EnsembleConfig, EnsembleMode, InitialCondition};
 pub use error::{KeyError, ScenarioError};
@@ -18,6 +19,7 @@ pub use file::{
     parse,
 };
 pub use flyby::FlybyConfig;
+pub use overrides::{Override, parse_assignment};
 
 use crate::galaxy::{AnalyticBar, BarNormalisation, CoredLogHalo};
 use crate::orbit::bar_fourier::bar_resonance;
@@ -110,8 +112,13 @@ pub struct Scenario {
     pub subhaloes: SubhaloConfig,
     pub ensemble: EnsembleConfig,
     pub flyby: FlybyConfig,
-    /// Every key with its resolved value, external units (what outputs record).
+    /// Every key with its resolved value, external units (what outputs record): the canonical
+    /// record, every default filled; the typed fields above are derived from it by `resolve`.
     pub resolved: RawScenario,
+    /// The keys as given (the file, then any [`Scenario::with_override`]), before defaults:
+    /// what an override edits, so that defaults which follow other keys (v_* = v_c(r_res))
+    /// follow the edited ones.
+    pub given: RawScenario,
     /// Where it came from: a path, or "<embedded fiducial>".
     pub source: String,
 }
@@ -243,11 +250,27 @@ impl Scenario {
     }
 
     /// A copy whose analytic model uses another bar: `[bar] model` and `normalisation`
-    /// replaced (in `resolved` too), everything else kept. For the three-bar comparison.
+    /// replaced (in `resolved` and `given` too), everything else kept (v_* included, even
+    /// where it was a default). For the three-bar comparison.
     pub fn with_bar(&self, model: BarModel, normalisation: BarNormalisation) -> Scenario {
         let mut scenario = self.clone();
         scenario.bar.model = model;
         scenario.bar.normalisation = normalisation;
+        let given = scenario.given.bar.get_or_insert_with(Default::default);
+        given.model = Some(
+            match model {
+                BarModel::Analytic => "analytic",
+                BarModel::Ferrers => "ferrers",
+            }
+            .to_string(),
+        );
+        given.normalisation = Some(
+            match normalisation {
+                BarNormalisation::Corotation => "corotation",
+                BarNormalisation::AsPrinted => "as_printed",
+            }
+            .to_string(),
+        );
         if let Some(bar) = scenario.resolved.bar.as_mut() {
             bar.model = Some(
                 match model {
@@ -267,7 +290,7 @@ impl Scenario {
         scenario
     }
 
-    /// A copy with the Ferrers bar's parameters replaced (in `resolved` too): mass M_sun,
+    /// A copy with the Ferrers bar's parameters replaced (in `resolved` and `given` too): mass M_sun,
     /// semi-major axis kpc, axis ratios b/a and c/a. For comparing a fitted Ferrers bar.
     pub fn with_ferrers(
         &self,
@@ -282,6 +305,11 @@ impl Scenario {
         b.ferrers_semi_major_axis = semi_major_axis;
         b.ferrers_axis_ratio_y = axis_ratio_y;
         b.ferrers_axis_ratio_z = axis_ratio_z;
+        let given = scenario.given.bar.get_or_insert_with(Default::default);
+        given.ferrers_mass_msun = Some(mass);
+        given.ferrers_semi_major_axis_kpc = Some(semi_major_axis);
+        given.ferrers_axis_ratio_y = Some(axis_ratio_y);
+        given.ferrers_axis_ratio_z = Some(axis_ratio_z);
         if let Some(bar) = scenario.resolved.bar.as_mut() {
             bar.ferrers_mass_msun = Some(mass);
             bar.ferrers_semi_major_axis_kpc = Some(semi_major_axis);
@@ -336,11 +364,13 @@ impl Scenario {
         serde_json::to_value(&self.resolved).expect("a resolved scenario always serialises to JSON")
     }
 
-    /// A copy with the seed replaced (in `resolved` too, so outputs record the seed used).
+    /// A copy with the seed replaced (in `resolved` and `given` too, so outputs record the seed
+    /// used and later overrides keep it).
     pub fn with_seed(&self, seed: u64) -> Scenario {
         let mut scenario = self.clone();
         scenario.seed = seed;
         scenario.resolved.seed = Some(seed);
+        scenario.given.seed = Some(seed);
         scenario
     }
 }

@@ -103,7 +103,11 @@ pub struct SubhaloConfig {
 }
 
 /// A validated scenario in internal units, with the resolved file it came from.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// Equality compares what the scenario is (every typed field, the resolved record, the source)
+/// and not how its keys were written (`given`): an empty file and `scenarios/fiducial.toml`,
+/// which writes every default out, are the same scenario.
+#[derive(Clone, Debug)]
 pub struct Scenario {
     pub seed: u64,
     pub galaxy: GalaxyConfig,
@@ -121,6 +125,33 @@ pub struct Scenario {
     pub given: RawScenario,
     /// Where it came from: a path, or "<embedded fiducial>".
     pub source: String,
+}
+
+impl PartialEq for Scenario {
+    fn eq(&self, other: &Self) -> bool {
+        // Destructured so that a new field cannot be forgotten here.
+        let Scenario {
+            seed,
+            galaxy,
+            bar,
+            resonance,
+            subhaloes,
+            ensemble,
+            flyby,
+            resolved,
+            given: _,
+            source,
+        } = self;
+        *seed == other.seed
+            && *galaxy == other.galaxy
+            && *bar == other.bar
+            && *resonance == other.resonance
+            && *subhaloes == other.subhaloes
+            && *ensemble == other.ensemble
+            && *flyby == other.flyby
+            && *resolved == other.resolved
+            && *source == other.source
+    }
 }
 
 impl Scenario {

@@ -15,6 +15,7 @@
 
 pub mod encounter;
 pub mod ensemble;
+pub mod impact_bands;
 pub mod prediction;
 pub mod star;
 pub mod statistics;

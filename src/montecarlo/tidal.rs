@@ -73,7 +73,7 @@ impl TidalQuadrature {
 }
 
 /// Gauss-Legendre nodes and weights for integral_a^b on `panels` equal panels of `n` nodes.
-fn nodes(n: usize, panels: usize, a: f64, b: f64) -> Vec<(f64, f64)> {
+pub(crate) fn nodes(n: usize, panels: usize, a: f64, b: f64) -> Vec<(f64, f64)> {
     let rule = gauss_quad::GaussLegendre::new(n.max(1).try_into().expect("n >= 1"));
     let panels = panels.max(1);
     let width = (b - a) / panels as f64;
@@ -88,7 +88,7 @@ fn nodes(n: usize, panels: usize, a: f64, b: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
-fn integrate(n: &[(f64, f64)], f: impl Fn(f64) -> f64) -> f64 {
+pub(crate) fn integrate(n: &[(f64, f64)], f: impl Fn(f64) -> f64) -> f64 {
     n.iter().map(|&(x, w)| w * f(x)).sum()
 }
 

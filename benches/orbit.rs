@@ -8,7 +8,7 @@
 
 use erasure::galaxy::{AnalyticBar, BarNormalisation, CoredLogHalo};
 use erasure::orbit::bar_fourier::bar_resonance;
-use erasure::orbit::flyby::{Encounter, FlybySetup, Geometry};
+use erasure::orbit::flyby::{Encounter, FlybySetup, Frame, Geometry};
 use erasure::orbit::{AnalyticBar3d, Bar3d, FerrersBar, HostGalaxy};
 use erasure::resonance::ResonanceOrder;
 use erasure::subhalo::ProfileKind;
@@ -54,6 +54,7 @@ fn main() {
                 star_speed: halo.circular_velocity(r) + 10.0,
                 duration: units::from_gyr(8.0),
                 tolerance,
+                frame: Frame::Inertial,
             };
             let orbit = setup
                 .unperturbed(units::from_gyr(2.0), 8, &[units::from_gyr(0.025)])

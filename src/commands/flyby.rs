@@ -138,6 +138,7 @@ pub fn flyby_setup(s: &Scenario) -> anyhow::Result<(FlybySetup, String)> {
         star_radius: r,
         duration: s.flyby.duration,
         tolerance: s.flyby.tolerance,
+        frame: s.flyby.frame,
     };
     Ok((setup, description))
 }

@@ -16,9 +16,20 @@
 //! w parallel to the star's velocity at t_enc), placed so that its separation from the star's
 //! linearly extrapolated position is b_vec + u (t - t_enc), u = w - v_star; b_vec is b e_phi
 //! projected perpendicular to u and rescaled to length b (as the authors' code does).
+//!
+//! Frames ([`Frame`], `[flyby] frame`): `Inertial` (the paper: the Galactic centre held fixed,
+//! the star feels host + subhalo) or `GalacticCentre` (the rigid Galaxy falls freely towards the
+//! subhalo: the star feels host + a_sub(x) - a_sub(0), the frame in which the `tidal` kick of
+//! the Monte Carlo is defined; DESIGN.md 2.7). In both the subhalo moves on the same straight
+//! line with velocity w relative to the centre, and the orbits start from the same state, so the
+//! two differ only by the centre's acceleration. The impulse each is compared with is its own:
+//! the star's straight-line impulse (inertial) or that impulse minus the centre's from the same
+//! line in the rigid-pair limit of `montecarlo::encounter` (both see the relative velocity u).
 
 use super::dop853::{Dop853, IntegrationError, StepWindow};
-use super::potential::{HostGalaxy, MovingSubhalo, Sum, equations_of_motion};
+use super::potential::{
+    CentreFrame, HostGalaxy, MovingSubhalo, Potential, Sum, equations_of_motion,
+};
 use crate::resonance::Resonance;
 use crate::subhalo::{ProfileKind, SubhaloProfile};
 use crate::units::G;
@@ -32,6 +43,17 @@ pub enum Geometry {
     Vertical,
     /// w parallel to the star's velocity at t_enc.
     InPlane,
+}
+
+/// The frame the flyby is integrated in (module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Frame {
+    /// The Galactic centre held fixed (the paper).
+    #[default]
+    Inertial,
+    /// The rigid Galaxy accelerated by the subhalo: the star feels a_sub(x) - a_sub(0).
+    GalacticCentre,
 }
 
 /// The star and its host: everything shared by all encounters.
@@ -48,6 +70,8 @@ pub struct FlybySetup {
     pub duration: f64,
     /// rtol = atol of DOP853.
     pub tolerance: f64,
+    /// Inertial (Galactic centre fixed) or Galactic-centre frame.
+    pub frame: Frame,
 }
 
 /// One subhalo of the grid: mass M_sun, r_s kpc, b kpc, |w| km/s.
@@ -247,7 +271,6 @@ impl FlybySetup {
         let y_enc = orbit.encounter_states[k];
         let (subhalo, b_vec, u) = self.place_subhalo(encounter, &y_enc, t_enc);
         let u_norm = u.norm();
-        let potential = Sum(self.host.clone(), subhalo);
         // The encounter lasts ~ sqrt(b^2 + r_s^2)/u: cap the step at a tenth of that within
         // 30 crossing times of closest approach, so a fast, close passage is never stepped over.
         let crossing = (encounter.impact_parameter.powi(2) + encounter.scale_radius.powi(2))
@@ -261,22 +284,31 @@ impl FlybySetup {
         };
         let outputs: Vec<f64> = orbit.delays.iter().map(|d| t_enc + d).collect();
         let y0 = self.initial_state();
-        let sol = self.integrator().integrate(
-            equations_of_motion(&potential),
-            0.0,
-            y0,
-            t_end,
-            &[window],
-            &outputs,
-        )?;
+        let integrate = |potential: &dyn Potential| {
+            self.integrator().integrate(
+                equations_of_motion(potential),
+                0.0,
+                y0,
+                t_end,
+                &[window],
+                &outputs,
+            )
+        };
+        let sol = match self.frame {
+            Frame::Inertial => integrate(&Sum(self.host.clone(), subhalo))?,
+            Frame::GalacticCentre => integrate(&Sum(self.host.clone(), CentreFrame(subhalo)))?,
+        };
         let delta_lz_sim = sol
             .outputs
             .iter()
             .zip(&orbit.lz_after[k])
             .map(|(y, l0)| lz(y) - l0)
             .collect();
-        let dv = impulse(encounter, &b_vec, u_norm);
         let x = Vector3::new(y_enc[0], y_enc[1], y_enc[2]);
+        let dv = match self.frame {
+            Frame::Inertial => impulse(encounter, &b_vec, u_norm),
+            Frame::GalacticCentre => tidal_impulse(encounter, &x, &b_vec, &u),
+        };
         Ok(FlybyOutcome {
             encounter_time: t_enc,
             relative_speed: u_norm,
@@ -308,6 +340,23 @@ pub fn impulse(encounter: &Encounter, b_vec: &Vector3<f64>, u: f64) -> Vector3<f
         .impulse_shape(b, r_s),
     };
     2.0 * G * encounter.mass / u * shape / b * b_vec
+}
+
+/// The star's straight-line impulse minus the Galactic centre's (at the origin) from the same
+/// line, both seeing the relative velocity `u` (the rigid-pair tidal kick of
+/// `montecarlo::encounter`, DESIGN.md 2.4): the subhalo passes the star at b_vec + u t and the
+/// centre at x + b_vec + u t, whose part perpendicular to u is the centre's impact vector. km/s.
+pub fn tidal_impulse(
+    encounter: &Encounter,
+    x: &Vector3<f64>,
+    b_vec: &Vector3<f64>,
+    u: &Vector3<f64>,
+) -> Vector3<f64> {
+    let u_norm = u.norm();
+    let u_hat = u / u_norm;
+    let c = x + b_vec;
+    let c_perp = c - u_hat * c.dot(&u_hat);
+    impulse(encounter, b_vec, u_norm) - impulse(encounter, &c_perp, u_norm)
 }
 
 /// Libration of a sampled L_z(t): (period, half peak-to-peak, mean). Crossings are detected

@@ -214,6 +214,26 @@ impl Potential for MovingSubhalo {
     }
 }
 
+/// A perturber seen from the Galactic centre held as the origin of a rigid, freely falling
+/// Galaxy (the frame of the `tidal` kick, DESIGN.md 2.4 and 2.7): the star feels the perturber's
+/// acceleration minus the perturber's acceleration at the centre, a(x, t) - a(0, t), the tidal
+/// field plus the inertial force of the accelerated frame. Its potential is
+/// Phi(x, t) - Phi(0, t) + x . a(0, t), whose gradient gives exactly that; the subtraction of
+/// Phi(0, t) only keeps the potential small far from the perturber.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CentreFrame<P>(pub P);
+
+impl<P: Potential> Potential for CentreFrame<P> {
+    fn potential(&self, x: &Vector3<f64>, t: f64) -> f64 {
+        let origin = Vector3::zeros();
+        self.0.potential(x, t) - self.0.potential(&origin, t)
+            + x.dot(&self.0.acceleration(&origin, t))
+    }
+    fn acceleration(&self, x: &Vector3<f64>, t: f64) -> Vector3<f64> {
+        self.0.acceleration(x, t) - self.0.acceleration(&Vector3::zeros(), t)
+    }
+}
+
 /// The sum of two potentials.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sum<A, B>(pub A, pub B);

@@ -4,7 +4,7 @@
 //! The subhalo profile and its r_s(M) relation come from `[subhaloes]`; the bar from `[bar]`.
 
 use super::error::{KeyError, finite, non_negative, positive};
-use crate::orbit::flyby::Geometry;
+use crate::orbit::flyby::{Frame, Geometry};
 use crate::units;
 use serde::{Deserialize, Serialize};
 
@@ -18,6 +18,9 @@ pub struct RawFlyby {
     pub subhalo_speed_km_s: Option<f64>,
     /// "vertical" (w along z) or "in_plane" (w along the star's velocity).
     pub geometry: Option<String>,
+    /// "inertial" (the Galactic centre fixed) or "galactic_centre" (the star feels the subhalo's
+    /// acceleration minus the subhalo's acceleration at the centre).
+    pub frame: Option<String>,
     /// Closest approach of the first slow angle.
     pub encounter_time_gyr: Option<f64>,
     /// dv: the star starts with speed v_c(r_res) + dv.
@@ -85,6 +88,7 @@ pub struct FlybyConfig {
     pub impact_parameter: f64,
     pub subhalo_speed: f64,
     pub geometry: Geometry,
+    pub frame: Frame,
     pub encounter_time: f64,
     pub speed_offset: f64,
     pub slow_angles: usize,
@@ -119,6 +123,7 @@ impl RawFlyby {
             impact_parameter_kpc: Some(self.impact_parameter_kpc.unwrap_or(1.62)),
             subhalo_speed_km_s: Some(self.subhalo_speed_km_s.unwrap_or(200.0)),
             geometry: Some(self.geometry.clone().unwrap_or_else(|| "vertical".into())),
+            frame: Some(self.frame.clone().unwrap_or_else(|| "inertial".into())),
             encounter_time_gyr: Some(self.encounter_time_gyr.unwrap_or(2.0)),
             speed_offset_km_s: Some(self.speed_offset_km_s.unwrap_or(10.0)),
             slow_angles: Some(self.slow_angles.unwrap_or(8)),
@@ -162,6 +167,17 @@ impl RawFlyby {
                     "flyby.geometry",
                     format!("{other:?}"),
                     "\"vertical\" or \"in_plane\"",
+                ));
+            }
+        };
+        let frame = match d.frame.as_deref().unwrap_or_default() {
+            "inertial" => Frame::Inertial,
+            "galactic_centre" => Frame::GalacticCentre,
+            other => {
+                return Err(KeyError::new(
+                    "flyby.frame",
+                    format!("{other:?}"),
+                    "\"inertial\" or \"galactic_centre\"",
                 ));
             }
         };
@@ -224,6 +240,7 @@ impl RawFlyby {
             )?,
             subhalo_speed: non_negative("flyby.subhalo_speed_km_s", get(d.subhalo_speed_km_s))?,
             geometry,
+            frame,
             encounter_time: units::from_gyr(encounter),
             speed_offset: finite("flyby.speed_offset_km_s", get(d.speed_offset_km_s))?,
             slow_angles: count("flyby.slow_angles", d.slow_angles.unwrap_or_default(), 1)?,

@@ -1,21 +1,72 @@
 use clap::Parser;
+use std::io::Write;
 use std::process::ExitCode;
+
+/// Is file descriptor `fd` open? (fcntl F_GETFD fails with EBADF on a closed one.)
+#[cfg(unix)]
+fn is_open(fd: libc::c_int) -> bool {
+    // SAFETY: F_GETFD only reads the descriptor's flags.
+    unsafe { libc::fcntl(fd, libc::F_GETFD) != -1 }
+}
+
+/// Open /dev/null on a closed standard descriptor, so that no file the program opens later
+/// (a scenario, an HDF5 file) is handed fd 0, 1 or 2 and then receives the results or messages.
+#[cfg(unix)]
+fn fill_closed_standard_descriptor(fd: libc::c_int) {
+    if !is_open(fd) {
+        // SAFETY: open returns the lowest free descriptor, here `fd` itself when the lower ones
+        // are open (they are filled in order 0, 1, 2); a path literal is NUL-terminated.
+        unsafe {
+            let opened = libc::open(c"/dev/null".as_ptr(), libc::O_RDWR);
+            if opened >= 0 && opened != fd {
+                libc::dup2(opened, fd);
+                libc::close(opened);
+            }
+        }
+    }
+}
 
 fn main() -> ExitCode {
     // Rust ignores SIGPIPE, so printing into a closed pipe (`erasure analytic | head`) would
-    // panic; a command-line tool should stop quietly as other Unix tools do.
+    // fail; a command-line tool should stop quietly as other Unix tools do.
     #[cfg(unix)]
     // SAFETY: called before any other thread exists; SIG_DFL is a valid disposition.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    #[cfg(unix)]
+    let stdout_closed = {
+        let closed = !is_open(1);
+        for fd in 0..=2 {
+            fill_closed_standard_descriptor(fd);
+        }
+        closed
+    };
+    #[cfg(not(unix))]
+    let stdout_closed = false;
     let cli = erasure::cli::Cli::parse();
-    match erasure::cli::execute(cli) {
+    let result = if stdout_closed {
+        Err(anyhow::anyhow!(
+            "stdout is closed: erasure prints its results there, so nothing was run"
+        ))
+    } else {
+        erasure::cli::execute(cli)
+    };
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
-            eprintln!("erasure: error: {error}");
+            // Not eprintln!: it panics when stderr fails, and the exit code says enough then.
+            let mut err = std::io::stderr().lock();
+            let mut shown = error.to_string();
+            let _ = writeln!(err, "erasure: error: {shown}");
             for cause in error.chain().skip(1) {
-                eprintln!("  caused by: {cause}");
+                // Skip a cause the lines above already say (a wrapper that repeats its source).
+                let cause = cause.to_string();
+                if !shown.contains(&cause) {
+                    let _ = writeln!(err, "  caused by: {cause}");
+                    shown.push('\n');
+                    shown.push_str(&cause);
+                }
             }
             ExitCode::FAILURE
         }

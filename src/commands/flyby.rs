@@ -36,8 +36,8 @@ pub struct FlybyArgs {
 pub struct GridArgs {
     /// Scenario file (TOML); the embedded fiducial scenario if absent.
     pub scenario: Option<PathBuf>,
-    /// HDF5 output file.
-    #[arg(long, default_value = "flyby_grid.h5")]
+    /// Write the grid to this HDF5 file (none unless given).
+    #[arg(long)]
     pub out: Option<PathBuf>,
     /// Print one JSON object on stdout instead of the table.
     #[arg(long)]
@@ -364,7 +364,8 @@ pub const PAPER_TABLE2: [[f64; 6]; 7] = [
 ];
 
 fn progress_bar(len: u64) -> Option<indicatif::ProgressBar> {
-    std::io::stdout().is_terminal().then(|| {
+    // Drawn on stderr (indicatif's default target), so tested on stderr (issue 7).
+    std::io::stderr().is_terminal().then(|| {
         let pb = indicatif::ProgressBar::new(len);
         pb.set_style(
             indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} flybys, eta {eta}")
@@ -431,11 +432,15 @@ fn r2_text(grid: &GridResult, delays_gyr: &[f64]) -> String {
 }
 
 pub fn execute_grid(args: GridArgs) -> anyhow::Result<()> {
-    // Refuse a bad output path before the orbits, not after them.
-    if let Some(path) = &args.out {
-        crate::output::h5file::check_writable(path)?;
-    }
     let s = crate::scenario::load(args.scenario.as_deref())?;
+    // Refuse a bad output path (or the scenario file itself) before the orbits, not after them.
+    if let Some(path) = &args.out {
+        let g = &s.flyby.grid;
+        let points = (g.masses * g.impact_parameters * g.speeds) as u64;
+        let values = points * (s.flyby.delays.len() as u64 * 3 + 3);
+        let estimate = crate::output::h5file::estimated_size(values, 16, 8192);
+        crate::output::h5file::check_output(path, estimate)?;
+    }
     let (setup, bar) = flyby_setup(&s)?;
     let f = &s.flyby;
     let geometry = match &args.geometry {
@@ -472,9 +477,11 @@ pub fn execute_grid(args: GridArgs) -> anyhow::Result<()> {
         bar_description: bar.clone(),
         approximations: APPROXIMATIONS.into(),
     };
-    if let Some(path) = &args.out {
-        flyby_hdf5::write_grid(path, &grid, &f.delays, &provenance)?;
-    }
+    // The results are printed before the file is written, so a failed write loses only it.
+    let write = || match &args.out {
+        Some(path) => flyby_hdf5::write_grid(path, &grid, &f.delays, &provenance),
+        None => Ok(()),
+    };
     let orbits = n * orbit.encounter_times.len();
     if args.json {
         let out = json!({
@@ -499,6 +506,7 @@ pub fn execute_grid(args: GridArgs) -> anyhow::Result<()> {
             "approximations": APPROXIMATIONS,
         });
         println!("{}", serde_json::to_string_pretty(&out)?);
+        write()?;
         return Ok(());
     }
     println!(
@@ -523,10 +531,11 @@ pub fn execute_grid(args: GridArgs) -> anyhow::Result<()> {
     );
     println!("R^2 = r2_score(Delta L_z^sim, Delta L_z^impulse), slow-angle means:");
     print!("{}", r2_text(&grid, &delays_gyr));
+    println!("Approximations: {APPROXIMATIONS}");
+    write()?;
     if let Some(path) = &args.out {
         println!("Wrote {}", path.display());
     }
-    println!("Approximations: {APPROXIMATIONS}");
     Ok(())
 }
 

@@ -1,15 +1,23 @@
 //! `erasure run [SCENARIO] [--seed N] [--stars N] [--threads N] [--out FILE.h5] [--json]`:
 //! load the scenario, run the encounter Monte Carlo, print the summary (table or JSON), and
 //! optionally write the HDF5 file. `--threads` never changes a number in the results.
+//!
+//! Order (issue 8): the output path is vetted (`output::h5file::check_output`: not the scenario
+//! file, not a special file, room for the estimated size) before the computation; the results
+//! are printed before the HDF5 file is written, so a failed write loses the file and nothing
+//! else. `--stars` goes through the scenario's validation like `[ensemble] stars`, and
+//! `--threads` above the machine's cores is capped with a notice on stderr.
 
 use crate::montecarlo::encounter::KickModel;
 use crate::montecarlo::ensemble::{self, EnsembleSpec, StarRecord};
 use crate::montecarlo::star::{Initial, Mode};
 use crate::montecarlo::summary::{RunSetup, RunSummary, summarise};
 use crate::output::run_json::{kick_name, mode_name, run_json};
+use crate::output::stdout::emit;
 use crate::scenario::{self, EnsembleMode, InitialCondition, KickFrame, Scenario};
 use crate::units;
 use anyhow::Context;
+use std::fmt::Write;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -20,12 +28,12 @@ pub struct Args {
     /// Override the scenario's seed.
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Override `[ensemble] stars`.
-    #[arg(long)]
+    /// Override `[ensemble] stars` (validated as the key is).
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(1..))]
     pub stars: Option<u64>,
-    /// Worker threads (never changes a number in the results).
-    #[arg(long)]
-    pub threads: Option<usize>,
+    /// Worker threads (never changes a number in the results); at most the machine's cores.
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(1..))]
+    pub threads: Option<u64>,
     /// Write the run to this HDF5 file.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -86,21 +94,25 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
         scenario = scenario.with_seed(seed);
     }
     if let Some(stars) = args.stars {
-        anyhow::ensure!(stars >= 1, "--stars must be at least 1");
-        scenario.ensemble.stars = stars;
-        if let Some(e) = scenario.resolved.ensemble.as_mut() {
-            e.stars = Some(stars);
-        }
+        scenario = with_stars(&scenario, stars)?;
     }
-    let threads = args.threads.unwrap_or_else(rayon::current_num_threads);
-    anyhow::ensure!(threads >= 1, "--threads must be at least 1");
+    let threads = capped_threads(args.threads);
     let setup = setup(&scenario)?;
     if let Some(out) = &args.out {
-        crate::output::hdf5::check_writable(out)?;
+        let times = setup.spec.output_times().len() as u64;
+        let estimate = crate::output::h5file::estimated_size(
+            12 * setup.spec.stars + 12 * times,
+            24,
+            scenario.resolved_toml().len() as u64,
+        );
+        crate::output::h5file::check_output(out, estimate)?;
     }
 
     let bar = if std::io::stderr().is_terminal() {
-        let bar = indicatif::ProgressBar::new(setup.spec.stars);
+        let bar = indicatif::ProgressBar::with_draw_target(
+            Some(setup.spec.stars),
+            indicatif::ProgressDrawTarget::stderr(),
+        );
         bar.set_style(
             indicatif::ProgressStyle::with_template(
                 "{spinner} stars {pos}/{len} [{elapsed_precise} < {eta_precise}] {wide_bar}",
@@ -121,22 +133,59 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
         b.finish_and_clear();
     }
 
-    if let Some(out) = &args.out {
-        crate::output::hdf5::write_run(out, &summary, &records, &scenario.resolved_toml())?;
-    }
-    if args.json {
+    // Results first, whatever the file's fate.
+    let text = if args.json {
         let mut value = run_json(&summary, threads, scenario.resolved_json());
         value["resonance_provenance"] = scenario.resonance_provenance().into();
-        println!("{}", serde_json::to_string_pretty(&value)?);
+        format!("{}\n", serde_json::to_string_pretty(&value)?)
     } else {
-        print_table(&summary, &scenario, threads, args.out.as_ref());
+        table(&summary, &scenario, threads)
+    };
+    emit(&text)?;
+    if let Some(out) = &args.out {
+        crate::output::hdf5::write_run(out, &summary, &records, &scenario.resolved_toml())?;
+        if !args.json {
+            emit(&format!("written: {}\n", out.display()))?;
+        }
     }
     Ok(())
 }
 
-fn print_table(s: &RunSummary, scenario: &Scenario, threads: usize, out: Option<&PathBuf>) {
+/// The scenario with `[ensemble] stars = stars`, validated as if the file said so.
+fn with_stars(scenario: &Scenario, stars: u64) -> anyhow::Result<Scenario> {
+    let mut raw = scenario.resolved.clone();
+    raw.ensemble.get_or_insert_with(Default::default).stars = Some(stars);
+    raw.resolve(&scenario.source)
+        .map_err(|error| scenario::ScenarioError::Invalid {
+            file: format!("--stars {stars} ({})", scenario.source),
+            error,
+        })
+        .map_err(Into::into)
+}
+
+/// `--threads` (default: rayon's, the machine's cores), capped at the cores this process may
+/// use (`std::thread::available_parallelism`) with a notice: more threads than cores only
+/// slow the run (10000 threads turned a 3 s run into 133 s).
+fn capped_threads(requested: Option<u64>) -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    match requested {
+        None => rayon::current_num_threads().clamp(1, cores),
+        Some(n) if n > cores as u64 => {
+            crate::output::stdout::notice(&format!(
+                "--threads {n} is more than the {cores} cores available to this process; using {cores}"
+            ));
+            cores
+        }
+        Some(n) => n as usize,
+    }
+}
+
+// Writing into a String cannot fail: the `unwrap`s below never panic.
+fn table(s: &RunSummary, scenario: &Scenario, threads: usize) -> String {
     let per_gyr = units::per_time_unit_to_per_gyr;
-    println!(
+    let mut t = String::new();
+    writeln!(
+        t,
         "erasure run: {} ({} stars, seed {}, {} threads, mode {}, kick {})",
         scenario.source,
         s.stars,
@@ -144,29 +193,35 @@ fn print_table(s: &RunSummary, scenario: &Scenario, threads: usize, out: Option<
         threads,
         mode_name(s.mode),
         kick_name(s.kick)
-    );
-    println!("resonance: {}", scenario.resonance_provenance());
-    println!(
+    )
+    .unwrap();
+    writeln!(t, "resonance: {}", scenario.resonance_provenance()).unwrap();
+    writeln!(
+        t,
         "encounters: {} ({:.4e} per star per Myr); Delta I_half = {:.4} kpc km/s; tau_lib = {:.4} Gyr",
         s.encounters,
         units::per_time_unit_to_per_myr(s.encounter_rate),
         s.half_width,
         units::to_gyr(s.libration_period)
-    );
-    println!(
+    ).unwrap();
+    writeln!(
+        t,
         "D_II analytic: fixed centre {:.4e}, tidal {:.4e} (+- {:.1e} quadrature) kpc^2 km^2 s^-2 / Gyr; used: {}",
         per_gyr(s.d_analytic_fixed_centre),
         per_gyr(s.d_analytic_tidal),
         per_gyr(s.d_analytic_tidal_error),
         kick_name(s.kick)
-    );
-    println!(
+    ).unwrap();
+    writeln!(
+        t,
         "t_diff = {:.4e} Gyr, Delta = (4/pi) tau_lib / t_diff = {:.4e}",
         units::to_gyr(s.diffusion_time),
         s.diffusion_strength
-    );
-    println!();
-    println!(
+    )
+    .unwrap();
+    writeln!(t).unwrap();
+    writeln!(
+        t,
         "{:>8} {:>22} {:>26} {:>18} {:>18} {:>10} {:>10}",
         "t [Gyr]",
         "dI_rms [kpc km/s]",
@@ -175,13 +230,15 @@ fn print_table(s: &RunSummary, scenario: &Scenario, threads: usize, out: Option<
         "untrapped",
         "pred free",
         "pred lib"
-    );
+    )
+    .unwrap();
     for (k, p) in s.series.iter().enumerate() {
         let lib = s
             .predicted_escaped_libration
             .as_ref()
             .map_or("-".to_string(), |v| format!("{:.4}", v[k]));
-        println!(
+        writeln!(
+            t,
             "{:>8.3} {:>10.4} +- {:<8.2e} {:>12.4e} +- {:<9.2e} {:>7.4} +- {:<6.4} {:>7.4} +- {:<6.4} {:>10.4} {:>10}",
             units::to_gyr(p.time),
             p.delta_i_rms.value,
@@ -194,19 +251,23 @@ fn print_table(s: &RunSummary, scenario: &Scenario, threads: usize, out: Option<
             p.untrapped.stderr,
             s.predicted_escaped_free[k],
             lib
-        );
+        ).unwrap();
     }
-    println!();
-    println!(
+    writeln!(t).unwrap();
+    writeln!(
+        t,
         "mass bins at the last time (D in kpc^2 km^2 s^-2 / Gyr; kurtosis 0 if Gaussian, +- sqrt(24/N) = {:.2}):",
         (24.0 / s.stars as f64).sqrt()
-    );
-    println!(
+    ).unwrap();
+    writeln!(
+        t,
         "{:>10} {:>10} {:>28} {:>12} {:>10}",
         "M_lo", "M_hi", "D_meas", "D_analytic", "kurtosis"
-    );
+    )
+    .unwrap();
     for b in &s.bins {
-        println!(
+        writeln!(
+            t,
             "{:>10.2e} {:>10.2e} {:>14.4e} +- {:<10.2e} {:>12.4e} {:>10.2}",
             b.mass_lo,
             b.mass_hi,
@@ -214,11 +275,13 @@ fn print_table(s: &RunSummary, scenario: &Scenario, threads: usize, out: Option<
             per_gyr(b.d_measured.stderr),
             per_gyr(b.d_analytic),
             b.excess_kurtosis
-        );
+        )
+        .unwrap();
     }
-    println!();
+    writeln!(t).unwrap();
     let share = s.single_kick_escape_share;
-    println!(
+    writeln!(
+        t,
         "single-kick escapes (escaping kick >= {:.3} kpc km/s): {} ",
         s.single_kick_threshold,
         if share.value.is_finite() {
@@ -226,22 +289,23 @@ fn print_table(s: &RunSummary, scenario: &Scenario, threads: usize, out: Option<
         } else {
             "no escapes".into()
         }
-    );
+    )
+    .unwrap();
     if let Some((star, e)) = s.largest_kick {
-        println!(
+        writeln!(
+            t,
             "largest kick: star {star}, M = {:.3e} M_sun, b = {:.3} kpc, u = {:.1} km/s, Delta I = {:.4} kpc km/s ({:.3} Delta I_half)",
             e.mass,
             e.impact_parameter,
             e.speed,
             e.delta_i,
             e.delta_i / s.half_width
-        );
+        ).unwrap();
     }
-    println!(
+    writeln!(
+        t,
         "predictions: 'pred free' = free diffusion between walls at +-Delta I_half; 'pred lib' = J Fokker-Planck (slow-diffusion limit, approximate; numerical error {:.1e})",
         s.libration_numerical_error
-    );
-    if let Some(path) = out {
-        println!("written: {}", path.display());
-    }
+    ).unwrap();
+    t
 }

@@ -20,3 +20,10 @@ pub fn emit(text: &str) -> Result<(), StdoutError> {
     out.flush()?;
     Ok(())
 }
+
+/// Write a one-line notice (a warning, a capped flag) to stderr as `erasure: TEXT`. A failing
+/// stderr is ignored: a notice is never worth failing a command for, and `eprintln!` would panic.
+pub fn notice(text: &str) {
+    let mut err = std::io::stderr().lock();
+    let _ = writeln!(err, "erasure: {text}");
+}

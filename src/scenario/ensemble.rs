@@ -53,7 +53,16 @@ impl RawEnsemble {
             initial: Some(self.initial.clone().unwrap_or_else(|| "centre".into())),
             libration_amplitude: Some(self.libration_amplitude.unwrap_or(0.5)),
             duration_gyr: Some(self.duration_gyr.unwrap_or(8.0)),
-            output_interval_myr: Some(self.output_interval_myr.unwrap_or(250.0)),
+            // A default that follows the key it depends on (issue 7): 250 Myr, or the whole
+            // duration when that is shorter, so `duration_gyr = 0.2` alone is a valid run.
+            output_interval_myr: Some(self.output_interval_myr.unwrap_or_else(|| {
+                let duration_myr = self.duration_gyr.unwrap_or(8.0) * 1e3;
+                if duration_myr.is_finite() && duration_myr > 0.0 {
+                    duration_myr.min(250.0)
+                } else {
+                    250.0
+                }
+            })),
             steps_per_libration: Some(self.steps_per_libration.unwrap_or(256)),
         }
     }

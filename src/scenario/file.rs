@@ -569,17 +569,85 @@ pub fn parse(text: &str, source: &str) -> Result<Scenario, ScenarioError> {
     })
 }
 
+/// The largest scenario file read, bytes. The fiducial file is 4 kB; a scenario is a few dozen
+/// keys, so 4 MiB leaves room for long comments and lists (`delays_gyr`) while `erasure analytic
+/// /dev/zero` fails after reading 4 MiB instead of filling the memory.
+pub const MAX_SCENARIO_BYTES: u64 = 4 * 1024 * 1024;
+
+/// A scenario file this process has read: where, and its identity (device, inode), so that
+/// writers can refuse to replace it (`output::h5file`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct LoadedFile {
+    pub path: std::path::PathBuf,
+    pub device: u64,
+    pub inode: u64,
+}
+
+fn loaded() -> &'static std::sync::Mutex<Vec<LoadedFile>> {
+    static LOADED: std::sync::OnceLock<std::sync::Mutex<Vec<LoadedFile>>> =
+        std::sync::OnceLock::new();
+    LOADED.get_or_init(|| std::sync::Mutex::new(Vec::new()))
+}
+
+/// Every scenario file [`load`] has read in this process (a process-wide record, so that each
+/// writer can refuse to overwrite an input whatever command loaded it).
+pub fn loaded_files() -> Vec<LoadedFile> {
+    loaded().lock().unwrap_or_else(|e| e.into_inner()).clone()
+}
+
+/// Read at most [`MAX_SCENARIO_BYTES`] of `path` as UTF-8, recording its identity.
+fn read_scenario_file(path: &Path) -> Result<String, ScenarioError> {
+    use std::io::Read;
+    use std::os::unix::fs::MetadataExt;
+    let file = path.display().to_string();
+    let io = |source| ScenarioError::Io {
+        file: file.clone(),
+        source,
+    };
+    let handle = std::fs::File::open(path).map_err(io)?;
+    let meta = handle.metadata().map_err(io)?;
+    if meta.is_dir() {
+        return Err(io(std::io::Error::other(
+            "it is a directory, not a TOML file",
+        )));
+    }
+    let mut bytes = Vec::new();
+    handle
+        .take(MAX_SCENARIO_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > MAX_SCENARIO_BYTES {
+        return Err(io(std::io::Error::other(format!(
+            "longer than {MAX_SCENARIO_BYTES} bytes (4 MiB), the most a scenario file may hold;              is it a scenario file?"
+        ))));
+    }
+    let text = String::from_utf8(bytes).map_err(|e| {
+        io(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "not UTF-8 text (invalid byte at offset {})",
+                e.utf8_error().valid_up_to()
+            ),
+        ))
+    })?;
+    loaded()
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .push(LoadedFile {
+            path: path.to_path_buf(),
+            device: meta.dev(),
+            inode: meta.ino(),
+        });
+    Ok(text)
+}
+
 /// Load the scenario at `path`, or the embedded fiducial one when `path` is None.
 pub fn load(path: Option<&Path>) -> Result<Scenario, ScenarioError> {
     match path {
         None => parse(FIDUCIAL_TOML, FIDUCIAL_SOURCE),
         Some(path) => {
-            let file = path.display().to_string();
-            let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-                file: file.clone(),
-                source,
-            })?;
-            parse(&text, &file)
+            let text = read_scenario_file(path)?;
+            parse(&text, &path.display().to_string())
         }
     }
 }

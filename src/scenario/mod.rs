@@ -13,9 +13,9 @@ pub mod flyby;
 pub use ensemble::{EnsembleConfig, EnsembleMode, InitialCondition};
 pub use error::{KeyError, ScenarioError};
 pub use file::{
-    DEFAULT_SEED, FIDUCIAL_SOURCE, FIDUCIAL_TOML, HERNQUIST_SCALE_RADIUS_AT_1E8,
-    PLUMMER_SCALE_RADIUS_AT_1E8, RawBar, RawGalaxy, RawResonance, RawScenario, RawSubhaloes, load,
-    parse,
+    DEFAULT_SEED, FIDUCIAL_SOURCE, FIDUCIAL_TOML, HERNQUIST_SCALE_RADIUS_AT_1E8, LoadedFile,
+    MAX_SCENARIO_BYTES, PLUMMER_SCALE_RADIUS_AT_1E8, RawBar, RawGalaxy, RawResonance, RawScenario,
+    RawSubhaloes, load, loaded_files, parse,
 };
 pub use flyby::FlybyConfig;
 

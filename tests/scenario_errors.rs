@@ -159,7 +159,7 @@ fn mass_range_must_be_increasing() {
 fn zero_azimuthal_order_is_refused() {
     assert_names(
         "[resonance]\nn_phi = 0\n",
-        &["resonance.n_phi", "= 0", "an integer >= 1"],
+        &["resonance.n_phi", "= 0", "an integer in [1, 2147483647]"],
     );
 }
 

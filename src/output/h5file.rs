@@ -125,16 +125,7 @@ pub fn estimated_size(values: u64, datasets: u64, text_bytes: u64) -> u64 {
     4096 + 1024 * datasets + 8 * values + 2 * text_bytes
 }
 
-/// A size in bytes for messages: "812 B", "70.0 kB", "1.20 GB" (powers of 1000).
-pub fn human_bytes(bytes: u64) -> String {
-    let b = bytes as f64;
-    match bytes {
-        0..1_000 => format!("{bytes} B"),
-        1_000..1_000_000 => format!("{:.1} kB", b / 1e3),
-        1_000_000..1_000_000_000 => format!("{:.1} MB", b / 1e6),
-        _ => format!("{:.2} GB", b / 1e9),
-    }
-}
+pub use crate::scenario::limits::human_bytes;
 
 /// The longest file name (bytes) the usual Linux file systems hold (NAME_MAX).
 const NAME_MAX: usize = 255;

@@ -4,6 +4,23 @@ use super::error::{KeyError, positive};
 use crate::units;
 use serde::{Deserialize, Serialize};
 
+/// The largest `steps_per_libration` (see `resolve`).
+pub const MAX_STEPS_PER_LIBRATION: u64 = 1 << 20;
+
+/// The most output times a run may have (see `resolve`).
+pub const MAX_OUTPUT_TIMES: u64 = 1_000_000;
+
+/// The default `output_interval_myr` for `duration_gyr`: 250 Myr, or the whole duration when
+/// that is shorter.
+pub fn default_interval_myr(duration_gyr: f64) -> f64 {
+    let duration_myr = duration_gyr * 1e3;
+    if duration_myr.is_finite() && duration_myr > 0.0 {
+        duration_myr.min(250.0)
+    } else {
+        250.0
+    }
+}
+
 /// Raw `[ensemble]` keys as written in the file (external units).
 #[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -55,14 +72,10 @@ impl RawEnsemble {
             duration_gyr: Some(self.duration_gyr.unwrap_or(8.0)),
             // A default that follows the key it depends on (issue 7): 250 Myr, or the whole
             // duration when that is shorter, so `duration_gyr = 0.2` alone is a valid run.
-            output_interval_myr: Some(self.output_interval_myr.unwrap_or_else(|| {
-                let duration_myr = self.duration_gyr.unwrap_or(8.0) * 1e3;
-                if duration_myr.is_finite() && duration_myr > 0.0 {
-                    duration_myr.min(250.0)
-                } else {
-                    250.0
-                }
-            })),
+            output_interval_myr: Some(
+                self.output_interval_myr
+                    .unwrap_or_else(|| default_interval_myr(self.duration_gyr.unwrap_or(8.0))),
+            ),
             steps_per_libration: Some(self.steps_per_libration.unwrap_or(256)),
         }
     }
@@ -117,12 +130,33 @@ impl RawEnsemble {
                 format!("at most duration_gyr x 1000 = {} Myr", duration * 1e3),
             ));
         }
+        // At most 2^20 steps per libration: the leapfrog's phase error per libration,
+        // ~(2 pi/steps)^2, is then ~4e-11, below any statistical error, and more steps only
+        // add work (2^64 - 1 would never finish).
         let steps = d.steps_per_libration.unwrap_or_default();
-        if steps < 8 {
+        if !(8..=MAX_STEPS_PER_LIBRATION).contains(&steps) {
             return Err(KeyError::new(
                 "ensemble.steps_per_libration",
                 steps,
-                "an integer >= 8",
+                format!("an integer in [8, {MAX_STEPS_PER_LIBRATION}]"),
+            ));
+        }
+        // The output times are held per star; 1e6 of them is far past any useful time series.
+        let times = (duration * 1e3 / interval).ceil();
+        if times > MAX_OUTPUT_TIMES as f64 {
+            // Name the key the user set: the default interval follows the duration.
+            let (key, value) = if interval == default_interval_myr(duration) {
+                ("ensemble.duration_gyr", duration)
+            } else {
+                ("ensemble.output_interval_myr", interval)
+            };
+            return Err(KeyError::new(
+                key,
+                value,
+                format!(
+                    "output_interval_myr at least duration_gyr x 1000 / {MAX_OUTPUT_TIMES} = {} Myr (at most {MAX_OUTPUT_TIMES} output times); this one gives {times:.3e}",
+                    duration * 1e3 / MAX_OUTPUT_TIMES as f64
+                ),
             ));
         }
         Ok(EnsembleConfig {

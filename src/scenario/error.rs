@@ -14,16 +14,37 @@ pub struct KeyError {
 }
 
 impl KeyError {
+    /// `value` is echoed as [`shortened`]: a long number in exponent form (`1e300`, not 301
+    /// digits), anything else cut at 80 characters.
     pub fn new(
         key: impl Into<String>,
         value: impl fmt::Display,
         allowed: impl Into<String>,
     ) -> Self {
+        let mut value = value.to_string();
+        if value.len() > 24
+            && let Ok(x) = value.parse::<f64>()
+        {
+            value = format!("{x:?}");
+        }
         Self {
             key: key.into(),
-            value: value.to_string(),
+            value: shortened(&value),
             allowed: allowed.into(),
         }
+    }
+}
+
+/// Echo at most this many characters of a value in a message.
+pub const ECHO_CHARS: usize = 80;
+
+/// `text` as echoed in messages: whole if at most [`ECHO_CHARS`] characters, else its first
+/// [`ECHO_CHARS`] characters and "…(N bytes)", N the whole length (a 50 MB value is not
+/// echoed in full).
+pub fn shortened(text: &str) -> String {
+    match text.char_indices().nth(ECHO_CHARS) {
+        None => text.to_string(),
+        Some((cut, _)) => format!("{}…({} bytes)", &text[..cut], text.len()),
     }
 }
 

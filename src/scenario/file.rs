@@ -22,6 +22,12 @@ use crate::subhalo::{ProfileKind, RadialNormalisation};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+/// Subhalo masses allowed, M_sun (see `resolve_subhaloes`).
+pub const MASS_RANGE: (f64, f64) = (1e-6, 1e13);
+
+/// Subhalo scale radii allowed, kpc (see `resolve_subhaloes`).
+pub const SCALE_RADIUS_RANGE: (f64, f64) = (1e-12, 1e6);
+
 /// The embedded fiducial scenario (the paper's CDM model), run when no file is given.
 pub const FIDUCIAL_TOML: &str = include_str!("../../scenarios/fiducial.toml");
 
@@ -309,6 +315,9 @@ impl RawScenario {
                 ),
             ));
         }
+        // Quantities derived from several keys, and the work and memory asked for (issue 8).
+        super::limits::check_derived(&scenario)?;
+        super::limits::check_size(&scenario)?;
         Ok(scenario)
     }
 }
@@ -424,10 +433,21 @@ fn resolve_resonance(
     let n_phi = i32::try_from(n_phi_raw)
         .ok()
         .filter(|&n| n >= 1)
-        .ok_or_else(|| KeyError::new("resonance.n_phi", n_phi_raw, "an integer >= 1"))?;
+        .ok_or_else(|| {
+            KeyError::new(
+                "resonance.n_phi",
+                n_phi_raw,
+                format!("an integer in [1, {}]", i32::MAX),
+            )
+        })?;
     let n_r_raw = r.n_r.unwrap_or(0);
-    let n_r = i32::try_from(n_r_raw)
-        .map_err(|_| KeyError::new("resonance.n_r", n_r_raw, "an integer that fits in 32 bits"))?;
+    let n_r = i32::try_from(n_r_raw).map_err(|_| {
+        KeyError::new(
+            "resonance.n_r",
+            n_r_raw,
+            format!("an integer in [{}, {}]", i32::MIN, i32::MAX),
+        )
+    })?;
     let order = ResonanceOrder { n_r, n_phi };
     let halo = CoredLogHalo::new(galaxy.circular_velocity, galaxy.core_radius);
     let analytic = AnalyticBar::new(
@@ -491,6 +511,24 @@ fn resolve_subhaloes(s: &RawSubhaloes) -> Result<SubhaloConfig, KeyError> {
     };
     let mass_min = positive("subhaloes.mass_min_msun", num(s.mass_min_msun))?;
     let mass_max = positive("subhaloes.mass_max_msun", num(s.mass_max_msun))?;
+    // From Earth-mass microhaloes (1e-6 M_sun) to above the host halo (~1e12 M_sun): outside
+    // this the mass integrals' M^2 and (M/m0)^-alpha_DM leave double precision, and their
+    // panel counts (per decade) grow without bound.
+    for (key, m) in [
+        ("subhaloes.mass_min_msun", mass_min),
+        ("subhaloes.mass_max_msun", mass_max),
+    ] {
+        if !(MASS_RANGE.0..=MASS_RANGE.1).contains(&m) {
+            return Err(KeyError::new(
+                key,
+                m,
+                format!(
+                    "a mass in [{:e}, {:e}] M_sun (Earth-mass microhaloes to above the host halo)",
+                    MASS_RANGE.0, MASS_RANGE.1
+                ),
+            ));
+        }
+    }
     if mass_min >= mass_max {
         return Err(KeyError::new(
             "subhaloes.mass_min_msun",
@@ -512,13 +550,32 @@ fn resolve_subhaloes(s: &RawSubhaloes) -> Result<SubhaloConfig, KeyError> {
             ));
         }
     };
+    let scale_radius_at_1e8 = positive(
+        "subhaloes.scale_radius_at_1e8_kpc",
+        num(s.scale_radius_at_1e8_kpc),
+    )?;
+    let scale_radius_factor =
+        positive("subhaloes.scale_radius_factor", num(s.scale_radius_factor))?;
+    // r_s(M) = r_8 (M/1e8)^(1/2) f_s at both ends of the mass range, within [1e-12, 1e6] kpc
+    // (0.2 AU to 1 Mpc): the impact integrals take ln(b_max/r_s) (and r_s^2) in double
+    // precision, and the tidal quadrature's panels grow with ln(b_max/r_s).
+    for m in [mass_min, mass_max] {
+        let r_s = scale_radius_at_1e8 * (m / 1e8).sqrt() * scale_radius_factor;
+        if !(SCALE_RADIUS_RANGE.0..=SCALE_RADIUS_RANGE.1).contains(&r_s) {
+            return Err(KeyError::new(
+                "subhaloes.scale_radius_factor",
+                scale_radius_factor,
+                format!(
+                    "a factor f_s for which r_s(M) = scale_radius_at_1e8_kpc ({scale_radius_at_1e8}) x (M/1e8)^(1/2) x f_s lies in [{:e}, {:e}] kpc over the mass range; at M = {m:e} M_sun it is {r_s:e} kpc",
+                    SCALE_RADIUS_RANGE.0, SCALE_RADIUS_RANGE.1
+                ),
+            ));
+        }
+    }
     Ok(SubhaloConfig {
         profile,
-        scale_radius_at_1e8: positive(
-            "subhaloes.scale_radius_at_1e8_kpc",
-            num(s.scale_radius_at_1e8_kpc),
-        )?,
-        scale_radius_factor: positive("subhaloes.scale_radius_factor", num(s.scale_radius_factor))?,
+        scale_radius_at_1e8,
+        scale_radius_factor,
         mass_min,
         mass_max,
         mass_function_amplitude: positive(
@@ -618,7 +675,7 @@ fn read_scenario_file(path: &Path) -> Result<String, ScenarioError> {
         .map_err(io)?;
     if bytes.len() as u64 > MAX_SCENARIO_BYTES {
         return Err(io(std::io::Error::other(format!(
-            "longer than {MAX_SCENARIO_BYTES} bytes (4 MiB), the most a scenario file may hold;              is it a scenario file?"
+            "longer than {MAX_SCENARIO_BYTES} bytes (4 MiB), the most a scenario file may hold; is it a scenario file?"
         ))));
     }
     let text = String::from_utf8(bytes).map_err(|e| {
@@ -663,13 +720,20 @@ fn describe_toml_error(error: &toml::de::Error, text: &str) -> String {
         .replace("expected f64", "expected a number")
         .replace("expected i64", "expected an integer")
         .replace("expected u64", "expected an integer >= 0");
+    // toml quotes the bad value in full: cut every long word (a 50 MB string is one word).
+    let message = message
+        .split(' ')
+        .map(super::error::shortened)
+        .collect::<Vec<_>>()
+        .join(" ");
     let Some(span) = error.span() else {
         return message;
     };
     let start = span.start.min(text.len());
     let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
     let line_end = text[start..].find('\n').map_or(text.len(), |i| start + i);
-    let line = text[line_start..line_end].trim();
+    let line = super::error::shortened(text[line_start..line_end].trim());
+    let line = line.as_str();
     let line_number = text[..line_start].matches('\n').count() + 1;
     let section = text[..line_start]
         .lines()
@@ -686,8 +750,38 @@ fn describe_toml_error(error: &toml::de::Error, text: &str) -> String {
                 Some(section) => format!("{section}.{key}"),
                 None => key.to_string(),
             };
+            // serde knows only "u64"; say the key's real minimum.
+            let message = match integer_minimum(&dotted) {
+                Some(min) if min > 0 => {
+                    message.replace("an integer >= 0", &format!("an integer >= {min}"))
+                }
+                _ => message,
+            };
             format!("key `{dotted}` (line {line_number}: `{line}`): {message}")
         }
+        _ if line.starts_with("[[") => {
+            let name = line.trim_matches(|c| c == '[' || c == ']').trim();
+            format!(
+                "line {line_number} (`{line}`): `[[{name}]]` makes `{name}` an array of tables; `{name}` must be a table: write `[{name}]`"
+            )
+        }
         _ => format!("line {line_number} (`{line}`): {message}"),
+    }
+}
+
+/// The smallest value the integer (u64) key `dotted` accepts, for messages.
+fn integer_minimum(dotted: &str) -> Option<u64> {
+    match dotted {
+        "seed" => Some(0),
+        "ensemble.steps_per_libration" => Some(8),
+        "ensemble.stars"
+        | "flyby.slow_angles"
+        | "flyby.grid_masses"
+        | "flyby.grid_impact_parameters"
+        | "flyby.grid_speeds"
+        | "flyby.grid_slow_angles"
+        | "flyby.map_masses"
+        | "flyby.map_scale_radii" => Some(1),
+        _ => None,
     }
 }

@@ -96,6 +96,12 @@ pub struct FlybyConfig {
     pub map: FlybyMapConfig,
 }
 
+/// The longest flyby orbit, Gyr (see `resolve`).
+pub const MAX_DURATION_GYR: f64 = 100.0;
+
+/// The most delays a flyby may measure at (the paper uses 6).
+pub const MAX_DELAYS: usize = 100;
+
 /// The paper's delays (`sec:comparison_results`), Gyr.
 pub const PAPER_DELAYS_GYR: [f64; 6] = [0.0, 0.01, 0.025, 0.05, 0.1, 0.2];
 
@@ -166,6 +172,14 @@ impl RawFlyby {
             }
         };
         let duration = positive("flyby.duration_gyr", get(d.duration_gyr))?;
+        // The orbit's cost grows with its length; 100 Gyr is seven Hubble times.
+        if duration > MAX_DURATION_GYR {
+            return Err(KeyError::new(
+                "flyby.duration_gyr",
+                duration,
+                format!("a finite number in (0, {MAX_DURATION_GYR}] Gyr"),
+            ));
+        }
         let encounter = non_negative("flyby.encounter_time_gyr", get(d.encounter_time_gyr))?;
         if encounter >= duration {
             return Err(KeyError::new(
@@ -175,11 +189,14 @@ impl RawFlyby {
             ));
         }
         let delays = d.delays_gyr.clone().unwrap_or_default();
-        if delays.is_empty() || delays.iter().any(|t| !(t.is_finite() && *t >= 0.0)) {
+        if delays.is_empty()
+            || delays.len() > MAX_DELAYS
+            || delays.iter().any(|t| !(t.is_finite() && *t >= 0.0))
+        {
             return Err(KeyError::new(
                 "flyby.delays_gyr",
                 format!("{delays:?}"),
-                "a non-empty list of finite times >= 0",
+                format!("a list of 1 to {MAX_DELAYS} finite times >= 0"),
             ));
         }
         let tolerance = get(d.tolerance);

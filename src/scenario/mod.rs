@@ -9,6 +9,7 @@ pub mod ensemble;
 pub mod error;
 mod file;
 pub mod flyby;
+pub mod limits;
 
 pub use ensemble::{EnsembleConfig, EnsembleMode, InitialCondition};
 pub use error::{KeyError, ScenarioError};

@@ -1,6 +1,17 @@
+//! The `erasure` command line: parse the flags (`cli`), run one command (`commands`), print
+//! the error chain and set the exit code. Both modules are private to the binary; they reach
+//! the library through the glob import below (`crate::scenario`, `crate::report`, ... are the
+//! library's).
+
 use clap::Parser;
 use std::io::Write;
 use std::process::ExitCode;
+
+#[allow(unused_imports)]
+use erasure::*;
+
+mod cli;
+mod commands;
 
 /// Is file descriptor `fd` open? (fcntl F_GETFD fails with EBADF on a closed one.)
 #[cfg(unix)]
@@ -44,13 +55,13 @@ fn main() -> ExitCode {
     };
     #[cfg(not(unix))]
     let stdout_closed = false;
-    let cli = erasure::cli::Cli::parse();
+    let cli = cli::Cli::parse();
     let result = if stdout_closed {
         Err(anyhow::anyhow!(
             "stdout is closed: erasure prints its results there, so nothing was run"
         ))
     } else {
-        erasure::cli::execute(cli)
+        cli::execute(cli)
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -116,3 +116,18 @@ fn shares_sum_to_one_and_tidal_moves_weight_inwards() {
     let last = s.last().unwrap();
     assert!(last.share_tidal < last.share_fixed_centre, "{last:?}");
 }
+
+#[test]
+fn the_analytic_report_carries_the_band_shares() {
+    let scenario = erasure::scenario::load(None).expect("embedded scenario");
+    let report = erasure::report::analytic(&scenario).expect("report");
+    let bands = &report.d_ii_share_by_impact_parameter;
+    assert_eq!(bands.len(), 4);
+    assert_eq!(bands[0].b_lo_kpc, 0.0);
+    assert_eq!(bands[3].b_hi_kpc, scenario.subhaloes.max_impact_parameter);
+    let json = serde_json::to_value(&report).unwrap();
+    let first = &json["d_ii_share_by_impact_parameter"][0];
+    for key in ["b_lo_kpc", "b_hi_kpc", "share_fixed_centre", "share_tidal"] {
+        assert!(first[key].is_number(), "{key} missing: {first}");
+    }
+}

@@ -279,6 +279,16 @@ pub fn analytic_text(r: &AnalyticReport) -> String {
         optional(tidal.t_diff_gyr, 4),
         tidal.quadrature_relative_check,
     ));
+    out.push_str(
+        "  where D_II(<mass_max) comes from, by impact parameter b (share of each kick model's total; \
+         JSON d_ii_share_by_impact_parameter):\n",
+    );
+    for band in &r.d_ii_share_by_impact_parameter {
+        out.push_str(&format!(
+            "    b in [{:>7.3}, {:>7.3}] kpc: fixed centre {:.3}, tidal {:.3}\n",
+            band.b_lo_kpc, band.b_hi_kpc, band.share_fixed_centre, band.share_tidal
+        ));
+    }
     out.push('\n');
     out.push_str(&bar_comparison_text(&r.bars));
     out

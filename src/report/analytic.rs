@@ -26,6 +26,7 @@ use crate::diffusion::{
 };
 use crate::galaxy::BarNormalisation;
 use crate::math::roots::bisect;
+use crate::montecarlo::impact_bands::{self, BandShare};
 use crate::montecarlo::tidal::{TidalQuadrature, diffusion_coefficient as by_quadrature};
 use crate::resonance::{Resonance, ResonanceError, ResonanceOrder};
 use crate::scenario::{BarModel, KickFrame, RawScenario, Scenario};
@@ -65,6 +66,10 @@ pub struct AnalyticReport {
     pub bars: Vec<BarRow>,
     /// D_II with the tidal kick (issue 3, DESIGN.md 2.4), over the whole mass range.
     pub tidal: TidalBlock,
+    /// Where D_II(<mass_max) comes from: its share by impact-parameter band [0, r_res],
+    /// [r_res, 10], [10, 50], [50, b_max] kpc, fixed-centre (closed form) and tidal (quadrature),
+    /// each normalised by its own model's total (`montecarlo::impact_bands`, DESIGN.md 2.7).
+    pub d_ii_share_by_impact_parameter: Vec<BandShare>,
 }
 
 /// The resonance of `[resonance]` in the scenario's bar.
@@ -587,5 +592,11 @@ pub fn analytic(scenario: &Scenario) -> Result<AnalyticReport, ReportError> {
         erasure_mass_msun: erasure_mass(&resonance, &population, bar_age),
         bars: bar_comparison(scenario),
         tidal: tidal_block(&resonance, &population),
+        d_ii_share_by_impact_parameter: impact_bands::shares(
+            &resonance,
+            &population,
+            &impact_bands::standard_edges(r, population.max_impact_parameter),
+            &TidalQuadrature::STANDARD,
+        ),
     })
 }

@@ -107,10 +107,6 @@ pub fn execute_flyby(args: FlybyArgs) -> anyhow::Result<()> {
 }
 
 pub fn execute_grid(args: GridArgs) -> anyhow::Result<()> {
-    // Refuse a bad output path before the orbits, not after them.
-    if let Some(path) = &args.out {
-        crate::output::h5file::check_writable(path)?;
-    }
     // `--geometry` is a shorthand for `--set flyby.geometry=...` (checked as the file's key is).
     let geometry = args
         .geometry
@@ -118,6 +114,13 @@ pub fn execute_grid(args: GridArgs) -> anyhow::Result<()> {
         .map(|g| ("flyby.geometry".to_string(), toml::Value::String(g.clone())));
     let s = args.scenario.load(&geometry.collect::<Vec<_>>())?;
     let g = &s.flyby.grid;
+    // Refuse a bad output path (or the scenario file itself) before the orbits, not after them.
+    if let Some(path) = &args.out {
+        let points = (g.masses * g.impact_parameters * g.speeds) as u64;
+        let values = points * (s.flyby.delays.len() as u64 * 3 + 3);
+        let estimate = crate::output::h5file::estimated_size(values, 16, 8192);
+        crate::output::h5file::check_output(path, estimate)?;
+    }
     let pb = progress_bar((g.masses * g.impact_parameters * g.speeds) as u64);
     let tick = || {
         if let Some(p) = &pb {

@@ -103,6 +103,7 @@ pub fn flyby_setup(s: &Scenario) -> Result<FlybySetup, ReportError> {
         star_radius: r,
         duration: s.flyby.duration,
         tolerance: s.flyby.tolerance,
+        frame: s.flyby.frame,
     })
 }
 

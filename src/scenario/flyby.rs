@@ -4,7 +4,7 @@
 //! The subhalo profile and its r_s(M) relation come from `[subhaloes]`; the bar from `[bar]`.
 
 use super::error::{KeyError, finite, non_negative, positive};
-use crate::orbit::flyby::Geometry;
+use crate::orbit::flyby::{Frame, Geometry};
 use crate::units;
 use serde::{Deserialize, Serialize};
 
@@ -18,6 +18,9 @@ pub struct RawFlyby {
     pub subhalo_speed_km_s: Option<f64>,
     /// "vertical" (w along z) or "in_plane" (w along the star's velocity).
     pub geometry: Option<String>,
+    /// "inertial" (the Galactic centre fixed) or "galactic_centre" (the star feels the subhalo's
+    /// acceleration minus the subhalo's acceleration at the centre).
+    pub frame: Option<String>,
     /// Closest approach of the first slow angle.
     pub encounter_time_gyr: Option<f64>,
     /// dv: the star starts with speed v_c(r_res) + dv.
@@ -85,6 +88,7 @@ pub struct FlybyConfig {
     pub impact_parameter: f64,
     pub subhalo_speed: f64,
     pub geometry: Geometry,
+    pub frame: Frame,
     pub encounter_time: f64,
     pub speed_offset: f64,
     pub slow_angles: usize,
@@ -95,6 +99,12 @@ pub struct FlybyConfig {
     pub grid: FlybyGridConfig,
     pub map: FlybyMapConfig,
 }
+
+/// The longest flyby orbit, Gyr (see `resolve`).
+pub const MAX_DURATION_GYR: f64 = 100.0;
+
+/// The most delays a flyby may measure at (the paper uses 6).
+pub const MAX_DELAYS: usize = 100;
 
 /// The paper's delays (`sec:comparison_results`), Gyr.
 pub const PAPER_DELAYS_GYR: [f64; 6] = [0.0, 0.01, 0.025, 0.05, 0.1, 0.2];
@@ -119,6 +129,7 @@ impl RawFlyby {
             impact_parameter_kpc: Some(self.impact_parameter_kpc.unwrap_or(1.62)),
             subhalo_speed_km_s: Some(self.subhalo_speed_km_s.unwrap_or(200.0)),
             geometry: Some(self.geometry.clone().unwrap_or_else(|| "vertical".into())),
+            frame: Some(self.frame.clone().unwrap_or_else(|| "inertial".into())),
             encounter_time_gyr: Some(self.encounter_time_gyr.unwrap_or(2.0)),
             speed_offset_km_s: Some(self.speed_offset_km_s.unwrap_or(10.0)),
             slow_angles: Some(self.slow_angles.unwrap_or(8)),
@@ -165,7 +176,26 @@ impl RawFlyby {
                 ));
             }
         };
+        let frame = match d.frame.as_deref().unwrap_or_default() {
+            "inertial" => Frame::Inertial,
+            "galactic_centre" => Frame::GalacticCentre,
+            other => {
+                return Err(KeyError::new(
+                    "flyby.frame",
+                    format!("{other:?}"),
+                    "\"inertial\" or \"galactic_centre\"",
+                ));
+            }
+        };
         let duration = positive("flyby.duration_gyr", get(d.duration_gyr))?;
+        // The orbit's cost grows with its length; 100 Gyr is seven Hubble times.
+        if duration > MAX_DURATION_GYR {
+            return Err(KeyError::new(
+                "flyby.duration_gyr",
+                duration,
+                format!("a finite number in (0, {MAX_DURATION_GYR}] Gyr"),
+            ));
+        }
         let encounter = non_negative("flyby.encounter_time_gyr", get(d.encounter_time_gyr))?;
         if encounter >= duration {
             return Err(KeyError::new(
@@ -175,11 +205,14 @@ impl RawFlyby {
             ));
         }
         let delays = d.delays_gyr.clone().unwrap_or_default();
-        if delays.is_empty() || delays.iter().any(|t| !(t.is_finite() && *t >= 0.0)) {
+        if delays.is_empty()
+            || delays.len() > MAX_DELAYS
+            || delays.iter().any(|t| !(t.is_finite() && *t >= 0.0))
+        {
             return Err(KeyError::new(
                 "flyby.delays_gyr",
                 format!("{delays:?}"),
-                "a non-empty list of finite times >= 0",
+                format!("a list of 1 to {MAX_DELAYS} finite times >= 0"),
             ));
         }
         let tolerance = get(d.tolerance);
@@ -224,6 +257,7 @@ impl RawFlyby {
             )?,
             subhalo_speed: non_negative("flyby.subhalo_speed_km_s", get(d.subhalo_speed_km_s))?,
             geometry,
+            frame,
             encounter_time: units::from_gyr(encounter),
             speed_offset: finite("flyby.speed_offset_km_s", get(d.speed_offset_km_s))?,
             slow_angles: count("flyby.slow_angles", d.slow_angles.unwrap_or_default(), 1)?,

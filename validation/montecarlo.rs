@@ -6,19 +6,22 @@
 //!
 //! For the fiducial CDM and the 3 and 5 keV WDM scenarios, each with the corotation-normalised
 //! bar (the default) and the paper's bar formula as printed, in pendulum mode from the island
-//! centre, fixed-centre kicks: the measured escaped fraction (binomial stderr) at 1, 2, 4, 8 Gyr
-//! against the free-diffusion series and the J Fokker-Planck (slow-diffusion) prediction;
-//! D_measured (per-star kick sums, at 8 Gyr) against the analytic D_II; and, per mass decade,
-//! D_measured and D_II and how many escaped stars took their largest kick from that decade.
+//! centre, fixed-centre kicks: the measured escaped fraction (binomial stderr and Clopper-Pearson
+//! 68% interval) at 1, 2, 4, 8 Gyr against the free-diffusion series and the J Fokker-Planck
+//! (slow-diffusion) prediction; D_measured (per-star kick sums, at 8 Gyr; stderr and chi-squared
+//! 68% interval) against the analytic D_II; and, per mass decade, D_measured and D_II, the
+//! encounters a star expects from the decade in 8 Gyr, Fisher's G2 of the kick sums, and how many
+//! escaped stars took their largest kick from that decade.
 //! Times are wall-clock on the shared 2-core machine; about 1.5 s per star per scenario.
 
 use erasure::commands::run::{run_scenario, setup};
 use erasure::galaxy::BarNormalisation;
-use erasure::montecarlo::encounter::{GaussianKicks, decade_edges, mass_bin};
+use erasure::montecarlo::accumulate::FreeSeries;
+use erasure::montecarlo::encounter::GaussianKicks;
 use erasure::montecarlo::ensemble::{self, EnsembleSpec};
-use erasure::montecarlo::prediction::{InitialAction, free_survival, libration_escaped_fraction};
+use erasure::montecarlo::prediction::{InitialAction, libration_escaped_fraction};
 use erasure::montecarlo::star::{Initial, Mode, StarDynamics};
-use erasure::montecarlo::statistics::time_series;
+use erasure::montecarlo::statistics::Interval;
 use erasure::resonance::Pendulum;
 use erasure::units;
 use std::time::Instant;
@@ -56,16 +59,28 @@ fn slow_diffusion_check() -> anyhow::Result<()> {
                 duration: 0.5 * t_diff,
                 output_interval: 0.125 * t_diff,
             };
-            let records = ensemble::run(&spec, &dynamics, &kicks, None, &|| {})?;
+            let free_series = FreeSeries {
+                diffusion: d,
+                half_width: 1.0,
+            };
+            let (acc, _) = ensemble::accumulate_range(
+                &spec,
+                &dynamics,
+                &kicks,
+                Some(free_series),
+                0..spec.stars,
+                None,
+                false,
+                &|| {},
+            )?;
             let times = spec.output_times();
-            let series = time_series(&records, &times);
+            let series = acc.time_series();
+            let free_all = acc
+                .predicted_escaped_free()
+                .expect("a free series was given");
             let (lib, _) = libration_escaped_fraction(&pendulum, d, action, &times);
             for (k, p) in series.iter().enumerate() {
-                let free: f64 = records
-                    .iter()
-                    .map(|r| 1.0 - free_survival(d, 1.0, r.initial.1, p.time))
-                    .sum::<f64>()
-                    / records.len() as f64;
+                let free = free_all[k];
                 println!(
                     "| {delta} | {initial:?} | {:.3} | {:.4} +- {:.4} | {:.4} | {:.4} |",
                     p.time / t_diff,
@@ -79,6 +94,18 @@ fn slow_diffusion_check() -> anyhow::Result<()> {
     }
     println!();
     Ok(())
+}
+
+/// "[lo, hi]" of a fraction (`factor` 1) or, times `factor`, of a D (4 significant digits);
+/// "-" if undefined.
+fn show(i: Option<Interval>, factor: f64) -> String {
+    i.map_or("-".into(), |i| {
+        if factor == 1.0 {
+            format!("[{:.4}, {:.4}]", i.lo, i.hi)
+        } else {
+            format!("[{:.3e}, {:.3e}]", i.lo * factor, i.hi * factor)
+        }
+    })
 }
 
 fn main() -> anyhow::Result<()> {
@@ -102,7 +129,7 @@ fn main() -> anyhow::Result<()> {
             scenario.ensemble.output_interval = units::from_gyr(1.0);
             let s = setup(&scenario)?;
             let start = Instant::now();
-            let (records, summary) = run_scenario(&s, None, &|| {})?;
+            let summary = run_scenario(&s, None, false, &|| {})?.summary;
             let secs = start.elapsed().as_secs_f64();
             println!(
                 "## {file}, bar {normalisation:?}: Delta I_half = {:.3} kpc km/s, tau_lib = {:.3} Gyr, t_diff = {:.4} Gyr, Delta = {:.3e}; {} encounters in {secs:.0} s\n",
@@ -113,9 +140,9 @@ fn main() -> anyhow::Result<()> {
                 summary.encounters
             );
             println!(
-                "| t [Gyr] | escaped (MC) | free-diffusion series | J Fokker-Planck | untrapped (MC) |"
+                "| t [Gyr] | escaped (MC) | escaped 68% CP | free-diffusion series | J Fokker-Planck | untrapped (MC) |"
             );
-            println!("|---|---|---|---|---|");
+            println!("|---|---|---|---|---|---|");
             for (k, p) in summary.series.iter().enumerate() {
                 let t = units::to_gyr(p.time);
                 if ![1.0, 2.0, 4.0, 8.0].iter().any(|&x| (t - x).abs() < 1e-9) {
@@ -126,9 +153,10 @@ fn main() -> anyhow::Result<()> {
                     .as_ref()
                     .map_or("-".into(), |v| format!("{:.4}", v[k]));
                 println!(
-                    "| {t:.0} | {:.4} +- {:.4} | {:.4} | {lib} | {:.4} +- {:.4} |",
+                    "| {t:.0} | {:.4} +- {:.4} | {} | {:.4} | {lib} | {:.4} +- {:.4} |",
                     p.escaped.value,
                     p.escaped.stderr,
+                    show(p.escaped_ci68, 1.0),
                     summary.predicted_escaped_free[k],
                     p.untrapped.value,
                     p.untrapped.stderr
@@ -136,33 +164,32 @@ fn main() -> anyhow::Result<()> {
             }
             let last = summary.series.last().unwrap();
             println!(
-                "\nD_measured(8 Gyr) = {:.4e} +- {:.2e}, D_II = {:.4e} (tidal would be {:.4e}) kpc^2 km^2 s^-2 / Gyr; single-kick share of escapes {:.3} +- {:.3}\n",
+                "\nD_measured(8 Gyr) = {:.4e} +- {:.2e} (68% chi-squared interval {}), D_II = {:.4e} (tidal would be {:.4e}) kpc^2 km^2 s^-2 / Gyr; single-kick share of escapes {:.3} +- {:.3}\n",
                 per_gyr(last.diffusion.value),
                 per_gyr(last.diffusion.stderr),
+                show(last.diffusion_ci68, per_gyr(1.0)),
                 per_gyr(summary.d_analytic),
                 per_gyr(summary.d_analytic_tidal),
                 summary.single_kick_escape_share.value,
                 summary.single_kick_escape_share.stderr
             );
-            let mf = &s.population.mass_function;
-            let edges = decade_edges(mf.mass_min, mf.mass_max);
-            let mut largest_in = vec![0u64; edges.len() - 1];
-            for r in records.iter().filter(|r| r.last.escaped) {
-                largest_in[mass_bin(&edges, r.last.largest_kick.mass)] += 1;
-            }
             println!(
-                "| M [M_sun] | D_measured | D_II | kurtosis | escaped stars whose largest kick is here |"
+                "| M [M_sun] | D_measured +- stderr | 68% chi-squared interval | D_II | encounters per star in 8 Gyr (expected) | G2 kurtosis | escaped stars whose largest kick is here |"
             );
-            println!("|---|---|---|---|---|");
-            for (b, n) in summary.bins.iter().zip(&largest_in) {
+            println!("|---|---|---|---|---|---|---|");
+            for b in &summary.bins {
                 println!(
-                    "| {:.0e}..{:.0e} | {:.3e} +- {:.2e} | {:.3e} | {:.2} | {n} |",
+                    "| {:.0e}..{:.0e} | {:.3e} +- {:.2e} | {} | {:.3e} | {:.3e} | {:.2} +- {:.2} | {} |",
                     b.mass_lo,
                     b.mass_hi,
                     per_gyr(b.d_measured.value),
                     per_gyr(b.d_measured.stderr),
+                    show(b.d_measured_ci68, per_gyr(1.0)),
                     per_gyr(b.d_analytic),
-                    b.excess_kurtosis
+                    b.expected_encounters_per_star,
+                    b.excess_kurtosis,
+                    b.excess_kurtosis_stderr,
+                    b.escaped_with_largest_kick_here
                 );
             }
             println!();

@@ -1,11 +1,13 @@
-//! `erasure run [SCENARIO] [--seed N] [--stars N] [--threads N] [--out FILE.h5] [--json]`:
+//! `erasure run [SCENARIO] [--seed N] [--stars N] [--threads N] [--out FILE.h5 [--per-star]] [--json]`:
 //! load the scenario, run the encounter Monte Carlo, print the summary (table or JSON), and
-//! optionally write the HDF5 file. `--threads` never changes a number in the results.
+//! optionally write the HDF5 file (with every star's final state under `/stars/` if
+//! `--per-star`). `--threads` never changes a number in the results.
 
+use crate::montecarlo::accumulate::EnsembleAccumulator;
 use crate::montecarlo::encounter::KickModel;
-use crate::montecarlo::ensemble::{self, EnsembleSpec, StarRecord};
+use crate::montecarlo::ensemble::{EnsembleSpec, StarRow};
 use crate::montecarlo::star::{Initial, Mode};
-use crate::montecarlo::summary::{RunSetup, RunSummary, summarise};
+use crate::montecarlo::summary::{self, Predictions, RunSetup, RunSummary, summarise};
 use crate::output::run_json::{kick_name, mode_name, run_json};
 use crate::scenario::{self, EnsembleMode, InitialCondition, KickFrame, Scenario};
 use crate::units;
@@ -29,6 +31,10 @@ pub struct Args {
     /// Write the run to this HDF5 file.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Also write every star's final state to the HDF5 file's `/stars/` group (needs --out;
+    /// memory grows with the number of stars, an estimate is printed first).
+    #[arg(long)]
+    pub per_star: bool,
     /// Print one JSON object on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -66,18 +72,38 @@ pub fn setup(scenario: &Scenario) -> anyhow::Result<RunSetup> {
     })
 }
 
-/// Run a whole scenario; `progress` is called once per finished star.
+/// A whole run: the accumulator of all its stars, their final states if asked for, the summary.
+pub struct RunOutput {
+    pub accumulator: EnsembleAccumulator,
+    pub stars: Option<Vec<StarRow>>,
+    pub summary: RunSummary,
+}
+
+/// Run a whole scenario (predictions first, then the stars, then the reduction), keeping the
+/// per-star rows if `per_star`; `progress` is called once per finished star.
 pub fn run_scenario(
     setup: &RunSetup,
     threads: Option<usize>,
+    per_star: bool,
     progress: &(dyn Fn() + Sync),
-) -> anyhow::Result<(Vec<StarRecord>, RunSummary)> {
-    let sampler = setup.sampler();
-    let dynamics = setup.dynamics();
-    let records = ensemble::run(&setup.spec, &dynamics, &sampler, threads, progress)
-        .context("cannot start the worker threads")?;
-    let summary = summarise(setup, &records);
-    Ok((records, summary))
+) -> anyhow::Result<RunOutput> {
+    let predictions = Predictions::new(setup);
+    let range = 0..setup.spec.stars;
+    let (accumulator, stars) = if per_star {
+        let (a, rows) = summary::run_with_stars(setup, &predictions, range, threads, progress)
+            .context("cannot start the worker threads")?;
+        (a, Some(rows))
+    } else {
+        let a = summary::run(setup, &predictions, range, threads, progress)
+            .context("cannot start the worker threads")?;
+        (a, None)
+    };
+    let summary = summarise(setup, &predictions, &accumulator);
+    Ok(RunOutput {
+        accumulator,
+        stars,
+        summary,
+    })
 }
 
 pub fn execute(args: Args) -> anyhow::Result<()> {
@@ -95,8 +121,21 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
     let threads = args.threads.unwrap_or_else(rayon::current_num_threads);
     anyhow::ensure!(threads >= 1, "--threads must be at least 1");
     let setup = setup(&scenario)?;
+    anyhow::ensure!(
+        !args.per_star || args.out.is_some(),
+        "--per-star writes the stars to the HDF5 file: give --out FILE.h5 too"
+    );
     if let Some(out) = &args.out {
         crate::output::hdf5::check_writable(out)?;
+    }
+    if args.per_star {
+        let bytes = setup.spec.stars as f64 * StarRow::BYTES as f64;
+        eprintln!(
+            "--per-star: keeping {} stars x {} bytes = {:.1} MiB in memory until the file is written",
+            setup.spec.stars,
+            StarRow::BYTES,
+            bytes / (1024.0 * 1024.0)
+        );
     }
 
     let bar = if std::io::stderr().is_terminal() {
@@ -116,13 +155,14 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
             b.inc(1);
         }
     };
-    let (records, summary) = run_scenario(&setup, Some(threads), &progress)?;
+    let RunOutput { stars, summary, .. } =
+        run_scenario(&setup, Some(threads), args.per_star, &progress)?;
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
 
     if let Some(out) = &args.out {
-        crate::output::hdf5::write_run(out, &summary, &records, &scenario.resolved_toml())?;
+        crate::output::hdf5::write_run(out, &summary, stars.as_deref(), &scenario.resolved_toml())?;
     }
     if args.json {
         let mut value = run_json(&summary, threads, scenario.resolved_json());
@@ -154,10 +194,13 @@ fn print_table(s: &RunSummary, scenario: &Scenario, threads: usize, out: Option<
         units::to_gyr(s.libration_period)
     );
     println!(
-        "D_II analytic: fixed centre {:.4e}, tidal {:.4e} (+- {:.1e} quadrature) kpc^2 km^2 s^-2 / Gyr; used: {}",
+        "D_II analytic: fixed centre {:.4e}, tidal {:.4e}{} kpc^2 km^2 s^-2 / Gyr; used: {}",
         per_gyr(s.d_analytic_fixed_centre),
         per_gyr(s.d_analytic_tidal),
-        per_gyr(s.d_analytic_tidal_error),
+        s.d_analytic_tidal_error.map_or(String::new(), |e| format!(
+            " (+- {:.1e} quadrature)",
+            per_gyr(e)
+        )),
         kick_name(s.kick)
     );
     println!(

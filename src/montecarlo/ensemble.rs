@@ -1,9 +1,20 @@
 //! An ensemble of stars run in parallel (rayon, on a local thread pool), star by star, each on
-//! its own stream; results are collected by star index, so any thread count gives the same bits.
+//! its own stream.
+//!
+//! Two ways to reduce it:
+//! - [`accumulate_range`] (what `erasure run` uses): each star streams its state at the output
+//!   times into an [`EnsembleAccumulator`] and is dropped, so memory is flat in stars and in
+//!   encounters; worker accumulators are merged exactly (`accumulate.rs`), so any thread count and
+//!   any partition of the stars into contiguous ranges give the same bits. Per-star final rows
+//!   ([`StarRow`]) are kept only when asked for.
+//! - [`run_range`]: every star's [`StarRecord`] (its state at every output time) collected by star
+//!   index, for tests that look at individual stars.
+//!
 //! A star range [start, end) can be run alone (for sharding a run across processes) and the
-//! ranges concatenated in order.
+//! results merged (accumulators) or concatenated (records) in order.
 
-use super::encounter::EncounterSampler;
+use super::accumulate::{EnsembleAccumulator, FreeSeries};
+use super::encounter::{Encounter, EncounterSampler};
 use super::star::{Initial, StarDynamics, StarState};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -90,6 +101,122 @@ pub fn run_star<S: EncounterSampler>(
         bin_sums,
         last: star,
     }
+}
+
+/// A star's final state, as written to the HDF5 `/stars/` group by `erasure run --per-star`
+/// (internal units).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StarRow {
+    pub index: u64,
+    /// Initial (theta, x).
+    pub initial: (f64, f64),
+    pub theta: f64,
+    pub x: f64,
+    pub kick_sum: f64,
+    pub escaped: bool,
+    pub escape_time: Option<f64>,
+    pub escaped_by_single_kick: bool,
+    pub untrapped: bool,
+    pub encounters: u64,
+    pub largest_kick: Encounter,
+}
+
+impl StarRow {
+    fn new(initial: (f64, f64), s: &StarState) -> Self {
+        Self {
+            index: s.index,
+            initial,
+            theta: s.theta,
+            x: s.x,
+            kick_sum: s.kick_sum,
+            escaped: s.escaped,
+            escape_time: s.escape_time,
+            escaped_by_single_kick: s.escaped_by_single_kick,
+            untrapped: s.untrapped,
+            encounters: s.encounters,
+            largest_kick: s.largest_kick,
+        }
+    }
+
+    /// Bytes held per star while a `--per-star` run collects its rows (the rows are kept in star
+    /// order until the file is written).
+    pub const BYTES: usize = std::mem::size_of::<StarRow>();
+}
+
+/// Run star `index` through all output times, streaming its state into `acc`; returns its
+/// initial (theta, x) and its final state.
+pub fn accumulate_star<S: EncounterSampler>(
+    spec: &EnsembleSpec,
+    dynamics: &StarDynamics,
+    sampler: &S,
+    index: u64,
+    acc: &mut EnsembleAccumulator,
+) -> ((f64, f64), StarState) {
+    let mut star = StarState::new(spec.seed, index, spec.initial, dynamics, sampler);
+    let initial = (star.theta, star.x);
+    for k in 0..acc.times.len() {
+        star.advance_to(acc.times[k], dynamics, sampler);
+        acc.record(
+            k,
+            star.kick_sum,
+            &star.bin_sums,
+            star.escaped,
+            star.untrapped,
+        );
+    }
+    acc.finish_star(initial.1, &star);
+    (initial, star)
+}
+
+/// The stars of `range` on `threads` worker threads (None: rayon's default), reduced into one
+/// accumulator (bit-identical for any thread count), with the per-star rows in star order if
+/// `per_star` (else an empty vector). `free_series` is the free-diffusion prediction to average
+/// over the stars' initial x (computed once, before the run). `progress` is called once per
+/// finished star, from any thread.
+#[allow(clippy::too_many_arguments)]
+pub fn accumulate_range<S: EncounterSampler + Sync>(
+    spec: &EnsembleSpec,
+    dynamics: &StarDynamics,
+    sampler: &S,
+    free_series: Option<FreeSeries>,
+    range: Range<u64>,
+    threads: Option<usize>,
+    per_star: bool,
+    progress: &(dyn Fn() + Sync),
+) -> Result<(EnsembleAccumulator, Vec<StarRow>), rayon::ThreadPoolBuildError> {
+    let times = spec.output_times();
+    let edges = sampler.mass_bin_edges().to_vec();
+    let empty = || {
+        (
+            EnsembleAccumulator::new(&times, &edges, free_series),
+            Vec::new(),
+        )
+    };
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        builder = builder.num_threads(n.max(1));
+    }
+    let pool = builder.build()?;
+    Ok(pool.install(|| {
+        range
+            .into_par_iter()
+            .fold(empty, |(mut acc, mut rows), i| {
+                let (initial, last) = accumulate_star(spec, dynamics, sampler, i, &mut acc);
+                if per_star {
+                    rows.push(StarRow::new(initial, &last));
+                }
+                progress();
+                (acc, rows)
+            })
+            .reduce(empty, |(mut a, mut ra), (b, rb)| {
+                // rayon folds contiguous pieces and reduces neighbours in order, so the ranges
+                // are adjacent; the sums are exact, so the grouping changes no bit
+                a.merge(&b)
+                    .expect("rayon reduces adjacent star ranges of one run");
+                ra.extend(rb);
+                (a, ra)
+            })
+    }))
 }
 
 /// Run the stars in `range` on `threads` worker threads (None: rayon's default), calling

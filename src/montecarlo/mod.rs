@@ -6,21 +6,29 @@
 //!   [`EncounterSampler`] trait (so a faster sampler can stand beside the exact one);
 //! - `star`: per-star state (serialisable), initial conditions, stepping and first passage;
 //! - `ensemble`: stars in parallel, star ranges, results in star order;
-//! - `statistics`: estimators with standard errors;
+//! - `accumulate`: the streaming reduction (mergeable, serialisable accumulators, memory flat in
+//!   stars), on `exact_sum`'s exact, mergeable floating-point sums;
+//! - `statistics`: estimators with standard errors and 68% intervals valid at any N;
+//! - `summary`: the run's setup, its predictions (computed once, before the run), the run itself
+//!   ([`run`]) and its reduction to a [`RunSummary`] ([`summarise`]);
 //! - `prediction`: free-diffusion survival series and the J Fokker-Planck slow-diffusion limit;
 //! - `tidal`: the analytic D_II of tidal kicks (a numerical integral over encounters).
 //!
 //! Reproducibility: star i of a run with seed s draws only from `crate::rng::star_stream(s, i)`,
 //! in the order documented in `star.rs` and `encounter.rs`.
 
+pub mod accumulate;
 pub mod encounter;
 pub mod ensemble;
+pub mod exact_sum;
 pub mod prediction;
 pub mod star;
 pub mod statistics;
 pub mod summary;
 pub mod tidal;
 
+pub use accumulate::EnsembleAccumulator;
 pub use encounter::{Encounter, EncounterSampler, ExactSampler, KickModel};
-pub use ensemble::{EnsembleSpec, StarRecord};
+pub use ensemble::{EnsembleSpec, StarRecord, StarRow};
 pub use star::{Initial, Mode, StarDynamics, StarState};
+pub use summary::{Predictions, RunSetup, RunSummary, run, run_with_stars, summarise};

@@ -1,33 +1,106 @@
-//! Estimators with standard errors over an ensemble, reduced in star order.
+//! Estimators over an ensemble, built from mergeable power sums (`accumulate.rs`), with standard
+//! errors and 68% intervals that hold at any number of stars N.
 //!
-//! D_measured(t) = <X^2> / (2 t) with X the per-star sum of all kicks up to t; its standard error
-//! is the standard deviation of X^2 over stars / (2 t sqrt(N)). Per-kick variances are not used:
-//! the fourth moment of one kick diverges (DESIGN.md 2.5), so their spread understates the error.
-//! Fractions p carry the binomial error sqrt(p (1 - p) / N).
+//! - D_measured(t) = <X^2> / (2 t), X the per-star sum of all kicks up to t. Its standard error is
+//!   the standard deviation of X^2 over stars / (2 t sqrt(N)) ([`mean_square`]); per-kick
+//!   variances are not used: one kick's fourth moment diverges (DESIGN.md 2.5), so their spread
+//!   understates the error.
+//! - Its 68% interval ([`mean_square_ci68`]) is the chi-squared interval of a variance with
+//!   Satterthwaite's effective degrees of freedom. At small N (or with heavy-tailed X) the
+//!   sampling law of <X^2> is skewed: usually low, now and then far high; the symmetric
+//!   value +- stderr puts the truth above the upper end far more often than below the lower one.
+//! - Fractions k/N carry the binomial standard error sqrt(p (1 - p) / N) (a large-N error: it is
+//!   0 at 0/N and N/N) and the Clopper-Pearson 68% interval ([`clopper_pearson_ci68`]), which is
+//!   never empty.
+//! - The excess kurtosis of the kick sums is Fisher's G2 from k-statistics, with the spread it has
+//!   for a Gaussian sample ([`excess_kurtosis`]): a diagnostic of non-Gaussianity.
+//!
+//! "68%" is the Gaussian one-sigma mass, erf(1/sqrt 2) = 0.682689..., with 0.158655... in each tail.
 
 use super::encounter::Encounter;
 use super::ensemble::StarRecord;
+use super::exact_sum::ExactSum;
+use serde::{Deserialize, Serialize};
+use statrs::distribution::{Beta, ChiSquared, ContinuousCDF};
+
+/// The probability in each tail of a central 68% (one-sigma) interval: (1 - erf(1/sqrt 2)) / 2.
+pub const ONE_SIGMA_TAIL: f64 = 0.158_655_253_931_457_05;
 
 /// A value and its standard error.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Estimate {
     pub value: f64,
     pub stderr: f64,
 }
 
-/// The sample mean and its standard error (sample standard deviation / sqrt(N)).
-pub fn mean_with_error(values: impl IntoIterator<Item = f64>) -> Estimate {
-    let v: Vec<f64> = values.into_iter().collect();
-    let n = v.len() as f64;
-    if v.is_empty() {
-        return Estimate {
-            value: f64::NAN,
-            stderr: f64::NAN,
-        };
+/// A closed interval [lo, hi].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Interval {
+    pub lo: f64,
+    pub hi: f64,
+}
+
+impl Interval {
+    pub fn contains(&self, x: f64) -> bool {
+        self.lo <= x && x <= self.hi
     }
-    let mean = v.iter().sum::<f64>() / n;
-    let var = if v.len() > 1 {
-        v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
+
+    /// The interval scaled by `factor` > 0 (a change of units).
+    pub fn scaled(&self, factor: f64) -> Self {
+        Self {
+            lo: self.lo * factor,
+            hi: self.hi * factor,
+        }
+    }
+}
+
+/// The count and the exact power sums S_p = sum x^p, p = 1..4, of a sample: mergeable (exact
+/// sums) and serialisable, so partial samples from threads or processes combine to the bits of
+/// one pass.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PowerSums {
+    pub count: u64,
+    sums: [ExactSum; 4],
+}
+
+impl PowerSums {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Add one value. x^2, x^3, x^4 are rounded once each (the products are not exact; the
+    /// sums are), which is the same rounding whatever the reduction order.
+    #[inline]
+    pub fn add(&mut self, x: f64) {
+        let x2 = x * x;
+        self.count += 1;
+        self.sums[0].add(x);
+        self.sums[1].add(x2);
+        self.sums[2].add(x2 * x);
+        self.sums[3].add(x2 * x2);
+    }
+
+    pub fn merge(&mut self, other: &Self) {
+        self.count += other.count;
+        for (a, b) in self.sums.iter_mut().zip(&other.sums) {
+            a.merge(b);
+        }
+    }
+
+    /// S_p (p = 1..4), correctly rounded.
+    pub fn sum(&self, p: usize) -> f64 {
+        self.sums[p - 1].to_f64()
+    }
+}
+
+/// The mean of x^2 and its standard error sqrt(s^2 / N), s^2 the unbiased sample variance of
+/// x^2: (S4 - S2^2 / N) / (N - 1). NaN stderr for N < 2; NaN value for N = 0.
+pub fn mean_square(p: &PowerSums) -> Estimate {
+    let n = p.count as f64;
+    let (s2, s4) = (p.sum(2), p.sum(4));
+    let mean = s2 / n;
+    let var = if p.count > 1 {
+        ((s4 - s2 * mean) / (n - 1.0)).max(0.0)
     } else {
         f64::NAN
     };
@@ -37,13 +110,89 @@ pub fn mean_with_error(values: impl IntoIterator<Item = f64>) -> Estimate {
     }
 }
 
-/// The fraction of `true` and its binomial standard error.
-pub fn fraction(flags: impl IntoIterator<Item = bool>) -> Estimate {
-    let (mut k, mut n) = (0u64, 0u64);
-    for f in flags {
-        n += 1;
-        k += f as u64;
+/// The effective degrees of freedom of <x^2> (Satterthwaite 1946):
+/// nu = 2 <x^2>^2 / Var(<x^2>) = 2 (value / stderr)^2 from [`mean_square`], capped at N.
+///
+/// Why: for Gaussian x of mean 0, N <x^2> / sigma^2 is chi-squared with N degrees of freedom. For
+/// other laws Var(x^2) = sigma^4 (2 + kappa), kappa the excess kurtosis about 0, and matching the
+/// first two moments of <x^2> to a scaled chi-squared gives nu = 2 N / (2 + kappa): the formula
+/// above with kappa estimated from the sample. The cap at N is kappa >= 0, which holds for the kick
+/// sums of a compound Poisson process (their fourth cumulant is Gamma t E[Delta I^4] > 0) and keeps
+/// a sample whose spread of x^2 is low by chance from claiming more precision than a Gaussian one.
+/// Fewer than 2 stars, or no spread: nu = N.
+pub fn effective_degrees_of_freedom(p: &PowerSums) -> f64 {
+    let n = p.count as f64;
+    let e = mean_square(p);
+    let nu = 2.0 * (e.value / e.stderr).powi(2);
+    if nu.is_finite() && nu > 0.0 {
+        nu.min(n)
+    } else {
+        n
     }
+}
+
+/// The 68% interval of E[x^2] from the sample: nu <x^2> / E[x^2] taken as chi-squared with nu
+/// degrees of freedom ([`effective_degrees_of_freedom`]), so
+/// E[x^2] in [nu <x^2> / q(1 - tail), nu <x^2> / q(tail)], q the chi-squared quantile, tail =
+/// [`ONE_SIGMA_TAIL`]. Asymmetric: at N = 24 Gaussian stars it is [0.78, 1.31] <x^2>, and a
+/// heavy tail (small nu) stretches it upwards. The coverage, measured by simulation in
+/// `tests/montecarlo_statistics.rs`, is 68% for Gaussian x at any N and approaches 68% for a
+/// heavy-tailed law as N grows; at small N with a heavy tail it is lower (the sample
+/// underestimates its own kurtosis), but it misses on both sides in about the right proportion,
+/// which the symmetric interval does not. None for N = 0 or <x^2> = 0.
+pub fn mean_square_ci68(p: &PowerSums) -> Option<Interval> {
+    let e = mean_square(p);
+    if p.count == 0 || e.value.is_nan() || e.value <= 0.0 {
+        return None;
+    }
+    let nu = effective_degrees_of_freedom(p);
+    let chi = ChiSquared::new(nu).ok()?;
+    Some(Interval {
+        lo: nu * e.value / chi.inverse_cdf(1.0 - ONE_SIGMA_TAIL),
+        hi: nu * e.value / chi.inverse_cdf(ONE_SIGMA_TAIL),
+    })
+}
+
+/// Fisher's G2 = k4 / k2^2 from the k-statistics (unbiased estimators of the second and fourth
+/// cumulants; Fisher 1930, Joanes & Gill 1998 eq. 3), and the standard error G2 has for a
+/// Gaussian sample, sqrt(24 N (N - 1)^2 / ((N - 3)(N - 2)(N + 3)(N + 5))) (~ sqrt(24/N)).
+/// G2 is unbiased for Gaussian samples; for heavy-tailed ones it is biased low at small N (it
+/// cannot exceed a bound of order N) and its real spread is larger than the quoted one: read it
+/// as a diagnostic (0 for a Gaussian; several quoted errors above 0: the diffusion picture is in
+/// doubt for that mass bin). None for N < 4 or no spread.
+///
+/// k2 = (N S2 - S1^2) / (N (N - 1)),
+/// k4 = [(N^3 + N^2) S4 - 4 (N^2 + N) S3 S1 - 3 (N^2 - N) S2^2 + 12 N S2 S1^2 - 6 S1^4]
+///      / (N (N - 1)(N - 2)(N - 3)),
+/// evaluated on the power sums about the sample mean (rounded once from the exact sums), which
+/// avoids the cancellation of raw sums when the mean is far from 0.
+pub fn excess_kurtosis(p: &PowerSums) -> Option<Estimate> {
+    if p.count < 4 {
+        return None;
+    }
+    let n = p.count as f64;
+    let (s1, s2, s3, s4) = (p.sum(1), p.sum(2), p.sum(3), p.sum(4));
+    let m = s1 / n;
+    // central sums C_p = sum (x - m)^p from the raw ones
+    let c2 = s2 - n * m * m;
+    let c4 = s4 - 4.0 * m * s3 + 6.0 * m * m * s2 - 3.0 * n * m.powi(4);
+    if c2.is_nan() || c2 <= 0.0 {
+        return None;
+    }
+    // with S1 = 0 (central sums) the k-statistics reduce to
+    let k2 = c2 / (n - 1.0);
+    let k4 = ((n * n * n + n * n) * c4 - 3.0 * (n * n - n) * c2 * c2)
+        / (n * (n - 1.0) * (n - 2.0) * (n - 3.0));
+    let se =
+        (24.0 * n * (n - 1.0).powi(2) / ((n - 3.0) * (n - 2.0) * (n + 3.0) * (n + 5.0))).sqrt();
+    Some(Estimate {
+        value: k4 / (k2 * k2),
+        stderr: se,
+    })
+}
+
+/// k/N and its binomial standard error sqrt(p (1 - p) / N) (NaN for N = 0).
+pub fn fraction(k: u64, n: u64) -> Estimate {
     let p = k as f64 / n as f64;
     Estimate {
         value: p,
@@ -51,14 +200,38 @@ pub fn fraction(flags: impl IntoIterator<Item = bool>) -> Estimate {
     }
 }
 
-/// Excess kurtosis <(X - <X>)^4> / <(X - <X>)^2>^2 - 3 of a sample (0 for a Gaussian; its
-/// standard error is about sqrt(24 / N) for a Gaussian sample).
-pub fn excess_kurtosis(values: &[f64]) -> f64 {
-    let n = values.len() as f64;
-    let mean = values.iter().sum::<f64>() / n;
-    let m2 = values.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
-    let m4 = values.iter().map(|x| (x - mean).powi(4)).sum::<f64>() / n;
-    m4 / (m2 * m2) - 3.0
+/// The Clopper-Pearson (1934) central 68% interval of a binomial proportion from k of N:
+/// lo = B^-1(tail; k, N - k + 1) (0 if k = 0), hi = B^-1(1 - tail; k + 1, N - k) (1 if k = N),
+/// B^-1 the Beta quantile, tail = [`ONE_SIGMA_TAIL`]. None for N = 0.
+///
+/// Why Clopper-Pearson and not Wilson: each end is an exact one-sided 84% confidence bound, so
+/// the coverage is at least 68% for every true p and every N (tested exactly in
+/// `tests/montecarlo_statistics.rs`), including where this program needs it most, at 0/N or
+/// N/N (e.g. "no star of 24 escaped": hi = 1 - 0.1587^(1/24) = 0.0738). Wilson's score interval
+/// has coverage closer to 68% on average, but dips well below it for p just above its upper end
+/// at k = 0 (its upper end there, z^2 / (N + z^2) = 0.040 at N = 24, excludes values of p under
+/// which 0/24 happens 38% of the time). The price is conservatism: the average coverage is above
+/// 68%.
+pub fn clopper_pearson_ci68(k: u64, n: u64) -> Option<Interval> {
+    if n == 0 || k > n {
+        return None;
+    }
+    let (kf, nf) = (k as f64, n as f64);
+    let lo = if k == 0 {
+        0.0
+    } else {
+        Beta::new(kf, nf - kf + 1.0)
+            .ok()?
+            .inverse_cdf(ONE_SIGMA_TAIL)
+    };
+    let hi = if k == n {
+        1.0
+    } else {
+        Beta::new(kf + 1.0, nf - kf)
+            .ok()?
+            .inverse_cdf(1.0 - ONE_SIGMA_TAIL)
+    };
+    Some(Interval { lo, hi })
 }
 
 /// The ensemble measurements at one output time (internal units: action kpc km/s, D in
@@ -70,114 +243,160 @@ pub struct TimeSample {
     pub delta_i_rms: Estimate,
     /// <X^2> / (2t).
     pub diffusion: Estimate,
+    /// The 68% chi-squared interval of D ([`mean_square_ci68`] / (2t)); None without data.
+    pub diffusion_ci68: Option<Interval>,
     pub escaped: Estimate,
+    /// Clopper-Pearson 68% interval of the escaped fraction.
+    pub escaped_ci68: Option<Interval>,
     pub untrapped: Estimate,
+    pub untrapped_ci68: Option<Interval>,
 }
 
-/// The measurements at every output time.
-pub fn time_series(records: &[StarRecord], times: &[f64]) -> Vec<TimeSample> {
-    times
-        .iter()
-        .enumerate()
-        .map(|(k, &t)| {
-            let sq = mean_with_error(records.iter().map(|r| r.snapshots[k].kick_sum.powi(2)));
-            let rms = sq.value.sqrt();
-            TimeSample {
-                time: t,
-                delta_i_rms: Estimate {
-                    value: rms,
-                    // delta method: d sqrt(m) = dm / (2 sqrt m)
-                    stderr: sq.stderr / (2.0 * rms),
-                },
-                diffusion: Estimate {
-                    value: sq.value / (2.0 * t),
-                    stderr: sq.stderr / (2.0 * t),
-                },
-                escaped: fraction(records.iter().map(|r| r.snapshots[k].escaped)),
-                untrapped: fraction(records.iter().map(|r| r.snapshots[k].untrapped)),
-            }
-        })
-        .collect()
-}
-
-/// Of the escaped stars, the share whose escaping kick alone had |Delta I| >= the threshold
-/// (NaN if none escaped), with its binomial error.
-pub fn single_kick_escape_share(records: &[StarRecord]) -> Estimate {
-    let escaped: Vec<bool> = records
-        .iter()
-        .filter(|r| r.last.escaped)
-        .map(|r| r.last.escaped_by_single_kick)
-        .collect();
-    if escaped.is_empty() {
-        return Estimate {
-            value: f64::NAN,
-            stderr: f64::NAN,
-        };
-    }
-    fraction(escaped)
-}
-
-/// The largest single kick (by |Delta I|) in the ensemble, and the star that received it
-/// (the lowest index wins a tie, so the answer does not depend on the reduction order).
-pub fn largest_kick(records: &[StarRecord]) -> Option<(u64, Encounter)> {
-    let mut best: Option<(u64, Encounter)> = None;
-    for r in records {
-        let e = r.last.largest_kick;
-        if best.is_none_or(|(_, b)| e.delta_i.abs() > b.delta_i.abs()) {
-            best = Some((r.last.index, e));
+impl TimeSample {
+    /// The sample at time `t` from the power sums of X over `stars` stars and the counts.
+    pub fn new(t: f64, kick_sums: &PowerSums, escaped: u64, untrapped: u64) -> Self {
+        let n = kick_sums.count;
+        let sq = mean_square(kick_sums);
+        let rms = sq.value.sqrt();
+        Self {
+            time: t,
+            delta_i_rms: Estimate {
+                value: rms,
+                // delta method: d sqrt(m) = dm / (2 sqrt m)
+                stderr: sq.stderr / (2.0 * rms),
+            },
+            diffusion: Estimate {
+                value: sq.value / (2.0 * t),
+                stderr: sq.stderr / (2.0 * t),
+            },
+            diffusion_ci68: mean_square_ci68(kick_sums).map(|i| i.scaled(1.0 / (2.0 * t))),
+            escaped: fraction(escaped, n),
+            escaped_ci68: clopper_pearson_ci68(escaped, n),
+            untrapped: fraction(untrapped, n),
+            untrapped_ci68: clopper_pearson_ci68(untrapped, n),
         }
     }
-    best
 }
 
-/// Excess kurtosis of the per-star kick sums in each mass bin at output time `k`: where it is far
-/// from 0 (compared with sqrt(24/N)), the Gaussian (diffusion) picture fails for that bin.
-pub fn bin_kurtosis(records: &[StarRecord], k: usize) -> Vec<f64> {
-    let bins = records.first().map_or(0, |r| r.bin_sums[k].len());
-    (0..bins)
-        .map(|b| {
-            let v: Vec<f64> = records.iter().map(|r| r.bin_sums[k][b]).collect();
-            excess_kurtosis(&v)
-        })
-        .collect()
+/// The measurements at every output time from per-star records (the collect-then-reduce path,
+/// kept for tests and small runs; it goes through the same accumulator as the streaming run).
+pub fn time_series(records: &[StarRecord], times: &[f64]) -> Vec<TimeSample> {
+    let bins = records.first().map_or(1, |r| r.bin_sums[0].len());
+    let edges = vec![0.0; bins + 1];
+    super::accumulate::EnsembleAccumulator::from_records(records, times, &edges, None).time_series()
 }
 
-/// <X_b^2> / (2t) per mass bin at output time `k`, with its standard error: each bin's share of
-/// D_measured (the bins are independent Poisson processes, so the shares add).
-pub fn bin_diffusion(records: &[StarRecord], k: usize, t: f64) -> Vec<Estimate> {
-    let bins = records.first().map_or(0, |r| r.bin_sums[k].len());
-    (0..bins)
-        .map(|b| {
-            let e = mean_with_error(records.iter().map(|r| r.bin_sums[k][b].powi(2)));
-            Estimate {
-                value: e.value / (2.0 * t),
-                stderr: e.stderr / (2.0 * t),
+/// The largest of two (star, kick) candidates by |Delta I|, the lower star index on a tie, so a
+/// reduction in any order or grouping picks the same one.
+pub fn larger_kick(
+    a: Option<(u64, Encounter)>,
+    b: Option<(u64, Encounter)>,
+) -> Option<(u64, Encounter)> {
+    match (a, b) {
+        (None, x) | (x, None) => x,
+        (Some((ia, ea)), Some((ib, eb))) => {
+            let (ma, mb) = (ea.delta_i.abs(), eb.delta_i.abs());
+            if mb > ma || (mb == ma && ib < ia) {
+                Some((ib, eb))
+            } else {
+                Some((ia, ea))
             }
-        })
-        .collect()
-}
-
-/// Total encounters in the ensemble.
-pub fn total_encounters(records: &[StarRecord]) -> u64 {
-    records.iter().map(|r| r.last.encounters).sum()
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    #[test]
-    fn kurtosis_of_two_point_law_is_minus_two() {
-        let v: Vec<f64> = (0..1000)
-            .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
-            .collect();
-        assert!((excess_kurtosis(&v) + 2.0).abs() < 1e-12);
+    fn sums(v: &[f64]) -> PowerSums {
+        let mut p = PowerSums::new();
+        v.iter().for_each(|&x| p.add(x));
+        p
     }
 
     #[test]
     fn binomial_error_is_exact_formula() {
-        let f = fraction([true, false, false, false]);
+        let f = fraction(1, 4);
         assert_eq!(f.value, 0.25);
         assert!((f.stderr - (0.25f64 * 0.75 / 4.0).sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn one_sigma_tail_is_the_gaussian_one() {
+        let p = 0.5 * libm::erfc(std::f64::consts::FRAC_1_SQRT_2);
+        assert!((p - ONE_SIGMA_TAIL).abs() < 1e-16, "{p}");
+        // chi-squared with 1 dof: P(chi2 <= 1) = erf(1/sqrt 2), so its quantile at 1 - 2 tail is 1
+        let chi = ChiSquared::new(1.0).unwrap();
+        assert!((chi.inverse_cdf(1.0 - 2.0 * ONE_SIGMA_TAIL) - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn clopper_pearson_at_the_edges_has_closed_forms() {
+        // k = 0: hi solves (1 - p)^N = tail; k = N: lo solves p^N = tail
+        for n in [1u64, 5, 24, 1000] {
+            let i = clopper_pearson_ci68(0, n).unwrap();
+            assert_eq!(i.lo, 0.0);
+            let want = 1.0 - ONE_SIGMA_TAIL.powf(1.0 / n as f64);
+            assert!(
+                (i.hi - want).abs() < 1e-9 * want.max(1e-3),
+                "{n}: {} vs {want}",
+                i.hi
+            );
+            let j = clopper_pearson_ci68(n, n).unwrap();
+            assert_eq!(j.hi, 1.0);
+            assert!((j.lo - ONE_SIGMA_TAIL.powf(1.0 / n as f64)).abs() < 1e-9);
+        }
+        assert!(clopper_pearson_ci68(0, 0).is_none());
+    }
+
+    #[test]
+    fn kurtosis_of_two_point_law_is_its_k_statistic() {
+        // +-1 alternating, N even: k2 = N / (N - 1), and G2 -> -2 as N grows
+        let v: Vec<f64> = (0..1000)
+            .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
+            .collect();
+        let g = excess_kurtosis(&sums(&v)).unwrap();
+        assert!((g.value + 2.0).abs() < 0.01, "{}", g.value);
+        // shifting the sample leaves G2 unchanged (central sums)
+        let shifted: Vec<f64> = v.iter().map(|x| x + 1e3).collect();
+        let h = excess_kurtosis(&sums(&shifted)).unwrap();
+        assert!((h.value - g.value).abs() < 1e-6);
+        assert!((g.stderr - (24.0f64 / 1000.0).sqrt()).abs() < 0.01);
+    }
+
+    #[test]
+    fn g2_matches_a_direct_k_statistic_evaluation() {
+        // against the textbook formula on raw sums (Joanes & Gill 1998) for a small sample
+        let v = [0.3, -1.2, 2.5, 0.0, 4.1, -0.7, 1.9];
+        let n = v.len() as f64;
+        let s = |p: i32| v.iter().map(|x: &f64| x.powi(p)).sum::<f64>();
+        let (s1, s2, s3, s4) = (s(1), s(2), s(3), s(4));
+        let k2 = (n * s2 - s1 * s1) / (n * (n - 1.0));
+        let k4 =
+            ((n.powi(3) + n * n) * s4 - 4.0 * (n * n + n) * s3 * s1 - 3.0 * (n * n - n) * s2 * s2
+                + 12.0 * n * s2 * s1 * s1
+                - 6.0 * s1.powi(4))
+                / (n * (n - 1.0) * (n - 2.0) * (n - 3.0));
+        let g = excess_kurtosis(&sums(&v)).unwrap();
+        assert!(
+            (g.value - k4 / (k2 * k2)).abs() < 1e-12,
+            "{} vs {}",
+            g.value,
+            k4 / (k2 * k2)
+        );
+    }
+
+    #[test]
+    fn chi_squared_interval_is_asymmetric_and_brackets_the_estimate() {
+        let v: Vec<f64> = (0..24)
+            .map(|i| ((i * 37 % 24) as f64 - 11.5) / 7.0)
+            .collect();
+        let p = sums(&v);
+        let e = mean_square(&p);
+        let i = mean_square_ci68(&p).unwrap();
+        assert!(i.lo < e.value && e.value < i.hi);
+        assert!(i.hi - e.value > e.value - i.lo, "{i:?} around {}", e.value);
+        assert!(effective_degrees_of_freedom(&p) <= 24.0);
     }
 }

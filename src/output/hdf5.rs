@@ -1,4 +1,5 @@
-//! The `erasure run --out FILE.h5` writer: time series, per-star final state, provenance.
+//! The `erasure run --out FILE.h5` writer: time series, per-star final state (only with
+//! `--per-star`), provenance.
 //!
 //! Layout (every dataset has a `units` attribute; names carry their unit):
 //! - root attributes `seed` (u64), `scenario` (the resolved TOML), `version`, `git_commit`,
@@ -6,7 +7,15 @@
 //! - `/time_series/`: `times_gyr`, `delta_i_rms_kpc_km_s`(+`_stderr`), `escaped_fraction`(+`_stderr`),
 //!   `untrapped_fraction`(+`_stderr`), `d_ii_measured_kpc2_km2_s2_per_gyr`(+`_stderr`),
 //!   `predicted_escaped_fraction_free`, `predicted_escaped_fraction_libration` (free mode: absent);
-//! - `/stars/`: `theta_rad`, `x_kpc_km_s`, `kick_sum_kpc_km_s`, `escaped` (u8), `escape_time_gyr`
+//!   and the 68% intervals, shape (times, 2) = [lo, hi] per time: `escaped_fraction_ci68`,
+//!   `untrapped_fraction_ci68` (Clopper-Pearson), `d_ii_measured_ci68_kpc2_km2_s2_per_gyr`
+//!   (chi-squared with effective degrees of freedom; NaN where undefined, i.e. no kick yet);
+//! - `/mass_bins/` (one row per mass decade, at the last time): `mass_min_msun`, `mass_max_msun`,
+//!   `d_ii_measured_kpc2_km2_s2_per_gyr`(+`_stderr`, + `_ci68` of shape (bins, 2)),
+//!   `d_ii_analytic_kpc2_km2_s2_per_gyr`, `kick_sum_excess_kurtosis`(+`_stderr`),
+//!   `expected_encounters_per_star`, `escaped_with_largest_kick_here`;
+//! - `/stars/` (only with `--per-star`): `index`, `initial_theta_rad`, `initial_x_kpc_km_s`,
+//!   `theta_rad`, `x_kpc_km_s`, `kick_sum_kpc_km_s`, `escaped` (u8), `escape_time_gyr`
 //!   (NaN if none), `untrapped` (u8), `escaped_by_single_kick` (u8), `encounters`,
 //!   `largest_kick_mass_msun`, `largest_kick_impact_parameter_kpc`, `largest_kick_speed_km_s`,
 //!   `largest_kick_delta_i_kpc_km_s`.
@@ -14,7 +23,8 @@
 //! The file is written to a temporary file in the same directory and renamed into place, so a
 //! failure (or a crash) never leaves a partial file under the requested name.
 
-use crate::montecarlo::ensemble::StarRecord;
+use crate::montecarlo::ensemble::StarRow;
+use crate::montecarlo::statistics::Interval;
 use crate::montecarlo::summary::RunSummary;
 pub use crate::output::h5file::{Hdf5WriteError, check_writable};
 use crate::output::h5file::{write_atomically, write_dataset, write_provenance, write_text_attr};
@@ -31,10 +41,29 @@ fn dataset<T: hdf5::H5Type>(
     write_dataset(group, name, &[data.len()], data, unit, None)
 }
 
+/// [lo, hi] rows of a (n, 2) dataset, NaN for an undefined interval, times `factor`.
+fn interval_rows(intervals: impl IntoIterator<Item = Option<Interval>>, factor: f64) -> Vec<f64> {
+    intervals
+        .into_iter()
+        .flat_map(|i| i.map_or([f64::NAN; 2], |i| [i.lo * factor, i.hi * factor]))
+        .collect()
+}
+
+fn intervals(group: &hdf5::Group, name: &str, rows: &[f64], unit: &str) -> hdf5::Result<()> {
+    write_dataset(
+        group,
+        name,
+        &[rows.len() / 2, 2],
+        rows,
+        unit,
+        Some("68% interval [lo, hi] per row (NaN where undefined)"),
+    )
+}
+
 fn write_contents(
     file: &hdf5::File,
     summary: &RunSummary,
-    records: &[StarRecord],
+    stars: Option<&[StarRow]>,
     scenario_toml: &str,
 ) -> hdf5::Result<()> {
     write_provenance(file, summary.seed, scenario_toml)?;
@@ -99,76 +128,150 @@ fn write_contents(
     ts.new_attr::<f64>()
         .create("d_ii_analytic_kpc2_km2_s2_per_gyr")?
         .write_scalar(&per_gyr(summary.d_analytic))?;
-
-    let st = file.create_group("stars")?;
-    let f = |g: &dyn Fn(&StarRecord) -> f64| -> Vec<f64> { records.iter().map(g).collect() };
-    let flag = |g: &dyn Fn(&StarRecord) -> bool| -> Vec<u8> {
-        records.iter().map(|r| g(r) as u8).collect()
-    };
-    dataset(&st, "theta_rad", &f(&|r| r.last.theta), "rad")?;
-    dataset(&st, "x_kpc_km_s", &f(&|r| r.last.x), "kpc km/s")?;
-    dataset(
-        &st,
-        "kick_sum_kpc_km_s",
-        &f(&|r| r.last.kick_sum),
-        "kpc km/s",
+    intervals(
+        &ts,
+        "escaped_fraction_ci68",
+        &interval_rows(s.iter().map(|p| p.escaped_ci68), 1.0),
+        "1",
     )?;
-    dataset(&st, "escaped", &flag(&|r| r.last.escaped), "1 (boolean)")?;
+    intervals(
+        &ts,
+        "untrapped_fraction_ci68",
+        &interval_rows(s.iter().map(|p| p.untrapped_ci68), 1.0),
+        "1",
+    )?;
+    intervals(
+        &ts,
+        "d_ii_measured_ci68_kpc2_km2_s2_per_gyr",
+        &interval_rows(s.iter().map(|p| p.diffusion_ci68), per_gyr(1.0)),
+        d_unit,
+    )?;
+
+    let mb = file.create_group("mass_bins")?;
+    let bins = &summary.bins;
+    let bcol = |f: &dyn Fn(&crate::montecarlo::summary::MassBin) -> f64| -> Vec<f64> {
+        bins.iter().map(f).collect()
+    };
+    dataset(&mb, "mass_min_msun", &bcol(&|b| b.mass_lo), "M_sun")?;
+    dataset(&mb, "mass_max_msun", &bcol(&|b| b.mass_hi), "M_sun")?;
+    dataset(
+        &mb,
+        "d_ii_measured_kpc2_km2_s2_per_gyr",
+        &bcol(&|b| per_gyr(b.d_measured.value)),
+        d_unit,
+    )?;
+    dataset(
+        &mb,
+        "d_ii_measured_stderr_kpc2_km2_s2_per_gyr",
+        &bcol(&|b| per_gyr(b.d_measured.stderr)),
+        d_unit,
+    )?;
+    intervals(
+        &mb,
+        "d_ii_measured_ci68_kpc2_km2_s2_per_gyr",
+        &interval_rows(bins.iter().map(|b| b.d_measured_ci68), per_gyr(1.0)),
+        d_unit,
+    )?;
+    dataset(
+        &mb,
+        "d_ii_analytic_kpc2_km2_s2_per_gyr",
+        &bcol(&|b| per_gyr(b.d_analytic)),
+        d_unit,
+    )?;
+    dataset(
+        &mb,
+        "kick_sum_excess_kurtosis",
+        &bcol(&|b| b.excess_kurtosis),
+        "1",
+    )?;
+    dataset(
+        &mb,
+        "kick_sum_excess_kurtosis_stderr",
+        &bcol(&|b| b.excess_kurtosis_stderr),
+        "1",
+    )?;
+    dataset(
+        &mb,
+        "expected_encounters_per_star",
+        &bcol(&|b| b.expected_encounters_per_star),
+        "1",
+    )?;
+    let largest_here: Vec<u64> = bins
+        .iter()
+        .map(|b| b.escaped_with_largest_kick_here)
+        .collect();
+    dataset(&mb, "escaped_with_largest_kick_here", &largest_here, "1")?;
+
+    if let Some(rows) = stars {
+        write_stars(file, rows)?;
+    }
+    Ok(())
+}
+
+fn write_stars(file: &hdf5::File, rows: &[StarRow]) -> hdf5::Result<()> {
+    let st = file.create_group("stars")?;
+    let f = |g: &dyn Fn(&StarRow) -> f64| -> Vec<f64> { rows.iter().map(g).collect() };
+    let flag =
+        |g: &dyn Fn(&StarRow) -> bool| -> Vec<u8> { rows.iter().map(|r| g(r) as u8).collect() };
+    let index: Vec<u64> = rows.iter().map(|r| r.index).collect();
+    dataset(&st, "index", &index, "1")?;
+    dataset(&st, "initial_theta_rad", &f(&|r| r.initial.0), "rad")?;
+    dataset(&st, "initial_x_kpc_km_s", &f(&|r| r.initial.1), "kpc km/s")?;
+    dataset(&st, "theta_rad", &f(&|r| r.theta), "rad")?;
+    dataset(&st, "x_kpc_km_s", &f(&|r| r.x), "kpc km/s")?;
+    dataset(&st, "kick_sum_kpc_km_s", &f(&|r| r.kick_sum), "kpc km/s")?;
+    dataset(&st, "escaped", &flag(&|r| r.escaped), "1 (boolean)")?;
     dataset(
         &st,
         "escape_time_gyr",
-        &f(&|r| r.last.escape_time.map_or(f64::NAN, units::to_gyr)),
+        &f(&|r| r.escape_time.map_or(f64::NAN, units::to_gyr)),
         "Gyr",
     )?;
-    dataset(
-        &st,
-        "untrapped",
-        &flag(&|r| r.last.untrapped),
-        "1 (boolean)",
-    )?;
+    dataset(&st, "untrapped", &flag(&|r| r.untrapped), "1 (boolean)")?;
     dataset(
         &st,
         "escaped_by_single_kick",
-        &flag(&|r| r.last.escaped_by_single_kick),
+        &flag(&|r| r.escaped_by_single_kick),
         "1 (boolean)",
     )?;
-    let enc: Vec<u64> = records.iter().map(|r| r.last.encounters).collect();
+    let enc: Vec<u64> = rows.iter().map(|r| r.encounters).collect();
     dataset(&st, "encounters", &enc, "1")?;
     dataset(
         &st,
         "largest_kick_mass_msun",
-        &f(&|r| r.last.largest_kick.mass),
+        &f(&|r| r.largest_kick.mass),
         "M_sun",
     )?;
     dataset(
         &st,
         "largest_kick_impact_parameter_kpc",
-        &f(&|r| r.last.largest_kick.impact_parameter),
+        &f(&|r| r.largest_kick.impact_parameter),
         "kpc",
     )?;
     dataset(
         &st,
         "largest_kick_speed_km_s",
-        &f(&|r| r.last.largest_kick.speed),
+        &f(&|r| r.largest_kick.speed),
         "km/s",
     )?;
     dataset(
         &st,
         "largest_kick_delta_i_kpc_km_s",
-        &f(&|r| r.last.largest_kick.delta_i),
+        &f(&|r| r.largest_kick.delta_i),
         "kpc km/s",
     )?;
     Ok(())
 }
 
-/// Write the run to `path` (via a temporary file in the same directory, then rename).
+/// Write the run to `path` (via a temporary file in the same directory, then rename), with the
+/// `/stars/` group if `stars` is given.
 pub fn write_run(
     path: &Path,
     summary: &RunSummary,
-    records: &[StarRecord],
+    stars: Option<&[StarRow]>,
     scenario_toml: &str,
 ) -> Result<(), Hdf5WriteError> {
     write_atomically(path, |file| {
-        write_contents(file, summary, records, scenario_toml)
+        write_contents(file, summary, stars, scenario_toml)
     })
 }

@@ -134,12 +134,22 @@ pub fn effective_degrees_of_freedom(p: &PowerSums) -> f64 {
 /// The 68% interval of E[x^2] from the sample: nu <x^2> / E[x^2] taken as chi-squared with nu
 /// degrees of freedom ([`effective_degrees_of_freedom`]), so
 /// E[x^2] in [nu <x^2> / q(1 - tail), nu <x^2> / q(tail)], q the chi-squared quantile, tail =
-/// [`ONE_SIGMA_TAIL`]. Asymmetric: at N = 24 Gaussian stars it is [0.78, 1.31] <x^2>, and a
-/// heavy tail (small nu) stretches it upwards. The coverage, measured by simulation in
-/// `tests/montecarlo_statistics.rs`, is 68% for Gaussian x at any N and approaches 68% for a
-/// heavy-tailed law as N grows; at small N with a heavy tail it is lower (the sample
-/// underestimates its own kurtosis), but it misses on both sides in about the right proportion,
-/// which the symmetric interval does not. None for N = 0 or <x^2> = 0.
+/// [`ONE_SIGMA_TAIL`]. Asymmetric: with nu = 24 it is [0.778, 1.398] <x^2>, and a heavy tail
+/// (small nu) stretches it upwards. None for N = 0 or <x^2> = 0.
+///
+/// Coverage, measured by simulation in `tests/montecarlo_statistics.rs` (seed 7; 20000 trials at
+/// N = 24, 2000 at N = 1000):
+/// - Gaussian x, N = 24 and 1000: each tail 0.147-0.152 (coverage 0.70; slightly conservative,
+///   because the estimated nu, capped at N, can only widen the exact nu = N interval);
+/// - heavy tails at N = 1000, Student t5 (kappa = 6) and a 5% component of 20 times the variance
+///   (kappa = 13.5): coverage 0.68 and 0.67, tails within 0.03 of nominal;
+/// - the same laws at N = 24 under-cover, 0.59 and 0.35, the truth lying above the interval 0.26
+///   and 0.48 of the time (the symmetric value +- stderr: 0.35 and 0.54). A sample of 24 has
+///   usually not met the rare strong kicks (0.95^24 = 0.29) and underestimates its own kurtosis;
+///   no interval built from the sample alone can know of them. The chi-squared interval fixes the
+///   skew (it misses on both sides in nearly the right proportion for near-Gaussian sums) but not
+///   an unseen tail: at small N, read a D_measured far below D_II in the top mass decade as the
+///   expected outcome, not as a contradiction.
 pub fn mean_square_ci68(p: &PowerSums) -> Option<Interval> {
     let e = mean_square(p);
     if p.count == 0 || e.value.is_nan() || e.value <= 0.0 {
@@ -211,7 +221,8 @@ pub fn fraction(k: u64, n: u64) -> Estimate {
 /// has coverage closer to 68% on average, but dips well below it for p just above its upper end
 /// at k = 0 (its upper end there, z^2 / (N + z^2) = 0.040 at N = 24, excludes values of p under
 /// which 0/24 happens 38% of the time). The price is conservatism: the average coverage is above
-/// 68%.
+/// 68%: computed exactly (in `tests/montecarlo_statistics.rs`) over 400 values of p, the minimum
+/// and mean coverage are 0.6925 and 0.835 at N = 24, 0.6845 and 0.724 at N = 1000.
 pub fn clopper_pearson_ci68(k: u64, n: u64) -> Option<Interval> {
     if n == 0 || k > n {
         return None;
@@ -398,5 +409,13 @@ mod tests {
         assert!(i.lo < e.value && e.value < i.hi);
         assert!(i.hi - e.value > e.value - i.lo, "{i:?} around {}", e.value);
         assert!(effective_degrees_of_freedom(&p) <= 24.0);
+        // the factors quoted in `mean_square_ci68`'s doc for nu = 24
+        let c = ChiSquared::new(24.0).unwrap();
+        let lo = 24.0 / c.inverse_cdf(1.0 - ONE_SIGMA_TAIL);
+        let hi = 24.0 / c.inverse_cdf(ONE_SIGMA_TAIL);
+        assert!(
+            (lo - 0.778).abs() < 5e-4 && (hi - 1.398).abs() < 5e-4,
+            "{lo} {hi}"
+        );
     }
 }

@@ -24,6 +24,7 @@ use erasure::montecarlo::star::{Initial, Mode, StarDynamics};
 use erasure::montecarlo::statistics::Interval;
 use erasure::resonance::Pendulum;
 use erasure::units;
+use statrs::distribution::{ChiSquared, ContinuousCDF};
 use std::time::Instant;
 
 /// The J Fokker-Planck prediction against the pendulum Monte Carlo where the slow-diffusion
@@ -174,12 +175,17 @@ fn main() -> anyhow::Result<()> {
                 summary.single_kick_escape_share.stderr
             );
             println!(
-                "| M [M_sun] | D_measured +- stderr | 68% chi-squared interval | D_II | encounters per star in 8 Gyr (expected) | G2 kurtosis | escaped stars whose largest kick is here |"
+                "| M [M_sun] | D_measured +- stderr | 68% chi-squared interval | nu | P(chi2_nu <= nu D_measured / D_II) | D_II | encounters per star in 8 Gyr (expected) | G2 kurtosis | escaped stars whose largest kick is here |"
             );
-            println!("|---|---|---|---|---|---|---|");
+            println!("|---|---|---|---|---|---|---|---|---|");
             for b in &summary.bins {
+                // how far into its own sampling law D_measured lies if D_II is the truth: the
+                // chi-squared tail below (near 0: D_measured is improbably low; near 1: high)
+                let nu = b.d_measured_degrees_of_freedom;
+                let tail = ChiSquared::new(nu)
+                    .map_or(f64::NAN, |c| c.cdf(nu * b.d_measured.value / b.d_analytic));
                 println!(
-                    "| {:.0e}..{:.0e} | {:.3e} +- {:.2e} | {} | {:.3e} | {:.3e} | {:.2} +- {:.2} | {} |",
+                    "| {:.0e}..{:.0e} | {:.3e} +- {:.2e} | {} | {nu:.1} | {tail:.3} | {:.3e} | {:.3e} | {:.2} +- {:.2} | {} |",
                     b.mass_lo,
                     b.mass_hi,
                     per_gyr(b.d_measured.value),

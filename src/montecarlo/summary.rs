@@ -59,8 +59,11 @@ pub struct MassBin {
     pub mass_hi: f64,
     /// <X_bin^2> / (2 t) at the last output time.
     pub d_measured: Estimate,
-    /// Its chi-squared 68% interval (`statistics::mean_square_ci68`).
+    /// Its chi-squared 68% interval (`statistics::mean_square_ci68`) and the effective degrees of
+    /// freedom nu of that chi-squared law (`statistics::effective_degrees_of_freedom`; NaN without
+    /// stars).
     pub d_measured_ci68: Option<Interval>,
+    pub d_measured_degrees_of_freedom: f64,
     /// The analytic D of this bin for the run's kick model.
     pub d_analytic: f64,
     /// Fisher's G2 of the per-star kick sums of this bin at the last time (0 if Gaussian; NaN
@@ -333,6 +336,8 @@ pub fn summarise(
                 d_measured_ci68: sums
                     .and_then(statistics::mean_square_ci68)
                     .map(|c| c.scaled(1.0 / (2.0 * t_last))),
+                d_measured_degrees_of_freedom: sums
+                    .map_or(f64::NAN, statistics::effective_degrees_of_freedom),
                 d_analytic: b.d_analytic,
                 excess_kurtosis: kurtosis.map_or(f64::NAN, |k| k.value),
                 excess_kurtosis_stderr: kurtosis.map_or(f64::NAN, |k| k.stderr),

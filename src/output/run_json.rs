@@ -76,6 +76,7 @@ pub fn run_json(s: &RunSummary, threads: usize, scenario: Value) -> Value {
                 "d_ii_measured_kpc2_km2_s2_per_gyr": num(d_gyr(b.d_measured.value)),
                 "d_ii_measured_stderr_kpc2_km2_s2_per_gyr": num(d_gyr(b.d_measured.stderr)),
                 "d_ii_measured_ci68_kpc2_km2_s2_per_gyr": interval(b.d_measured_ci68, d_gyr(1.0)),
+                "d_ii_measured_degrees_of_freedom": num(b.d_measured_degrees_of_freedom),
                 "d_ii_analytic_kpc2_km2_s2_per_gyr": num(d_gyr(b.d_analytic)),
                 "kick_sum_excess_kurtosis": num(b.excess_kurtosis),
                 "kick_sum_excess_kurtosis_stderr": num(b.excess_kurtosis_stderr),

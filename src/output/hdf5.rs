@@ -12,6 +12,7 @@
 //!   (chi-squared with effective degrees of freedom; NaN where undefined, i.e. no kick yet);
 //! - `/mass_bins/` (one row per mass decade, at the last time): `mass_min_msun`, `mass_max_msun`,
 //!   `d_ii_measured_kpc2_km2_s2_per_gyr`(+`_stderr`, + `_ci68` of shape (bins, 2)),
+//!   `d_ii_measured_degrees_of_freedom` (the nu of that interval),
 //!   `d_ii_analytic_kpc2_km2_s2_per_gyr`, `kick_sum_excess_kurtosis`(+`_stderr`),
 //!   `expected_encounters_per_star`, `escaped_with_largest_kick_here`;
 //! - `/stars/` (only with `--per-star`): `index`, `initial_theta_rad`, `initial_x_kpc_km_s`,
@@ -171,6 +172,12 @@ fn write_contents(
         "d_ii_measured_ci68_kpc2_km2_s2_per_gyr",
         &interval_rows(bins.iter().map(|b| b.d_measured_ci68), per_gyr(1.0)),
         d_unit,
+    )?;
+    dataset(
+        &mb,
+        "d_ii_measured_degrees_of_freedom",
+        &bcol(&|b| b.d_measured_degrees_of_freedom),
+        "1",
     )?;
     dataset(
         &mb,

@@ -7,7 +7,8 @@
 //! - Clopper-Pearson: its coverage, computed exactly from the binomial law (no simulation), is at
 //!   least 68.27% for every p of a grid, at N = 1 .. 1000; the Wald interval fails that test.
 //! - Fisher's G2: unbiased for Gaussian samples at N = 24 with the quoted spread; the plug-in
-//!   m4/m2^2 - 3 fails the same test.
+//!   m4/m2^2 - 3 fails the same test. For heavy tails it is biased low and spreads beyond its
+//!   quoted error (a diagnostic, as its docs say).
 //! - The chi-squared interval of D: tail-miss rates by simulation on known laws at N = 24 and 1000;
 //!   the symmetric value +- stderr fails the same test.
 //!
@@ -374,5 +375,51 @@ fn d_interval_for_heavy_tailed_kick_sums_is_nominal_at_1000_and_documented_at_24
         let se_diff = (2.0 * 0.25 / trials as f64).sqrt();
         assert!(sym.1 - chi.1 > 5.0 * se_diff, "{name}: {chi:?} vs {sym:?}");
         assert!(chi.0 < ONE_SIGMA_TAIL + 0.03, "{name}: {chi:?}");
+    }
+}
+
+#[test]
+fn g2_is_only_a_diagnostic_for_heavy_tails_biased_low_with_a_larger_spread() {
+    // For Student t5 (kappa = 6) and the rare component (kappa = 13.5), G2 is biased low and
+    // spreads far more than the Gaussian-sample error it quotes: so the quoted error is a yardstick
+    // for "is this bin Gaussian?", not an error bar on kappa. Established here, so the docs can say
+    // it: mean G2 below kappa by more than 5 standard errors of the mean, and its spread above twice
+    // the quoted error, at N = 24 (20000 trials) and N = 1000 (1000 trials).
+    for (law, kappa, name) in [
+        (student5 as Law, 6.0, "t5"),
+        (rare_component as Law, 13.5, "rare component"),
+    ] {
+        for (n, trials) in [(24usize, 20000usize), (1000, 1000)] {
+            let mut rng = star_stream(13, 0);
+            let mut g2 = Vec::with_capacity(trials);
+            let mut quoted = 0.0;
+            for _ in 0..trials {
+                let mut p = PowerSums::new();
+                for _ in 0..n {
+                    p.add(law(&mut rng));
+                }
+                let g = excess_kurtosis(&p).unwrap();
+                quoted = g.stderr;
+                g2.push(g.value);
+            }
+            let mean = g2.iter().sum::<f64>() / trials as f64;
+            let sd =
+                (g2.iter().map(|g| (g - mean).powi(2)).sum::<f64>() / (trials - 1) as f64).sqrt();
+            eprintln!(
+                "{name} (kappa {kappa}), N = {n}: G2 mean {mean:.2}, sd {sd:.2}, quoted {quoted:.3}"
+            );
+            // t5 has E x^8 = infinity: at N = 1000 (where G2 can reach ~N) G2 has no finite
+            // variance, so a 5-sigma bound on its mean means nothing; its spread is still checked
+            if !(name == "t5" && n == 1000) {
+                assert!(
+                    mean < kappa - 5.0 * sd / (trials as f64).sqrt(),
+                    "{name} N = {n}: {mean}"
+                );
+            }
+            assert!(
+                sd > 2.0 * quoted,
+                "{name} N = {n}: sd {sd} vs quoted {quoted}"
+            );
+        }
     }
 }

@@ -166,10 +166,14 @@ pub fn mean_square_ci68(p: &PowerSums) -> Option<Interval> {
 /// Fisher's G2 = k4 / k2^2 from the k-statistics (unbiased estimators of the second and fourth
 /// cumulants; Fisher 1930, Joanes & Gill 1998 eq. 3), and the standard error G2 has for a
 /// Gaussian sample, sqrt(24 N (N - 1)^2 / ((N - 3)(N - 2)(N + 3)(N + 5))) (~ sqrt(24/N)).
-/// G2 is unbiased for Gaussian samples; for heavy-tailed ones it is biased low at small N (it
-/// cannot exceed a bound of order N) and its real spread is larger than the quoted one: read it
-/// as a diagnostic (0 for a Gaussian; several quoted errors above 0: the diffusion picture is in
-/// doubt for that mass bin). None for N < 4 or no spread.
+/// G2 is unbiased for Gaussian samples (tested: mean 0.0035, sd 0.919 against the quoted 0.918 at
+/// N = 24). For heavy-tailed ones it is biased low (it cannot exceed a bound of order N) and
+/// spreads far more than the quoted error (`tests/montecarlo_statistics.rs`, seed 13): Student t5
+/// (kappa = 6) gives mean 1.3, sd 2.3 at N = 24 and mean 4.4, sd 9.7 at N = 1000; a 5% component
+/// of 20 times the variance (kappa = 13.5) gives mean 2.8, sd 4.3 at N = 24 and 12.7, 4.2 at
+/// N = 1000. So read it as a diagnostic, not a measurement of kappa: 0 for a Gaussian; several
+/// quoted errors above 0, the diffusion picture is in doubt for that mass bin; near 0 at small N
+/// does not exclude a rare heavy tail. None for N < 4 or no spread.
 ///
 /// k2 = (N S2 - S1^2) / (N (N - 1)),
 /// k4 = [(N^3 + N^2) S4 - 4 (N^2 + N) S3 S1 - 3 (N^2 - N) S2^2 + 12 N S2 S1^2 - 6 S1^4]

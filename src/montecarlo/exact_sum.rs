@@ -8,7 +8,7 @@
 //!
 //! Representation. Every finite f64 is m 2^e with an integer |m| < 2^53 and e in [-1074, 971].
 //! The accumulator holds the exact integer sum in units of 2^-1074 as `LIMBS` signed 64-bit limbs
-//! of radix 2^32: value = sum_k limb[k] 2^(32 k - 1074). A value is added by shifting |m| left
+//! of radix 2^32: value = sum_k limb_k 2^(32 k - 1074). A value is added by shifting |m| left
 //! by (e + 1074) mod 32 (at most 84 bits) and adding its three 32-bit pieces to three adjacent
 //! limbs, so each add changes a limb by less than 2^32 and 2^30 adds can be made before any limb
 //! could approach 2^63; after that many the limbs are normalised (carries propagated so that

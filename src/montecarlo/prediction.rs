@@ -28,7 +28,7 @@
 //! The solver ([`reflecting_absorbing_survival`]) is generic: variable-coefficient diffusion on
 //! [0, L], reflecting at 0, absorbing at L; conservative finite volumes; Crank-Nicolson in time
 //! after four backward-Euler half steps (Rannacher 1984) to damp the start from a delta.
-//! [`libration_survival`] runs it at two resolutions and reports their difference.
+//! [`libration_escaped_fraction`] runs it at two resolutions and reports their difference.
 
 use crate::resonance::Pendulum;
 use statrs::function::erf::erf;

@@ -1,6 +1,7 @@
-//! `erasure run [SCENARIO] [--seed N] [--stars N] [--threads N] [--out FILE.h5] [--json]`:
+//! `erasure run [SCENARIO] [--seed N] [--stars N] [--threads N] [--out FILE.h5 [--per-star]] [--json]`:
 //! load the scenario, run the encounter Monte Carlo, print the summary (table or JSON), and
-//! optionally write the HDF5 file. `--threads` never changes a number in the results.
+//! optionally write the HDF5 file (with every star's final state under `/stars/` if
+//! `--per-star`). `--threads` never changes a number in the results.
 //!
 //! Order (issue 8): the output path is vetted (`output::h5file::check_output`: not the scenario
 //! file, not a special file, room for the estimated size) before the computation; the results
@@ -8,6 +9,7 @@
 //! else. `--stars` goes through the scenario's validation like `[ensemble] stars`, and
 //! `--threads` above the machine's cores is capped with a notice on stderr.
 
+use crate::montecarlo::ensemble::StarRow;
 use crate::montecarlo::summary::RunSummary;
 use crate::output::run_json::{kick_name, mode_name, run_json};
 use crate::output::stdout::emit;
@@ -33,6 +35,10 @@ pub struct Args {
     /// Write the run to this HDF5 file.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Also write every star's final state to the HDF5 file's `/stars/` group (needs --out;
+    /// memory grows with the number of stars, an estimate is printed first).
+    #[arg(long)]
+    pub per_star: bool,
     /// Print one JSON object on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -40,7 +46,7 @@ pub struct Args {
 
 // The run's setup and ensemble are the library's (`report::run`), shared with validation/ and
 // tests/.
-use crate::report::run::{run_scenario, setup};
+use crate::report::run::{RunOutput, run_scenario, setup};
 
 pub fn execute(args: Args) -> anyhow::Result<()> {
     // `--seed` and `--stars` are shorthands for `--set`, applied after it.
@@ -59,6 +65,10 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
     let scenario = args.scenario.load(&shorthands)?;
     let threads = capped_threads(args.threads);
     let setup = setup(&scenario)?;
+    anyhow::ensure!(
+        !args.per_star || args.out.is_some(),
+        "--per-star writes the stars to the HDF5 file: give --out FILE.h5 too"
+    );
     if let Some(out) = &args.out {
         let times = setup.spec.output_times().len() as u64;
         let estimate = crate::output::h5file::estimated_size(
@@ -67,6 +77,15 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
             scenario.resolved_toml().len() as u64,
         );
         crate::output::h5file::check_output(out, estimate)?;
+    }
+    if args.per_star {
+        let bytes = setup.spec.stars as f64 * StarRow::BYTES as f64;
+        crate::output::stdout::notice(&format!(
+            "--per-star: keeping {} stars x {} bytes = {:.1} MiB in memory until the file is written",
+            setup.spec.stars,
+            StarRow::BYTES,
+            bytes / (1024.0 * 1024.0)
+        ));
     }
 
     let bar = if std::io::stderr().is_terminal() {
@@ -89,7 +108,8 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
             b.inc(1);
         }
     };
-    let (records, summary) = run_scenario(&setup, Some(threads), &progress)?;
+    let RunOutput { stars, summary, .. } =
+        run_scenario(&setup, Some(threads), args.per_star, &progress)?;
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
@@ -105,7 +125,7 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
     };
     emit(&text)?;
     if let Some(out) = &args.out {
-        crate::output::hdf5::write_run(out, &summary, &records, &scenario.resolved_toml())?;
+        crate::output::hdf5::write_run(out, &summary, stars.as_deref(), &scenario.resolved_toml())?;
         if !args.json {
             emit(&format!("written: {}\n", out.display()))?;
         }
@@ -156,12 +176,16 @@ fn table(s: &RunSummary, scenario: &Scenario, threads: usize) -> String {
     ).unwrap();
     writeln!(
         t,
-        "D_II analytic: fixed centre {:.4e}, tidal {:.4e} (+- {:.1e} quadrature) kpc^2 km^2 s^-2 / Gyr; used: {}",
+        "D_II analytic: fixed centre {:.4e}, tidal {:.4e}{} kpc^2 km^2 s^-2 / Gyr; used: {}",
         per_gyr(s.d_analytic_fixed_centre),
         per_gyr(s.d_analytic_tidal),
-        per_gyr(s.d_analytic_tidal_error),
+        s.d_analytic_tidal_error.map_or(String::new(), |e| format!(
+            " (+- {:.1e} quadrature)",
+            per_gyr(e)
+        )),
         kick_name(s.kick)
-    ).unwrap();
+    )
+    .unwrap();
     writeln!(
         t,
         "t_diff = {:.4e} Gyr, Delta = (4/pi) tau_lib / t_diff = {:.4e}",

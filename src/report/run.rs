@@ -2,10 +2,11 @@
 //! `montecarlo::summary::RunSummary` (the run's report), built by `summarise`.
 
 use super::ReportError;
+use crate::montecarlo::accumulate::EnsembleAccumulator;
 use crate::montecarlo::encounter::KickModel;
-use crate::montecarlo::ensemble::{self, EnsembleSpec, StarRecord};
+use crate::montecarlo::ensemble::{EnsembleSpec, StarRow};
 use crate::montecarlo::star::{Initial, Mode};
-use crate::montecarlo::summary::{RunSetup, RunSummary, summarise};
+use crate::montecarlo::summary::{self, Predictions, RunSetup, RunSummary, summarise};
 use crate::scenario::{EnsembleMode, InitialCondition, KickFrame, Scenario};
 
 /// The run's setup from a validated scenario (internal units).
@@ -40,15 +41,34 @@ pub fn setup(scenario: &Scenario) -> Result<RunSetup, ReportError> {
     })
 }
 
-/// Run a whole scenario; `progress` is called once per finished star.
+/// A whole run: the accumulator of all its stars, their final states if asked for, the summary.
+pub struct RunOutput {
+    pub accumulator: EnsembleAccumulator,
+    pub stars: Option<Vec<StarRow>>,
+    pub summary: RunSummary,
+}
+
+/// Run a whole scenario (predictions first, then the stars, then the reduction), keeping the
+/// per-star rows if `per_star`; `progress` is called once per finished star.
 pub fn run_scenario(
     setup: &RunSetup,
     threads: Option<usize>,
+    per_star: bool,
     progress: &(dyn Fn() + Sync),
-) -> Result<(Vec<StarRecord>, RunSummary), ReportError> {
-    let sampler = setup.sampler();
-    let dynamics = setup.dynamics();
-    let records = ensemble::run(&setup.spec, &dynamics, &sampler, threads, progress)?;
-    let summary = summarise(setup, &records);
-    Ok((records, summary))
+) -> Result<RunOutput, ReportError> {
+    let predictions = Predictions::new(setup);
+    let range = 0..setup.spec.stars;
+    let (accumulator, stars) = if per_star {
+        let (a, rows) = summary::run_with_stars(setup, &predictions, range, threads, progress)?;
+        (a, Some(rows))
+    } else {
+        let a = summary::run(setup, &predictions, range, threads, progress)?;
+        (a, None)
+    };
+    let summary = summarise(setup, &predictions, &accumulator);
+    Ok(RunOutput {
+        accumulator,
+        stars,
+        summary,
+    })
 }

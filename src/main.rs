@@ -9,6 +9,27 @@ fn is_open(fd: libc::c_int) -> bool {
     unsafe { libc::fcntl(fd, libc::F_GETFD) != -1 }
 }
 
+/// Was stdout closed when the process started? Rust's runtime opens /dev/null (read-write) on
+/// a closed standard descriptor before `main`, so a closed stdout shows up as /dev/null opened
+/// O_RDWR; a shell's `> /dev/null` opens it write-only. (`<> /dev/null` on stdout would be
+/// taken for a closed one: an error then, not lost results.)
+#[cfg(unix)]
+fn stdout_was_closed() -> bool {
+    if !is_open(1) {
+        return true;
+    }
+    // SAFETY: fstat/stat write into a zeroed stat; fcntl F_GETFL only reads flags.
+    unsafe {
+        let mut out: libc::stat = std::mem::zeroed();
+        let mut null: libc::stat = std::mem::zeroed();
+        if libc::fstat(1, &mut out) != 0 || libc::stat(c"/dev/null".as_ptr(), &mut null) != 0 {
+            return false;
+        }
+        let same = out.st_dev == null.st_dev && out.st_ino == null.st_ino;
+        same && (libc::fcntl(1, libc::F_GETFL) & libc::O_ACCMODE) == libc::O_RDWR
+    }
+}
+
 /// Open /dev/null on a closed standard descriptor, so that no file the program opens later
 /// (a scenario, an HDF5 file) is handed fd 0, 1 or 2 and then receives the results or messages.
 #[cfg(unix)]
@@ -36,7 +57,7 @@ fn main() -> ExitCode {
     }
     #[cfg(unix)]
     let stdout_closed = {
-        let closed = !is_open(1);
+        let closed = stdout_was_closed();
         for fd in 0..=2 {
             fill_closed_standard_descriptor(fd);
         }

@@ -276,3 +276,129 @@ fn missing_file_is_an_io_error_naming_the_path() {
         other => panic!("expected an I/O error, got {other:?}"),
     }
 }
+
+// ---- issue 8: derived quantities, bounds and message details ------------------------------
+
+#[test]
+fn keys_that_would_make_results_nan_or_infinite_are_refused_by_name() {
+    // Each value passes its own key's check (finite, > 0) or once did, and gave NaN, infinity
+    // or hours of quadrature together with the others.
+    for (key, value, part) in [
+        ("einasto_alpha", "0.01", "P(r_res)"),
+        ("mass_function_slope", "1e6", "N_loc(r_res)"),
+        ("mass_max_msun", "1e300", "[1e-6, 1e13] M_sun"),
+        ("mass_min_msun", "5e-324", "[1e-6, 1e13] M_sun"),
+        ("scale_radius_factor", "1e-300", "r_s(M)"),
+        ("velocity_dispersion_km_s", "1e-300", "panels"),
+        ("velocity_dispersion_km_s", "1e300", "D_II"),
+    ] {
+        assert_names(
+            &format!("[subhaloes]\n{key} = {value}\n"),
+            &[&format!("subhaloes.{key}"), value, part],
+        );
+    }
+}
+
+#[test]
+fn a_derived_quantity_names_only_the_keys_that_were_changed() {
+    // einasto_alpha alone was set: the message names it and lists the others as defaults.
+    let m = message("[subhaloes]\neinasto_alpha = 0.01\n");
+    assert!(m.contains("key `subhaloes.einasto_alpha` = 0.01"), "{m}");
+    assert!(m.contains("(at their defaults)"), "{m}");
+}
+
+#[test]
+fn sizes_beyond_the_bounds_are_refused_with_the_figures() {
+    assert_names(
+        "[ensemble]\nstars = 1000000000000000\n",
+        &["ensemble.stars", "1e13", "encounters", "per star per Myr"],
+    );
+    assert_names(
+        "[ensemble]\nsteps_per_libration = 18446744073709551615\n",
+        &["ensemble.steps_per_libration", "[8, 1048576]"],
+    );
+    // The interval follows the duration by default, so the duration is named.
+    assert_names(
+        "[ensemble]\nduration_gyr = 1e9\n",
+        &["ensemble.duration_gyr", "1000000 output times"],
+    );
+    assert_names(
+        "[ensemble]\noutput_interval_myr = 1e-9\n",
+        &["ensemble.output_interval_myr", "1e-9", "output times"],
+    );
+    assert_names(
+        "[flyby]\ngrid_masses = 100000\ngrid_impact_parameters = 100000\ngrid_speeds = 100000\n",
+        &["flyby.grid_masses", "1e7 perturbed orbits", "4.000e15"],
+    );
+    assert_names(
+        "[flyby]\nduration_gyr = 1e9\n",
+        &["flyby.duration_gyr", "100] Gyr"],
+    );
+}
+
+#[test]
+fn a_short_run_needs_no_output_interval() {
+    // The default interval follows the duration (min(250 Myr, duration)); the resolved
+    // scenario records the value used.
+    let s = parse("[ensemble]\nduration_gyr = 0.2\n", FILE).unwrap();
+    let e = s.resolved.ensemble.unwrap();
+    assert_eq!(e.output_interval_myr, Some(200.0));
+    let s = parse("[ensemble]\nduration_gyr = 3\n", FILE).unwrap();
+    assert_eq!(
+        s.resolved.ensemble.unwrap().output_interval_myr,
+        Some(250.0)
+    );
+    // An interval given is kept, and checked against the duration.
+    assert_names(
+        "[ensemble]\nduration_gyr = 0.2\noutput_interval_myr = 250\n",
+        &["ensemble.output_interval_myr", "250", "at most"],
+    );
+}
+
+#[test]
+fn long_values_are_echoed_cut_to_80_characters() {
+    let long = "x".repeat(100_000);
+    let m = message(&format!("[bar]\nmodel = \"{long}\"\n"));
+    assert!(m.contains("…(100002 bytes)"), "{}", &m[..m.len().min(400)]);
+    assert!(m.len() < 400, "{} bytes", m.len());
+    let m = message(&format!("[bar]\nstrength = \"{long}\"\n"));
+    assert!(m.len() < 600, "{} bytes", m.len());
+    // A long number is shown in exponent form.
+    assert_names("[subhaloes]\nmass_max_msun = 1e300\n", &["= 1e300:"]);
+}
+
+#[test]
+fn integer_keys_state_their_real_minimum_and_maximum() {
+    assert_names(
+        "[ensemble]\nstars = 2.5\n",
+        &["ensemble.stars", "2.5", "an integer >= 1"],
+    );
+    assert_names(
+        "[flyby]\nslow_angles = -3\n",
+        &["flyby.slow_angles", "-3", "an integer >= 1"],
+    );
+    assert_names(
+        "[ensemble]\nsteps_per_libration = -1\n",
+        &["ensemble.steps_per_libration", "an integer >= 8"],
+    );
+    assert_names(
+        "[resonance]\nn_phi = 9223372036854775807\n",
+        &["resonance.n_phi", "an integer in [1, 2147483647]"],
+    );
+}
+
+#[test]
+fn an_array_of_tables_is_explained() {
+    assert_names(
+        "[[galaxy]]\ncircular_velocity_km_s = 200\n",
+        &["[[galaxy]]", "must be a table", "write `[galaxy]`"],
+    );
+}
+
+#[test]
+fn a_scenario_file_is_read_up_to_4_mib() {
+    match erasure::scenario::load(Some(std::path::Path::new("/dev/zero"))) {
+        Err(e @ ScenarioError::Io { .. }) => assert!(e.to_string().contains("4 MiB"), "{e}"),
+        other => panic!("expected an I/O error, got {other:?}"),
+    }
+}

@@ -14,18 +14,23 @@ pub struct KeyError {
 }
 
 impl KeyError {
-    /// `value` is echoed as [`shortened`]: a long number in exponent form (`1e300`, not 301
-    /// digits), anything else cut at 80 characters.
+    /// `value` is echoed as [`shortened`]: a number in exponent form where that is shorter
+    /// (`1e300`, not 301 digits), anything else cut at 80 characters.
     pub fn new(
         key: impl Into<String>,
         value: impl fmt::Display,
         allowed: impl Into<String>,
     ) -> Self {
         let mut value = value.to_string();
-        if value.len() > 24
+        // A float shown the shorter way: `1e-9` rather than `0.000000001`, `1e300` rather than
+        // 301 digits (integers of up to 20 digits, as u64 and i64 are, stay as written).
+        if (value.contains(['.', 'e']) || value.len() > 20)
             && let Ok(x) = value.parse::<f64>()
         {
-            value = format!("{x:?}");
+            let exponent = format!("{x:e}");
+            if exponent.len() < value.len() {
+                value = exponent;
+            }
         }
         Self {
             key: key.into(),

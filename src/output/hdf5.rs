@@ -7,12 +7,14 @@
 //!   `untrapped_fraction`(+`_stderr`), `d_ii_measured_kpc2_km2_s2_per_gyr`(+`_stderr`),
 //!   `predicted_escaped_fraction_free`, `predicted_escaped_fraction_libration` (free mode: absent);
 //! - `/stars/`: `theta_rad`, `x_kpc_km_s`, `kick_sum_kpc_km_s`, `escaped` (u8), `escape_time_gyr`
-//!   (NaN if none), `untrapped` (u8), `escaped_by_single_kick` (u8), `encounters`,
+//!   (NaN for a star that never escaped: an HDF5 float has no missing value, and `escaped` says
+//!   which stars did), `untrapped` (u8), `escaped_by_single_kick` (u8), `encounters`,
 //!   `largest_kick_mass_msun`, `largest_kick_impact_parameter_kpc`, `largest_kick_speed_km_s`,
 //!   `largest_kick_delta_i_kpc_km_s`.
 //!
-//! The file is written to a temporary file in the same directory and renamed into place, so a
-//! failure (or a crash) never leaves a partial file under the requested name.
+//! The file is written by `output::h5file::write_atomically` (a temporary file in the same
+//! directory, renamed into place), so a failure (or a crash) never leaves a partial file under
+//! the requested name; see that module for what an output path may be.
 
 use crate::montecarlo::ensemble::StarRecord;
 use crate::montecarlo::summary::RunSummary;

@@ -411,6 +411,7 @@ fn held_write(dir: &Path) -> Option<(Child, PathBuf)> {
         std::thread::sleep(Duration::from_millis(5));
     }
     let _ = child.kill();
+    let _ = child.wait();
     panic!("the write's temporary file never appeared");
 }
 

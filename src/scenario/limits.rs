@@ -191,7 +191,7 @@ pub fn check_derived(s: &Scenario) -> Result<(), KeyError> {
     }
     let v = &pop.velocities;
     let panels = 2.0 * v.star_speed / v.sigma + 28.0;
-    if !(panels <= MAX_SPEED_PANELS) {
+    if panels.is_nan() || panels > MAX_SPEED_PANELS {
         return Err(KeyError::new(
             "subhaloes.velocity_dispersion_km_s",
             v.sigma,
@@ -286,7 +286,7 @@ pub fn check_size(s: &Scenario) -> Result<(), KeyError> {
     let encounters = pop.encounter_rate(res.radius) * e.duration;
     let steps = e.duration / res.libration_period() * e.steps_per_libration as f64;
     let work = stars * (encounters + steps);
-    if !(work <= MAX_RUN_WORK) {
+    if work.is_nan() || work > MAX_RUN_WORK {
         let (key, value) = if stars * steps > stars * encounters {
             (
                 "ensemble.steps_per_libration",
@@ -344,7 +344,7 @@ pub fn check_size(s: &Scenario) -> Result<(), KeyError> {
             "map_masses x map_scale_radii x grid_slow_angles",
         ),
     ] {
-        if !(orbits <= MAX_FLYBY_ORBITS) {
+        if orbits.is_nan() || orbits > MAX_FLYBY_ORBITS {
             return Err(KeyError::new(
                 key,
                 if key == "flyby.grid_masses" {

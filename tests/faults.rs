@@ -304,27 +304,11 @@ fn a_disk_that_fills_during_the_run_loses_only_the_file() {
     };
     let dir = workdir();
     let target = disk.path().join("x.h5");
-    // stdout is a pipe of one page the test does not read yet: the process blocks in printing
-    // its results (the JSON is longer than a page), which comes after the free-space check
-    // and before the HDF5 write; the disk is filled then.
-    let (mut reader, writer) = std::io::pipe().unwrap();
-    {
-        use std::os::fd::AsRawFd;
-        // SAFETY: F_SETPIPE_SZ on a pipe we own.
-        unsafe { libc::fcntl(writer.as_raw_fd(), libc::F_SETPIPE_SZ, 4096) };
-    }
-    let child = Command::new(BIN)
-        .args(["run", "s.toml", "--json", "--out", target.to_str().unwrap()])
-        .current_dir(dir.path())
-        .stdout(writer)
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut first = [0u8; 1];
-    reader.read_exact(&mut first).unwrap();
+    // The process blocks in printing its results, after the free-space check and before the
+    // HDF5 write; the disk is filled then.
+    let (child, mut reader, mut json) = paused_before_the_write(dir.path(), &target);
     disk.fill();
     let before = listing(disk.path());
-    let mut json = first.to_vec();
     reader.read_to_end(&mut json).unwrap();
     let out = child.wait_with_output().unwrap();
     assert_refused(
@@ -344,6 +328,43 @@ fn a_disk_that_fills_during_the_run_loses_only_the_file() {
         before,
         "a partial or temporary file was left"
     );
+}
+
+/// `erasure run s.toml --json --out TARGET` with stdout a one-page pipe: returns once the
+/// process has started printing its results (after the output check and the computation,
+/// before the HDF5 write, which waits until the rest is read: the JSON is longer than two
+/// pages), with the reader and the byte read.
+fn paused_before_the_write(dir: &Path, target: &Path) -> (Child, std::io::PipeReader, Vec<u8>) {
+    let (mut reader, writer) = std::io::pipe().unwrap();
+    {
+        use std::os::fd::AsRawFd;
+        // SAFETY: F_SETPIPE_SZ on a pipe we own.
+        unsafe { libc::fcntl(writer.as_raw_fd(), libc::F_SETPIPE_SZ, 4096) };
+    }
+    let child = Command::new(BIN)
+        .args(["run", "s.toml", "--json", "--out", target.to_str().unwrap()])
+        .current_dir(dir)
+        .stdout(writer)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = [0u8; 1];
+    reader.read_exact(&mut first).unwrap();
+    (child, reader, first.to_vec())
+}
+
+#[test]
+fn an_output_directory_removed_during_the_run_loses_only_the_file() {
+    let dir = workdir();
+    let sub = dir.path().join("sub");
+    std::fs::create_dir(&sub).unwrap();
+    let (child, mut reader, mut json) = paused_before_the_write(dir.path(), &sub.join("x.h5"));
+    std::fs::remove_dir(&sub).unwrap();
+    reader.read_to_end(&mut json).unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert_refused(&out, &["sub/x.h5", "directory"]);
+    serde_json::from_slice::<serde_json::Value>(&json).expect("the whole JSON was printed");
+    assert!(!sub.exists());
 }
 
 #[test]

@@ -200,20 +200,29 @@ fn install_signal_cleanup() {
     });
 }
 
-/// A registered temporary file: removed (and unregistered) when dropped, unless `keep`.
+/// A registered temporary file: removed (and unregistered) when dropped, unless `keep`, and
+/// unless something of that name was there before (then the creation fails and that is left).
 struct Temporary {
     path: PathBuf,
+    ours: bool,
     remove: bool,
 }
 
 impl Temporary {
     fn register(path: PathBuf) -> Temporary {
         install_signal_cleanup();
-        temporaries()
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .push(path.clone());
-        Temporary { path, remove: true }
+        let ours = std::fs::symlink_metadata(&path).is_err();
+        if ours {
+            temporaries()
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .push(path.clone());
+        }
+        Temporary {
+            path,
+            ours,
+            remove: true,
+        }
     }
 
     /// The file was renamed into place: nothing to remove.
@@ -224,7 +233,7 @@ impl Temporary {
 
 impl Drop for Temporary {
     fn drop(&mut self) {
-        if self.remove {
+        if self.ours && self.remove {
             let _ = std::fs::remove_file(&self.path);
         }
         let mut list = temporaries().lock().unwrap_or_else(|e| e.into_inner());
@@ -407,6 +416,16 @@ pub fn stale_temporaries(target: &Path) -> Vec<PathBuf> {
     stale
 }
 
+/// A regular file under our own temporary name was left by an earlier process that had our
+/// PID: certainly not being written now (we are that PID and have not created it), and
+/// certainly named by erasure for this target, so it is removed. Anything else of that name
+/// (a directory, a symlink) is left for `create_new` to refuse.
+fn remove_own_stale(tmp: &Path) {
+    if std::fs::symlink_metadata(tmp).is_ok_and(|m| m.file_type().is_file()) {
+        let _ = std::fs::remove_file(tmp);
+    }
+}
+
 /// Check, before a long computation, that `path` can receive an output file of about
 /// `estimated_bytes` (0: unknown): every refusal of the module docs, the free space, and a
 /// temporary file created and removed beside it (so a directory without write permission or a
@@ -439,7 +458,9 @@ pub fn check_output(path: &Path, estimated_bytes: u64) -> Result<(), Hdf5WriteEr
             meta.nlink()
         ));
     }
-    let tmp = Temporary::register(temporary_path(&target.file)?);
+    let tmp_path = temporary_path(&target.file)?;
+    remove_own_stale(&tmp_path);
+    let tmp = Temporary::register(tmp_path);
     let io = |action, source: std::io::Error| {
         if source.raw_os_error() == Some(libc::ENOSPC) {
             no_space(&target, Some(needed))
@@ -480,11 +501,7 @@ pub fn write_atomically(
 ) -> Result<(), Hdf5WriteError> {
     let target = vet_target(path)?;
     let tmp_path = temporary_path(&target.file)?;
-    if std::fs::symlink_metadata(&tmp_path).is_ok_and(|m| m.file_type().is_file()) {
-        // Our exact name: left by an earlier process with our PID, which is certainly not
-        // writing it now (we are that PID). Replace it.
-        let _ = std::fs::remove_file(&tmp_path);
-    }
+    remove_own_stale(&tmp_path);
     let tmp = Temporary::register(tmp_path);
     let result = (|| {
         let file = hdf5::File::create_excl(&tmp.path)?;

@@ -62,7 +62,24 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
     if let Some(stars) = args.stars {
         shorthands.push(("ensemble.stars".to_string(), integer("--stars", stars)?));
     }
-    let scenario = args.scenario.load(&shorthands)?;
+    let scenario = args.scenario.load(&shorthands).map_err(|error| {
+        if shorthands.is_empty() {
+            return error;
+        }
+        let flags: Vec<String> = [("--seed", args.seed), ("--stars", args.stars)]
+            .iter()
+            .filter_map(|(flag, v)| v.map(|v| format!("{flag} {v}")))
+            .collect();
+        error.context(format!(
+            "{} (shorthand for --set {})",
+            flags.join(", "),
+            shorthands
+                .iter()
+                .map(|(k, v)| format!("{k}={v}"))
+                .collect::<Vec<_>>()
+                .join(" --set ")
+        ))
+    })?;
     let threads = capped_threads(args.threads);
     let setup = setup(&scenario)?;
     anyhow::ensure!(

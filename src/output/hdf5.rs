@@ -17,12 +17,14 @@
 //!   `expected_encounters_per_star`, `escaped_with_largest_kick_here`;
 //! - `/stars/` (only with `--per-star`): `index`, `initial_theta_rad`, `initial_x_kpc_km_s`,
 //!   `theta_rad`, `x_kpc_km_s`, `kick_sum_kpc_km_s`, `escaped` (u8), `escape_time_gyr`
-//!   (NaN if none), `untrapped` (u8), `escaped_by_single_kick` (u8), `encounters`,
+//!   (NaN for a star that never escaped: an HDF5 float has no missing value, and `escaped` says
+//!   which stars did), `untrapped` (u8), `escaped_by_single_kick` (u8), `encounters`,
 //!   `largest_kick_mass_msun`, `largest_kick_impact_parameter_kpc`, `largest_kick_speed_km_s`,
 //!   `largest_kick_delta_i_kpc_km_s`.
 //!
-//! The file is written to a temporary file in the same directory and renamed into place, so a
-//! failure (or a crash) never leaves a partial file under the requested name.
+//! The file is written by `output::h5file::write_atomically` (a temporary file in the same
+//! directory, renamed into place), so a failure (or a crash) never leaves a partial file under
+//! the requested name; see that module for what an output path may be.
 
 use crate::montecarlo::ensemble::StarRow;
 use crate::montecarlo::statistics::Interval;

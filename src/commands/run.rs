@@ -4,10 +4,11 @@
 
 use crate::montecarlo::encounter::KickModel;
 use crate::montecarlo::ensemble::{self, EnsembleSpec, StarRecord};
+use crate::montecarlo::hybrid::SamplerChoice;
 use crate::montecarlo::star::{Initial, Mode};
 use crate::montecarlo::summary::{RunSetup, RunSummary, summarise};
 use crate::output::run_json::{kick_name, mode_name, run_json};
-use crate::scenario::{self, EnsembleMode, InitialCondition, KickFrame, Scenario};
+use crate::scenario::{self, EnsembleMode, InitialCondition, KickFrame, SamplerKind, Scenario};
 use crate::units;
 use anyhow::Context;
 use std::io::IsTerminal;
@@ -63,6 +64,12 @@ pub fn setup(scenario: &Scenario) -> anyhow::Result<RunSetup> {
             output_interval: e.output_interval,
         },
         steps_per_libration: e.steps_per_libration,
+        sampler: match e.sampler {
+            SamplerKind::Exact => SamplerChoice::Exact,
+            SamplerKind::Hybrid => SamplerChoice::Hybrid {
+                weak_kick_limit: e.weak_kick_limit,
+            },
+        },
     })
 }
 
@@ -76,7 +83,8 @@ pub fn run_scenario(
     let dynamics = setup.dynamics();
     let records = ensemble::run(&setup.spec, &dynamics, &sampler, threads, progress)
         .context("cannot start the worker threads")?;
-    let summary = summarise(setup, &records);
+    let mut summary = summarise(setup, &records);
+    summary.hybrid = sampler.diagnostics().cloned();
     Ok((records, summary))
 }
 
@@ -235,6 +243,42 @@ fn print_table(s: &RunSummary, scenario: &Scenario, threads: usize, out: Option<
             e.speed,
             e.delta_i,
             e.delta_i / s.half_width
+        );
+    }
+    if let Some(h) = &s.hybrid {
+        println!(
+            "hybrid sampler: weak kicks |Delta I| <= L = {:.4} kpc km/s ({} Delta I_half) as Gaussian sums per {:.3} Myr step; strong {:.4e} per star per Myr (proposals {:.4e}, all encounters {:.4e}); the strong set carries {:.3} of D ({} counted as encounters)",
+            h.kick_limit_kpc_km_s,
+            h.weak_kick_limit,
+            h.step_myr,
+            h.strong_rate_per_myr,
+            h.proposal_rate_per_myr,
+            h.total_rate_per_myr,
+            h.strong_share_of_d,
+            s.encounters
+        );
+        for d in &h.decades {
+            println!(
+                "  weak {:>9.2e}..{:<9.2e} M_sun: D_weak {:.4e} of {:.4e} kpc^2 km^2 s^-2 / Gyr, excess kurtosis per step {:.3}, per tau_lib {:.3e}",
+                d.mass_lo_msun,
+                d.mass_hi_msun,
+                d.d_weak_kpc2_km2_s2_per_gyr,
+                d.d_total_kpc2_km2_s2_per_gyr,
+                d.kurtosis_step,
+                d.kurtosis_libration
+            );
+        }
+        println!(
+            "  whole weak sum: 2 pi kappa_lib = {:.4}; escape-rate change by its fourth cumulant {:.2e} (required <= {:.0e}: {}); overshoot scale l_4 = {:.4} Delta I_half (approximation, see README)",
+            h.kurtosis_turn,
+            h.escape_rate_correction,
+            h.escape_rate_correction_bound,
+            if h.kurtosis_ok {
+                "ok"
+            } else {
+                "WARNING: above the bound, lower weak_kick_limit"
+            },
+            h.weak_jump_scale_over_half_width
         );
     }
     println!(

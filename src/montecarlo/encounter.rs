@@ -65,6 +65,24 @@ pub trait EncounterSampler {
     fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Encounter;
     /// The mass-bin edges (M_sun, increasing) the ensemble accumulates kick sums in.
     fn mass_bin_edges(&self) -> &[f64];
+    /// One event of the point process of rate [`Self::rate`], as the star's stepping consumes
+    /// it: `Some(encounter)`, or `None` for a proposal a thinned sampler rejected (it kicks
+    /// nothing and is not counted). Default: every event is an encounter, drawn by `sample`.
+    #[inline]
+    fn next_event<R: Rng + ?Sized>(&self, rng: &mut R) -> Option<Encounter> {
+        Some(self.sample(rng))
+    }
+    /// Variance per internal time unit, (kpc km/s)^2, of the part of the process replaced by
+    /// Gaussian sums (the hybrid's weak encounters, 2 D_weak); 0 when there is none, in which
+    /// case `add_weak_sums` is never called.
+    fn weak_variance_rate(&self) -> f64 {
+        0.0
+    }
+    /// Draw the weak sums over an interval of length `dt` (internal time), one per mass bin,
+    /// add each to `bin_sums`, and return their total (kpc km/s). Default: none.
+    fn add_weak_sums<R: Rng + ?Sized>(&self, _rng: &mut R, _dt: f64, _bin_sums: &mut [f64]) -> f64 {
+        0.0
+    }
 }
 
 /// Mass sampler for dN/dM S(M) = a0 (M/m0)^(-alpha) S(M) on [m_lo, m_hi].
@@ -375,6 +393,11 @@ impl ExactSampler {
         }
     }
 
+    /// (r / n_phi) 2 G, kpc (km/s)^2 / M_sun: |Delta I| = this x M / u x |h(b) b_hat . e_phi|.
+    pub fn kick_scale(&self) -> f64 {
+        self.kick_scale
+    }
+
     /// The same process restricted to encounters with u >= `u_min` (km/s): the rate is
     /// multiplied by P(u >= u_min) of the flux-weighted law and u is drawn from that law
     /// truncated (rejection from the full law: exact). Used to compare with an analytic D under
@@ -414,8 +437,24 @@ impl EncounterSampler for ExactSampler {
         while u < self.speed_cut {
             u = self.speed.sample(rng);
         }
+        self.kick_on_disc(rng, mass, u, self.max_impact_parameter)
+    }
+}
+
+impl ExactSampler {
+    /// Steps 3-4 of the draw order and the kick, for given M (M_sun) and u (km/s): the direction
+    /// of u, the impact point uniform on the disc of radius `b_max` (kpc) perpendicular to u,
+    /// and Delta I. The exact sampler calls it with the population's b_max; the hybrid sampler
+    /// (`hybrid.rs`) with b*(M, u), so that both compute a kick by the same code.
+    #[inline]
+    pub fn kick_on_disc<R: Rng + ?Sized>(
+        &self,
+        rng: &mut R,
+        mass: f64,
+        u: f64,
+        b_max: f64,
+    ) -> Encounter {
         let xi = u * self.concentration_per_speed;
-        let b_max = self.max_impact_parameter;
         let r_s = self.profile.scale_radius(mass);
         // Delta v = (2 G M / u) h(b) b_hat; only the e_phi (y) component matters.
         let (b, shape_phi) = match self.kick {

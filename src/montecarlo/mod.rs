@@ -4,6 +4,7 @@
 //!
 //! - `encounter`: exact samplers of one encounter and its slow-action kick, behind the
 //!   [`EncounterSampler`] trait (so a faster sampler can stand beside the exact one);
+//! - `hybrid`: the hybrid sampler, strong encounters exact and weak ones as Gaussian sums;
 //! - `star`: per-star state (serialisable), initial conditions, stepping and first passage;
 //! - `ensemble`: stars in parallel, star ranges, results in star order;
 //! - `statistics`: estimators with standard errors;
@@ -15,6 +16,7 @@
 
 pub mod encounter;
 pub mod ensemble;
+pub mod hybrid;
 pub mod prediction;
 pub mod star;
 pub mod statistics;

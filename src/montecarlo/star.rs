@@ -17,6 +17,14 @@
 //!
 //! `mode = "free"`: no pendulum; x performs the pure kick random walk and the "separatrix" is the
 //! pair of walls x = +-Delta I_half, used only for bookkeeping (escape = first |x| > Delta I_half).
+//! Free mode takes one step per output interval, except with a sampler that has a weak part.
+//!
+//! With a weak part (the hybrid sampler, `hybrid.rs`), free mode is stepped like pendulum mode,
+//! and within a step each stretch between consecutive kicks (and the last one, up to the step's
+//! end) first receives the weak Gaussian sums: 3'. before each event's draws, the weak draws of
+//! the stretch ending at it (`EncounterSampler::add_weak_sums`: one normal per mass bin), then,
+//! if the star has not escaped, one U for the Brownian-bridge crossing test (`weak_walk`); the
+//! event itself may be a rejected proposal (no kick, not counted as an encounter).
 
 use super::encounter::{Encounter, EncounterSampler, mass_bin};
 use crate::resonance::Pendulum;
@@ -166,12 +174,13 @@ impl StarState {
         if span <= 0.0 {
             return;
         }
-        let (steps, dt) = match dynamics.mode {
-            Mode::Pendulum => {
-                let n = (span / dynamics.max_step).ceil().max(1.0);
-                (n as u64, span / n)
-            }
-            Mode::Free => (1, span),
+        // free mode needs no steps unless a sampler draws weak sums (they are drawn per step)
+        let stepped = dynamics.mode == Mode::Pendulum || sampler.weak_variance_rate() > 0.0;
+        let (steps, dt) = if stepped {
+            let n = (span / dynamics.max_step).ceil().max(1.0);
+            (n as u64, span / n)
+        } else {
+            (1, span)
         };
         let t0 = self.time;
         for n in 1..=steps {
@@ -186,21 +195,25 @@ impl StarState {
                     .advance(&mut self.theta, &mut self.x, t_next - self.time);
                 self.theta = wrap_angle(self.theta);
             }
-            self.kick_until(t_next, dynamics, sampler);
+            self.kick_until(self.time, t_next, dynamics, sampler);
             self.time = t_next;
         }
         self.untrapped = self.is_outside(dynamics);
     }
 
-    /// Apply, in time order, every kick with sampled time <= t_next, theta frozen.
+    /// Apply, in time order, every kick with sampled time in (t_start, t_next], theta frozen;
+    /// with a weak part, its Gaussian sum over each stretch between kicks before the kick that
+    /// ends it, and over the last stretch up to t_next.
     #[inline]
     fn kick_until<S: EncounterSampler>(
         &mut self,
+        t_start: f64,
         t_next: f64,
         dynamics: &StarDynamics,
         sampler: &S,
     ) {
-        if self.next_encounter > t_next {
+        let weak = sampler.weak_variance_rate() > 0.0;
+        if !weak && self.next_encounter > t_next {
             return;
         }
         let p = &dynamics.pendulum;
@@ -211,22 +224,70 @@ impl StarState {
             Mode::Pendulum => 2.0 * p.epsilon * (1.0 + self.theta.cos()) / p.stiffness,
             Mode::Free => p.half_width() * p.half_width(),
         };
+        let mut t_last = t_start;
         while self.next_encounter <= t_next {
-            let e = sampler.sample(&mut self.rng);
-            self.x += e.delta_i;
-            self.kick_sum += e.delta_i;
-            self.bin_sums[mass_bin(edges, e.mass)] += e.delta_i;
-            self.encounters += 1;
-            if e.delta_i.abs() > self.largest_kick.delta_i.abs() {
-                self.largest_kick = e;
+            let t_kick = self.next_encounter;
+            if weak {
+                self.weak_walk(t_kick - t_last, t_kick, x2_limit, sampler);
+                t_last = t_kick;
             }
-            if !self.escaped && self.x * self.x > x2_limit {
-                self.escaped = true;
-                self.escape_time = Some(self.next_encounter);
-                self.escaped_by_single_kick = e.delta_i.abs() >= dynamics.single_kick_threshold;
+            if let Some(e) = sampler.next_event(&mut self.rng) {
+                self.x += e.delta_i;
+                self.kick_sum += e.delta_i;
+                self.bin_sums[mass_bin(edges, e.mass)] += e.delta_i;
+                self.encounters += 1;
+                if e.delta_i.abs() > self.largest_kick.delta_i.abs() {
+                    self.largest_kick = e;
+                }
+                if !self.escaped && self.x * self.x > x2_limit {
+                    self.escaped = true;
+                    self.escape_time = Some(t_kick);
+                    self.escaped_by_single_kick = e.delta_i.abs() >= dynamics.single_kick_threshold;
+                }
             }
             let gap: f64 = Exp1.sample(&mut self.rng);
             self.next_encounter += gap / rate;
+        }
+        if weak {
+            self.weak_walk(t_next - t_last, t_next, x2_limit, sampler);
+        }
+    }
+
+    /// The weak Gaussian sums over a stretch of length `dt` ending at `t_end` (theta frozen, the
+    /// barrier |x| = sqrt(x2_limit)). First passage: the endpoint, and, if it is inside, a
+    /// crossing within the stretch with the Brownian-bridge probability of a path from x_a to
+    /// x_b with variance s^2 = 2 D_weak dt, 1 - (1 - e^{-2 a_+ b_+ / s^2})(1 - e^{-2 a_- b_- / s^2}),
+    /// a, b the distances of x_a, x_b to the upper (+) and lower (-) barrier (the product treats
+    /// the two barriers as independent, which errs by terms ~e^{-2 (2 x_lim)^2 / s^2}): one U,
+    /// drawn whenever the star has not escaped. Discrete monitoring without it would shift the
+    /// barrier outwards by about 0.58 s (Broadie, Glasserman & Kou 1997).
+    #[inline]
+    fn weak_walk<S: EncounterSampler>(&mut self, dt: f64, t_end: f64, x2_limit: f64, sampler: &S) {
+        if dt <= 0.0 {
+            return;
+        }
+        let x_a = self.x;
+        let total = sampler.add_weak_sums(&mut self.rng, dt, &mut self.bin_sums);
+        self.x += total;
+        self.kick_sum += total;
+        if self.escaped {
+            return;
+        }
+        if self.x * self.x > x2_limit {
+            self.escaped = true;
+            self.escape_time = Some(t_end);
+            return;
+        }
+        let limit = x2_limit.sqrt();
+        let s2 = sampler.weak_variance_rate() * dt;
+        let (up_a, up_b) = ((limit - x_a).max(0.0), limit - self.x);
+        let (down_a, down_b) = ((limit + x_a).max(0.0), limit + self.x);
+        let stay =
+            (1.0 - (-2.0 * up_a * up_b / s2).exp()) * (1.0 - (-2.0 * down_a * down_b / s2).exp());
+        let u: f64 = self.rng.random();
+        if u >= stay {
+            self.escaped = true;
+            self.escape_time = Some(t_end);
         }
     }
 }

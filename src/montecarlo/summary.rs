@@ -4,6 +4,7 @@
 
 use super::encounter::{Encounter, EncounterSampler, ExactSampler, KickModel, decade_edges};
 use super::ensemble::{EnsembleSpec, StarRecord};
+use super::hybrid::{HybridDiagnostics, HybridSampler, RunSampler, SamplerChoice};
 use super::prediction::{InitialAction, free_survival, libration_escaped_fraction};
 use super::star::{Initial, Mode, StarDynamics, single_kick_threshold};
 use super::statistics::{self, Estimate, TimeSample};
@@ -21,11 +22,31 @@ pub struct RunSetup {
     pub mode: Mode,
     pub spec: EnsembleSpec,
     pub steps_per_libration: u64,
+    /// `[ensemble] sampler` and `weak_kick_limit`.
+    pub sampler: SamplerChoice,
 }
 
 impl RunSetup {
+    /// The sampler of this run's encounter process: the exact one, or the hybrid split with
+    /// weak sums over the run's pendulum step (whose construction runs its quadratures: about
+    /// 0.05 s for fixed-centre kicks, 1-2 s for tidal ones; build it once per run).
+    pub fn sampler(&self) -> RunSampler {
+        match self.sampler {
+            SamplerChoice::Exact => RunSampler::Exact(self.exact_sampler()),
+            SamplerChoice::Hybrid { weak_kick_limit } => {
+                RunSampler::Hybrid(Box::new(HybridSampler::new(
+                    &self.resonance,
+                    &self.population,
+                    self.kick,
+                    weak_kick_limit,
+                    self.dynamics().max_step,
+                )))
+            }
+        }
+    }
+
     /// The exact sampler of this run's encounter process.
-    pub fn sampler(&self) -> ExactSampler {
+    pub fn exact_sampler(&self) -> ExactSampler {
         ExactSampler::new(&self.resonance, &self.population, self.kick)
     }
 
@@ -89,6 +110,9 @@ pub struct RunSummary {
     /// The ensemble's largest kick and the star that took it.
     pub largest_kick: Option<(u64, Encounter)>,
     pub bins: Vec<MassBin>,
+    /// The hybrid sampler's split and checks (None for the exact sampler); `summarise` leaves it
+    /// None, the caller that built the sampler fills it (`commands::run::run_scenario`).
+    pub hybrid: Option<HybridDiagnostics>,
 }
 
 fn with_mass_range(population: &SubhaloPopulation, lo: f64, hi: f64) -> SubhaloPopulation {
@@ -173,7 +197,8 @@ pub fn summarise(setup: &RunSetup, records: &[StarRecord]) -> RunSummary {
         })
         .collect();
     let t_diff = diffusion::diffusion_time(half_width, d);
-    let sampler_rate = setup.sampler().rate();
+    // the physical encounter rate (a hybrid sampler's rate() is that of its strong proposals)
+    let sampler_rate = setup.exact_sampler().rate();
     RunSummary {
         seed: setup.spec.seed,
         stars: records.len() as u64,
@@ -197,5 +222,6 @@ pub fn summarise(setup: &RunSetup, records: &[StarRecord]) -> RunSummary {
         single_kick_threshold: single_kick_threshold(half_width),
         largest_kick: statistics::largest_kick(records),
         bins,
+        hybrid: None,
     }
 }

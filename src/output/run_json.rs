@@ -100,6 +100,7 @@ pub fn run_json(s: &RunSummary, threads: usize, scenario: Value) -> Value {
         "single_kick_threshold_kpc_km_s": num(s.single_kick_threshold),
         "largest_kick": largest.unwrap_or(Value::Null),
         "mass_bins": bins,
+        "hybrid": serde_json::to_value(&s.hybrid).unwrap_or(Value::Null),
         "version": crate::provenance::VERSION,
         "git_commit": crate::provenance::GIT_COMMIT,
         "scenario": scenario,

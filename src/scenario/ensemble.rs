@@ -15,12 +15,22 @@ pub struct RawEnsemble {
     pub duration_gyr: Option<f64>,
     pub output_interval_myr: Option<f64>,
     pub steps_per_libration: Option<u64>,
+    pub sampler: Option<String>,
+    pub weak_kick_limit: Option<f64>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum EnsembleMode {
     Pendulum,
     Free,
+}
+
+/// `[ensemble] sampler`: every encounter drawn one by one, or the hybrid split
+/// (`montecarlo::hybrid`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SamplerKind {
+    Exact,
+    Hybrid,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -40,6 +50,9 @@ pub struct EnsembleConfig {
     pub duration: f64,
     pub output_interval: f64,
     pub steps_per_libration: u64,
+    pub sampler: SamplerKind,
+    /// L / Delta I_half of the hybrid's weak set (dimensionless).
+    pub weak_kick_limit: f64,
 }
 
 impl RawEnsemble {
@@ -55,6 +68,12 @@ impl RawEnsemble {
             duration_gyr: Some(self.duration_gyr.unwrap_or(8.0)),
             output_interval_myr: Some(self.output_interval_myr.unwrap_or(250.0)),
             steps_per_libration: Some(self.steps_per_libration.unwrap_or(256)),
+            sampler: Some(self.sampler.clone().unwrap_or_else(|| "exact".into())),
+            // the kurtosis and overshoot this gives: `montecarlo::hybrid` docs, README
+            weak_kick_limit: Some(
+                self.weak_kick_limit
+                    .unwrap_or(crate::montecarlo::hybrid::DEFAULT_WEAK_KICK_LIMIT),
+            ),
         }
     }
 
@@ -116,6 +135,25 @@ impl RawEnsemble {
                 "an integer >= 8",
             ));
         }
+        let sampler = match d.sampler.as_deref().unwrap_or_default() {
+            "exact" => SamplerKind::Exact,
+            "hybrid" => SamplerKind::Hybrid,
+            other => {
+                return Err(KeyError::new(
+                    "ensemble.sampler",
+                    format!("{other:?}"),
+                    "\"exact\" or \"hybrid\"",
+                ));
+            }
+        };
+        let limit = d.weak_kick_limit.unwrap_or_default();
+        if !(limit.is_finite() && limit > 0.0 && limit <= 1.0) {
+            return Err(KeyError::new(
+                "ensemble.weak_kick_limit",
+                limit,
+                "a fraction of Delta I_half in (0, 1]",
+            ));
+        }
         Ok(EnsembleConfig {
             stars,
             mode,
@@ -124,6 +162,8 @@ impl RawEnsemble {
             duration: units::from_gyr(duration),
             output_interval: units::from_myr(interval),
             steps_per_libration: steps,
+            sampler,
+            weak_kick_limit: limit,
         })
     }
 }

@@ -10,7 +10,7 @@ pub mod error;
 mod file;
 pub mod flyby;
 
-pub use ensemble::{EnsembleConfig, EnsembleMode, InitialCondition};
+pub use ensemble::{EnsembleConfig, EnsembleMode, InitialCondition, SamplerKind};
 pub use error::{KeyError, ScenarioError};
 pub use file::{
     DEFAULT_SEED, FIDUCIAL_SOURCE, FIDUCIAL_TOML, HERNQUIST_SCALE_RADIUS_AT_1E8,

@@ -6,8 +6,15 @@
 //! uniform for the mass, two normals + one uniform for the speed, one uniform for the Fisher
 //! cosine, two uniform pairs for the two disc points, one exponential for the waiting time),
 //! with no rejection and no arithmetic: the floor any exact sampler built on these draws pays.
+//!
+//! Then the cost of one star-Gyr of the fiducial pendulum run (centre start, 256 steps per
+//! libration) with the exact sampler and with the hybrid sampler at three `weak_kick_limit`s,
+//! in seconds and in units of the reference loop's time per encounter (i.e. how many bare
+//! encounter draws one star-Gyr costs), and the hybrid's one-off construction time.
 
 use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler, KickModel};
+use erasure::montecarlo::hybrid::HybridSampler;
+use erasure::montecarlo::star::{Initial, Mode, StarDynamics, StarState, single_kick_threshold};
 use erasure::rng::star_stream;
 use rand::RngExt;
 use rand_distr::{Distribution, Exp1, StandardNormal};
@@ -56,5 +63,45 @@ fn main() {
             "exact sampler, {kick:?}: {rate:.3e} encounters per s per core; ratio to reference {:.2}",
             rate / reference
         );
+    }
+
+    let dynamics = StarDynamics {
+        mode: Mode::Pendulum,
+        pendulum: resonance.pendulum(),
+        max_step: resonance.libration_period() / 256.0,
+        single_kick_threshold: single_kick_threshold(resonance.half_width()),
+    };
+    let gyr = erasure::units::from_gyr(1.0);
+    // seconds per star-Gyr of `sampler` over `stars` stars of one Gyr each
+    fn per_star_gyr<S: EncounterSampler>(s: &S, d: &StarDynamics, stars: u64, gyr: f64) -> f64 {
+        let t = Instant::now();
+        let mut acc = 0.0;
+        for i in 0..stars {
+            let mut star = StarState::new(1, i, Initial::Centre, d, s);
+            star.advance_to(gyr, d, s);
+            acc += star.x;
+        }
+        black_box(acc);
+        t.elapsed().as_secs_f64() / stars as f64
+    }
+    for kick in [KickModel::FixedCentre, KickModel::Tidal] {
+        let exact = ExactSampler::new(&resonance, &population, kick);
+        let cost = per_star_gyr(&exact, &dynamics, 4, gyr);
+        println!(
+            "{kick:?} exact: {cost:.3e} s per star-Gyr = {:.3e} reference draws",
+            cost * reference
+        );
+        for limit in [0.01, 0.02, 0.05] {
+            let t = Instant::now();
+            let hybrid =
+                HybridSampler::new(&resonance, &population, kick, limit, dynamics.max_step);
+            let build = t.elapsed().as_secs_f64();
+            let h = per_star_gyr(&hybrid, &dynamics, 400, gyr);
+            println!(
+                "{kick:?} hybrid, weak_kick_limit {limit}: {h:.3e} s per star-Gyr = {:.3e} reference draws; {:.0}x faster than exact; built in {build:.3} s",
+                h * reference,
+                cost / h
+            );
+        }
     }
 }

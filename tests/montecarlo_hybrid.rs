@@ -165,6 +165,7 @@ fn largest_weak_kick(exact: &ExactSampler, b: &WeakBoundary, limit: f64, shrink:
 fn no_weak_encounter_exceeds_the_kick_limit() {
     for (name, exact, b, limit) in boundaries() {
         let worst = largest_weak_kick(&exact, &b, limit, 1.0);
+        eprintln!("{name}: largest weak kick {worst:.4} L");
         assert!(worst <= 1.0 + 1e-9, "{name}: a weak kick of {worst} L");
         // the fixed-centre bound is attained for u_hat perpendicular to e_phi and b_vec along
         // e_phi: random geometries come close to it (the bound is not vacuous)
@@ -286,8 +287,12 @@ fn strong_and_weak_diffusion_add_up_to_the_analytic_d() {
             let strong = strong_diffusion_by_speed(&res, &pop, h.boundary(), w[0], w[1]);
             let total = diffusion::diffusion_coefficient_between(&res, &pop, w[0], w[1]);
             let rel = (strong + weak[i]) / total - 1.0;
+            eprintln!(
+                "limit {limit}, decade {:e}: (strong + weak)/D - 1 = {rel:.2e}",
+                w[0]
+            );
             assert!(
-                rel.abs() < 1e-4,
+                rel.abs() < 1e-8,
                 "limit {limit}, decade {:e}: strong {strong} + weak {} vs {total} ({rel:e})",
                 w[0],
                 weak[i]

@@ -80,6 +80,12 @@ pub fn run_scenario(
     progress: &(dyn Fn() + Sync),
 ) -> anyhow::Result<(Vec<StarRecord>, RunSummary)> {
     let sampler = setup.sampler();
+    if let Some(h) = sampler.diagnostics().filter(|h| !h.kurtosis_ok) {
+        eprintln!(
+            "warning: hybrid sampler: the fourth cumulant of the weak sums changes the escape rate by {:.1e} (> {:.0e}); lower [ensemble] weak_kick_limit ({})",
+            h.escape_rate_correction, h.escape_rate_correction_bound, h.weak_kick_limit
+        );
+    }
     let dynamics = setup.dynamics();
     let records = ensemble::run(&setup.spec, &dynamics, &sampler, threads, progress)
         .context("cannot start the worker threads")?;

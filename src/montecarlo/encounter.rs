@@ -8,10 +8,15 @@
 //! 1. the mass M from dN/dM S(M) on [mass_min, mass_max] ([`MassSampler`]);
 //! 2. the speed u from the flux-weighted law u f(u) / <u> ([`FluxSpeedSampler`]);
 //! 3. the cosine mu of the angle between u_hat and -e_phi from the von Mises-Fisher law with
-//!    concentration xi(u) = u v_* / sigma^2 ([`fisher_cosine`]), then the azimuth of u_hat about
-//!    e_phi, uniform ([`unit_disc_point`], normalised);
+//!    concentration xi(u) = u v_* / sigma^2 ([`fisher_cosine`]), then (tidal kicks only) the
+//!    azimuth of u_hat about e_phi, uniform ([`unit_disc_point`], normalised);
 //! 4. the impact vector b uniform on the disc of radius b_max perpendicular to u
-//!    ([`unit_disc_point`] in an orthonormal basis of the plane perpendicular to u_hat).
+//!    ([`unit_disc_point`] in an orthonormal basis of the plane perpendicular to u_hat; for
+//!    fixed-centre kicks only its component along the projection of e_phi is used, so the
+//!    azimuth of step 3 is not drawn).
+//!
+//! Steps 3-4 and the kick are [`ExactSampler::kick_on_disc`], which the hybrid sampler
+//! (`hybrid.rs`) calls with its own disc radius b*(M, u).
 //!
 //! Draw by draw (so another program can reproduce a star): every U is `rng.random::<f64>()` of
 //! rand 0.10, i.e. (next_u64 >> 11) * 2^-53 in [0, 1), and waiting times are rand_distr 0.6's
@@ -19,7 +24,7 @@
 //! U (invert the piece), [U (accept; WDM only)], repeated until accepted. Speed: U (mixture
 //! index k), then k + 2 values U (Gamma(k + 2) as -ln prod(1 - U)), repeated while u < the speed
 //! cut if one is set. Direction: U (Fisher cosine, W = 1 - U), then pairs (U, U) until a point of
-//! the unit disc (azimuth). Impact point: pairs (U, U) until a point of the unit disc.
+//! the unit disc (azimuth; tidal only). Impact point: pairs (U, U) until a point of the unit disc.
 //!
 //! Then Delta v from the profile's impulse and Delta I = (r/n_phi) Delta v . e_phi
 //! (`KickModel::FixedCentre`), or with the impulse on the Galactic centre from the same straight

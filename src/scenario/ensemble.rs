@@ -68,7 +68,7 @@ impl RawEnsemble {
             duration_gyr: Some(self.duration_gyr.unwrap_or(8.0)),
             output_interval_myr: Some(self.output_interval_myr.unwrap_or(250.0)),
             steps_per_libration: Some(self.steps_per_libration.unwrap_or(256)),
-            sampler: Some(self.sampler.clone().unwrap_or_else(|| "exact".into())),
+            sampler: Some(self.sampler.clone().unwrap_or_else(|| "hybrid".into())),
             // the kurtosis and overshoot this gives: `montecarlo::hybrid` docs, README
             weak_kick_limit: Some(
                 self.weak_kick_limit

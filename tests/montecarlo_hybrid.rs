@@ -323,6 +323,52 @@ fn strong_and_weak_diffusion_add_up_to_the_analytic_d() {
     assert!(d.d_weak_kpc2_km2_s2_per_gyr < d.d_total_kpc2_km2_s2_per_gyr);
 }
 
+#[test]
+fn weak_diffusion_matches_a_monte_carlo_of_the_weak_encounters() {
+    // D_weak of a decade = (Gamma_decade / 2) E[Delta I^2 ; weak], estimated from exact draws of
+    // that decade alone. The weak kicks are bounded by L, so the standard error from the sample
+    // variance of Delta I^2 is reliable where E[Delta I^4] / E[Delta I^2]^2 is moderate
+    // (kappa_step dt Gamma ~ 10-200 for the two top decades: relative errors of 1-3% with
+    // N = 4e5); an independent check of the (M, rho) quadratures, tidal ones above all.
+    let (res, fid) = fiducial();
+    for kick in [KickModel::FixedCentre, KickModel::Tidal] {
+        let hybrid = HybridSampler::new(&res, &fid, kick, 0.05, res.libration_period() / 256.0);
+        let weak = hybrid.weak_diffusion();
+        let edges = hybrid.mass_bin_edges().to_vec();
+        for i in [3usize, 4] {
+            let mut pop = fid;
+            pop.mass_function.mass_min = edges[i];
+            pop.mass_function.mass_max = edges[i + 1];
+            let exact = ExactSampler::new(&res, &pop, kick);
+            let b = hybrid.boundary();
+            let mut rng = star_stream(21, i as u64);
+            let n = 400_000;
+            let (mut s2, mut s4) = (0.0, 0.0);
+            for _ in 0..n {
+                let e = exact.sample(&mut rng);
+                if e.impact_parameter > b.radius(e.mass, e.speed) {
+                    let q = e.delta_i * e.delta_i;
+                    s2 += q;
+                    s4 += q * q;
+                }
+            }
+            let (m2, m4) = (s2 / n as f64, s4 / n as f64);
+            let d_mc = 0.5 * exact.rate() * m2;
+            let se = 0.5 * exact.rate() * ((m4 - m2 * m2) / n as f64).sqrt();
+            eprintln!(
+                "{kick:?} decade {:e}: D_weak quadrature {:.4e}, Monte Carlo {:.4e} +- {:.1e}",
+                edges[i], weak[i], d_mc, se
+            );
+            assert!(
+                (d_mc - weak[i]).abs() < K_SIGMA * se,
+                "{kick:?} decade {:e}: quadrature {} vs Monte Carlo {d_mc} +- {se}",
+                edges[i],
+                weak[i]
+            );
+        }
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // 2. the strong sampler
 
@@ -334,14 +380,24 @@ fn strong_sampler_draws_the_exact_strong_encounters() {
     // the strong rate: the exact strong fraction times Gamma against the thinned rate measured
     // from the proposals, and against the quadrature, each within 5 binomial sigma.
     let (res, fid) = fiducial();
-    for (profile, kick) in [
+    for (case, (profile, kick)) in [
         (SubhaloProfile::plummer(1.0), KickModel::FixedCentre),
         (SubhaloProfile::plummer(1.0), KickModel::Tidal),
         (SubhaloProfile::hernquist(1.0), KickModel::FixedCentre),
-    ] {
+        (SubhaloProfile::plummer(1.0), KickModel::Tidal),
+    ]
+    .into_iter()
+    .enumerate()
+    {
         let mut pop = fid;
         pop.profile = profile;
         pop.mass_function.mass_min = 1e8;
+        if case == 3 {
+            // a 3 keV WDM mass function (M_hm = 3.6e8 M_sun inside the range): the cells'
+            // restricted MassSamplers reject by S(M)
+            pop.mass_function.half_mode_mass =
+                Some(erasure::subhalo::MassFunction::half_mode_mass(3.0));
+        }
         let limit = 0.05;
         let exact = ExactSampler::new(&res, &pop, kick);
         let hybrid = HybridSampler::new(&res, &pop, kick, limit, res.libration_period() / 256.0);
@@ -363,7 +419,7 @@ fn strong_sampler_draws_the_exact_strong_encounters() {
                 accepted.push(e);
             }
         }
-        let name = format!("{:?} {kick:?}", profile.kind);
+        let name = format!("{:?} {kick:?} (case {case})", profile.kind);
         let pick = |v: &[erasure::montecarlo::Encounter],
                     f: fn(&erasure::montecarlo::Encounter) -> f64| {
             v.iter().map(f).collect::<Vec<f64>>()
@@ -593,6 +649,48 @@ fn hybrid_equals_exact_tidal() {
         &ensemble_case(KickModel::Tidal, Mode::Free, 5, &[0.1, 1e3]),
         "tidal, free, seed 5",
     );
+}
+
+#[test]
+fn brownian_bridge_makes_coarse_weak_steps_exact_in_free_mode() {
+    // With a limit of 1e3 Delta I_half every encounter is weak: the free-mode walk is Brownian
+    // with D = D_weak, whose escaped fraction between walls at +-Delta I_half is exactly
+    // 1 - S_free(D, Delta I_half, t) (the series of `diffusion::free_diffusion_survival`),
+    // whatever the step, if the crossings within a step are counted. Steps of 100 Myr give
+    // sqrt(2 D dt) = 0.33 Delta I_half here, so discrete monitoring alone would shift the walls
+    // out by 0.58 of that (Broadie, Glasserman & Kou 1997). N = 20000 stars: 5 binomial sigma
+    // = 0.017 at p ~ 0.4; the control (the walls shifted by 0.5826 sqrt(2 D dt), what the
+    // endpoint test alone would give) must be rejected.
+    let (res, pop, _) = reduced(KickModel::FixedCentre);
+    let mut dyn_ = dynamics(&res, Mode::Free);
+    dyn_.max_step = erasure::units::from_myr(100.0);
+    let h = HybridSampler::new(&res, &pop, KickModel::FixedCentre, 1e3, dyn_.max_step);
+    assert!(h.diagnostics().strong_share_of_d < 1e-6);
+    let d: f64 = h.weak_diffusion().iter().sum();
+    let a = res.half_width();
+    let duration = erasure::units::from_gyr(1.0);
+    let o = run(&h, &dyn_, 31, 20_000, duration);
+    let sigma_step = (2.0 * d * dyn_.max_step).sqrt();
+    for (k, &t) in o.times.iter().enumerate() {
+        let n = o.escaped[k].len() as f64;
+        let p = o.escaped[k].iter().filter(|&&e| e).count() as f64 / n;
+        let want = 1.0 - diffusion::free_diffusion_survival(d, a, t);
+        let shifted = 1.0 - diffusion::free_diffusion_survival(d, a + 0.5826 * sigma_step, t);
+        let se = (want * (1.0 - want) / n).sqrt();
+        eprintln!(
+            "t {t:.3}: escaped {p:.4}, series {want:.4} +- {se:.4}, discrete walls {shifted:.4}"
+        );
+        assert!(
+            (p - want).abs() < K_SIGMA * se,
+            "t {t}: {p} vs {want} +- {se}"
+        );
+        if k > 0 {
+            assert!(
+                (p - shifted).abs() > K_SIGMA * se,
+                "t {t}: control {shifted} not rejected"
+            );
+        }
+    }
 }
 
 #[test]

@@ -299,8 +299,8 @@ fn strong_and_weak_diffusion_add_up_to_the_analytic_d() {
             );
         }
     }
-    // tidal: the hybrid's total (the quadrature its weak part is computed with) against the
-    // tidal module's D (STANDARD vs FINE differ by ~1e-3; allow 1%)
+    // tidal: the hybrid's total (the quadrature its weak part is computed with, twice the mass
+    // nodes) against the tidal module's D at the same STANDARD resolution (measured: 5e-7)
     let h = HybridSampler::new(
         &res,
         &pop,
@@ -316,8 +316,9 @@ fn strong_and_weak_diffusion_add_up_to_the_analytic_d() {
         &erasure::montecarlo::tidal::TidalQuadrature::STANDARD,
     );
     let total = erasure::units::per_gyr_to_per_time_unit(d.d_total_kpc2_km2_s2_per_gyr);
+    eprintln!("tidal D: hybrid quadrature {total:.6e}, tidal.rs STANDARD {tidal:.6e}");
     assert!(
-        (total / tidal - 1.0).abs() < 1e-2,
+        (total / tidal - 1.0).abs() < 1e-4,
         "tidal D {total} vs {tidal}"
     );
     assert!(d.d_weak_kpc2_km2_s2_per_gyr < d.d_total_kpc2_km2_s2_per_gyr);

@@ -76,6 +76,15 @@
 //!   B0 < |b| < b_max and Phi(rho) its angular integral at radius rho (trapezoid in angle, the
 //!   integrand being periodic and smooth for rho >= 2r).
 //!
+//! The u-integrals V, W are tabulated once as tails from a grid (`TailTable`), the rho-integrals
+//! use 8-point Gauss-Legendre panels of 1/2 e-fold in ln rho from B0 to b_max, the mass integral 8
+//! points on panels of half a decade. Accuracy, measured in `tests/montecarlo_hybrid.rs`: for the
+//! fixed centre, D_weak plus D_strong by an independent quadrature in (M, u) reproduces the
+//! closed-form D of every decade to 3e-10; for tidal kicks the total reproduces
+//! `tidal::diffusion_coefficient` (STANDARD) to 5e-7, and D_weak of the two top decades agrees
+//! with a Monte Carlo of the weak encounters within its 1-7% errors. The tidal quadrature's own
+//! resolution error (STANDARD against FINE) is ~1e-3.
+//!
 //! Mean: the weak set is invariant under (u_hat, b_vec) -> (R u_hat, -R b_vec), R the rotation by
 //! pi about e_phi, which preserves the Fisher law, the disc and |b|; it maps d to -R d and hence
 //! Delta I to -Delta I for both kick models. So every odd moment of the weak kicks vanishes and

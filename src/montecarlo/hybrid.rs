@@ -82,7 +82,7 @@
 //! fixed centre, D_weak plus D_strong by an independent quadrature in (M, u) reproduces the
 //! closed-form D of every decade to 3e-10; for tidal kicks the total reproduces
 //! `tidal::diffusion_coefficient` (STANDARD) to 5e-7, and D_weak of the two top decades agrees
-//! with a Monte Carlo of the weak encounters within its 1-7% errors. The tidal quadrature's own
+//! with a Monte Carlo of the weak encounters within its 0.5-7% errors. The tidal quadrature's own
 //! resolution error (STANDARD against FINE) is ~1e-3.
 //!
 //! Mean: the weak set is invariant under (u_hat, b_vec) -> (R u_hat, -R b_vec), R the rotation by

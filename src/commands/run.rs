@@ -130,6 +130,12 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
+    if let Some(h) = summary.hybrid.as_ref().filter(|h| !h.kurtosis_ok) {
+        crate::output::stdout::notice(&format!(
+            "warning: hybrid sampler: the fourth cumulant of the weak sums changes the escape rate by {:.1e} (> {:.0e}); lower [ensemble] weak_kick_limit ({})",
+            h.escape_rate_correction, h.escape_rate_correction_bound, h.weak_kick_limit
+        ));
+    }
 
     // Results first, whatever the file's fate.
     let text = if args.json {
@@ -292,6 +298,48 @@ fn table(s: &RunSummary, scenario: &Scenario, threads: usize) -> String {
             e.delta_i,
             e.delta_i / s.half_width
         ).unwrap();
+    }
+    if let Some(h) = &s.hybrid {
+        writeln!(
+            t,
+            "hybrid sampler: weak kicks |Delta I| <= L = {:.4} kpc km/s ({} Delta I_half) as Gaussian sums per {:.3} Myr step; strong {:.4e} per star per Myr (proposals {:.4e}, all encounters {:.4e}); the strong set carries {:.3} of D ({} counted as encounters)",
+            h.kick_limit_kpc_km_s,
+            h.weak_kick_limit,
+            h.step_myr,
+            h.strong_rate_per_myr,
+            h.proposal_rate_per_myr,
+            h.total_rate_per_myr,
+            h.strong_share_of_d,
+            s.encounters
+        )
+        .unwrap();
+        for d in &h.decades {
+            writeln!(
+                t,
+                "  weak {:>9.2e}..{:<9.2e} M_sun: D_weak {:.4e} of {:.4e} kpc^2 km^2 s^-2 / Gyr, excess kurtosis per step {:.3}, per tau_lib {:.3e}",
+                d.mass_lo_msun,
+                d.mass_hi_msun,
+                d.d_weak_kpc2_km2_s2_per_gyr,
+                d.d_total_kpc2_km2_s2_per_gyr,
+                d.kurtosis_step,
+                d.kurtosis_libration
+            )
+            .unwrap();
+        }
+        writeln!(
+            t,
+            "  whole weak sum: 2 pi kappa_lib = {:.4}; escape-rate change by its fourth cumulant {:.2e} (required <= {:.0e}: {}); overshoot scale l_4 = {:.4} Delta I_half (approximation, see README)",
+            h.kurtosis_turn,
+            h.escape_rate_correction,
+            h.escape_rate_correction_bound,
+            if h.kurtosis_ok {
+                "ok"
+            } else {
+                "WARNING: above the bound, lower weak_kick_limit"
+            },
+            h.weak_jump_scale_over_half_width
+        )
+        .unwrap();
     }
     writeln!(
         t,

@@ -8,10 +8,15 @@
 //! 1. the mass M from dN/dM S(M) on [mass_min, mass_max] ([`MassSampler`]);
 //! 2. the speed u from the flux-weighted law u f(u) / <u> ([`FluxSpeedSampler`]);
 //! 3. the cosine mu of the angle between u_hat and -e_phi from the von Mises-Fisher law with
-//!    concentration xi(u) = u v_* / sigma^2 ([`fisher_cosine`]), then the azimuth of u_hat about
-//!    e_phi, uniform ([`unit_disc_point`], normalised);
+//!    concentration xi(u) = u v_* / sigma^2 ([`fisher_cosine`]), then (tidal kicks only) the
+//!    azimuth of u_hat about e_phi, uniform ([`unit_disc_point`], normalised);
 //! 4. the impact vector b uniform on the disc of radius b_max perpendicular to u
-//!    ([`unit_disc_point`] in an orthonormal basis of the plane perpendicular to u_hat).
+//!    ([`unit_disc_point`] in an orthonormal basis of the plane perpendicular to u_hat; for
+//!    fixed-centre kicks only its component along the projection of e_phi is used, so the
+//!    azimuth of step 3 is not drawn).
+//!
+//! Steps 3-4 and the kick are [`ExactSampler::kick_on_disc`], which the hybrid sampler
+//! (`hybrid.rs`) calls with its own disc radius b*(M, u).
 //!
 //! Draw by draw (so another program can reproduce a star): every U is `rng.random::<f64>()` of
 //! rand 0.10, i.e. (next_u64 >> 11) * 2^-53 in [0, 1), and waiting times are rand_distr 0.6's
@@ -19,7 +24,7 @@
 //! U (invert the piece), [U (accept; WDM only)], repeated until accepted. Speed: U (mixture
 //! index k), then k + 2 values U (Gamma(k + 2) as -ln prod(1 - U)), repeated while u < the speed
 //! cut if one is set. Direction: U (Fisher cosine, W = 1 - U), then pairs (U, U) until a point of
-//! the unit disc (azimuth). Impact point: pairs (U, U) until a point of the unit disc.
+//! the unit disc (azimuth; tidal only). Impact point: pairs (U, U) until a point of the unit disc.
 //!
 //! Then Delta v from the profile's impulse and Delta I = (r/n_phi) Delta v . e_phi
 //! (`KickModel::FixedCentre`), or with the impulse on the Galactic centre from the same straight
@@ -65,6 +70,24 @@ pub trait EncounterSampler {
     fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Encounter;
     /// The mass-bin edges (M_sun, increasing) the ensemble accumulates kick sums in.
     fn mass_bin_edges(&self) -> &[f64];
+    /// One event of the point process of rate [`Self::rate`], as the star's stepping consumes
+    /// it: `Some(encounter)`, or `None` for a proposal a thinned sampler rejected (it kicks
+    /// nothing and is not counted). Default: every event is an encounter, drawn by `sample`.
+    #[inline]
+    fn next_event<R: Rng + ?Sized>(&self, rng: &mut R) -> Option<Encounter> {
+        Some(self.sample(rng))
+    }
+    /// Variance per internal time unit, (kpc km/s)^2, of the part of the process replaced by
+    /// Gaussian sums (the hybrid's weak encounters, 2 D_weak); 0 when there is none, in which
+    /// case `add_weak_sums` is never called.
+    fn weak_variance_rate(&self) -> f64 {
+        0.0
+    }
+    /// Draw the weak sums over an interval of length `dt` (internal time), one per mass bin,
+    /// add each to `bin_sums`, and return their total (kpc km/s). Default: none.
+    fn add_weak_sums<R: Rng + ?Sized>(&self, _rng: &mut R, _dt: f64, _bin_sums: &mut [f64]) -> f64 {
+        0.0
+    }
 }
 
 /// Mass sampler for dN/dM S(M) = a0 (M/m0)^(-alpha) S(M) on [m_lo, m_hi].
@@ -375,6 +398,11 @@ impl ExactSampler {
         }
     }
 
+    /// (r / n_phi) 2 G, kpc (km/s)^2 / M_sun: |Delta I| = this x M / u x |h(b) b_hat . e_phi|.
+    pub fn kick_scale(&self) -> f64 {
+        self.kick_scale
+    }
+
     /// The same process restricted to encounters with u >= `u_min` (km/s): the rate is
     /// multiplied by P(u >= u_min) of the flux-weighted law and u is drawn from that law
     /// truncated (rejection from the full law: exact). Used to compare with an analytic D under
@@ -414,8 +442,24 @@ impl EncounterSampler for ExactSampler {
         while u < self.speed_cut {
             u = self.speed.sample(rng);
         }
+        self.kick_on_disc(rng, mass, u, self.max_impact_parameter)
+    }
+}
+
+impl ExactSampler {
+    /// Steps 3-4 of the draw order and the kick, for given M (M_sun) and u (km/s): the direction
+    /// of u, the impact point uniform on the disc of radius `b_max` (kpc) perpendicular to u,
+    /// and Delta I. The exact sampler calls it with the population's b_max; the hybrid sampler
+    /// (`hybrid.rs`) with b*(M, u), so that both compute a kick by the same code.
+    #[inline]
+    pub fn kick_on_disc<R: Rng + ?Sized>(
+        &self,
+        rng: &mut R,
+        mass: f64,
+        u: f64,
+        b_max: f64,
+    ) -> Encounter {
         let xi = u * self.concentration_per_speed;
-        let b_max = self.max_impact_parameter;
         let r_s = self.profile.scale_radius(mass);
         // Delta v = (2 G M / u) h(b) b_hat; only the e_phi (y) component matters.
         let (b, shape_phi) = match self.kick {

@@ -4,6 +4,7 @@
 //!
 //! - `encounter`: exact samplers of one encounter and its slow-action kick, behind the
 //!   [`EncounterSampler`] trait (so a faster sampler can stand beside the exact one);
+//! - `hybrid`: the hybrid sampler, strong encounters exact and weak ones as Gaussian sums;
 //! - `star`: per-star state (serialisable), initial conditions, stepping and first passage;
 //! - `ensemble`: stars in parallel, star ranges, results in star order;
 //! - `accumulate`: the streaming reduction (mergeable, serialisable accumulators, memory flat in
@@ -21,6 +22,7 @@ pub mod accumulate;
 pub mod encounter;
 pub mod ensemble;
 pub mod exact_sum;
+pub mod hybrid;
 pub mod impact_bands;
 pub mod prediction;
 pub mod star;

@@ -15,6 +15,7 @@
 use super::accumulate::{EnsembleAccumulator, FreeSeries};
 use super::encounter::{Encounter, ExactSampler, KickModel, decade_edges};
 use super::ensemble::{self, EnsembleSpec, StarRow};
+use super::hybrid::{HybridDiagnostics, HybridSampler, RunSampler, SamplerChoice};
 use super::prediction::{InitialAction, libration_escaped_fraction};
 use super::star::{Initial, Mode, StarDynamics, single_kick_threshold};
 use super::statistics::{self, Estimate, Interval, TimeSample};
@@ -33,11 +34,31 @@ pub struct RunSetup {
     pub mode: Mode,
     pub spec: EnsembleSpec,
     pub steps_per_libration: u64,
+    /// `[ensemble] sampler` and `weak_kick_limit`.
+    pub sampler: SamplerChoice,
 }
 
 impl RunSetup {
+    /// The sampler of this run's encounter process: the exact one, or the hybrid split with
+    /// weak sums over the run's pendulum step (whose construction runs its quadratures: about
+    /// 0.05 s for fixed-centre kicks, 1-2 s for tidal ones; build it once per run).
+    pub fn sampler(&self) -> RunSampler {
+        match self.sampler {
+            SamplerChoice::Exact => RunSampler::Exact(self.exact_sampler()),
+            SamplerChoice::Hybrid { weak_kick_limit } => {
+                RunSampler::Hybrid(Box::new(HybridSampler::new(
+                    &self.resonance,
+                    &self.population,
+                    self.kick,
+                    weak_kick_limit,
+                    self.dynamics().max_step,
+                )))
+            }
+        }
+    }
+
     /// The exact sampler of this run's encounter process.
-    pub fn sampler(&self) -> ExactSampler {
+    pub fn exact_sampler(&self) -> ExactSampler {
         ExactSampler::new(&self.resonance, &self.population, self.kick)
     }
 
@@ -222,6 +243,9 @@ pub struct RunSummary {
     /// The ensemble's largest kick and the star that took it.
     pub largest_kick: Option<(u64, Encounter)>,
     pub bins: Vec<MassBin>,
+    /// The hybrid sampler's split and checks (None for the exact sampler); `summarise` leaves it
+    /// None, the caller that built the sampler fills it (`report::run::run_scenario`).
+    pub hybrid: Option<HybridDiagnostics>,
 }
 
 fn with_mass_range(population: &SubhaloPopulation, lo: f64, hi: f64) -> SubhaloPopulation {
@@ -284,11 +308,33 @@ fn run_inner(
     progress: &(dyn Fn() + Sync),
 ) -> Result<(EnsembleAccumulator, Vec<StarRow>), rayon::ThreadPoolBuildError> {
     let sampler = setup.sampler();
+    run_sampled(
+        setup,
+        predictions,
+        &sampler,
+        range,
+        threads,
+        per_star,
+        progress,
+    )
+}
+
+/// [`run`] (with the per-star rows if `per_star`) with a sampler built once by the caller
+/// (`setup.sampler()`), e.g. to report its diagnostics without building it twice.
+pub fn run_sampled(
+    setup: &RunSetup,
+    predictions: &Predictions,
+    sampler: &RunSampler,
+    range: Range<u64>,
+    threads: Option<usize>,
+    per_star: bool,
+    progress: &(dyn Fn() + Sync),
+) -> Result<(EnsembleAccumulator, Vec<StarRow>), rayon::ThreadPoolBuildError> {
     let dynamics = setup.dynamics();
     ensemble::accumulate_range(
         &setup.spec,
         &dynamics,
-        &sampler,
+        sampler,
         Some(predictions.free_series()),
         range,
         threads,
@@ -377,5 +423,6 @@ pub fn summarise(
         single_kick_threshold: single_kick_threshold(p.half_width),
         largest_kick: acc.largest_kick,
         bins,
+        hybrid: None,
     }
 }

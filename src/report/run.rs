@@ -5,9 +5,10 @@ use super::ReportError;
 use crate::montecarlo::accumulate::EnsembleAccumulator;
 use crate::montecarlo::encounter::KickModel;
 use crate::montecarlo::ensemble::{EnsembleSpec, StarRow};
+use crate::montecarlo::hybrid::SamplerChoice;
 use crate::montecarlo::star::{Initial, Mode};
 use crate::montecarlo::summary::{self, Predictions, RunSetup, RunSummary, summarise};
-use crate::scenario::{EnsembleMode, InitialCondition, KickFrame, Scenario};
+use crate::scenario::{EnsembleMode, InitialCondition, KickFrame, SamplerKind, Scenario};
 
 /// The run's setup from a validated scenario (internal units).
 pub fn setup(scenario: &Scenario) -> Result<RunSetup, ReportError> {
@@ -38,6 +39,12 @@ pub fn setup(scenario: &Scenario) -> Result<RunSetup, ReportError> {
             output_interval: e.output_interval,
         },
         steps_per_libration: e.steps_per_libration,
+        sampler: match e.sampler {
+            SamplerKind::Exact => SamplerChoice::Exact,
+            SamplerKind::Hybrid => SamplerChoice::Hybrid {
+                weak_kick_limit: e.weak_kick_limit,
+            },
+        },
     })
 }
 
@@ -57,15 +64,20 @@ pub fn run_scenario(
     progress: &(dyn Fn() + Sync),
 ) -> Result<RunOutput, ReportError> {
     let predictions = Predictions::new(setup);
+    let sampler = setup.sampler();
     let range = 0..setup.spec.stars;
-    let (accumulator, stars) = if per_star {
-        let (a, rows) = summary::run_with_stars(setup, &predictions, range, threads, progress)?;
-        (a, Some(rows))
-    } else {
-        let a = summary::run(setup, &predictions, range, threads, progress)?;
-        (a, None)
-    };
-    let summary = summarise(setup, &predictions, &accumulator);
+    let (accumulator, rows) = summary::run_sampled(
+        setup,
+        &predictions,
+        &sampler,
+        range,
+        threads,
+        per_star,
+        progress,
+    )?;
+    let stars = per_star.then_some(rows);
+    let mut summary = summarise(setup, &predictions, &accumulator);
+    summary.hybrid = sampler.diagnostics().cloned();
     Ok(RunOutput {
         accumulator,
         stars,

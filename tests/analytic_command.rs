@@ -67,6 +67,8 @@ fn json_has_exactly_the_documented_keys() {
             "bars",
             // Issue 3's: the tidal D_II beside the fixed-centre one.
             "tidal",
+            // Issue 10's: where D_II comes from by impact parameter.
+            "d_ii_share_by_impact_parameter",
         ])
     );
     assert_eq!(

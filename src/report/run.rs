@@ -2,11 +2,10 @@
 //! `montecarlo::summary::RunSummary` (the run's report), built by `summarise`.
 
 use super::ReportError;
-use crate::montecarlo::encounter::KickModel;
 use crate::montecarlo::ensemble::{self, EnsembleSpec, StarRecord};
-use crate::montecarlo::star::{Initial, Mode};
+use crate::montecarlo::star::Initial;
 use crate::montecarlo::summary::{RunSetup, RunSummary, summarise};
-use crate::scenario::{EnsembleMode, InitialCondition, KickFrame, Scenario};
+use crate::scenario::{InitialCondition, Scenario};
 
 /// The run's setup from a validated scenario (internal units).
 pub fn setup(scenario: &Scenario) -> Result<RunSetup, ReportError> {
@@ -15,14 +14,8 @@ pub fn setup(scenario: &Scenario) -> Result<RunSetup, ReportError> {
     Ok(RunSetup {
         resonance,
         population: scenario.population(),
-        kick: match scenario.subhaloes.kick {
-            KickFrame::FixedCentre => KickModel::FixedCentre,
-            KickFrame::Tidal => KickModel::Tidal,
-        },
-        mode: match e.mode {
-            EnsembleMode::Pendulum => Mode::Pendulum,
-            EnsembleMode::Free => Mode::Free,
-        },
+        kick: scenario.subhaloes.kick,
+        mode: e.mode,
         spec: EnsembleSpec {
             seed: scenario.seed,
             stars: e.stars,

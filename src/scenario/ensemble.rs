@@ -34,11 +34,8 @@ pub struct RawEnsemble {
     pub steps_per_libration: Option<u64>,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum EnsembleMode {
-    Pendulum,
-    Free,
-}
+/// `[ensemble] mode` (`"pendulum"`, `"free"`): the Monte Carlo's own type, one enum for both.
+pub use crate::montecarlo::star::Mode as EnsembleMode;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum InitialCondition {

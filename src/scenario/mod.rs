@@ -31,14 +31,9 @@ use crate::subhalo::{
     SubhaloPopulation, SubhaloProfile,
 };
 
-/// `[subhaloes] kick`: in which frame the impulse is taken (DESIGN.md 2.4).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum KickFrame {
-    /// The paper: the Galactic centre held fixed.
-    FixedCentre,
-    /// The star's impulse minus the impulse on the Galactic centre from the same straight line.
-    Tidal,
-}
+/// `[subhaloes] kick`: in which frame the impulse is taken (DESIGN.md 2.4); the Monte Carlo's
+/// own type, so the scenario and the sampler share one enum (`"fixed_centre"`, `"tidal"`).
+pub use crate::montecarlo::encounter::KickModel as KickFrame;
 
 /// `[bar] model`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -47,7 +47,7 @@ pub const COMPARISON_MASS: f64 = 1e8;
 pub struct AnalyticReport {
     /// The resolved scenario, every key with its value (external units).
     pub scenario: RawScenario,
-    /// Where the scenario came from: a path, or "<embedded fiducial>".
+    /// Where the scenario came from: a path, or `"<embedded fiducial>"`.
     pub scenario_source: String,
     /// The model's choices in words (bar, subhaloes, velocities, resonance, approximations).
     pub description: Vec<String>,
@@ -134,9 +134,9 @@ pub struct PopulationBlock {
     pub radial_density_per_kpc3: f64,
     /// V = integral lambda f/u du, s/km.
     pub velocity_integral_s_per_km: f64,
-    /// <u>, km/s.
+    /// `<u>`, km/s.
     pub mean_relative_speed_km_s: f64,
-    /// Gamma = N_loc <u> pi b_max^2 per star, per Myr.
+    /// Gamma = N_loc `<u>` pi b_max^2 per star, per Myr.
     pub encounter_rate_per_myr: f64,
     /// B(1e8 M_sun), the full impact-parameter integral (dimensionless).
     pub impact_integral_at_1e8: f64,

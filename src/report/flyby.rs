@@ -335,7 +335,7 @@ pub struct FlybyGridReport {
     /// How many slow angles each point averages over.
     pub slow_angles: usize,
     pub delays_gyr: Vec<f64>,
-    /// r2[mass][delay] = r2_score(Delta L_z^sim, Delta L_z^impulse).
+    /// `r2[mass][delay]` = r2_score(Delta L_z^sim, Delta L_z^impulse).
     pub r2_per_mass: Vec<Vec<f64>>,
     pub r2_all_masses: Vec<f64>,
     pub unperturbed: Unperturbed,

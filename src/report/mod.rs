@@ -8,7 +8,7 @@
 //!
 //! - [`analytic()`] ([`analytic::AnalyticReport`]): the paper's analytic model, the erasure mass,
 //!   the bars side by side, the tidal D_II;
-//! - [`flyby()`], [`flyby_grid`], [`flyby_map`] ([`flyby`] module): test-particle flybys;
+//! - [`flyby()`], [`flyby_grid`], [`flyby_map`] (module [`mod@flyby`]): test-particle flybys;
 //! - [`ferrers_fit()`] ([`ferrers_fit::FerrersFitReport`]): a Ferrers bar fitted to the analytic one;
 //! - [`run`]: the Monte Carlo's setup and ensemble (its summary is `montecarlo::summary`);
 //! - [`paper`]: the paper's tables and constants with their sources.

@@ -140,12 +140,15 @@ pub fn execute_grid(args: GridArgs) -> anyhow::Result<()> {
 }
 
 pub fn execute_map(args: MapArgs) -> anyhow::Result<()> {
-    // Refuse a bad output path before the orbits, not after them.
-    if let Some(path) = &args.out {
-        crate::output::h5file::check_writable(path)?;
-    }
     let s = args.scenario.load(&[])?;
     let m = &s.flyby.map;
+    // Refuse a bad output path (or the scenario file itself) before the orbits, not after them:
+    // four (M, r_s) tables, the two axes and r_s(M), in 7 datasets.
+    if let Some(path) = &args.out {
+        let values = (4 * m.masses * m.scale_radii + 2 * m.masses + m.scale_radii) as u64;
+        let estimate = crate::output::h5file::estimated_size(values, 7, 8192);
+        crate::output::h5file::check_output(path, estimate)?;
+    }
     let pb = progress_bar((m.masses * m.scale_radii) as u64);
     let tick = || {
         if let Some(p) = &pb {

@@ -206,3 +206,32 @@ fn flyby_grid_without_out_leaves_the_working_directory_unchanged() {
     assert_eq!(listing(), before, "flyby-grid wrote a file without --out");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn flyby_map_refuses_to_write_over_its_own_scenario() {
+    let dir = std::env::temp_dir().join(format!("erasure_h4_map_self_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scenario = dir.join("map.toml");
+    let text =
+        "[flyby]\nmap_masses = 2\nmap_scale_radii = 2\ngrid_slow_angles = 1\ntolerance = 1e-9\n";
+    std::fs::write(&scenario, text).unwrap();
+    let path = scenario.to_str().unwrap();
+    let out = erasure()
+        .args(["flyby-map", path, "--out", path])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    // Refused up front, before the orbits: no results were computed and printed.
+    assert!(
+        out.stdout.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("scenario file"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(std::fs::read_to_string(&scenario).unwrap(), text);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

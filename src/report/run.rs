@@ -3,12 +3,11 @@
 
 use super::ReportError;
 use crate::montecarlo::accumulate::EnsembleAccumulator;
-use crate::montecarlo::encounter::KickModel;
 use crate::montecarlo::ensemble::{EnsembleSpec, StarRow};
 use crate::montecarlo::hybrid::SamplerChoice;
-use crate::montecarlo::star::{Initial, Mode};
+use crate::montecarlo::star::Initial;
 use crate::montecarlo::summary::{self, Predictions, RunSetup, RunSummary, summarise};
-use crate::scenario::{EnsembleMode, InitialCondition, KickFrame, SamplerKind, Scenario};
+use crate::scenario::{InitialCondition, SamplerKind, Scenario};
 
 /// The run's setup from a validated scenario (internal units).
 pub fn setup(scenario: &Scenario) -> Result<RunSetup, ReportError> {
@@ -17,14 +16,8 @@ pub fn setup(scenario: &Scenario) -> Result<RunSetup, ReportError> {
     Ok(RunSetup {
         resonance,
         population: scenario.population(),
-        kick: match scenario.subhaloes.kick {
-            KickFrame::FixedCentre => KickModel::FixedCentre,
-            KickFrame::Tidal => KickModel::Tidal,
-        },
-        mode: match e.mode {
-            EnsembleMode::Pendulum => Mode::Pendulum,
-            EnsembleMode::Free => Mode::Free,
-        },
+        kick: scenario.subhaloes.kick,
+        mode: e.mode,
         spec: EnsembleSpec {
             seed: scenario.seed,
             stars: e.stars,

@@ -36,11 +36,8 @@ pub struct RawEnsemble {
     pub weak_kick_limit: Option<f64>,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum EnsembleMode {
-    Pendulum,
-    Free,
-}
+/// `[ensemble] mode` (`"pendulum"`, `"free"`): the Monte Carlo's own type, one enum for both.
+pub use crate::montecarlo::star::Mode as EnsembleMode;
 
 /// `[ensemble] sampler`: every encounter drawn one by one, or the hybrid split
 /// (`montecarlo::hybrid`).

@@ -2,4 +2,5 @@
 
 pub mod analytic;
 pub mod flyby;
+pub mod kick_response;
 pub mod run;

@@ -21,6 +21,8 @@
 //! taken as v_* e_phi, the Galactic centre fixed (the paper's kick frame), and a homogeneous
 //! Poisson bath (questionable above ~1e9 M_sun, where few subhaloes exist).
 
+pub mod calibrated;
+
 use crate::resonance::Resonance;
 use crate::subhalo::SubhaloPopulation;
 use crate::units::G;

@@ -16,6 +16,7 @@ pub mod ferrers;
 pub mod ferrers_fit;
 pub mod flyby;
 pub mod grid;
+pub mod kick_response;
 pub mod leapfrog;
 pub mod potential;
 

@@ -13,8 +13,10 @@
 use super::ensemble::RawEnsemble;
 use super::error::{KeyError, ScenarioError, finite, non_negative, positive};
 use super::flyby::RawFlyby;
+use super::kick_response::RawKickResponse;
 use super::{
-    BarConfig, BarModel, GalaxyConfig, KickFrame, ResonanceConfig, Scenario, SubhaloConfig,
+    BarConfig, BarModel, GalaxyConfig, KickFrame, ResonanceConfig, ResponseModel, Scenario,
+    SubhaloConfig,
 };
 use crate::galaxy::{AnalyticBar, BarNormalisation, CoredLogHalo};
 use crate::resonance::{Resonance, ResonanceError, ResonanceOrder, flat_curve_radius};
@@ -53,6 +55,7 @@ pub struct RawScenario {
     pub subhaloes: Option<RawSubhaloes>,
     pub ensemble: Option<RawEnsemble>,
     pub flyby: Option<RawFlyby>,
+    pub kick_response: Option<RawKickResponse>,
 }
 
 /// `[galaxy]`: the cored logarithmic halo (paper eq. `logarithmic`).
@@ -143,6 +146,9 @@ pub struct RawSubhaloes {
     pub radial_normalisation: Option<String>,
     /// "fixed_centre" (default) or "tidal".
     pub kick: Option<String>,
+    /// "impulse" (default, the paper) or "calibrated" (the impulse scaled by the response
+    /// measured from orbits, `erasure kick-response`; DESIGN.md 2.7).
+    pub response: Option<String>,
 }
 
 impl RawGalaxy {
@@ -220,6 +226,7 @@ impl RawSubhaloes {
                     .unwrap_or_else(|| "within_r200".into()),
             ),
             kick: Some(self.kick.clone().unwrap_or_else(|| "fixed_centre".into())),
+            response: Some(self.response.clone().unwrap_or_else(|| "impulse".into())),
         }
     }
 }
@@ -247,6 +254,12 @@ impl RawScenario {
             ),
             ensemble: Some(self.ensemble.clone().unwrap_or_default().with_defaults()),
             flyby: Some(self.flyby.clone().unwrap_or_default().with_defaults()),
+            kick_response: Some(
+                self.kick_response
+                    .clone()
+                    .unwrap_or_default()
+                    .with_defaults(),
+            ),
         }
     }
 
@@ -283,6 +296,12 @@ impl RawScenario {
             .unwrap_or_default()
             .with_defaults()
             .resolve()?;
+        let kick_response = d
+            .kick_response
+            .clone()
+            .unwrap_or_default()
+            .with_defaults()
+            .resolve()?;
         let scenario = Scenario {
             seed: d.seed.unwrap_or(DEFAULT_SEED),
             galaxy,
@@ -291,6 +310,7 @@ impl RawScenario {
             subhaloes,
             ensemble,
             flyby,
+            kick_response,
             resolved: d,
             source: source.to_string(),
         };
@@ -489,6 +509,17 @@ fn resolve_subhaloes(s: &RawSubhaloes) -> Result<SubhaloConfig, KeyError> {
             ));
         }
     };
+    let response = match text(&s.response) {
+        "impulse" => ResponseModel::Impulse,
+        "calibrated" => ResponseModel::Calibrated,
+        other => {
+            return Err(KeyError::new(
+                "subhaloes.response",
+                format!("{other:?}"),
+                "\"impulse\" or \"calibrated\"",
+            ));
+        }
+    };
     let mass_min = positive("subhaloes.mass_min_msun", num(s.mass_min_msun))?;
     let mass_max = positive("subhaloes.mass_max_msun", num(s.mass_max_msun))?;
     if mass_min >= mass_max {
@@ -553,6 +584,7 @@ fn resolve_subhaloes(s: &RawSubhaloes) -> Result<SubhaloConfig, KeyError> {
         )?,
         radial_normalisation,
         kick,
+        response,
     })
 }
 

@@ -9,6 +9,7 @@ pub mod ensemble;
 pub mod error;
 mod file;
 pub mod flyby;
+pub mod kick_response;
 
 pub use ensemble::{EnsembleConfig, EnsembleMode, InitialCondition};
 pub use error::{KeyError, ScenarioError};
@@ -18,6 +19,7 @@ pub use file::{
     parse,
 };
 pub use flyby::FlybyConfig;
+pub use kick_response::KickResponseConfig;
 
 use crate::galaxy::{AnalyticBar, BarNormalisation, CoredLogHalo};
 use crate::orbit::bar_fourier::bar_resonance;
@@ -35,6 +37,16 @@ pub enum KickFrame {
     FixedCentre,
     /// The star's impulse minus the impulse on the Galactic centre from the same straight line.
     Tidal,
+}
+
+/// `[subhaloes] response`: the impulse as it is, or scaled by the response measured from orbits
+/// (`erasure kick-response`, the shipped table of `diffusion::calibrated`; DESIGN.md 2.7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ResponseModel {
+    /// The paper: the straight-line impulse.
+    Impulse,
+    /// The impulse's contribution to D_II scaled by the measured response R(M, b, u).
+    Calibrated,
 }
 
 /// `[bar] model`.
@@ -98,6 +110,7 @@ pub struct SubhaloConfig {
     pub einasto_r_minus2_over_r200: f64,
     pub radial_normalisation: RadialNormalisation,
     pub kick: KickFrame,
+    pub response: ResponseModel,
 }
 
 /// A validated scenario in internal units, with the resolved file it came from.
@@ -110,6 +123,7 @@ pub struct Scenario {
     pub subhaloes: SubhaloConfig,
     pub ensemble: EnsembleConfig,
     pub flyby: FlybyConfig,
+    pub kick_response: KickResponseConfig,
     /// Every key with its resolved value, external units (what outputs record).
     pub resolved: RawScenario,
     /// Where it came from: a path, or "<embedded fiducial>".

@@ -1,0 +1,390 @@
+//! D_II with the impulse calibrated from orbits (issue 10 item 4, DESIGN.md 2.7).
+//!
+//! `erasure kick-response` measures, per (M, b, u) cell and kick frame, the response
+//! R = sum(Delta I_sim^2) / sum(Delta I_impulse^2) over Fisher directions, impact azimuths and
+//! slow angles (`orbit::kick_response`). Since D_II = (1/2) integral dGamma <Delta I^2>, an
+//! encounter whose real kick has R times the impulse's mean square contributes R times as much:
+//!
+//! ```text
+//! D_cal = 2 pi (r G/n_phi)^2 P(r) density_scale integral dM dN/dM S M^2
+//!         integral du lambda(xi(u)) f(u)/u integral_0^b_max 2 b h(b; M)^2 R(M, b, u) db     (fixed centre)
+//! ```
+//!
+//! the integrand of eq. `eq:diffusion` with R inside (R = 1 gives the paper's D_II exactly).
+//! R(M, b, u) is interpolated linearly in (ln M, ln b, u) between the table's nodes, held at the
+//! edge values outside its mass and speed ranges and beyond its largest b, and set to 1 below
+//! its smallest b (1 kpc by default), where encounters last less than ~b/u < 10 Myr, far shorter
+//! than the orbital period, and the impulse holds.
+//!
+//! Numerics (fixed centre): the speed integral of each speed node's hat function,
+//! W_k = integral lambda f/u phi_k(u) du, on the panel rule of `RelativeVelocityLaw::
+//! velocity_integral` (so sum_k W_k = V to ~1e-15); the b integral from the table's smallest b
+//! to b_max by 20-point Gauss-Legendre in ln b on each interval between b nodes, below it the
+//! closed-form B(M; b_min); the mass integral by `MassFunction::integrate`.
+//!
+//! Tidal frame (approximate): the tidal integrand does not factor into b and u, so D_cal is
+//! sum over (mass band, b band) of D_tidal(band) R_band, with D_tidal(band) from
+//! `montecarlo::impact_bands::diffusion_by_band` (standard quadrature) and R_band the response
+//! at that band's (M, b) node averaged over u with the fixed-centre speed weight lambda f/u.
+//! Bands: masses split at the geometric midpoints between mass nodes, b at the geometric
+//! midpoints between b nodes, [0, b_min] with R = 1. This treats R as piecewise constant in M
+//! and b and ignores the coupling of the tidal kick's direction dependence with u, so it is
+//! good to the spread of R over a band, not to the table's error.
+
+use crate::math::quad::gauss_legendre;
+use crate::montecarlo::impact_bands::diffusion_by_band;
+use crate::montecarlo::tidal::TidalQuadrature;
+use crate::orbit::flyby::Frame;
+use crate::resonance::Resonance;
+use crate::subhalo::SubhaloPopulation;
+use crate::subhalo::velocity::lambda;
+use crate::units::G;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// The calibration table `erasure kick-response` produces, default scenario, as shipped in
+/// `data/kick_response_fiducial.json` (the command's `--json` output, with its provenance).
+pub const SHIPPED_JSON: &str = include_str!("../../data/kick_response_fiducial.json");
+
+/// A response table R(M, b, u) for both frames: nodes and values in row-major (M, b, u) order.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ResponseTable {
+    pub masses_msun: Vec<f64>,
+    pub impact_parameters_kpc: Vec<f64>,
+    pub speeds_km_s: Vec<f64>,
+    /// R in the inertial frame (Galactic centre fixed), against the star's impulse.
+    pub response_inertial: Vec<f64>,
+    /// Its standard error.
+    pub response_inertial_error: Vec<f64>,
+    /// R in the Galactic-centre frame, against the tidal impulse.
+    pub response_galactic_centre: Vec<f64>,
+    pub response_galactic_centre_error: Vec<f64>,
+}
+
+/// Why a table could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum TableError {
+    #[error("the shipped calibration table data/kick_response_fiducial.json does not parse: {0}")]
+    Parse(#[from] serde_json::Error),
+    #[error("calibration table: {0}")]
+    Shape(String),
+}
+
+/// Linear interpolation weights on increasing `nodes` at `x`, held at the ends: (i, j, w) with
+/// value = (1 - w) v_i + w v_j.
+fn bracket(nodes: &[f64], x: f64) -> (usize, usize, f64) {
+    let n = nodes.len();
+    if n == 1 || x <= nodes[0] {
+        return (0, 0, 0.0);
+    }
+    if x >= nodes[n - 1] {
+        return (n - 1, n - 1, 0.0);
+    }
+    let j = nodes.partition_point(|&v| v <= x).min(n - 1);
+    let i = j - 1;
+    (i, j, (x - nodes[i]) / (nodes[j] - nodes[i]))
+}
+
+impl ResponseTable {
+    /// The table shipped with the program (default scenario).
+    pub fn shipped() -> Result<ResponseTable, TableError> {
+        #[derive(Deserialize)]
+        struct Shipped {
+            table: ResponseTable,
+        }
+        let table = serde_json::from_str::<Shipped>(SHIPPED_JSON)?.table;
+        table.check()?;
+        Ok(table)
+    }
+
+    /// A table of R = 1 everywhere on the given nodes (errors 0): the impulse.
+    pub fn unit(masses: Vec<f64>, impact_parameters: Vec<f64>, speeds: Vec<f64>) -> Self {
+        let n = masses.len() * impact_parameters.len() * speeds.len();
+        Self {
+            masses_msun: masses,
+            impact_parameters_kpc: impact_parameters,
+            speeds_km_s: speeds,
+            response_inertial: vec![1.0; n],
+            response_inertial_error: vec![0.0; n],
+            response_galactic_centre: vec![1.0; n],
+            response_galactic_centre_error: vec![0.0; n],
+        }
+    }
+
+    /// Nodes increasing and positive, every array of the grid's size, R finite and >= 0.
+    pub fn check(&self) -> Result<(), TableError> {
+        let n = self.masses_msun.len() * self.impact_parameters_kpc.len() * self.speeds_km_s.len();
+        if n == 0 {
+            return Err(TableError::Shape("an axis has no nodes".into()));
+        }
+        for (name, axis) in [
+            ("masses_msun", &self.masses_msun),
+            ("impact_parameters_kpc", &self.impact_parameters_kpc),
+            ("speeds_km_s", &self.speeds_km_s),
+        ] {
+            if axis.iter().any(|v| !(v.is_finite() && *v > 0.0))
+                || axis.windows(2).any(|w| w[1] <= w[0])
+            {
+                return Err(TableError::Shape(format!(
+                    "{name} must be positive and increasing"
+                )));
+            }
+        }
+        for (name, values) in [
+            ("response_inertial", &self.response_inertial),
+            ("response_inertial_error", &self.response_inertial_error),
+            ("response_galactic_centre", &self.response_galactic_centre),
+            (
+                "response_galactic_centre_error",
+                &self.response_galactic_centre_error,
+            ),
+        ] {
+            if values.len() != n || values.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+                return Err(TableError::Shape(format!(
+                    "{name} must hold {n} finite values >= 0"
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    fn values(&self, frame: Frame) -> &[f64] {
+        match frame {
+            Frame::Inertial => &self.response_inertial,
+            Frame::GalacticCentre => &self.response_galactic_centre,
+        }
+    }
+
+    fn at(&self, frame: Frame, i: usize, j: usize, k: usize) -> f64 {
+        let (nb, nu) = (self.impact_parameters_kpc.len(), self.speeds_km_s.len());
+        self.values(frame)[(i * nb + j) * nu + k]
+    }
+
+    /// R at speed node k, interpolated in (ln M, ln b) (held at the edges; b inside the table).
+    fn at_speed_node(&self, frame: Frame, mass: f64, b: f64, k: usize) -> f64 {
+        let lm: Vec<f64> = self.masses_msun.iter().map(|m| m.ln()).collect();
+        let lb: Vec<f64> = self.impact_parameters_kpc.iter().map(|b| b.ln()).collect();
+        let (i0, i1, wm) = bracket(&lm, mass.ln());
+        let (j0, j1, wb) = bracket(&lb, b.ln());
+        let r = |i, j| self.at(frame, i, j, k);
+        (1.0 - wm) * ((1.0 - wb) * r(i0, j0) + wb * r(i0, j1))
+            + wm * ((1.0 - wb) * r(i1, j0) + wb * r(i1, j1))
+    }
+
+    /// R(M, b, u) as used in D_II: trilinear in (ln M, ln b, u), held at the edges of the mass
+    /// and speed ranges and beyond the largest b, 1 below the smallest b (module docs).
+    pub fn response(&self, frame: Frame, mass: f64, b: f64, u: f64) -> f64 {
+        if b < self.impact_parameters_kpc[0] {
+            return 1.0;
+        }
+        let (k0, k1, wu) = bracket(&self.speeds_km_s, u);
+        (1.0 - wu) * self.at_speed_node(frame, mass, b, k0)
+            + wu * self.at_speed_node(frame, mass, b, k1)
+    }
+}
+
+/// W_k = integral lambda(xi(u)) f(u)/u phi_k(u) du, s/km: the speed weight of each speed node's
+/// hat function phi_k (the first and last held at 1 beyond their node), on the panel rule of
+/// `velocity_integral` (20 nodes per sigma/2 over [0, v_* + 14 sigma]).
+fn speed_node_weights(population: &SubhaloPopulation, speeds: &[f64]) -> Vec<f64> {
+    let v = &population.velocities;
+    let hi = v.star_speed + 14.0 * v.sigma;
+    let panels = (hi / (0.5 * v.sigma)).ceil() as usize;
+    (0..speeds.len())
+        .map(|k| {
+            gauss_legendre(
+                |u| {
+                    let (i, j, w) = bracket(speeds, u);
+                    let hat = if i == k && j == k {
+                        1.0
+                    } else if i == k {
+                        1.0 - w
+                    } else if j == k {
+                        w
+                    } else {
+                        0.0
+                    };
+                    if hat == 0.0 || u <= 0.0 {
+                        return 0.0;
+                    }
+                    hat * lambda(v.concentration(u)) * v.speed_density(u) / u
+                },
+                0.0,
+                hi,
+                panels,
+            )
+        })
+        .collect()
+}
+
+/// The D_II of `population` at `resonance` with every encounter's mean-square kick scaled by
+/// the table's R(M, b, u) in `frame` (inertial: the paper's fixed-centre kick; Galactic centre:
+/// the tidal kick), kpc^2 (km/s)^2 per internal time unit (module docs; the tidal frame is
+/// approximate there).
+pub fn calibrated_diffusion_coefficient(
+    resonance: &Resonance,
+    population: &SubhaloPopulation,
+    table: &ResponseTable,
+    frame: Frame,
+) -> f64 {
+    match frame {
+        Frame::Inertial => fixed_centre(resonance, population, table),
+        Frame::GalacticCentre => tidal(resonance, population, table),
+    }
+}
+
+fn fixed_centre(
+    resonance: &Resonance,
+    population: &SubhaloPopulation,
+    table: &ResponseTable,
+) -> f64 {
+    let r = resonance.radius;
+    let k = r * G / resonance.order.n_phi as f64;
+    let prefactor = 2.0 * PI * k * k * population.radial.density(r) * population.density_scale;
+    let v_total = population.velocities.velocity_integral();
+    let weights = speed_node_weights(population, &table.speeds_km_s);
+    let b_max = population.max_impact_parameter;
+    let b_min = table.impact_parameters_kpc[0];
+    // ln b panels: the table's b intervals clipped to [b_min, b_max], and [b_last, b_max].
+    let mut edges: Vec<f64> = table
+        .impact_parameters_kpc
+        .iter()
+        .copied()
+        .filter(|&b| b < b_max)
+        .collect();
+    edges.push(b_max);
+    let profile = &population.profile;
+    let mf = &population.mass_function;
+    prefactor
+        * mf.integrate(mf.mass_min, mf.mass_max, |m| {
+            let r_s = profile.scale_radius(m);
+            let inner = if b_min >= b_max {
+                v_total * profile.impact_integral(m, b_max)
+            } else {
+                v_total * profile.impact_integral(m, b_min)
+            };
+            let outer: f64 = edges
+                .windows(2)
+                .map(|w| {
+                    gauss_legendre(
+                        |t| {
+                            let b = t.exp();
+                            let h = profile.impulse_shape(b, r_s);
+                            let ru: f64 = weights
+                                .iter()
+                                .enumerate()
+                                .map(|(kk, wk)| wk * table.at_speed_node(Frame::Inertial, m, b, kk))
+                                .sum();
+                            2.0 * b * b * h * h * ru
+                        },
+                        w[0].ln(),
+                        w[1].ln(),
+                        1,
+                    )
+                })
+                .sum();
+            m * m * (inner + outer)
+        })
+}
+
+/// Geometric midpoints between nodes, with `lo` and `hi` as the outer edges (clipped).
+fn band_edges(nodes: &[f64], lo: f64, hi: f64) -> Vec<f64> {
+    let mut e = vec![lo];
+    for w in nodes.windows(2) {
+        let mid = (w[0] * w[1]).sqrt();
+        if mid > *e.last().expect("non-empty") && mid < hi {
+            e.push(mid);
+        }
+    }
+    e.push(hi);
+    e
+}
+
+fn tidal(resonance: &Resonance, population: &SubhaloPopulation, table: &ResponseTable) -> f64 {
+    let weights = speed_node_weights(population, &table.speeds_km_s);
+    let v_total: f64 = weights.iter().sum();
+    let mf = &population.mass_function;
+    let b_max = population.max_impact_parameter;
+    let mass_edges = band_edges(&table.masses_msun, mf.mass_min, mf.mass_max);
+    // b bands: [0, b_min], then one band per b node (midpoints), up to b_max
+    let b_nodes: Vec<f64> = table
+        .impact_parameters_kpc
+        .iter()
+        .copied()
+        .filter(|&b| b < b_max)
+        .collect();
+    let mut b_edges = vec![0.0];
+    if let Some(&first) = b_nodes.first() {
+        b_edges.extend(band_edges(&b_nodes, first, b_max));
+    } else {
+        b_edges.push(b_max);
+    }
+    let mut total = 0.0;
+    for mw in mass_edges.windows(2) {
+        let (lo, hi) = (mw[0].max(mf.mass_min), mw[1].min(mf.mass_max));
+        if hi <= lo {
+            continue;
+        }
+        let mut band_population = *population;
+        band_population.mass_function.mass_min = lo;
+        band_population.mass_function.mass_max = hi;
+        let d = diffusion_by_band(
+            resonance,
+            &band_population,
+            &b_edges,
+            true,
+            &TidalQuadrature::STANDARD,
+        );
+        let m_c = (lo * hi).sqrt();
+        for (band, d_band) in d.iter().enumerate() {
+            let r = if band == 0 && !b_nodes.is_empty() {
+                1.0
+            } else {
+                let b_c = b_nodes
+                    .get(band.saturating_sub(1))
+                    .copied()
+                    .unwrap_or(b_max);
+                weights
+                    .iter()
+                    .enumerate()
+                    .map(|(k, w)| w * table.at_speed_node(Frame::GalacticCentre, m_c, b_c, k))
+                    .sum::<f64>()
+                    / v_total
+            };
+            total += d_band * r;
+        }
+    }
+    total
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interpolation_is_linear_between_nodes_and_held_outside() {
+        let mut t = ResponseTable::unit(vec![1e8, 1e10], vec![1.0, 100.0], vec![100.0, 300.0]);
+        // R = ln b / ln 100 + u / 1000 at every mass
+        for i in 0..2 {
+            for (j, b) in [1.0f64, 100.0].iter().enumerate() {
+                for (k, u) in [100.0, 300.0].iter().enumerate() {
+                    t.response_inertial[(i * 2 + j) * 2 + k] = b.ln() / 100f64.ln() + u / 1000.0;
+                }
+            }
+        }
+        let f = |b: f64, u: f64| t.response(Frame::Inertial, 1e9, b, u);
+        assert!((f(10.0, 200.0) - (0.5 + 0.2)).abs() < 1e-14);
+        assert!((f(1000.0, 50.0) - (1.0 + 0.1)).abs() < 1e-14);
+        assert_eq!(f(0.5, 200.0), 1.0);
+    }
+
+    #[test]
+    fn speed_node_weights_sum_to_the_velocity_integral() {
+        let p =
+            SubhaloPopulation::paper_fiducial(crate::subhalo::SubhaloProfile::plummer(1.0), 229.97);
+        let w = speed_node_weights(&p, &[150.0, 300.0, 450.0, 650.0]);
+        let v = p.velocities.velocity_integral();
+        assert!(((w.iter().sum::<f64>() - v) / v).abs() < 1e-12);
+        assert!(w.iter().all(|&x| x > 0.0));
+    }
+}

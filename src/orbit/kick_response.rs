@@ -1,0 +1,741 @@
+//! Which encounters really kick: the impulse calibrated from test-particle orbits (issue 10
+//! item 3, DESIGN.md 2.7).
+//!
+//! Over the part of encounter space that carries D_II (M from 1e8 to 1e10 M_sun, b log-spaced
+//! from 1 kpc to b_max, |u| at quantiles of the flux-weighted speed law u f(u)), each (M, b, u)
+//! cell flies `samples` subhaloes past the resonant star of DESIGN.md 2.6 (analytic or Ferrers
+//! bar), in the inertial frame (Galactic centre fixed, the paper) and in the Galactic-centre
+//! frame (the star feels a_sub(x) - a_sub(0), where the `tidal` kick is defined), and compares
+//! the measured change of the slow action with the impulse of that frame (the star's
+//! straight-line impulse, or the tidal impulse `flyby::tidal_impulse`).
+//!
+//! # One encounter
+//!
+//! Draws, in this order, from the cell's stream (below): the direction of u from the Fisher law
+//! about -e_phi with xi = u v_*/sigma^2 (`montecarlo::encounter::relative_velocity_direction`:
+//! U, then pairs (U, U) until a point of the unit disc), the impact azimuth in the plane
+//! perpendicular to u (pairs (U, U) until a point of the unit disc, normalised; basis
+//! `perpendicular_basis(u_hat)`), and the phase U of the encounter within one libration
+//! period. Both frames use the same draws (a paired comparison).
+//!
+//! With tau = sqrt(b^2 + r_s^2)/u and K = `crossing_times`, the star starts at t = 0 from the
+//! state of DESIGN.md 2.6 (speed v_c(r_res) + dv); the encounter's closest approach is at
+//! t_enc = U tau_lib + K tau, so the slow angle at t_enc is spread over a libration. The
+//! subhalo's line is placed at the star's state at t_enc in the local frame (e_R, e_phi, e_z):
+//! separation b_vec + u (t - t_enc) from the star's linearly extrapolated position, Galactic
+//! velocity w = u + v_star(t_enc). The perturbed and the unperturbed orbit are integrated together
+//! (one 12-component DOP853 system, so both take the same steps and the error of their
+//! difference scales with the difference, not with L_z) from t_enc - K tau, where the subhalo is
+//! switched on, to t_enc + K tau + P_r, P_r = 2 pi/kappa the radial period at r_res.
+//!
+//! # The measured Delta I
+//!
+//! The difference of the two orbits is read at 32 times spread evenly over the last radial
+//! period, [t_enc + K tau, t_enc + K tau + P_r], when the encounter is over (the force left is
+//! ~1/K^2 of its peak): delta_x = Delta L_z / n_phi and delta_theta = n_phi Delta phi (the slow
+//! angle's difference). Each pair is propagated back to t_enc with the pendulum's linearised
+//! flow about the stable point (DESIGN.md 2.2; H = alpha x^2/2 - epsilon cos theta, alpha < 0,
+//! stable point theta = pi): delta_theta' = -|alpha| delta_x, delta_x' = epsilon delta_theta,
+//! a rotation at omega = sqrt(|alpha| epsilon) of (delta_x, delta_y), delta_y =
+//! (omega/|alpha|) delta_theta (the action-scaled angle), so
+//!
+//! ```text
+//! delta_x0 = delta_x cos(omega s) - delta_y sin(omega s),
+//! delta_y0 = delta_x sin(omega s) + delta_y cos(omega s),     s = t - t_enc,
+//! ```
+//!
+//! with omega = 2 pi / tau_lib, tau_lib measured on the unperturbed orbit (the model's if the
+//! orbit holds fewer than two librations) and |alpha| the model's. The 32 back-propagated pairs
+//! are averaged: the average over one radial period removes the star's fast epicyclic
+//! oscillation of L_z, and the back-propagation removes the libration that mixes delta_x and
+//! delta_theta over the time the encounter and measurement take. Then
+//!
+//! - `Delta I_sim` = delta_x0: equals the impulse Delta I = (x x Delta v)_z / n_phi in the
+//!   impulsive limit (a kick at t_enc changes L_z and nothing else at t_enc, so delta_y0 = 0);
+//! - the kick amplitude A^2 = delta_x0^2 + delta_y0^2 is invariant under the linearised flow,
+//!   so it does not depend on when the measurement is made nor on the phase error of the
+//!   rotation (which grows with K tau / tau_lib: for slow, distant encounters lasting many
+//!   libration periods delta_x0 alone is ill-defined, A is not). A deeply trapped star's
+//!   libration energy changes by |alpha| A^2/2 on average over the encounter phase, as for an
+//!   impulse of size A, so `R = sum A^2 / sum Delta I_impulse^2` is the factor that enters D_II;
+//!   it equals `R_lz = sum delta_x0^2 / sum Delta I_impulse^2` in the impulsive limit.
+//!
+//! Why not L_z at a fixed delay (the paper's Delta L_z at t_enc + dt): it carries the star's
+//! epicyclic oscillation (the kick changes the epicycle too) and, for slow encounters, the
+//! libration that turns delta_x into delta_theta; neither is a change of the slow action.
+//!
+//! # Per cell
+//!
+//! With s_j = delta_x0, a_j^2 = delta_x0^2 + delta_y0^2 and i_j the impulse of sample j:
+//! slope = sum s i / sum i^2 (regression of simulated on impulse through the origin), scatter
+//! = sqrt(sum (s - slope i)^2 / sum i^2), R and R_lz as above. Errors: ratio estimators over
+//! independent samples, by the delta method, e.g. sigma_R^2 = var(a^2 - R i^2) / (N mean(i^2)^2)
+//! with the sample variance (N - 1): they measure the spread over directions, impact azimuths
+//! and slow angles; the integration error is checked separately (tolerance).
+//!
+//! # Streams
+//!
+//! Cell (M, b, u) uses `rng::star_stream(seed ^ STREAM_TAG, h)` with
+//! h = splitmix64(splitmix64(splitmix64(M bits) ^ b bits) ^ u bits): a cell's draws depend only on
+//! its node values, so a reduced grid whose nodes are nodes of the full grid redraws the same
+//! encounters for them, and results do not depend on the thread count.
+//!
+//! # Known biases (approximations)
+//!
+//! The subhalo acts only from t_enc - K tau on: the straight-line impulse it would deliver
+//! before is a fraction (1 - K/sqrt(1 + K^2))/2 ~ 1/(4 K^2) of the whole (3e-4 of Delta I for
+//! K = 20, 1e-3 of R in the tails of both sides together at most). The linearised flow is about
+//! the stable point: a star librating with amplitude a (in units of the half-width) sees
+//! omega and the mixing change by O(a^2). The measurement is made while ~1/K^2 of the peak force
+//! still acts.
+
+use super::dop853::{Dop853, IntegrationError, StepWindow};
+use super::flyby::{Encounter, Frame, Geometry, impulse, libration, slow_angle, tidal_impulse};
+use super::potential::{
+    CentreFrame, HostGalaxy, MovingSubhalo, Potential, Sum, equations_of_motion,
+};
+use crate::diffusion::calibrated::ResponseTable;
+use crate::montecarlo::encounter::{
+    perpendicular_basis, relative_velocity_direction, unit_disc_point,
+};
+use crate::resonance::Resonance;
+use crate::rng::{splitmix64, star_stream};
+use crate::subhalo::{RelativeVelocityLaw, SubhaloProfile};
+use crate::units;
+use nalgebra::Vector3;
+use rand::RngExt;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// Tag xor-ed into the seed for the cells' streams, so they never coincide with the Monte
+/// Carlo's star streams of the same seed.
+pub const STREAM_TAG: u64 = 0x6b69_636b_5f72_6573; // "kick_res"
+
+/// Times at which the orbits' difference is read, evenly over the measurement window.
+pub const MEASUREMENT_POINTS: usize = 96;
+
+/// The measurement window's length in radial periods (module docs).
+pub const MEASUREMENT_PERIODS: f64 = 3.0;
+
+/// Everything the measurement needs (internal units).
+#[derive(Clone, Debug)]
+pub struct ResponseSpec {
+    pub host: HostGalaxy,
+    /// The co-rotation resonance of the bar in use (alpha, epsilon, n_phi).
+    pub resonance: Resonance,
+    /// r_res = v0/Omega_p, kpc.
+    pub star_radius: f64,
+    /// v_c(r_res) + dv, km/s.
+    pub star_speed: f64,
+    pub profile: SubhaloProfile,
+    pub velocities: RelativeVelocityLaw,
+    pub masses: Vec<f64>,
+    pub impact_parameters: Vec<f64>,
+    /// The flux-weighted CDF value of each speed.
+    pub speed_quantiles: Vec<f64>,
+    /// |u|, km/s.
+    pub speeds: Vec<f64>,
+    pub samples: usize,
+    /// K.
+    pub crossing_times: f64,
+    /// rtol = atol of DOP853.
+    pub tolerance: f64,
+    pub seed: u64,
+}
+
+/// One flyby's measured and predicted slow-action change, kpc km/s.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Sample {
+    /// delta_x0 of the perturbed orbit: the measured Delta I.
+    pub delta_i_sim: f64,
+    /// delta_y0 of the perturbed orbit: the action-scaled slow-angle change.
+    pub delta_i_angle: f64,
+    /// delta_x0 of the orbit kicked by the exact impulse at t_enc, measured the same way.
+    pub delta_i_impulse_measured: f64,
+    /// delta_y0 of that orbit.
+    pub delta_i_angle_impulse_measured: f64,
+    /// The impulse Delta I = (x x Delta v)_z / n_phi of this frame.
+    pub delta_i_impulse: f64,
+    /// Slow angle at t_enc, rad in [0, 2 pi) (stable point pi).
+    pub slow_angle: f64,
+}
+
+/// One (M, b, u) cell in one frame (external units in the names).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CellResponse {
+    pub mass_msun: f64,
+    pub scale_radius_kpc: f64,
+    pub impact_parameter_kpc: f64,
+    pub speed_km_s: f64,
+    /// b/u, Gyr.
+    pub crossing_time_gyr: f64,
+    pub slope: f64,
+    pub slope_error: f64,
+    pub scatter: f64,
+    /// sum Delta I_sim^2 / sum Delta I_imp^2 (both measured): enters D_II.
+    pub response: f64,
+    pub response_error: f64,
+    /// sum A_sim^2 / sum A_imp^2, A^2 = delta_x0^2 + delta_y0^2: the libration-energy response.
+    pub response_energy: f64,
+    pub response_energy_error: f64,
+    /// The measured Delta I of the exact impulse against the impulse formula (module docs).
+    pub measurement_slope: f64,
+    pub measurement_slope_error: f64,
+    /// sum delta_y0^2 / sum delta_x0^2 of the impulse-kicked orbit.
+    pub impulse_angle_share: f64,
+    /// sqrt(mean impulse^2), kpc km/s.
+    pub rms_impulse_kpc_km_s: f64,
+}
+
+/// A fit of R = (1 + (omega tau)^2)^(-gamma), tau = b/u, to the cells (Gnedin & Ostriker 1999,
+/// ApJ 513, 626, eq. 29 with gamma = 3/2 for the inner parts of a halo, gamma = 5/2 in
+/// Gnedin, Hernquist & Ostriker 1999; Weinberg 1994, AJ 108, 1398, for the slower decay of
+/// resonant orbits), by weighted least squares of ln R on -ln(1 + (omega tau)^2) with weights
+/// (R/sigma_R)^2.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AdiabaticFit {
+    /// "orbital" (Omega = v_c/r) or "epicyclic" (kappa).
+    pub frequency: String,
+    pub omega_km_s_kpc: f64,
+    pub gamma: f64,
+    pub gamma_error: f64,
+    /// chi^2 per degree of freedom: ~1 if the law fits within the cells' errors.
+    pub chi2_per_dof: f64,
+    pub cells_used: usize,
+}
+
+/// All cells of one frame, row-major (M, b, u).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FrameResponse {
+    pub frame: Frame,
+    pub cells: Vec<CellResponse>,
+    pub adiabatic_fits: Vec<AdiabaticFit>,
+    /// The samples of each cell (HDF5 only).
+    #[serde(skip)]
+    pub samples: Vec<Vec<Sample>>,
+}
+
+/// The result of `erasure kick-response`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct KickResponse {
+    pub masses_msun: Vec<f64>,
+    pub scale_radii_kpc: Vec<f64>,
+    pub impact_parameters_kpc: Vec<f64>,
+    pub speeds_km_s: Vec<f64>,
+    pub speed_quantiles: Vec<f64>,
+    pub samples_per_cell: usize,
+    pub crossing_times: f64,
+    pub tolerance: f64,
+    pub star_radius_kpc: f64,
+    pub star_speed_km_s: f64,
+    /// tau_lib used for the back-propagation, Gyr.
+    pub libration_period_gyr: f64,
+    /// Whether it was measured on the orbit (else the model's 2 pi/sqrt(|alpha| epsilon)).
+    pub libration_period_measured: bool,
+    pub radial_period_gyr: f64,
+    pub orbital_frequency_km_s_kpc: f64,
+    pub epicyclic_frequency_km_s_kpc: f64,
+    pub inertial: FrameResponse,
+    pub galactic_centre: FrameResponse,
+    /// R(M, b, u) of both frames, as `diffusion::calibrated` uses it.
+    pub table: ResponseTable,
+    pub definition: String,
+    pub approximations: String,
+}
+
+/// What `definition` says.
+pub const DEFINITION: &str = "Delta I_sim = Delta L_z/n_phi of perturbed minus unperturbed orbit, read over one \
+radial period after t_enc + K tau and propagated back to t_enc with the linearised pendulum flow about the stable \
+point; response R = sum(A^2)/sum(impulse^2) with A^2 = delta_x0^2 + delta_y0^2 (invariant of that flow), \
+response_lz = sum(delta_x0^2)/sum(impulse^2), slope = sum(sim impulse)/sum(impulse^2); impulse: the star's \
+straight-line impulse (inertial) or the tidal impulse (galactic_centre)";
+
+/// What `approximations` says.
+pub const APPROXIMATIONS: &str = "test particle in the rigid host; subhalo on a straight line at constant w, acting \
+from t_enc - K tau (impulse missed ~1/(4 K^2)); measured while ~1/K^2 of the peak force still acts; linearised \
+libration flow about the stable point with tau_lib measured and |alpha| of the model; errors from the spread over \
+directions, impact azimuths and slow angles only";
+
+/// A potential that acts only for on <= t < off.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Switched<P> {
+    pub inner: P,
+    pub on: f64,
+    pub off: f64,
+}
+
+impl<P: Potential> Potential for Switched<P> {
+    fn potential(&self, x: &Vector3<f64>, t: f64) -> f64 {
+        if (self.on..self.off).contains(&t) {
+            self.inner.potential(x, t)
+        } else {
+            0.0
+        }
+    }
+    fn acceleration(&self, x: &Vector3<f64>, t: f64) -> Vector3<f64> {
+        if (self.on..self.off).contains(&t) {
+            self.inner.acceleration(x, t)
+        } else {
+            Vector3::zeros()
+        }
+    }
+}
+
+fn lz(y: &[f64]) -> f64 {
+    y[0] * y[4] - y[1] * y[3]
+}
+
+/// The stream of cell (M, b, u) (module docs).
+pub fn cell_stream(seed: u64, mass: f64, b: f64, u: f64) -> crate::rng::Pcg64 {
+    let h = splitmix64(splitmix64(splitmix64(mass.to_bits()) ^ b.to_bits()) ^ u.to_bits());
+    star_stream(seed ^ STREAM_TAG, h)
+}
+
+/// One encounter's draws (module docs): u_hat in (e_R, e_phi, e_z), the unit impact direction
+/// in the basis perpendicular to u_hat, the libration phase in [0, 1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Draw {
+    pub u_hat: Vector3<f64>,
+    pub impact_direction: (f64, f64),
+    pub phase: f64,
+}
+
+impl ResponseSpec {
+    fn integrator(&self) -> Dop853 {
+        Dop853::with_tolerance(self.tolerance)
+    }
+
+    fn initial_state(&self) -> [f64; 6] {
+        [0.0, self.star_radius, 0.0, -self.star_speed, 0.0, 0.0]
+    }
+
+    /// 2 pi / kappa at r_res, internal time.
+    pub fn radial_period(&self) -> f64 {
+        2.0 * PI / self.host.halo.epicyclic_frequency(self.star_radius)
+    }
+
+    /// The libration period of the unperturbed star, measured over max(8 Gyr, 4 model periods)
+    /// (`flyby::libration`), or the model's 2 pi/sqrt(|alpha| epsilon) if fewer than two
+    /// librations fit: (period, measured?).
+    pub fn libration_period(&self) -> Result<(f64, bool), IntegrationError> {
+        let model = self.resonance.libration_period();
+        let span = units::from_gyr(8.0).max(4.0 * model);
+        let n = 4096;
+        let times: Vec<f64> = (0..=n).map(|i| span * i as f64 / n as f64).collect();
+        let sol = self.integrator().integrate(
+            equations_of_motion(&self.host),
+            0.0,
+            self.initial_state(),
+            span,
+            &[],
+            &times,
+        )?;
+        let series: Vec<f64> = sol.outputs.iter().map(|y| lz(y)).collect();
+        let (period, _, _) = libration(&times, &series);
+        Ok(match period {
+            Some(p) => (p, true),
+            None => (model, false),
+        })
+    }
+
+    /// The draws of cell (M, b, u): `samples` encounters from the cell's stream.
+    pub fn draws(&self, mass: f64, b: f64, u: f64) -> Vec<Draw> {
+        let mut rng = cell_stream(self.seed, mass, b, u);
+        let xi = self.velocities.concentration(u);
+        (0..self.samples)
+            .map(|_| {
+                let u_hat = relative_velocity_direction(&mut rng, xi);
+                let (cx, cy, r2) = unit_disc_point(&mut rng);
+                let rho = r2.sqrt();
+                let phase = rng.random::<f64>();
+                Draw {
+                    u_hat,
+                    impact_direction: (cx / rho, cy / rho),
+                    phase,
+                }
+            })
+            .collect()
+    }
+
+    /// Fly one subhalo (M, b, u, draw) past the star in `frame` and measure (module docs).
+    /// `libration_period` is the tau_lib of the back-propagation.
+    pub fn measure(
+        &self,
+        frame: Frame,
+        mass: f64,
+        b: f64,
+        u: f64,
+        draw: &Draw,
+        libration_period: f64,
+    ) -> Result<Sample, IntegrationError> {
+        let r_s = self.profile.scale_radius(mass);
+        let tau = (b * b + r_s * r_s).sqrt() / u;
+        let span = self.crossing_times * tau;
+        let t_start = draw.phase * libration_period;
+        let t_enc = t_start + span;
+        let t_read = t_enc + span;
+        let p_r = self.radial_period();
+        let window_length = MEASUREMENT_PERIODS * p_r;
+        let t_end = t_read + window_length;
+        let y0 = self.initial_state();
+        let unperturbed = self.integrator().integrate(
+            equations_of_motion(&self.host),
+            0.0,
+            y0,
+            t_enc,
+            &[],
+            &[t_start],
+        )?;
+        let (y_start, y_enc) = (unperturbed.outputs[0], unperturbed.y);
+        let x = Vector3::new(y_enc[0], y_enc[1], y_enc[2]);
+        let v = Vector3::new(y_enc[3], y_enc[4], y_enc[5]);
+        let e_r = Vector3::new(x.x, x.y, 0.0).normalize();
+        let e_phi = Vector3::new(-e_r.y, e_r.x, 0.0);
+        let u_hat = draw.u_hat.x * e_r + draw.u_hat.y * e_phi + draw.u_hat.z * Vector3::z();
+        let u_vec = u * u_hat;
+        let (e1, e2) = perpendicular_basis(&u_hat);
+        let b_vec = b * (e1 * draw.impact_direction.0 + e2 * draw.impact_direction.1);
+        let subhalo = MovingSubhalo {
+            kind: self.profile.kind,
+            mass,
+            scale_radius: r_s,
+            position_at_encounter: x + b_vec,
+            velocity: u_vec + v,
+            encounter_time: t_enc,
+        };
+        let encounter = Encounter {
+            kind: self.profile.kind,
+            mass,
+            scale_radius: r_s,
+            impact_parameter: b,
+            speed: u,
+            geometry: Geometry::Vertical,
+        };
+        let dv = match frame {
+            Frame::Inertial => impulse(&encounter, &b_vec, u),
+            Frame::GalacticCentre => tidal_impulse(&encounter, &x, &b_vec, &u_vec),
+        };
+        let n_phi = self.resonance.order.n_phi as f64;
+        let delta_i_impulse = x.cross(&dv).z / n_phi;
+
+        // The subhalo acts on [t_enc - K tau, t_enc + K tau] (symmetric, so the parallel force's
+        // impulse cancels as on the infinite line); the step is capped at tau/10 there and the
+        // integration split at the switch-off.
+        let window = StepWindow {
+            start: t_start,
+            end: t_read,
+            max_step: 0.1 * tau,
+        };
+        let subhalo = Switched {
+            inner: subhalo,
+            on: t_start,
+            off: t_read,
+        };
+        let outputs: Vec<f64> = (0..MEASUREMENT_POINTS)
+            .map(|i| t_read + window_length * (i as f64 + 0.5) / MEASUREMENT_POINTS as f64)
+            .collect();
+        let host = &self.host;
+        // [perturbed, unperturbed, impulse-kicked] orbits in one system
+        let joint = |perturbed: &dyn Potential| {
+            let f = |t: f64, y: &[f64; 18]| -> [f64; 18] {
+                let ap = perturbed.acceleration(&Vector3::new(y[0], y[1], y[2]), t);
+                let au = host.acceleration(&Vector3::new(y[6], y[7], y[8]), t);
+                let ai = host.acceleration(&Vector3::new(y[12], y[13], y[14]), t);
+                [
+                    y[3], y[4], y[5], ap.x, ap.y, ap.z, y[9], y[10], y[11], au.x, au.y, au.z,
+                    y[15], y[16], y[17], ai.x, ai.y, ai.z,
+                ]
+            };
+            let mut y18 = [0.0; 18];
+            for c in 0..3 {
+                y18[6 * c..6 * c + 6].copy_from_slice(&y_start);
+            }
+            let before = self
+                .integrator()
+                .integrate(f, t_start, y18, t_enc, &[window], &[])?;
+            let mut y = before.y;
+            y[15] += dv.x;
+            y[16] += dv.y;
+            y[17] += dv.z;
+            self.integrator()
+                .integrate(f, t_enc, y, t_end, &[window], &outputs)
+        };
+        let sol = match frame {
+            Frame::Inertial => joint(&Sum(host.clone(), subhalo))?,
+            Frame::GalacticCentre => joint(&Sum(host.clone(), CentreFrame(subhalo)))?,
+        };
+        let omega = 2.0 * PI / libration_period;
+        let scale = omega / self.resonance.alpha.abs();
+        // the Hann-weighted mean of the back-propagated (delta_x, delta_y) of orbit `c` against
+        // the unperturbed one
+        let measured = |c: usize| {
+            let (mut x0, mut y0, mut weights) = (0.0, 0.0, 0.0);
+            for (i, (y, &t)) in sol.outputs.iter().zip(&outputs).enumerate() {
+                let hann = (PI * (i as f64 + 0.5) / MEASUREMENT_POINTS as f64)
+                    .sin()
+                    .powi(2);
+                weights += hann;
+                let (a, u0) = (&y[6 * c..6 * c + 6], &y[6..12]);
+                let dx = (lz(a) - lz(u0)) / n_phi;
+                let dphi = (a[1].atan2(a[0]) - u0[1].atan2(u0[0]) + PI).rem_euclid(2.0 * PI) - PI;
+                let dy = scale * n_phi * dphi;
+                let (s, co) = (omega * (t - t_enc)).sin_cos();
+                x0 += hann * (dx * co - dy * s);
+                y0 += hann * (dx * s + dy * co);
+            }
+            (x0 / weights, y0 / weights)
+        };
+        let (delta_i_sim, delta_i_angle) = measured(0);
+        let (delta_i_impulse_measured, delta_i_angle_impulse_measured) = measured(2);
+        Ok(Sample {
+            delta_i_sim,
+            delta_i_angle,
+            delta_i_impulse_measured,
+            delta_i_angle_impulse_measured,
+            delta_i_impulse,
+            slow_angle: slow_angle(&y_enc, self.host.bar.pattern_speed(), t_enc),
+        })
+    }
+}
+
+/// The statistics of one cell's samples (module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CellStatistics {
+    pub slope: f64,
+    pub slope_error: f64,
+    pub scatter: f64,
+    pub response: f64,
+    pub response_error: f64,
+    pub response_energy: f64,
+    pub response_energy_error: f64,
+    /// sum delta_x0(impulse orbit) Delta I_impulse / sum Delta I_impulse^2: how well the
+    /// measurement recovers an exact impulse (the Delta I definition's check).
+    pub measurement_slope: f64,
+    pub measurement_slope_error: f64,
+    /// sum delta_y0^2 / sum delta_x0^2 of the impulse orbit: the slow-angle kick of the
+    /// impulse's radial component, which the paper's D_II leaves out.
+    pub impulse_angle_share: f64,
+    pub rms_impulse: f64,
+}
+
+/// The statistics of `samples` (at least two).
+pub fn cell_statistics(samples: &[Sample]) -> CellStatistics {
+    let n = samples.len() as f64;
+    let mean = |f: &dyn Fn(&Sample) -> f64| samples.iter().map(f).sum::<f64>() / n;
+    // r = mean(g)/mean(h) and its standard error by the delta method (g - r h has mean 0)
+    let ratio = |g: &dyn Fn(&Sample) -> f64, h: &dyn Fn(&Sample) -> f64| {
+        let mh = mean(h);
+        let r = mean(g) / mh;
+        let var = samples
+            .iter()
+            .map(|s| (g(s) - r * h(s)).powi(2))
+            .sum::<f64>()
+            / (n - 1.0);
+        (r, (var / n).sqrt() / mh.abs())
+    };
+    let im2 = |s: &Sample| s.delta_i_impulse_measured.powi(2);
+    let (slope, slope_error) = ratio(&|s| s.delta_i_sim * s.delta_i_impulse_measured, &im2);
+    let scatter = (mean(&|s| (s.delta_i_sim - slope * s.delta_i_impulse_measured).powi(2))
+        / mean(&im2))
+    .sqrt();
+    let (response, response_error) = ratio(&|s| s.delta_i_sim.powi(2), &im2);
+    let (response_energy, response_energy_error) =
+        ratio(&|s| s.delta_i_sim.powi(2) + s.delta_i_angle.powi(2), &|s| {
+            s.delta_i_impulse_measured.powi(2) + s.delta_i_angle_impulse_measured.powi(2)
+        });
+    let (measurement_slope, measurement_slope_error) =
+        ratio(&|s| s.delta_i_impulse_measured * s.delta_i_impulse, &|s| {
+            s.delta_i_impulse.powi(2)
+        });
+    CellStatistics {
+        slope,
+        slope_error,
+        scatter,
+        response,
+        response_error,
+        response_energy,
+        response_energy_error,
+        measurement_slope,
+        measurement_slope_error,
+        impulse_angle_share: mean(&|s| s.delta_i_angle_impulse_measured.powi(2)) / mean(&im2),
+        rms_impulse: mean(&|s| s.delta_i_impulse.powi(2)).sqrt(),
+    }
+}
+
+/// Fit R = (1 + (omega b/u)^2)^(-gamma) to `cells` (see [`AdiabaticFit`]).
+pub fn adiabatic_fit(cells: &[CellResponse], frequency: &str, omega: f64) -> AdiabaticFit {
+    let points: Vec<(f64, f64, f64)> = cells
+        .iter()
+        .filter(|c| c.response > 0.0 && c.response_error > 0.0)
+        .map(|c| {
+            let tau = c.impact_parameter_kpc / c.speed_km_s;
+            let x = (omega * tau).powi(2).ln_1p();
+            let w = (c.response / c.response_error).powi(2);
+            (x, c.response.ln(), w)
+        })
+        .collect();
+    let sxx: f64 = points.iter().map(|(x, _, w)| w * x * x).sum();
+    let sxy: f64 = points.iter().map(|(x, y, w)| w * x * y).sum();
+    let gamma = -sxy / sxx;
+    let chi2: f64 = points
+        .iter()
+        .map(|(x, y, w)| w * (y + gamma * x).powi(2))
+        .sum();
+    AdiabaticFit {
+        frequency: frequency.to_string(),
+        omega_km_s_kpc: omega,
+        gamma,
+        gamma_error: 1.0 / sxx.sqrt(),
+        chi2_per_dof: chi2 / (points.len().max(2) - 1) as f64,
+        cells_used: points.len(),
+    }
+}
+
+/// Run every cell in both frames; `tick` is called once per finished flyby (from worker threads).
+pub fn measure_response(
+    spec: &ResponseSpec,
+    tick: &(dyn Fn() + Sync),
+) -> Result<KickResponse, IntegrationError> {
+    let (tau_lib, measured) = spec.libration_period()?;
+    let (nm, nb, nu) = (
+        spec.masses.len(),
+        spec.impact_parameters.len(),
+        spec.speeds.len(),
+    );
+    let cells: Vec<(f64, f64, f64)> = (0..nm * nb * nu)
+        .map(|c| {
+            (
+                spec.masses[c / (nb * nu)],
+                spec.impact_parameters[(c / nu) % nb],
+                spec.speeds[c % nu],
+            )
+        })
+        .collect();
+    let draws: Vec<Vec<Draw>> = cells.iter().map(|&(m, b, u)| spec.draws(m, b, u)).collect();
+    let frames = [Frame::Inertial, Frame::GalacticCentre];
+    let ns = spec.samples;
+    let tasks = frames.len() * cells.len() * ns;
+    let results: Vec<Sample> = (0..tasks)
+        .into_par_iter()
+        .map(|t| {
+            let (f, c, s) = (t / (cells.len() * ns), (t / ns) % cells.len(), t % ns);
+            let (m, b, u) = cells[c];
+            let out = spec.measure(frames[f], m, b, u, &draws[c][s], tau_lib);
+            tick();
+            out
+        })
+        .collect::<Result<_, _>>()?;
+    let omega_orbital = spec.host.halo.angular_frequency(spec.star_radius);
+    let kappa = spec.host.halo.epicyclic_frequency(spec.star_radius);
+    let frame_response = |f: usize| {
+        let samples: Vec<Vec<Sample>> = (0..cells.len())
+            .map(|c| results[(f * cells.len() + c) * ns..(f * cells.len() + c + 1) * ns].to_vec())
+            .collect();
+        let cell_results: Vec<CellResponse> = cells
+            .iter()
+            .zip(&samples)
+            .map(|(&(m, b, u), s)| {
+                let st = cell_statistics(s);
+                CellResponse {
+                    mass_msun: m,
+                    scale_radius_kpc: spec.profile.scale_radius(m),
+                    impact_parameter_kpc: b,
+                    speed_km_s: u,
+                    crossing_time_gyr: units::to_gyr(b / u),
+                    slope: st.slope,
+                    slope_error: st.slope_error,
+                    scatter: st.scatter,
+                    response: st.response,
+                    response_error: st.response_error,
+                    response_energy: st.response_energy,
+                    response_energy_error: st.response_energy_error,
+                    measurement_slope: st.measurement_slope,
+                    measurement_slope_error: st.measurement_slope_error,
+                    impulse_angle_share: st.impulse_angle_share,
+                    rms_impulse_kpc_km_s: st.rms_impulse,
+                }
+            })
+            .collect();
+        let adiabatic_fits = vec![
+            adiabatic_fit(&cell_results, "orbital", omega_orbital),
+            adiabatic_fit(&cell_results, "epicyclic", kappa),
+        ];
+        FrameResponse {
+            frame: frames[f],
+            cells: cell_results,
+            adiabatic_fits,
+            samples,
+        }
+    };
+    let inertial = frame_response(0);
+    let galactic_centre = frame_response(1);
+    let pick = |fr: &FrameResponse, err: bool| -> Vec<f64> {
+        fr.cells
+            .iter()
+            .map(|c| if err { c.response_error } else { c.response })
+            .collect()
+    };
+    let table = ResponseTable {
+        masses_msun: spec.masses.clone(),
+        impact_parameters_kpc: spec.impact_parameters.clone(),
+        speeds_km_s: spec.speeds.clone(),
+        response_inertial: pick(&inertial, false),
+        response_inertial_error: pick(&inertial, true),
+        response_galactic_centre: pick(&galactic_centre, false),
+        response_galactic_centre_error: pick(&galactic_centre, true),
+    };
+    Ok(KickResponse {
+        masses_msun: spec.masses.clone(),
+        scale_radii_kpc: spec
+            .masses
+            .iter()
+            .map(|&m| spec.profile.scale_radius(m))
+            .collect(),
+        impact_parameters_kpc: spec.impact_parameters.clone(),
+        speeds_km_s: spec.speeds.clone(),
+        speed_quantiles: spec.speed_quantiles.clone(),
+        samples_per_cell: ns,
+        crossing_times: spec.crossing_times,
+        tolerance: spec.tolerance,
+        star_radius_kpc: spec.star_radius,
+        star_speed_km_s: spec.star_speed,
+        libration_period_gyr: units::to_gyr(tau_lib),
+        libration_period_measured: measured,
+        radial_period_gyr: units::to_gyr(spec.radial_period()),
+        orbital_frequency_km_s_kpc: omega_orbital,
+        epicyclic_frequency_km_s_kpc: kappa,
+        inertial,
+        galactic_centre,
+        table,
+        definition: DEFINITION.to_string(),
+        approximations: APPROXIMATIONS.to_string(),
+    })
+}
+
+/// |u| at the flux-weighted CDF value `p` (bisection on `flux_weighted_speed_cdf`), km/s.
+pub fn flux_weighted_speed_quantile(law: &RelativeVelocityLaw, p: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, law.star_speed + 20.0 * law.sigma);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if law.flux_weighted_speed_cdf(mid) < p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo < 1e-12 * hi {
+            break;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The speed grid's CDF values: 0.05 + 0.9 k/(n - 1), k < n (0.5 for n = 1).
+pub fn speed_quantiles(n: usize) -> Vec<f64> {
+    if n == 1 {
+        return vec![0.5];
+    }
+    (0..n)
+        .map(|k| 0.05 + 0.9 * (k as f64 / (n - 1) as f64))
+        .collect()
+}

@@ -1,0 +1,216 @@
+//! The HDF5 file of `erasure kick-response`: the response per (M, b, u) cell in both frames and
+//! every flyby's measured and impulse Delta I.
+//!
+//! Root attributes: `seed`, `scenario` (resolved TOML), `version`, `git_commit`, `command`,
+//! `definition`, `approximations`. Datasets: the axes at the root, then one group per frame
+//! (`inertial`, `galactic_centre`) with arrays of shape (M, b, u) and the samples of shape
+//! (M, b, u, sample). Every dataset has `units` and `description` attributes. The file is written
+//! atomically (`output::h5file::write_atomically`).
+
+use crate::orbit::kick_response::{FrameResponse, KickResponse};
+use crate::output::h5file::{
+    Hdf5WriteError, write_atomically, write_dataset, write_provenance, write_text_attr,
+};
+use std::path::Path;
+
+fn frame_group(
+    file: &hdf5::File,
+    name: &str,
+    fr: &FrameResponse,
+    shape: &[usize],
+) -> hdf5::Result<()> {
+    let g = file.create_group(name)?;
+    let col = |f: &dyn Fn(&crate::orbit::kick_response::CellResponse) -> f64| -> Vec<f64> {
+        fr.cells.iter().map(f).collect()
+    };
+    let cells: [(&str, Vec<f64>, &str, &str); 11] = [
+        (
+            "slope",
+            col(&|c| c.slope),
+            "1",
+            "regression slope of Delta I_sim on Delta I_impulse through the origin",
+        ),
+        (
+            "slope_error",
+            col(&|c| c.slope_error),
+            "1",
+            "standard error of slope (spread over samples)",
+        ),
+        (
+            "scatter",
+            col(&|c| c.scatter),
+            "1",
+            "rms residual of the regression over rms impulse",
+        ),
+        (
+            "response",
+            col(&|c| c.response),
+            "1",
+            "R = sum Delta I_sim^2 / sum Delta I_imp^2 (both measured): the factor entering D_II",
+        ),
+        (
+            "response_error",
+            col(&|c| c.response_error),
+            "1",
+            "standard error of response",
+        ),
+        (
+            "response_energy",
+            col(&|c| c.response_energy),
+            "1",
+            "sum A_sim^2 / sum A_imp^2, A^2 = delta_x0^2 + delta_y0^2: libration-energy response",
+        ),
+        (
+            "response_energy_error",
+            col(&|c| c.response_energy_error),
+            "1",
+            "standard error of response_energy",
+        ),
+        (
+            "measurement_slope",
+            col(&|c| c.measurement_slope),
+            "1",
+            "measured Delta I of the exact impulse over the impulse formula (regression slope)",
+        ),
+        (
+            "measurement_slope_error",
+            col(&|c| c.measurement_slope_error),
+            "1",
+            "standard error of measurement_slope",
+        ),
+        (
+            "impulse_angle_share",
+            col(&|c| c.impulse_angle_share),
+            "1",
+            "sum delta_y0^2 / sum delta_x0^2 of the impulse-kicked orbit",
+        ),
+        (
+            "rms_impulse_kpc_km_s",
+            col(&|c| c.rms_impulse_kpc_km_s),
+            "kpc km/s",
+            "sqrt(mean impulse Delta I^2) of the cell",
+        ),
+    ];
+    for (n, data, units, description) in cells {
+        write_dataset(&g, n, shape, &data, units, Some(description))?;
+    }
+    let mut sample_shape = shape.to_vec();
+    sample_shape.push(fr.samples.first().map_or(0, Vec::len));
+    let flat = |f: &dyn Fn(&crate::orbit::kick_response::Sample) -> f64| -> Vec<f64> {
+        fr.samples.iter().flatten().map(f).collect()
+    };
+    write_dataset(
+        &g,
+        "delta_i_sim_kpc_km_s",
+        &sample_shape,
+        &flat(&|s| s.delta_i_sim),
+        "kpc km/s",
+        Some("measured Delta I = delta_x0 (back-propagated, radial-period averaged) per sample"),
+    )?;
+    write_dataset(
+        &g,
+        "delta_i_angle_kpc_km_s",
+        &sample_shape,
+        &flat(&|s| s.delta_i_angle),
+        "kpc km/s",
+        Some(
+            "delta_y0 = (omega/|alpha|) delta_theta0, the action-scaled slow-angle change per sample",
+        ),
+    )?;
+    write_dataset(
+        &g,
+        "delta_i_impulse_kpc_km_s",
+        &sample_shape,
+        &flat(&|s| s.delta_i_impulse),
+        "kpc km/s",
+        Some("impulse Delta I = (x x Delta v)_z / n_phi of this frame per sample"),
+    )?;
+    write_dataset(
+        &g,
+        "delta_i_impulse_measured_kpc_km_s",
+        &sample_shape,
+        &flat(&|s| s.delta_i_impulse_measured),
+        "kpc km/s",
+        Some("delta_x0 of the orbit kicked by the exact impulse at t_enc, measured as delta_i_sim"),
+    )?;
+    write_dataset(
+        &g,
+        "delta_i_angle_impulse_measured_kpc_km_s",
+        &sample_shape,
+        &flat(&|s| s.delta_i_angle_impulse_measured),
+        "kpc km/s",
+        Some("delta_y0 of the impulse-kicked orbit"),
+    )?;
+    write_dataset(
+        &g,
+        "slow_angle_rad",
+        &sample_shape,
+        &flat(&|s| s.slow_angle),
+        "rad",
+        Some("slow angle 2 (phi - Omega_p t) at t_enc (stable point pi)"),
+    )?;
+    write_text_attr(&g, "frame", name)
+}
+
+/// Write `result` with its provenance to `path`.
+pub fn write(
+    path: &Path,
+    result: &KickResponse,
+    seed: u64,
+    scenario_toml: &str,
+    command: &str,
+) -> Result<(), Hdf5WriteError> {
+    let shape = [
+        result.masses_msun.len(),
+        result.impact_parameters_kpc.len(),
+        result.speeds_km_s.len(),
+    ];
+    write_atomically(path, |f| {
+        write_provenance(f, seed, scenario_toml)?;
+        write_text_attr(f, "command", command)?;
+        write_text_attr(f, "definition", &result.definition)?;
+        write_text_attr(f, "approximations", &result.approximations)?;
+        write_dataset(
+            f,
+            "mass_msun",
+            &[shape[0]],
+            &result.masses_msun,
+            "M_sun",
+            Some("subhalo mass M (axis 0)"),
+        )?;
+        write_dataset(
+            f,
+            "scale_radius_kpc",
+            &[shape[0]],
+            &result.scale_radii_kpc,
+            "kpc",
+            Some("Plummer/Hernquist r_s(M) (axis 0)"),
+        )?;
+        write_dataset(
+            f,
+            "impact_parameter_kpc",
+            &[shape[1]],
+            &result.impact_parameters_kpc,
+            "kpc",
+            Some("impact parameter b (axis 1)"),
+        )?;
+        write_dataset(
+            f,
+            "speed_km_s",
+            &[shape[2]],
+            &result.speeds_km_s,
+            "km/s",
+            Some("relative speed |u| (axis 2)"),
+        )?;
+        write_dataset(
+            f,
+            "speed_quantile",
+            &[shape[2]],
+            &result.speed_quantiles,
+            "1",
+            Some("flux-weighted CDF value of each speed (axis 2)"),
+        )?;
+        frame_group(f, "inertial", &result.inertial, &shape)?;
+        frame_group(f, "galactic_centre", &result.galactic_centre, &shape)
+    })
+}

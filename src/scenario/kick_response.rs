@@ -1,0 +1,164 @@
+//! The `[kick_response]` section: the grid of `erasure kick-response` (issue 10 item 3,
+//! DESIGN.md 2.7), the impulse calibrated from test-particle flybys. Owned by the calibration
+//! work (H5).
+//!
+//! The star, host and bar come from `[galaxy]`, `[bar]` (the flyby star of DESIGN.md 2.6); the
+//! subhalo profile, r_s(M), the speed law and b_max from `[subhaloes]`.
+
+use super::error::{KeyError, finite, positive};
+use serde::{Deserialize, Serialize};
+
+/// Raw `[kick_response]` keys as written in the file.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RawKickResponse {
+    /// Masses, log-spaced over [mass_min_msun, mass_max_msun], ends included.
+    pub masses: Option<u64>,
+    pub mass_min_msun: Option<f64>,
+    pub mass_max_msun: Option<f64>,
+    /// Impact parameters, log-spaced from impact_parameter_min_kpc to `[subhaloes]` b_max.
+    pub impact_parameters: Option<u64>,
+    pub impact_parameter_min_kpc: Option<f64>,
+    /// Speeds |u| at the quantiles 0.05 + 0.9 k/(n - 1) of the flux-weighted law u f(u).
+    pub speeds: Option<u64>,
+    /// Flybys per (M, b, u) cell: Fisher directions, impact azimuths and slow angles drawn.
+    pub samples: Option<u64>,
+    /// The subhalo acts from t_enc - K tau to t_enc + K tau before the measurement, tau =
+    /// sqrt(b^2 + r_s^2)/u: K.
+    pub crossing_times: Option<f64>,
+    /// rtol = atol of DOP853.
+    pub tolerance: Option<f64>,
+    /// dv: the star starts with speed v_c(r_res) + dv (0: close to the pendulum's stable point,
+    /// where the linearised libration flow used by the measurement holds best).
+    pub speed_offset_km_s: Option<f64>,
+}
+
+/// Validated `[kick_response]`, internal units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct KickResponseConfig {
+    pub masses: usize,
+    pub mass_min: f64,
+    pub mass_max: f64,
+    pub impact_parameters: usize,
+    pub impact_parameter_min: f64,
+    pub speeds: usize,
+    pub samples: usize,
+    pub crossing_times: f64,
+    pub tolerance: f64,
+    pub speed_offset: f64,
+}
+
+fn count(key: &str, value: u64, min: u64, max: u64) -> Result<usize, KeyError> {
+    if (min..=max).contains(&value) {
+        Ok(value as usize)
+    } else {
+        Err(KeyError::new(
+            key,
+            value,
+            format!("an integer in [{min}, {max}]"),
+        ))
+    }
+}
+
+impl RawKickResponse {
+    /// Fill defaults; the result is what `resolve` validates and what outputs record.
+    pub fn with_defaults(&self) -> RawKickResponse {
+        RawKickResponse {
+            masses: Some(self.masses.unwrap_or(3)),
+            mass_min_msun: Some(self.mass_min_msun.unwrap_or(1e8)),
+            mass_max_msun: Some(self.mass_max_msun.unwrap_or(1e10)),
+            impact_parameters: Some(self.impact_parameters.unwrap_or(10)),
+            impact_parameter_min_kpc: Some(self.impact_parameter_min_kpc.unwrap_or(1.0)),
+            speeds: Some(self.speeds.unwrap_or(5)),
+            samples: Some(self.samples.unwrap_or(64)),
+            crossing_times: Some(self.crossing_times.unwrap_or(20.0)),
+            tolerance: Some(self.tolerance.unwrap_or(1e-8)),
+            speed_offset_km_s: Some(self.speed_offset_km_s.unwrap_or(0.0)),
+        }
+    }
+
+    /// Validate (fills defaults itself).
+    pub fn resolve(&self) -> Result<KickResponseConfig, KeyError> {
+        let d = self.with_defaults();
+        let get = |v: Option<f64>| v.unwrap_or(f64::NAN);
+        let mass_min = positive("kick_response.mass_min_msun", get(d.mass_min_msun))?;
+        let mass_max = positive("kick_response.mass_max_msun", get(d.mass_max_msun))?;
+        if mass_max < mass_min {
+            return Err(KeyError::new(
+                "kick_response.mass_max_msun",
+                mass_max,
+                format!("a value >= kick_response.mass_min_msun = {mass_min}"),
+            ));
+        }
+        let tolerance = get(d.tolerance);
+        if !(tolerance.is_finite() && (1e-14..=1e-4).contains(&tolerance)) {
+            return Err(KeyError::new(
+                "kick_response.tolerance",
+                tolerance,
+                "a number in [1e-14, 1e-4]",
+            ));
+        }
+        let crossing_times = get(d.crossing_times);
+        if !(crossing_times.is_finite() && (2.0..=1000.0).contains(&crossing_times)) {
+            return Err(KeyError::new(
+                "kick_response.crossing_times",
+                crossing_times,
+                "a number in [2, 1000] (the truncated impulse misses ~1/(2 K^2) of the kick)",
+            ));
+        }
+        Ok(KickResponseConfig {
+            masses: count("kick_response.masses", d.masses.unwrap_or_default(), 1, 100)?,
+            mass_min,
+            mass_max,
+            impact_parameters: count(
+                "kick_response.impact_parameters",
+                d.impact_parameters.unwrap_or_default(),
+                1,
+                100,
+            )?,
+            impact_parameter_min: positive(
+                "kick_response.impact_parameter_min_kpc",
+                get(d.impact_parameter_min_kpc),
+            )?,
+            speeds: count("kick_response.speeds", d.speeds.unwrap_or_default(), 1, 100)?,
+            samples: count(
+                "kick_response.samples",
+                d.samples.unwrap_or_default(),
+                2,
+                100_000,
+            )?,
+            crossing_times,
+            tolerance,
+            speed_offset: finite("kick_response.speed_offset_km_s", get(d.speed_offset_km_s))?,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_resolve_and_bad_values_name_their_key() {
+        let c = RawKickResponse::default().resolve().unwrap();
+        assert_eq!((c.masses, c.impact_parameters, c.speeds), (3, 10, 5));
+        let raw = RawKickResponse {
+            samples: Some(1),
+            ..Default::default()
+        };
+        assert_eq!(raw.resolve().unwrap_err().key, "kick_response.samples");
+        let raw = RawKickResponse {
+            mass_min_msun: Some(1e11),
+            ..Default::default()
+        };
+        assert_eq!(
+            raw.resolve().unwrap_err().key,
+            "kick_response.mass_max_msun"
+        );
+        let raw = RawKickResponse {
+            tolerance: Some(0.1),
+            ..Default::default()
+        };
+        assert_eq!(raw.resolve().unwrap_err().key, "kick_response.tolerance");
+    }
+}

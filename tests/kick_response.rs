@@ -1,0 +1,214 @@
+//! The impulse calibrated from orbits (issue 10 items 3-4; `orbit::kick_response`,
+//! `diffusion::calibrated`, `erasure kick-response`).
+
+use erasure::commands::kick_response::{Provenance, Report, compute, spec};
+use erasure::diffusion::calibrated::{ResponseTable, calibrated_diffusion_coefficient};
+use erasure::diffusion::diffusion_coefficient;
+use erasure::montecarlo::impact_bands::diffusion_by_band;
+use erasure::montecarlo::tidal::TidalQuadrature;
+use erasure::orbit::flyby::Frame;
+use erasure::orbit::kick_response::{ResponseSpec, cell_statistics};
+
+fn fiducial() -> erasure::scenario::Scenario {
+    erasure::scenario::load(None).unwrap()
+}
+
+/// The fiducial star with an isotropic direction law (sigma huge, so xi -> 0): at the
+/// fiducial sigma a fast subhalo's u is nearly along -e_phi and Delta I ~ 1/sqrt(xi) vanishes.
+fn isotropic_spec(samples: usize) -> ResponseSpec {
+    let mut sp = spec(&fiducial()).unwrap();
+    sp.samples = samples;
+    sp.velocities.sigma = 1e5;
+    sp
+}
+
+fn cell(
+    sp: &ResponseSpec,
+    frame: Frame,
+    m: f64,
+    b: f64,
+    u: f64,
+) -> erasure::orbit::kick_response::CellStatistics {
+    let (tau, _) = sp.libration_period().unwrap();
+    let samples: Vec<_> = sp
+        .draws(m, b, u)
+        .iter()
+        .map(|d| sp.measure(frame, m, b, u, d, tau).unwrap())
+        .collect();
+    cell_statistics(&samples)
+}
+
+/// In the impulsive corner (b = 0.5 kpc << r_res, u = 20000 km/s: the encounter lasts
+/// sqrt(b^2 + r_s^2)/u = 0.08 Myr against a 180 Myr orbit) the response must be 1 within its
+/// error, in both frames. Tolerance 5 sigma (sigma from the spread over 32 directions and slow
+/// angles) plus the biases the module docs bound: the truncated impulse (1/(2 K^2) = 1.25e-3
+/// in R for K = 20) and the star's motion during the encounter (the lever arm of the parallel
+/// force, ~ (v b/(u r)) ln(u/(Omega b)) ~ 6e-3 here). Control: a slow, distant encounter
+/// (b = 45 kpc, u = 200 km/s, b/u = 0.22 Gyr > the orbital period) must be rejected.
+#[test]
+fn response_is_one_in_the_impulsive_corner_and_not_for_slow_encounters() {
+    let sp = isotropic_spec(32);
+    let bias = 1.0 / (2.0 * sp.crossing_times.powi(2)) + 6e-3;
+    for frame in [Frame::Inertial, Frame::GalacticCentre] {
+        let st = cell(&sp, frame, 1e8, 0.5, 20000.0);
+        assert!(
+            (st.response - 1.0).abs() < 5.0 * st.response_error + bias,
+            "{frame:?}: R = {} +- {}",
+            st.response,
+            st.response_error
+        );
+        assert!(
+            (st.slope - 1.0).abs() < 5.0 * st.slope_error + bias,
+            "{frame:?}: slope = {} +- {}",
+            st.slope,
+            st.slope_error
+        );
+        assert!(
+            st.response_error < 0.02,
+            "{frame:?}: the test has no power: {st:?}"
+        );
+        let slow = cell(&sp, frame, 1e8, 45.0, 200.0);
+        assert!(
+            (slow.response - 1.0).abs() > 5.0 * slow.response_error,
+            "{frame:?}: the slow encounter is not told apart: {slow:?}"
+        );
+    }
+}
+
+/// The measured Delta I of an orbit kicked by the exact impulse equals the impulse formula
+/// (x x Delta v)_z / n_phi up to what the linearised pendulum leaves out: the back-propagation
+/// over s ~ 0.2 Gyr uses the model's |alpha| and ignores d(epsilon)/dI, which the fiducial run
+/// shows as a 4-9% excess in nearly every cell (`meas/imp`); `response` compares the real
+/// encounter with this impulse-kicked orbit measured the same way, so that excess cancels.
+/// Tolerance: 10% plus 5 sigma of the spread over 24 encounters. Control: the same measurement
+/// without the back-propagation (delta_x at the window's centre, s ~ 0.19 Gyr, omega s ~ 1.4)
+/// would read about cos(1.4) ~ 0.2 of the impulse plus the angle term, far outside.
+#[test]
+fn measured_delta_i_of_an_exact_impulse_is_the_impulse() {
+    let sp = isotropic_spec(24);
+    for frame in [Frame::Inertial, Frame::GalacticCentre] {
+        let st = cell(&sp, frame, 1e8, 0.5, 20000.0);
+        assert!(
+            (st.measurement_slope - 1.0).abs() < 0.1 + 5.0 * st.measurement_slope_error,
+            "{frame:?}: {st:?}"
+        );
+    }
+}
+
+/// A table of R = 1 everywhere gives the impulse D_II: exactly (to quadrature) for the fixed
+/// centre, and the band sum of the tidal D_II for the Galactic-centre frame.
+#[test]
+fn unit_response_gives_the_impulse_diffusion_coefficient() {
+    let s = fiducial();
+    let res = s.resonance().unwrap();
+    let pop = s.population();
+    let table = ResponseTable::unit(
+        vec![1e8, 1e9, 1e10],
+        vec![1.0, 5.0, 30.0, 210.0],
+        vec![200.0, 400.0, 700.0],
+    );
+    let d = diffusion_coefficient(&res, &pop, pop.mass_function.mass_max);
+    let dc = calibrated_diffusion_coefficient(&res, &pop, &table, Frame::Inertial);
+    assert!(((dc - d) / d).abs() < 1e-9, "{dc} vs {d}");
+    let edges = [0.0, pop.max_impact_parameter];
+    let dt: f64 = diffusion_by_band(&res, &pop, &edges, true, &TidalQuadrature::STANDARD)
+        .iter()
+        .sum();
+    let dct = calibrated_diffusion_coefficient(&res, &pop, &table, Frame::GalacticCentre);
+    // the per-band mass quadrature splits the 1-per-decade panels at the band edges: ~3e-6
+    assert!(((dct - dt) / dt).abs() < 2e-5, "{dct} vs {dt}");
+    // and a response of 1/2 everywhere halves both (not a tautology of the unit table)
+    let mut half = table.clone();
+    half.response_inertial.iter_mut().for_each(|r| *r = 0.5);
+    half.response_galactic_centre
+        .iter_mut()
+        .for_each(|r| *r = 0.5);
+    let b_min_part = |frame| calibrated_diffusion_coefficient(&res, &pop, &half, frame);
+    // below b_min = 1 kpc R = 1, so the result lies strictly between D/2 and D
+    let h = b_min_part(Frame::Inertial);
+    assert!(h > 0.5 * d && h < 0.52 * d, "{h} vs {d}");
+}
+
+/// The shipped table is what the command computes: on a reduced grid whose nodes are nodes of
+/// the default grid (2 masses, 2 impact parameters, 3 speeds, 8 samples), each reduced cell's R
+/// agrees with the shipped one within 5 combined standard errors (the reduced cell redraws the
+/// first 8 of the shipped cell's 64 encounters, so they are correlated and this is
+/// conservative). The shipped provenance names the default scenario.
+#[test]
+fn shipped_table_is_what_the_command_computes() {
+    let shipped = ResponseTable::shipped().unwrap();
+    let text = erasure::diffusion::calibrated::SHIPPED_JSON;
+    let json: serde_json::Value = serde_json::from_str(text).unwrap();
+    assert_eq!(json["provenance"]["scenario_source"], "<embedded fiducial>");
+    let reduced = erasure::scenario::parse(
+        "[kick_response]\nmasses = 2\nimpact_parameters = 4\nspeeds = 3\nsamples = 8\n",
+        "reduced",
+    )
+    .unwrap();
+    let r = compute(&reduced, &|| {}).unwrap();
+    let find = |axis: &[f64], v: f64| axis.iter().position(|&x| x == v).expect("a shipped node");
+    let mut compared = 0;
+    for (frame, cells, values, errors) in [
+        (
+            "inertial",
+            &r.inertial.cells,
+            &shipped.response_inertial,
+            &shipped.response_inertial_error,
+        ),
+        (
+            "galactic_centre",
+            &r.galactic_centre.cells,
+            &shipped.response_galactic_centre,
+            &shipped.response_galactic_centre_error,
+        ),
+    ] {
+        for c in cells {
+            let (i, j, k) = (
+                find(&shipped.masses_msun, c.mass_msun),
+                find(&shipped.impact_parameters_kpc, c.impact_parameter_kpc),
+                find(&shipped.speeds_km_s, c.speed_km_s),
+            );
+            let idx = (i * shipped.impact_parameters_kpc.len() + j) * shipped.speeds_km_s.len() + k;
+            let sigma = (c.response_error.powi(2) + errors[idx].powi(2)).sqrt();
+            assert!(
+                (c.response - values[idx]).abs() <= 5.0 * sigma + 1e-12,
+                "{frame} cell M {} b {} u {}: reduced {} +- {}, shipped {} +- {}",
+                c.mass_msun,
+                c.impact_parameter_kpc,
+                c.speed_km_s,
+                c.response,
+                c.response_error,
+                values[idx],
+                errors[idx]
+            );
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, 2 * 2 * 4 * 3);
+}
+
+/// The JSON document carries the provenance: command line, version, git commit, seed and the
+/// resolved scenario (which parses back to the same grid).
+#[test]
+fn json_carries_the_provenance() {
+    let s = erasure::scenario::parse(
+        "seed = 7\n[kick_response]\nmasses = 1\nimpact_parameters = 1\nspeeds = 1\nsamples = 2\n",
+        "tiny",
+    )
+    .unwrap();
+    let r = compute(&s, &|| {}).unwrap();
+    let report = Report {
+        provenance: Provenance::of(&s, "erasure kick-response tiny.toml --json".into()),
+        result: &r,
+    };
+    let v: serde_json::Value = serde_json::to_value(&report).unwrap();
+    let p = &v["provenance"];
+    assert_eq!(p["seed"], 7);
+    assert_eq!(p["command_line"], "erasure kick-response tiny.toml --json");
+    assert_eq!(p["version"], erasure::provenance::VERSION);
+    assert_eq!(p["git_commit"], erasure::provenance::GIT_COMMIT);
+    let again = erasure::scenario::parse(p["scenario_toml"].as_str().unwrap(), "again").unwrap();
+    assert_eq!(again.kick_response, s.kick_response);
+    assert_eq!(v["inertial"]["cells"].as_array().unwrap().len(), 1);
+    assert!(v["table"]["response_inertial"][0].is_number());
+}

@@ -41,14 +41,14 @@ fn cell(
 /// In the impulsive corner (b = 0.5 kpc << r_res, u = 20000 km/s: the encounter lasts
 /// sqrt(b^2 + r_s^2)/u = 0.08 Myr against a 180 Myr orbit) the response must be 1 within its
 /// error, in both frames. Tolerance 5 sigma (sigma from the spread over 32 directions and slow
-/// angles) plus the biases the module docs bound: the truncated impulse (1/(2 K^2) = 1.25e-3
-/// in R for K = 20) and the star's motion during the encounter (the lever arm of the parallel
-/// force, ~ (v b/(u r)) ln(u/(Omega b)) ~ 6e-3 here). Control: a slow, distant encounter
+/// angles) plus what the module docs bound: the truncated kick (1/K^2 = 2.5e-3 in R for
+/// K = 20) and the star's motion during the encounter (the lever arm of the parallel force,
+/// ~ (v b/(u r)) ln(u/(Omega b)) ~ 6e-3 here). Control: a slow, distant encounter
 /// (b = 45 kpc, u = 200 km/s, b/u = 0.22 Gyr > the orbital period) must be rejected.
 #[test]
 fn response_is_one_in_the_impulsive_corner_and_not_for_slow_encounters() {
     let sp = isotropic_spec(32);
-    let bias = 1.0 / (2.0 * sp.crossing_times.powi(2)) + 6e-3;
+    let bias = 1.0 / sp.crossing_times.powi(2) + 6e-3;
     for frame in [Frame::Inertial, Frame::GalacticCentre] {
         let st = cell(&sp, frame, 1e8, 0.5, 20000.0);
         assert!(
@@ -80,9 +80,8 @@ fn response_is_one_in_the_impulsive_corner_and_not_for_slow_encounters() {
 /// over s ~ 0.2 Gyr uses the model's |alpha| and ignores d(epsilon)/dI, which the fiducial run
 /// shows as a 4-9% excess in nearly every cell (`meas/imp`); `response` compares the real
 /// encounter with this impulse-kicked orbit measured the same way, so that excess cancels.
-/// Tolerance: 10% plus 5 sigma of the spread over 24 encounters. Control: the same measurement
-/// without the back-propagation (delta_x at the window's centre, s ~ 0.19 Gyr, omega s ~ 1.4)
-/// would read about cos(1.4) ~ 0.2 of the impulse plus the angle term, far outside.
+/// Tolerance: 10% plus 5 sigma of the spread over 24 encounters. (The control that the
+/// measurement can fail is the slow cell of the test above.)
 #[test]
 fn measured_delta_i_of_an_exact_impulse_is_the_impulse() {
     let sp = isotropic_spec(24);

@@ -233,6 +233,47 @@ pub fn calibrated_diffusion_coefficient(
     }
 }
 
+/// The calibrated D_II's uncertainty from the table's errors: `replicas` copies of the table
+/// with every cell's R drawn independently from N(R, sigma_R) (clipped at 0), from
+/// `rng::auxiliary_stream(seed, 0x6361_6c69)` in row-major cell order, inertial then
+/// Galactic-centre values; returns (mean, standard deviation) of their D_II. Independent cells
+/// is an assumption (neighbouring cells share no draws), so this is the statistical error
+/// only, not the interpolation's.
+pub fn calibrated_diffusion_spread(
+    resonance: &Resonance,
+    population: &SubhaloPopulation,
+    table: &ResponseTable,
+    frame: Frame,
+    replicas: usize,
+    seed: u64,
+) -> (f64, f64) {
+    use rand_distr::{Distribution, StandardNormal};
+    let mut rng = crate::rng::auxiliary_stream(seed, 0x6361_6c69);
+    let values: Vec<f64> = (0..replicas.max(2))
+        .map(|_| {
+            let mut t = table.clone();
+            for (r, e) in t
+                .response_inertial
+                .iter_mut()
+                .zip(&table.response_inertial_error)
+                .chain(
+                    t.response_galactic_centre
+                        .iter_mut()
+                        .zip(&table.response_galactic_centre_error),
+                )
+            {
+                let z: f64 = StandardNormal.sample(&mut rng);
+                *r = (*r + e * z).max(0.0);
+            }
+            calibrated_diffusion_coefficient(resonance, population, &t, frame)
+        })
+        .collect();
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, var.sqrt())
+}
+
 fn fixed_centre(
     resonance: &Resonance,
     population: &SubhaloPopulation,

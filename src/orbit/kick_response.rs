@@ -23,21 +23,26 @@
 //! t_enc = U tau_lib + K tau, so the slow angle at t_enc is spread over a libration. The
 //! subhalo's line is placed at the star's state at t_enc in the local frame (e_R, e_phi, e_z):
 //! separation b_vec + u (t - t_enc) from the star's linearly extrapolated position, Galactic
-//! velocity w = u + v_star(t_enc). The perturbed and the unperturbed orbit are integrated together
-//! (one 12-component DOP853 system, so both take the same steps and the error of their
-//! difference scales with the difference, not with L_z) from t_enc - K tau, where the subhalo is
-//! switched on, to t_enc + K tau + P_r, P_r = 2 pi/kappa the radial period at r_res.
+//! velocity w = u + v_star(t_enc). The subhalo acts on [t_enc - K tau, t_enc + K tau] only:
+//! symmetric, so the parallel force's impulse cancels as on the infinite line (a subhalo left
+//! on after t_enc + K tau would add a one-sided tail ~ 1/(2K) of the impulse in the inertial
+//! frame) and the measurement afterwards is free of it.
+//!
+//! Three orbits are integrated together from t_enc - K tau (one 18-component DOP853 system,
+//! so they take the same steps and the error of their differences scales with the
+//! differences, not with L_z): the perturbed orbit, the unperturbed one, and the unperturbed
+//! one kicked at t_enc by the exact impulse Delta v of the frame (the star's straight-line
+//! impulse, or the tidal impulse `flyby::tidal_impulse`), integrated on to the same end.
 //!
 //! # The measured Delta I
 //!
-//! The difference of the two orbits is read at 32 times spread evenly over the last radial
-//! period, [t_enc + K tau, t_enc + K tau + P_r], when the encounter is over (the force left is
-//! ~1/K^2 of its peak): delta_x = Delta L_z / n_phi and delta_theta = n_phi Delta phi (the slow
-//! angle's difference). Each pair is propagated back to t_enc with the pendulum's linearised
-//! flow about the stable point (DESIGN.md 2.2; H = alpha x^2/2 - epsilon cos theta, alpha < 0,
-//! stable point theta = pi): delta_theta' = -|alpha| delta_x, delta_x' = epsilon delta_theta,
-//! a rotation at omega = sqrt(|alpha| epsilon) of (delta_x, delta_y), delta_y =
-//! (omega/|alpha|) delta_theta (the action-scaled angle), so
+//! The difference of the perturbed (or impulse-kicked) and the unperturbed orbit is read at 96
+//! times spread evenly over three radial periods P_r = 2 pi/kappa after t_enc + K tau:
+//! delta_x = Delta L_z / n_phi and delta_theta = n_phi Delta phi (the slow angle's difference).
+//! Each pair is propagated back to t_enc with the pendulum's linearised flow about the stable
+//! point (DESIGN.md 2.2; H = alpha x^2/2 - epsilon cos theta, alpha < 0, stable point
+//! theta = pi): delta_theta' = -|alpha| delta_x, delta_x' = epsilon delta_theta, a rotation at
+//! omega = sqrt(|alpha| epsilon) of (delta_x, delta_y), delta_y = (omega/|alpha|) delta_theta,
 //!
 //! ```text
 //! delta_x0 = delta_x cos(omega s) - delta_y sin(omega s),
@@ -45,49 +50,65 @@
 //! ```
 //!
 //! with omega = 2 pi / tau_lib, tau_lib measured on the unperturbed orbit (the model's if the
-//! orbit holds fewer than two librations) and |alpha| the model's. The 32 back-propagated pairs
-//! are averaged: the average over one radial period removes the star's fast epicyclic
-//! oscillation of L_z, and the back-propagation removes the libration that mixes delta_x and
-//! delta_theta over the time the encounter and measurement take. Then
+//! orbit holds fewer than two librations) and |alpha| the model's; then averaged with a Hann
+//! window over the three radial periods. The average removes the star's fast epicyclic
+//! oscillation of L_z and phi (the kick changes the epicycle too): a Hann window of three
+//! periods has nulls at kappa and 2 kappa and leaves < 1% of a line at kappa +- omega (one
+//! plain period would leave omega/kappa ~ 14%); the back-propagation removes the libration
+//! that turns delta_x into delta_theta while the encounter and the measurement last. This
+//! gives `Delta I_sim` = delta_x0 of the perturbed orbit, and `Delta I_imp,meas` = delta_x0 of
+//! the impulse-kicked one.
 //!
-//! - `Delta I_sim` = delta_x0: equals the impulse Delta I = (x x Delta v)_z / n_phi in the
-//!   impulsive limit (a kick at t_enc changes L_z and nothing else at t_enc, so delta_y0 = 0);
-//! - the kick amplitude A^2 = delta_x0^2 + delta_y0^2 is invariant under the linearised flow,
-//!   so it does not depend on when the measurement is made nor on the phase error of the
-//!   rotation (which grows with K tau / tau_lib: for slow, distant encounters lasting many
-//!   libration periods delta_x0 alone is ill-defined, A is not). A deeply trapped star's
-//!   libration energy changes by |alpha| A^2/2 on average over the encounter phase, as for an
-//!   impulse of size A, so `R = sum A^2 / sum Delta I_impulse^2` is the factor that enters D_II;
-//!   it equals `R_lz = sum delta_x0^2 / sum Delta I_impulse^2` in the impulsive limit.
+//! The response compares the two, both measured the same way:
+//! `R = sum Delta I_sim^2 / sum Delta I_imp,meas^2`, the factor by which the real encounters'
+//! mean-square kick differs from the impulse's (what enters D_II), and the regression `slope`
+//! of Delta I_sim on Delta I_imp,meas. The star's own dynamics after the kick (the bar's
+//! torque, which the linearised pendulum describes to a few per cent only, its epicycle, its
+//! libration) act alike on both orbits and cancel; in the impulsive limit the two orbits
+//! coincide and R = slope = 1 whatever the back-propagation's accuracy. How well the
+//! measurement recovers the impulse formula itself, (x x Delta v)_z / n_phi, is reported as
+//! `measurement_slope` (regression of Delta I_imp,meas on it; 1.04-1.09 on the fiducial grid:
+//! the linearised flow with the model's |alpha| and without d(epsilon)/dI).
+//!
+//! Also reported: `response_energy` = sum A_sim^2 / sum A_imp^2 with A^2 = delta_x0^2 +
+//! delta_y0^2, invariant under the linearised flow (so independent of when the measurement is
+//! made; for encounters lasting many libration periods delta_x0 alone depends on the phase of
+//! the back-rotation, A does not), the response of a deeply trapped star's libration energy;
+//! and `impulse_angle_share` = sum delta_y0^2 / sum delta_x0^2 of the impulse-kicked orbit: an
+//! impulse with a radial component moves the guiding centre's azimuth (epicycle theory,
+//! phi - phi_g = 2 Omega v_R/(kappa^2 R), Binney & Tremaine 2008 sec. 3.2.3), a slow-angle kick
+//! the paper's D_II (which has Delta I alone) leaves out.
 //!
 //! Why not L_z at a fixed delay (the paper's Delta L_z at t_enc + dt): it carries the star's
-//! epicyclic oscillation (the kick changes the epicycle too) and, for slow encounters, the
-//! libration that turns delta_x into delta_theta; neither is a change of the slow action.
+//! epicyclic oscillation and, for slow encounters, the libration that turns delta_x into
+//! delta_theta; neither is a change of the slow action.
 //!
 //! # Per cell
 //!
-//! With s_j = delta_x0, a_j^2 = delta_x0^2 + delta_y0^2 and i_j the impulse of sample j:
-//! slope = sum s i / sum i^2 (regression of simulated on impulse through the origin), scatter
-//! = sqrt(sum (s - slope i)^2 / sum i^2), R and R_lz as above. Errors: ratio estimators over
-//! independent samples, by the delta method, e.g. sigma_R^2 = var(a^2 - R i^2) / (N mean(i^2)^2)
-//! with the sample variance (N - 1): they measure the spread over directions, impact azimuths
-//! and slow angles; the integration error is checked separately (tolerance).
+//! With s_j = Delta I_sim and i_j = Delta I_imp,meas of sample j: slope = sum s i / sum i^2,
+//! scatter = sqrt(sum (s - slope i)^2 / sum i^2), R = sum s^2 / sum i^2. Errors: ratio
+//! estimators over independent samples by the delta method, e.g. sigma_R^2 =
+//! var(s^2 - R i^2) / (N mean(i^2)^2) with the sample variance (N - 1): they measure the spread
+//! over directions, impact azimuths and slow angles (at N = 64 a ratio estimator's error is
+//! itself uncertain by ~10-30% in the heavy-tailed cells); the integration error is checked
+//! separately (tolerance 1e-8 against 1e-10 moves no R by more than 0.003 sigma).
 //!
 //! # Streams
 //!
 //! Cell (M, b, u) uses `rng::star_stream(seed ^ STREAM_TAG, h)` with
-//! h = splitmix64(splitmix64(splitmix64(M bits) ^ b bits) ^ u bits): a cell's draws depend only on
-//! its node values, so a reduced grid whose nodes are nodes of the full grid redraws the same
-//! encounters for them, and results do not depend on the thread count.
+//! h = splitmix64(splitmix64(splitmix64(M bits) ^ b bits) ^ u bits): a cell's draws depend only
+//! on its node values, and sample j's draws only on j, so a reduced grid whose nodes are nodes
+//! of the full grid redraws the first encounters of those cells; results do not depend on the
+//! thread count.
 //!
 //! # Known biases (approximations)
 //!
-//! The subhalo acts only from t_enc - K tau on: the straight-line impulse it would deliver
-//! before is a fraction (1 - K/sqrt(1 + K^2))/2 ~ 1/(4 K^2) of the whole (3e-4 of Delta I for
-//! K = 20, 1e-3 of R in the tails of both sides together at most). The linearised flow is about
-//! the stable point: a star librating with amplitude a (in units of the half-width) sees
-//! omega and the mixing change by O(a^2). The measurement is made while ~1/K^2 of the peak force
-//! still acts.
+//! The subhalo acts only for |t - t_enc| < K tau: the impulse misses 1 - K/sqrt(1 + K^2) ~
+//! 1/(2K^2) of the straight-line kick (1.2e-3 for K = 20, 2.5e-3 in R); the impulse-kicked
+//! reference orbit gets the whole kick. The star moves during the encounter: for u ~ v_* and
+//! b ~ r the lever arm of the subhalo's force changes the kick at O(v b/(u r)), which is
+//! physics the response measures, not a bias. The host is rigid and the subhalo on a
+//! straight line at constant w.
 
 use super::dop853::{Dop853, IntegrationError, StepWindow};
 use super::flyby::{Encounter, Frame, Geometry, impulse, libration, slow_angle, tidal_impulse};
@@ -245,17 +266,18 @@ pub struct KickResponse {
 }
 
 /// What `definition` says.
-pub const DEFINITION: &str = "Delta I_sim = Delta L_z/n_phi of perturbed minus unperturbed orbit, read over one \
-radial period after t_enc + K tau and propagated back to t_enc with the linearised pendulum flow about the stable \
-point; response R = sum(A^2)/sum(impulse^2) with A^2 = delta_x0^2 + delta_y0^2 (invariant of that flow), \
-response_lz = sum(delta_x0^2)/sum(impulse^2), slope = sum(sim impulse)/sum(impulse^2); impulse: the star's \
-straight-line impulse (inertial) or the tidal impulse (galactic_centre)";
+pub const DEFINITION: &str = "Delta I = Delta L_z/n_phi of an orbit minus the unperturbed one, read over three \
+radial periods after t_enc + K tau, propagated back to t_enc with the linearised pendulum flow about the stable \
+point and Hann-averaged; Delta I_sim for the real encounter, Delta I_imp for the orbit kicked at t_enc by the \
+frame's exact impulse (the star's straight-line impulse, inertial; the tidal impulse, galactic_centre); \
+response R = sum(Delta I_sim^2)/sum(Delta I_imp^2) (enters D_II), slope = sum(sim imp)/sum(imp^2), \
+response_energy the same with A^2 = delta_x0^2 + delta_y0^2";
 
 /// What `approximations` says.
 pub const APPROXIMATIONS: &str = "test particle in the rigid host; subhalo on a straight line at constant w, acting \
-from t_enc - K tau (impulse missed ~1/(4 K^2)); measured while ~1/K^2 of the peak force still acts; linearised \
-libration flow about the stable point with tau_lib measured and |alpha| of the model; errors from the spread over \
-directions, impact azimuths and slow angles only";
+for |t - t_enc| < K tau (the kick misses ~1/(2 K^2)); the measured Delta I is back-propagated with the linearised \
+libration flow about the stable point (tau_lib measured, |alpha| of the model), the same for the real and the \
+impulse-kicked orbit; errors from the spread over directions, impact azimuths and slow angles only";
 
 /// A potential that acts only for on <= t < off.
 #[derive(Clone, Debug, PartialEq)]

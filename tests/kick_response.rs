@@ -41,14 +41,16 @@ fn cell(
 /// In the impulsive corner (b = 0.5 kpc << r_res, u = 20000 km/s: the encounter lasts
 /// sqrt(b^2 + r_s^2)/u = 0.08 Myr against a 180 Myr orbit) the response must be 1 within its
 /// error, in both frames. Tolerance 5 sigma (sigma from the spread over 32 directions and slow
-/// angles) plus what the module docs bound: the truncated kick (1/K^2 = 2.5e-3 in R for
-/// K = 20) and the star's motion during the encounter (the lever arm of the parallel force,
-/// ~ (v b/(u r)) ln(u/(Omega b)) ~ 6e-3 here). Control: a slow, distant encounter
-/// (b = 45 kpc, u = 200 km/s, b/u = 0.22 Gyr > the orbital period) must be rejected.
+/// angles) plus what the module docs bound: the truncated kick (< 4/K^2 = 2.5e-3 in R for
+/// K = 40) and the star's motion during the encounter (the lever arm of the parallel force,
+/// ~ (v b/(u r)) ln(u/(Omega b)) ~ 6e-3 here). Control: a distant, slower encounter
+/// (b = 60 kpc, u = 600 km/s, b/u = 0.1 Gyr, half the orbital period) must be rejected. (At
+/// u < v_* some directions leave the subhalo nearly at rest in the Galaxy; those cells have
+/// heavy-tailed responses in the Galactic-centre frame and make no sharp control.)
 #[test]
 fn response_is_one_in_the_impulsive_corner_and_not_for_slow_encounters() {
     let sp = isotropic_spec(32);
-    let bias = 1.0 / sp.crossing_times.powi(2) + 6e-3;
+    let bias = 4.0 / sp.crossing_times.powi(2) + 6e-3;
     for frame in [Frame::Inertial, Frame::GalacticCentre] {
         let st = cell(&sp, frame, 1e8, 0.5, 20000.0);
         assert!(
@@ -67,7 +69,7 @@ fn response_is_one_in_the_impulsive_corner_and_not_for_slow_encounters() {
             st.response_error < 0.02,
             "{frame:?}: the test has no power: {st:?}"
         );
-        let slow = cell(&sp, frame, 1e8, 45.0, 200.0);
+        let slow = cell(&sp, frame, 1e8, 60.0, 600.0);
         assert!(
             (slow.response - 1.0).abs() > 5.0 * slow.response_error,
             "{frame:?}: the slow encounter is not told apart: {slow:?}"
@@ -210,4 +212,61 @@ fn json_carries_the_provenance() {
     assert_eq!(again.kick_response, s.kick_response);
     assert_eq!(v["inertial"]["cells"].as_array().unwrap().len(), 1);
     assert!(v["table"]["response_inertial"][0].is_number());
+}
+
+/// The HDF5 file reads back: root provenance (command, seed, scenario that parses back,
+/// version, git_commit), and a `units` and a `description` attribute on every dataset.
+#[test]
+fn hdf5_file_reads_back_with_units_descriptions_and_provenance() {
+    use hdf5::types::VarLenUnicode;
+    let s = erasure::scenario::parse(
+        "seed = 11\n[kick_response]\nmasses = 1\nimpact_parameters = 2\nspeeds = 1\nsamples = 3\n",
+        "tiny",
+    )
+    .unwrap();
+    let r = compute(&s, &|| {}).unwrap();
+    let dir = std::env::temp_dir().join(format!("erasure-h5-kick-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("kick.h5");
+    erasure::output::kick_response_hdf5::write(&path, &r, s.seed, &s.resolved_toml(), "test")
+        .unwrap();
+    let f = hdf5::File::open(&path).unwrap();
+    assert_eq!(f.attr("seed").unwrap().read_scalar::<u64>().unwrap(), 11);
+    let toml: VarLenUnicode = f.attr("scenario").unwrap().read_scalar().unwrap();
+    let again = erasure::scenario::parse(toml.as_str(), "stored").unwrap();
+    assert_eq!(again.resolved, s.resolved);
+    for name in [
+        "version",
+        "git_commit",
+        "command",
+        "definition",
+        "approximations",
+    ] {
+        let v: VarLenUnicode = f.attr(name).unwrap().read_scalar().unwrap();
+        assert!(!v.as_str().is_empty(), "{name}");
+    }
+    let check = |ds: hdf5::Dataset, name: &str| {
+        for a in ["units", "description"] {
+            let v: VarLenUnicode = ds.attr(a).unwrap().read_scalar().unwrap();
+            assert!(!v.as_str().is_empty(), "{name} {a}");
+        }
+    };
+    for name in f.member_names().unwrap() {
+        if let Ok(g) = f.group(&name) {
+            for d in g.member_names().unwrap() {
+                check(g.dataset(&d).unwrap(), &d);
+            }
+        } else {
+            check(f.dataset(&name).unwrap(), &name);
+        }
+    }
+    let response: Vec<f64> = f.dataset("inertial/response").unwrap().read_raw().unwrap();
+    assert_eq!(response, r.table.response_inertial);
+    let sim: Vec<f64> = f
+        .dataset("galactic_centre/delta_i_sim_kpc_km_s")
+        .unwrap()
+        .read_raw()
+        .unwrap();
+    assert_eq!(sim.len(), 2 * 3);
+    std::fs::remove_dir_all(dir).unwrap();
 }

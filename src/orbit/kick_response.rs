@@ -23,10 +23,13 @@
 //! t_enc = U tau_lib + K tau, so the slow angle at t_enc is spread over a libration. The
 //! subhalo's line is placed at the star's state at t_enc in the local frame (e_R, e_phi, e_z):
 //! separation b_vec + u (t - t_enc) from the star's linearly extrapolated position, Galactic
-//! velocity w = u + v_star(t_enc). The subhalo acts on [t_enc - K tau, t_enc + K tau] only:
-//! symmetric, so the parallel force's impulse cancels as on the infinite line (a subhalo left
-//! on after t_enc + K tau would add a one-sided tail ~ 1/(2K) of the impulse in the inertial
-//! frame) and the measurement afterwards is free of it.
+//! velocity w = u + v_star(t_enc). The subhalo acts on [t_enc - K tau, t_enc + K tau] only,
+//! at full strength for |t - t_enc| <= K tau/2 and tapered by cos^2 to zero over the outer
+//! halves ([`Switched`]): symmetric, so the parallel force's impulse cancels as on the infinite
+//! line (a subhalo left on after t_enc + K tau would add a one-sided tail ~ 1/(2K) of the
+//! impulse in the inertial frame), smooth, so switching it does not kick the star (for a
+//! subhalo nearly at rest in the Galaxy, u ~ v_*, an abrupt switch does), and the measurement
+//! afterwards is free of it.
 //!
 //! Three orbits are integrated together from t_enc - K tau (one 18-component DOP853 system,
 //! so they take the same steps and the error of their differences scales with the
@@ -103,9 +106,9 @@
 //!
 //! # Known biases (approximations)
 //!
-//! The subhalo acts only for |t - t_enc| < K tau: the impulse misses 1 - K/sqrt(1 + K^2) ~
-//! 1/(2K^2) of the straight-line kick (1.2e-3 for K = 20, 2.5e-3 in R); the impulse-kicked
-//! reference orbit gets the whole kick. The star moves during the encounter: for u ~ v_* and
+//! The subhalo acts at full strength only for |t - t_enc| < K tau/2: the kick misses less than
+//! 1 - k/sqrt(1 + k^2) ~ 1/(2 k^2) of the straight-line kick, k = K/2 (1.25e-3 for K = 40,
+//! 2.5e-3 in R); the impulse-kicked reference orbit gets the whole kick. The star moves during the encounter: for u ~ v_* and
 //! b ~ r the lever arm of the subhalo's force changes the kick at O(v b/(u r)), which is
 //! physics the response measures, not a bias. The host is rigid and the subhalo on a
 //! straight line at constant w.
@@ -275,31 +278,53 @@ response_energy the same with A^2 = delta_x0^2 + delta_y0^2";
 
 /// What `approximations` says.
 pub const APPROXIMATIONS: &str = "test particle in the rigid host; subhalo on a straight line at constant w, acting \
-for |t - t_enc| < K tau (the kick misses ~1/(2 K^2)); the measured Delta I is back-propagated with the linearised \
+for |t - t_enc| < K tau, tapered over its outer half (the kick misses < 2/K^2); the measured Delta I is back-propagated with the linearised \
 libration flow about the stable point (tau_lib measured, |alpha| of the model), the same for the real and the \
 impulse-kicked orbit; errors from the spread over directions, impact azimuths and slow angles only";
 
-/// A potential that acts only for on <= t < off.
+/// A potential switched on and off smoothly about `centre`: full strength for
+/// |t - centre| <= `full`, a cos^2 taper to zero over `full` < |t - centre| < `zero`, nothing
+/// beyond. The taper lasts K tau / 2, far longer than the encounter, so switching the subhalo
+/// on and off does not itself kick the star (an abrupt switch of a distant, slowly moving
+/// subhalo's field does, by up to ~100 times the impulse's mean square in the slowest cells).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Switched<P> {
     pub inner: P,
-    pub on: f64,
-    pub off: f64,
+    pub centre: f64,
+    pub full: f64,
+    pub zero: f64,
+}
+
+impl<P> Switched<P> {
+    fn factor(&self, t: f64) -> f64 {
+        let d = (t - self.centre).abs();
+        if d <= self.full {
+            1.0
+        } else if d >= self.zero {
+            0.0
+        } else {
+            (0.5 * PI * (d - self.full) / (self.zero - self.full))
+                .cos()
+                .powi(2)
+        }
+    }
 }
 
 impl<P: Potential> Potential for Switched<P> {
     fn potential(&self, x: &Vector3<f64>, t: f64) -> f64 {
-        if (self.on..self.off).contains(&t) {
-            self.inner.potential(x, t)
-        } else {
+        let f = self.factor(t);
+        if f == 0.0 {
             0.0
+        } else {
+            f * self.inner.potential(x, t)
         }
     }
     fn acceleration(&self, x: &Vector3<f64>, t: f64) -> Vector3<f64> {
-        if (self.on..self.off).contains(&t) {
-            self.inner.acceleration(x, t)
-        } else {
+        let f = self.factor(t);
+        if f == 0.0 {
             Vector3::zeros()
+        } else {
+            f * self.inner.acceleration(x, t)
         }
     }
 }
@@ -441,9 +466,9 @@ impl ResponseSpec {
         let n_phi = self.resonance.order.n_phi as f64;
         let delta_i_impulse = x.cross(&dv).z / n_phi;
 
-        // The subhalo acts on [t_enc - K tau, t_enc + K tau] (symmetric, so the parallel force's
-        // impulse cancels as on the infinite line); the step is capped at tau/10 there and the
-        // integration split at the switch-off.
+        // The subhalo acts on [t_enc - K tau, t_enc + K tau], tapered over the outer halves
+        // (symmetric, so the parallel force's impulse cancels as on the infinite line); the step
+        // is capped at tau/10 there and the integration split at the switch-off.
         let window = StepWindow {
             start: t_start,
             end: t_read,
@@ -451,8 +476,9 @@ impl ResponseSpec {
         };
         let subhalo = Switched {
             inner: subhalo,
-            on: t_start,
-            off: t_read,
+            centre: t_enc,
+            full: 0.5 * span,
+            zero: span,
         };
         let outputs: Vec<f64> = (0..MEASUREMENT_POINTS)
             .map(|i| t_read + window_length * (i as f64 + 0.5) / MEASUREMENT_POINTS as f64)

@@ -23,8 +23,8 @@ pub struct RawKickResponse {
     pub speeds: Option<u64>,
     /// Flybys per (M, b, u) cell: Fisher directions, impact azimuths and slow angles drawn.
     pub samples: Option<u64>,
-    /// The subhalo acts from t_enc - K tau to t_enc + K tau before the measurement, tau =
-    /// sqrt(b^2 + r_s^2)/u: K.
+    /// The subhalo acts from t_enc - K tau to t_enc + K tau (tapered over the outer halves)
+    /// before the measurement, tau = sqrt(b^2 + r_s^2)/u: K.
     pub crossing_times: Option<f64>,
     /// rtol = atol of DOP853.
     pub tolerance: Option<f64>,
@@ -71,7 +71,7 @@ impl RawKickResponse {
             impact_parameter_min_kpc: Some(self.impact_parameter_min_kpc.unwrap_or(1.0)),
             speeds: Some(self.speeds.unwrap_or(5)),
             samples: Some(self.samples.unwrap_or(64)),
-            crossing_times: Some(self.crossing_times.unwrap_or(20.0)),
+            crossing_times: Some(self.crossing_times.unwrap_or(40.0)),
             tolerance: Some(self.tolerance.unwrap_or(1e-8)),
             speed_offset_km_s: Some(self.speed_offset_km_s.unwrap_or(0.0)),
         }
@@ -99,11 +99,11 @@ impl RawKickResponse {
             ));
         }
         let crossing_times = get(d.crossing_times);
-        if !(crossing_times.is_finite() && (2.0..=1000.0).contains(&crossing_times)) {
+        if !(crossing_times.is_finite() && (4.0..=1000.0).contains(&crossing_times)) {
             return Err(KeyError::new(
                 "kick_response.crossing_times",
                 crossing_times,
-                "a number in [2, 1000] (the truncated impulse misses ~1/(2 K^2) of the kick)",
+                "a number in [4, 1000] (the tapered subhalo misses < 2/K^2 of the kick)",
             ));
         }
         Ok(KickResponseConfig {

@@ -80,7 +80,7 @@ fn response_is_one_in_the_impulsive_corner_and_not_for_slow_encounters() {
 /// The measured Delta I of an orbit kicked by the exact impulse equals the impulse formula
 /// (x x Delta v)_z / n_phi up to what the linearised pendulum leaves out: the back-propagation
 /// over s ~ 0.2 Gyr uses the model's |alpha| and ignores d(epsilon)/dI, which the fiducial run
-/// shows as a 4-9% excess in nearly every cell (`meas/imp`); `response` compares the real
+/// shows as a median excess of 6% (90% of cells within 0.93-1.09, `meas/imp`); `response` compares the real
 /// encounter with this impulse-kicked orbit measured the same way, so that excess cancels.
 /// Tolerance: 10% plus 5 sigma of the spread over 24 encounters. (The control that the
 /// measurement can fail is the slow cell of the test above.)
@@ -269,4 +269,105 @@ fn hdf5_file_reads_back_with_units_descriptions_and_provenance() {
         .unwrap();
     assert_eq!(sim.len(), 2 * 3);
     std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// The fiducial CDM t_diff(<1e10 M_sun) and erasure mass (t_diff(<M) = 8 Gyr) for impulse and
+/// calibrated kicks in both frames, for the three bars (validation/README_kicks.md). Minutes
+/// (the tidal quadratures and 20 replicas of the table per calibrated value):
+/// `cargo test --release --test kick_response -- --ignored --nocapture`.
+/// Check: the calibrated fixed-centre D_II is below the impulse one (the distant encounters that
+/// carry 94% of it respond with R << 1) and the replicas' mean is within 3 sigma of the central
+/// value.
+#[test]
+#[ignore]
+fn calibrated_diffusion_times_of_the_three_bars() {
+    use erasure::diffusion::calibrated::calibrated_diffusion_spread;
+    use erasure::diffusion::diffusion_time;
+    use erasure::galaxy::BarNormalisation;
+    use erasure::montecarlo::tidal::diffusion_coefficient as tidal_d;
+    use erasure::scenario::BarModel;
+    use erasure::units;
+    let s0 = fiducial();
+    let table = ResponseTable::shipped().unwrap();
+    for (name, s) in [
+        ("analytic, corotation", s0.clone()),
+        (
+            "analytic, as_printed",
+            s0.with_bar(BarModel::Analytic, BarNormalisation::AsPrinted),
+        ),
+        (
+            "Ferrers (ferrers_* keys)",
+            s0.with_bar(BarModel::Ferrers, BarNormalisation::Corotation),
+        ),
+    ] {
+        let res = s.resonance().unwrap();
+        let hw = res.half_width();
+        let d_at = |m_max: f64, which: usize| {
+            let mut pop = s.population();
+            pop.mass_function.mass_max = m_max;
+            match which {
+                0 => diffusion_coefficient(&res, &pop, m_max),
+                1 => tidal_d(&res, &pop, true, &TidalQuadrature::STANDARD),
+                2 => calibrated_diffusion_coefficient(&res, &pop, &table, Frame::Inertial),
+                _ => calibrated_diffusion_coefficient(&res, &pop, &table, Frame::GalacticCentre),
+            }
+        };
+        let t_gyr = |d: f64| units::to_gyr(diffusion_time(hw, d));
+        let per_gyr = units::per_time_unit_to_per_gyr;
+        for (w, label) in [
+            "impulse, fixed centre",
+            "impulse, tidal",
+            "calibrated, inertial",
+            "calibrated, galactic_centre",
+        ]
+        .iter()
+        .enumerate()
+        {
+            let d = d_at(1e10, w);
+            let t_of = |m: f64| t_gyr(d_at(m, w));
+            let erasure_mass = (t_of(1e10) <= 8.0).then(|| {
+                let (mut lo, mut hi) = (1e5f64.ln() + 1e-6, 1e10f64.ln());
+                for _ in 0..40 {
+                    let mid = 0.5 * (lo + hi);
+                    if t_of(mid.exp()) > 8.0 {
+                        lo = mid
+                    } else {
+                        hi = mid
+                    }
+                }
+                (0.5 * (lo + hi)).exp()
+            });
+            let spread = if w >= 2 {
+                let frame = if w == 2 {
+                    Frame::Inertial
+                } else {
+                    Frame::GalacticCentre
+                };
+                let (m, sd) =
+                    calibrated_diffusion_spread(&res, &s.population(), &table, frame, 20, 1);
+                assert!(
+                    (m - d).abs() < 3.0 * sd,
+                    "{name} {label}: replicas {m} +- {sd} vs {d}"
+                );
+                format!(
+                    "; replicas D = {:.2} +- {:.2} kpc^2 (km/s)^2/Gyr, t_diff in [{:.3}, {:.3}] Gyr",
+                    per_gyr(m),
+                    per_gyr(sd),
+                    t_gyr(m + sd),
+                    t_gyr(m - sd)
+                )
+            } else {
+                String::new()
+            };
+            println!(
+                "{name} | {label} | D_II(<1e10) = {:.2} kpc^2 (km/s)^2/Gyr | t_diff = {:.3} Gyr | erasure mass {}{spread}",
+                per_gyr(d),
+                t_gyr(d),
+                erasure_mass.map_or("none (t_diff > 8 Gyr)".to_string(), |m| format!(
+                    "{m:.2e} M_sun"
+                ))
+            );
+        }
+        assert!(d_at(1e10, 2) < d_at(1e10, 0));
+    }
 }

@@ -212,11 +212,11 @@ pub struct CellResponse {
     pub rms_impulse_kpc_km_s: f64,
 }
 
-/// A fit of R = (1 + (omega tau)^2)^(-gamma), tau = b/u, to the cells (Gnedin & Ostriker 1999,
-/// ApJ 513, 626, eq. 29 with gamma = 3/2 for the inner parts of a halo, gamma = 5/2 in
-/// Gnedin, Hernquist & Ostriker 1999; Weinberg 1994, AJ 108, 1398, for the slower decay of
-/// resonant orbits), by weighted least squares of ln R on -ln(1 + (omega tau)^2) with weights
-/// (R/sigma_R)^2.
+/// A fit of R = (1 + (omega tau)^2)^(-gamma), tau = b/u, to the cells: the adiabatic
+/// correction of Gnedin & Ostriker (1999, ApJ 513, 626), who take gamma = 3/2, after Weinberg
+/// (1994, AJ 108, 1398), who showed that the suppression of slow perturbations is a power law in
+/// omega tau rather than exponential. Weighted least squares of ln R on -ln(1 + (omega tau)^2)
+/// with weights (R/sigma_R)^2.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct AdiabaticFit {
     /// "orbital" (Omega = v_c/r) or "epicyclic" (kappa).

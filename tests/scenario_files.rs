@@ -228,7 +228,7 @@ fn resolved_json_records_every_key_of_every_section() {
         ]
     );
     assert_eq!(keys("resonance"), ["n_r", "n_phi"]);
-    assert_eq!(keys("subhaloes").len(), 19);
+    assert_eq!(keys("subhaloes").len(), 20);
     // Absent-by-default keys are recorded as null, not dropped.
     assert!(json["subhaloes"]["wdm_mass_kev"].is_null());
     assert!(json["bar"]["vertical_taper_kpc"].is_null());

@@ -371,3 +371,23 @@ fn calibrated_diffusion_times_of_the_three_bars() {
         assert!(d_at(1e10, 2) < d_at(1e10, 0));
     }
 }
+
+/// `[subhaloes] response` parses and is validated with the key named in the error.
+#[test]
+fn response_key_parses_and_a_bad_value_names_it() {
+    use erasure::scenario::ResponseModel;
+    assert_eq!(fiducial().subhaloes.response, ResponseModel::Impulse);
+    let s = erasure::scenario::parse("[subhaloes]\nresponse = \"calibrated\"\n", "r").unwrap();
+    assert_eq!(s.subhaloes.response, ResponseModel::Calibrated);
+    let e = erasure::scenario::parse("[subhaloes]\nresponse = \"orbits\"\n", "r.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("r.toml") && e.contains("subhaloes.response") && e.contains("\"calibrated\""),
+        "{e}"
+    );
+    let e = erasure::scenario::parse("[kick_response]\nspeeds = 0\n", "k.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("kick_response.speeds"), "{e}");
+}

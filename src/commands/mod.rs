@@ -2,6 +2,7 @@
 
 pub mod analytic;
 pub mod flyby;
+pub mod kick_response;
 pub mod run;
 
 use crate::scenario::{Override, Scenario, parse_assignment};

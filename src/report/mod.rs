@@ -18,6 +18,7 @@
 pub mod analytic;
 pub mod ferrers_fit;
 pub mod flyby;
+pub mod kick_response;
 pub mod paper;
 pub mod run;
 
@@ -36,6 +37,8 @@ pub enum ReportError {
     Integration(#[from] crate::orbit::dop853::IntegrationError),
     #[error("{0}")]
     FlybySpan(String),
+    #[error("{0}")]
+    Invalid(String),
     #[error("cannot start the worker threads")]
     Threads(#[from] rayon::ThreadPoolBuildError),
 }

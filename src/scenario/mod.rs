@@ -9,6 +9,7 @@ pub mod ensemble;
 pub mod error;
 mod file;
 pub mod flyby;
+pub mod kick_response;
 pub mod limits;
 mod overrides;
 
@@ -20,6 +21,7 @@ pub use file::{
     RawSubhaloes, load, loaded_files, parse,
 };
 pub use flyby::FlybyConfig;
+pub use kick_response::KickResponseConfig;
 pub use overrides::{Override, parse_assignment};
 
 use crate::galaxy::{AnalyticBar, BarNormalisation, CoredLogHalo};
@@ -34,6 +36,16 @@ use crate::subhalo::{
 /// `[subhaloes] kick`: in which frame the impulse is taken (DESIGN.md 2.4); the Monte Carlo's
 /// own type, so the scenario and the sampler share one enum (`"fixed_centre"`, `"tidal"`).
 pub use crate::montecarlo::encounter::KickModel as KickFrame;
+
+/// `[subhaloes] response`: the impulse as it is, or scaled by the response measured from orbits
+/// (`erasure kick-response`, the shipped table of `diffusion::calibrated`; DESIGN.md 2.7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ResponseModel {
+    /// The paper: the straight-line impulse.
+    Impulse,
+    /// The impulse's contribution to D_II scaled by the measured response R(M, b, u).
+    Calibrated,
+}
 
 /// `[bar] model`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -96,6 +108,7 @@ pub struct SubhaloConfig {
     pub einasto_r_minus2_over_r200: f64,
     pub radial_normalisation: RadialNormalisation,
     pub kick: KickFrame,
+    pub response: ResponseModel,
 }
 
 /// A validated scenario in internal units, with the resolved file it came from.
@@ -112,6 +125,7 @@ pub struct Scenario {
     pub subhaloes: SubhaloConfig,
     pub ensemble: EnsembleConfig,
     pub flyby: FlybyConfig,
+    pub kick_response: KickResponseConfig,
     /// Every key with its resolved value, external units (what outputs record): the canonical
     /// record, every default filled; the typed fields above are derived from it by `resolve`.
     pub resolved: RawScenario,
@@ -134,6 +148,7 @@ impl PartialEq for Scenario {
             subhaloes,
             ensemble,
             flyby,
+            kick_response,
             resolved,
             given: _,
             source,
@@ -145,6 +160,7 @@ impl PartialEq for Scenario {
             && *subhaloes == other.subhaloes
             && *ensemble == other.ensemble
             && *flyby == other.flyby
+            && *kick_response == other.kick_response
             && *resolved == other.resolved
             && *source == other.source
     }

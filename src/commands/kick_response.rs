@@ -1,0 +1,73 @@
+//! `erasure kick-response [SCENARIO] [--set KEY=VALUE] [--out FILE.h5] [--json]`: the impulse
+//! calibrated from test-particle flybys (issue 10 item 3). Load, compute
+//! (`report::kick_response`), render (JSON with its provenance, or
+//! `output::table::kick_response_text`), emit, then write the HDF5 file if asked.
+
+use crate::output::stdout::emit;
+use crate::provenance::{Provenance, json_with_provenance};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub scenario: super::ScenarioArgs,
+    /// HDF5 output file (never overwritten: an existing file is an error).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn execute(args: Args) -> anyhow::Result<()> {
+    if let Some(path) = &args.out {
+        if path.exists() {
+            anyhow::bail!(
+                "--out {}: the file exists; choose another name or remove it",
+                path.display()
+            );
+        }
+        crate::output::h5file::check_writable(path)?;
+    }
+    let s = args.scenario.load(&[])?;
+    let provenance = Provenance::of(&s);
+    let k = &s.kick_response;
+    let total = (2 * k.masses * k.impact_parameters * k.speeds * k.samples) as u64;
+    let pb = std::io::stderr().is_terminal().then(|| {
+        let pb = indicatif::ProgressBar::with_draw_target(
+            Some(total),
+            indicatif::ProgressDrawTarget::stderr(),
+        );
+        pb.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} flybys, eta {eta}")
+                .expect("valid template"),
+        );
+        pb
+    });
+    let tick = || {
+        if let Some(p) = &pb {
+            p.inc(1)
+        }
+    };
+    let started = std::time::Instant::now();
+    let result = crate::report::kick_response::kick_response(&s, &tick)?;
+    let seconds = started.elapsed().as_secs_f64();
+    if let Some(p) = &pb {
+        p.finish_and_clear();
+    }
+    if args.json {
+        emit(&json_with_provenance(&provenance, &result)?)?;
+    } else {
+        emit(&crate::output::table::kick_response_text(
+            &result, &s.source, seconds,
+        ))?;
+    }
+    if let Some(path) = &args.out {
+        crate::output::kick_response_hdf5::write(path, &result, &provenance)?;
+        if !args.json {
+            emit(&format!("Wrote {}\n", path.display()))?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,789 @@
+//! Which encounters really kick: the impulse calibrated from test-particle orbits (issue 10
+//! item 3, DESIGN.md 2.7).
+//!
+//! Over the part of encounter space that carries D_II (M from 1e8 to 1e10 M_sun, b log-spaced
+//! from 1 kpc to b_max, |u| at quantiles of the flux-weighted speed law u f(u)), each (M, b, u)
+//! cell flies `samples` subhaloes past the resonant star of DESIGN.md 2.6 (analytic or Ferrers
+//! bar), in the inertial frame (Galactic centre fixed, the paper) and in the Galactic-centre
+//! frame (the star feels a_sub(x) - a_sub(0), where the `tidal` kick is defined), and compares
+//! the measured change of the slow action with the impulse of that frame (the star's
+//! straight-line impulse, or the tidal impulse `flyby::tidal_impulse`).
+//!
+//! # One encounter
+//!
+//! Draws, in this order, from the cell's stream (below): the direction of u from the Fisher law
+//! about -e_phi with xi = u v_*/sigma^2 (`montecarlo::encounter::relative_velocity_direction`:
+//! U, then pairs (U, U) until a point of the unit disc), the impact azimuth in the plane
+//! perpendicular to u (pairs (U, U) until a point of the unit disc, normalised; basis
+//! `perpendicular_basis(u_hat)`), and the phase U of the encounter within one libration
+//! period. Both frames use the same draws (a paired comparison).
+//!
+//! With tau = sqrt(b^2 + r_s^2)/u and K = `crossing_times`, the star starts at t = 0 from the
+//! state of DESIGN.md 2.6 (speed v_c(r_res) + dv); the encounter's closest approach is at
+//! t_enc = U tau_lib + K tau, so the slow angle at t_enc is spread over a libration. The
+//! subhalo's line is placed at the star's state at t_enc in the local frame (e_R, e_phi, e_z):
+//! separation b_vec + u (t - t_enc) from the star's linearly extrapolated position, Galactic
+//! velocity w = u + v_star(t_enc). The subhalo acts on [t_enc - K tau, t_enc + K tau] only,
+//! at full strength for |t - t_enc| <= K tau/2 and tapered by cos^2 to zero over the outer
+//! halves ([`Switched`]): symmetric, so the parallel force's impulse cancels as on the infinite
+//! line (a subhalo left on after t_enc + K tau would add a one-sided tail ~ 1/(2K) of the
+//! impulse in the inertial frame), smooth, so switching it does not kick the star (for a
+//! subhalo nearly at rest in the Galaxy, u ~ v_*, an abrupt switch does), and the measurement
+//! afterwards is free of it.
+//!
+//! Three orbits are integrated together from t_enc - K tau (one 18-component DOP853 system,
+//! so they take the same steps and the error of their differences scales with the
+//! differences, not with L_z): the perturbed orbit, the unperturbed one, and the unperturbed
+//! one kicked at t_enc by the exact impulse Delta v of the frame (the star's straight-line
+//! impulse, or the tidal impulse `flyby::tidal_impulse`), integrated on to the same end.
+//!
+//! # The measured Delta I
+//!
+//! The difference of the perturbed (or impulse-kicked) and the unperturbed orbit is read at 96
+//! times spread evenly over three radial periods P_r = 2 pi/kappa after t_enc + K tau:
+//! delta_x = Delta L_z / n_phi and delta_theta = n_phi Delta phi (the slow angle's difference).
+//! Each pair is propagated back to t_enc with the pendulum's linearised flow about the stable
+//! point (DESIGN.md 2.2; H = alpha x^2/2 - epsilon cos theta, alpha < 0, stable point
+//! theta = pi): delta_theta' = -|alpha| delta_x, delta_x' = epsilon delta_theta, a rotation at
+//! omega = sqrt(|alpha| epsilon) of (delta_x, delta_y), delta_y = (omega/|alpha|) delta_theta,
+//!
+//! ```text
+//! delta_x0 = delta_x cos(omega s) - delta_y sin(omega s),
+//! delta_y0 = delta_x sin(omega s) + delta_y cos(omega s),     s = t - t_enc,
+//! ```
+//!
+//! with omega = 2 pi / tau_lib, tau_lib measured on the unperturbed orbit (the model's if the
+//! orbit holds fewer than two librations) and |alpha| the model's; then averaged with a Hann
+//! window over the three radial periods. The average removes the star's fast epicyclic
+//! oscillation of L_z and phi (the kick changes the epicycle too): a Hann window of three
+//! periods has nulls at kappa and 2 kappa and leaves < 1% of a line at kappa +- omega (one
+//! plain period would leave omega/kappa ~ 14%); the back-propagation removes the libration
+//! that turns delta_x into delta_theta while the encounter and the measurement last. This
+//! gives `Delta I_sim` = delta_x0 of the perturbed orbit, and `Delta I_imp,meas` = delta_x0 of
+//! the impulse-kicked one.
+//!
+//! The response compares the two, both measured the same way:
+//! `R = sum Delta I_sim^2 / sum Delta I_imp,meas^2`, the factor by which the real encounters'
+//! mean-square kick differs from the impulse's (what enters D_II), and the regression `slope`
+//! of Delta I_sim on Delta I_imp,meas. The star's own dynamics after the kick (the bar's
+//! torque, which the linearised pendulum describes to a few per cent only, its epicycle, its
+//! libration) act alike on both orbits and cancel; in the impulsive limit the two orbits
+//! coincide and R = slope = 1 whatever the back-propagation's accuracy. How well the
+//! measurement recovers the impulse formula itself, (x x Delta v)_z / n_phi, is reported as
+//! `measurement_slope` (regression of Delta I_imp,meas on it; 1.04-1.09 on the fiducial grid:
+//! the linearised flow with the model's |alpha| and without d(epsilon)/dI).
+//!
+//! Also reported: `response_energy` = sum A_sim^2 / sum A_imp^2 with A^2 = delta_x0^2 +
+//! delta_y0^2, invariant under the linearised flow (so independent of when the measurement is
+//! made; for encounters lasting many libration periods delta_x0 alone depends on the phase of
+//! the back-rotation, A does not), the response of a deeply trapped star's libration energy;
+//! and `impulse_angle_share` = sum delta_y0^2 / sum delta_x0^2 of the impulse-kicked orbit: an
+//! impulse with a radial component moves the guiding centre's azimuth (epicycle theory,
+//! phi - phi_g = 2 Omega v_R/(kappa^2 R), Binney & Tremaine 2008 sec. 3.2.3), a slow-angle kick
+//! the paper's D_II (which has Delta I alone) leaves out.
+//!
+//! Why not L_z at a fixed delay (the paper's Delta L_z at t_enc + dt): it carries the star's
+//! epicyclic oscillation and, for slow encounters, the libration that turns delta_x into
+//! delta_theta; neither is a change of the slow action.
+//!
+//! # Per cell
+//!
+//! With s_j = Delta I_sim and i_j = Delta I_imp,meas of sample j: slope = sum s i / sum i^2,
+//! scatter = sqrt(sum (s - slope i)^2 / sum i^2), R = sum s^2 / sum i^2. Errors: ratio
+//! estimators over independent samples by the delta method, e.g. sigma_R^2 =
+//! var(s^2 - R i^2) / (N mean(i^2)^2) with the sample variance (N - 1): they measure the spread
+//! over directions, impact azimuths and slow angles (at N = 64 a ratio estimator's error is
+//! itself uncertain by ~10-30% in the heavy-tailed cells); the integration error is checked
+//! separately (tolerance 1e-8 against 1e-10 moves no R by more than 0.003 sigma).
+//!
+//! # Streams
+//!
+//! Cell (M, b, u) uses `rng::star_stream(seed ^ STREAM_TAG, h)` with
+//! h = splitmix64(splitmix64(splitmix64(M bits) ^ b bits) ^ u bits): a cell's draws depend only
+//! on its node values, and sample j's draws only on j, so a reduced grid whose nodes are nodes
+//! of the full grid redraws the first encounters of those cells; results do not depend on the
+//! thread count.
+//!
+//! # Known biases (approximations)
+//!
+//! The subhalo acts at full strength only for |t - t_enc| < K tau/2: the kick misses less than
+//! 1 - k/sqrt(1 + k^2) ~ 1/(2 k^2) of the straight-line kick, k = K/2 (1.25e-3 for K = 40,
+//! 2.5e-3 in R); the impulse-kicked reference orbit gets the whole kick. The star moves during the encounter: for u ~ v_* and
+//! b ~ r the lever arm of the subhalo's force changes the kick at O(v b/(u r)), which is
+//! physics the response measures, not a bias. The host is rigid and the subhalo on a
+//! straight line at constant w.
+
+use super::dop853::{Dop853, IntegrationError, StepWindow};
+use super::flyby::{Encounter, Frame, Geometry, impulse, libration, slow_angle, tidal_impulse};
+use super::potential::{
+    CentreFrame, HostGalaxy, MovingSubhalo, Potential, Sum, equations_of_motion,
+};
+use crate::diffusion::calibrated::ResponseTable;
+use crate::montecarlo::encounter::{
+    perpendicular_basis, relative_velocity_direction, unit_disc_point,
+};
+use crate::resonance::Resonance;
+use crate::rng::{splitmix64, star_stream};
+use crate::subhalo::{RelativeVelocityLaw, SubhaloProfile};
+use crate::units;
+use nalgebra::Vector3;
+use rand::RngExt;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// Tag xor-ed into the seed for the cells' streams, so they never coincide with the Monte
+/// Carlo's star streams of the same seed.
+pub const STREAM_TAG: u64 = 0x6b69_636b_5f72_6573; // "kick_res"
+
+/// Times at which the orbits' difference is read, evenly over the measurement window.
+pub const MEASUREMENT_POINTS: usize = 96;
+
+/// The measurement window's length in radial periods (module docs).
+pub const MEASUREMENT_PERIODS: f64 = 3.0;
+
+/// Everything the measurement needs (internal units).
+#[derive(Clone, Debug)]
+pub struct ResponseSpec {
+    pub host: HostGalaxy,
+    /// The co-rotation resonance of the bar in use (alpha, epsilon, n_phi).
+    pub resonance: Resonance,
+    /// r_res = v0/Omega_p, kpc.
+    pub star_radius: f64,
+    /// v_c(r_res) + dv, km/s.
+    pub star_speed: f64,
+    pub profile: SubhaloProfile,
+    pub velocities: RelativeVelocityLaw,
+    pub masses: Vec<f64>,
+    pub impact_parameters: Vec<f64>,
+    /// The flux-weighted CDF value of each speed.
+    pub speed_quantiles: Vec<f64>,
+    /// |u|, km/s.
+    pub speeds: Vec<f64>,
+    pub samples: usize,
+    /// K.
+    pub crossing_times: f64,
+    /// rtol = atol of DOP853.
+    pub tolerance: f64,
+    pub seed: u64,
+}
+
+/// One flyby's measured and predicted slow-action change, kpc km/s.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Sample {
+    /// delta_x0 of the perturbed orbit: the measured Delta I.
+    pub delta_i_sim: f64,
+    /// delta_y0 of the perturbed orbit: the action-scaled slow-angle change.
+    pub delta_i_angle: f64,
+    /// delta_x0 of the orbit kicked by the exact impulse at t_enc, measured the same way.
+    pub delta_i_impulse_measured: f64,
+    /// delta_y0 of that orbit.
+    pub delta_i_angle_impulse_measured: f64,
+    /// The impulse Delta I = (x x Delta v)_z / n_phi of this frame.
+    pub delta_i_impulse: f64,
+    /// Slow angle at t_enc, rad in [0, 2 pi) (stable point pi).
+    pub slow_angle: f64,
+}
+
+/// One (M, b, u) cell in one frame (external units in the names).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CellResponse {
+    pub mass_msun: f64,
+    pub scale_radius_kpc: f64,
+    pub impact_parameter_kpc: f64,
+    pub speed_km_s: f64,
+    /// b/u, Gyr.
+    pub crossing_time_gyr: f64,
+    pub slope: f64,
+    pub slope_error: f64,
+    pub scatter: f64,
+    /// sum Delta I_sim^2 / sum Delta I_imp^2 (both measured): enters D_II.
+    pub response: f64,
+    pub response_error: f64,
+    /// sum A_sim^2 / sum A_imp^2, A^2 = delta_x0^2 + delta_y0^2: the libration-energy response.
+    pub response_energy: f64,
+    pub response_energy_error: f64,
+    /// The measured Delta I of the exact impulse against the impulse formula (module docs).
+    pub measurement_slope: f64,
+    pub measurement_slope_error: f64,
+    /// sum delta_y0^2 / sum delta_x0^2 of the impulse-kicked orbit.
+    pub impulse_angle_share: f64,
+    /// sqrt(mean impulse^2), kpc km/s.
+    pub rms_impulse_kpc_km_s: f64,
+}
+
+/// A fit of R = (1 + (omega tau)^2)^(-gamma), tau = b/u, to the cells: the adiabatic
+/// correction of Gnedin & Ostriker (1999, ApJ 513, 626), who take gamma = 3/2, after Weinberg
+/// (1994, AJ 108, 1398), who showed that the suppression of slow perturbations is a power law in
+/// omega tau rather than exponential. Weighted least squares of ln R on -ln(1 + (omega tau)^2)
+/// with weights (R/sigma_R)^2.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AdiabaticFit {
+    /// "orbital" (Omega = v_c/r) or "epicyclic" (kappa).
+    pub frequency: String,
+    pub omega_km_s_kpc: f64,
+    pub gamma: f64,
+    pub gamma_error: f64,
+    /// chi^2 per degree of freedom: ~1 if the law fits within the cells' errors.
+    pub chi2_per_dof: f64,
+    pub cells_used: usize,
+}
+
+/// All cells of one frame, row-major (M, b, u).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FrameResponse {
+    pub frame: Frame,
+    pub cells: Vec<CellResponse>,
+    pub adiabatic_fits: Vec<AdiabaticFit>,
+    /// The samples of each cell (HDF5 only).
+    #[serde(skip)]
+    pub samples: Vec<Vec<Sample>>,
+}
+
+/// The result of `erasure kick-response`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct KickResponse {
+    pub masses_msun: Vec<f64>,
+    pub scale_radii_kpc: Vec<f64>,
+    pub impact_parameters_kpc: Vec<f64>,
+    pub speeds_km_s: Vec<f64>,
+    pub speed_quantiles: Vec<f64>,
+    pub samples_per_cell: usize,
+    pub crossing_times: f64,
+    pub tolerance: f64,
+    pub star_radius_kpc: f64,
+    pub star_speed_km_s: f64,
+    /// tau_lib used for the back-propagation, Gyr.
+    pub libration_period_gyr: f64,
+    /// Whether it was measured on the orbit (else the model's 2 pi/sqrt(|alpha| epsilon)).
+    pub libration_period_measured: bool,
+    pub radial_period_gyr: f64,
+    pub orbital_frequency_km_s_kpc: f64,
+    pub epicyclic_frequency_km_s_kpc: f64,
+    pub inertial: FrameResponse,
+    pub galactic_centre: FrameResponse,
+    /// R(M, b, u) of both frames, as `diffusion::calibrated` uses it.
+    pub table: ResponseTable,
+    pub definition: String,
+    pub approximations: String,
+}
+
+/// What `definition` says.
+pub const DEFINITION: &str = "Delta I = Delta L_z/n_phi of an orbit minus the unperturbed one, read over three \
+radial periods after t_enc + K tau, propagated back to t_enc with the linearised pendulum flow about the stable \
+point and Hann-averaged; Delta I_sim for the real encounter, Delta I_imp for the orbit kicked at t_enc by the \
+frame's exact impulse (the star's straight-line impulse, inertial; the tidal impulse, galactic_centre); \
+response R = sum(Delta I_sim^2)/sum(Delta I_imp^2) (enters D_II), slope = sum(sim imp)/sum(imp^2), \
+response_energy the same with A^2 = delta_x0^2 + delta_y0^2";
+
+/// What `approximations` says.
+pub const APPROXIMATIONS: &str = "test particle in the rigid host; subhalo on a straight line at constant w, acting \
+for |t - t_enc| < K tau, tapered over its outer half (the kick misses < 2/K^2); the measured Delta I is back-propagated with the linearised \
+libration flow about the stable point (tau_lib measured, |alpha| of the model), the same for the real and the \
+impulse-kicked orbit; errors from the spread over directions, impact azimuths and slow angles only";
+
+/// A potential switched on and off smoothly about `centre`: full strength for
+/// |t - centre| <= `full`, a cos^2 taper to zero over `full` < |t - centre| < `zero`, nothing
+/// beyond. The taper lasts K tau / 2, far longer than the encounter, so switching the subhalo
+/// on and off does not itself kick the star (an abrupt switch of a distant, slowly moving
+/// subhalo's field does, by up to ~100 times the impulse's mean square in the slowest cells).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Switched<P> {
+    pub inner: P,
+    pub centre: f64,
+    pub full: f64,
+    pub zero: f64,
+}
+
+impl<P> Switched<P> {
+    fn factor(&self, t: f64) -> f64 {
+        let d = (t - self.centre).abs();
+        if d <= self.full {
+            1.0
+        } else if d >= self.zero {
+            0.0
+        } else {
+            (0.5 * PI * (d - self.full) / (self.zero - self.full))
+                .cos()
+                .powi(2)
+        }
+    }
+}
+
+impl<P: Potential> Potential for Switched<P> {
+    fn potential(&self, x: &Vector3<f64>, t: f64) -> f64 {
+        let f = self.factor(t);
+        if f == 0.0 {
+            0.0
+        } else {
+            f * self.inner.potential(x, t)
+        }
+    }
+    fn acceleration(&self, x: &Vector3<f64>, t: f64) -> Vector3<f64> {
+        let f = self.factor(t);
+        if f == 0.0 {
+            Vector3::zeros()
+        } else {
+            f * self.inner.acceleration(x, t)
+        }
+    }
+}
+
+fn lz(y: &[f64]) -> f64 {
+    y[0] * y[4] - y[1] * y[3]
+}
+
+/// The stream of cell (M, b, u) (module docs).
+pub fn cell_stream(seed: u64, mass: f64, b: f64, u: f64) -> crate::rng::Pcg64 {
+    let h = splitmix64(splitmix64(splitmix64(mass.to_bits()) ^ b.to_bits()) ^ u.to_bits());
+    star_stream(seed ^ STREAM_TAG, h)
+}
+
+/// One encounter's draws (module docs): u_hat in (e_R, e_phi, e_z), the unit impact direction
+/// in the basis perpendicular to u_hat, the libration phase in [0, 1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Draw {
+    pub u_hat: Vector3<f64>,
+    pub impact_direction: (f64, f64),
+    pub phase: f64,
+}
+
+impl ResponseSpec {
+    fn integrator(&self) -> Dop853 {
+        Dop853::with_tolerance(self.tolerance)
+    }
+
+    fn initial_state(&self) -> [f64; 6] {
+        [0.0, self.star_radius, 0.0, -self.star_speed, 0.0, 0.0]
+    }
+
+    /// 2 pi / kappa at r_res, internal time.
+    pub fn radial_period(&self) -> f64 {
+        2.0 * PI / self.host.halo.epicyclic_frequency(self.star_radius)
+    }
+
+    /// The libration period of the unperturbed star, measured over max(8 Gyr, 4 model periods)
+    /// (`flyby::libration`), or the model's 2 pi/sqrt(|alpha| epsilon) if fewer than two
+    /// librations fit: (period, measured?).
+    pub fn libration_period(&self) -> Result<(f64, bool), IntegrationError> {
+        let model = self.resonance.libration_period();
+        let span = units::from_gyr(8.0).max(4.0 * model);
+        let n = 4096;
+        let times: Vec<f64> = (0..=n).map(|i| span * i as f64 / n as f64).collect();
+        let sol = self.integrator().integrate(
+            equations_of_motion(&self.host),
+            0.0,
+            self.initial_state(),
+            span,
+            &[],
+            &times,
+        )?;
+        let series: Vec<f64> = sol.outputs.iter().map(|y| lz(y)).collect();
+        let (period, _, _) = libration(&times, &series);
+        Ok(match period {
+            Some(p) => (p, true),
+            None => (model, false),
+        })
+    }
+
+    /// The draws of cell (M, b, u): `samples` encounters from the cell's stream.
+    pub fn draws(&self, mass: f64, b: f64, u: f64) -> Vec<Draw> {
+        let mut rng = cell_stream(self.seed, mass, b, u);
+        let xi = self.velocities.concentration(u);
+        (0..self.samples)
+            .map(|_| {
+                let u_hat = relative_velocity_direction(&mut rng, xi);
+                let (cx, cy, r2) = unit_disc_point(&mut rng);
+                let rho = r2.sqrt();
+                let phase = rng.random::<f64>();
+                Draw {
+                    u_hat,
+                    impact_direction: (cx / rho, cy / rho),
+                    phase,
+                }
+            })
+            .collect()
+    }
+
+    /// Fly one subhalo (M, b, u, draw) past the star in `frame` and measure (module docs).
+    /// `libration_period` is the tau_lib of the back-propagation.
+    pub fn measure(
+        &self,
+        frame: Frame,
+        mass: f64,
+        b: f64,
+        u: f64,
+        draw: &Draw,
+        libration_period: f64,
+    ) -> Result<Sample, IntegrationError> {
+        let r_s = self.profile.scale_radius(mass);
+        let tau = (b * b + r_s * r_s).sqrt() / u;
+        let span = self.crossing_times * tau;
+        let t_start = draw.phase * libration_period;
+        let t_enc = t_start + span;
+        let t_read = t_enc + span;
+        let p_r = self.radial_period();
+        let window_length = MEASUREMENT_PERIODS * p_r;
+        let t_end = t_read + window_length;
+        let y0 = self.initial_state();
+        let unperturbed = self.integrator().integrate(
+            equations_of_motion(&self.host),
+            0.0,
+            y0,
+            t_enc,
+            &[],
+            &[t_start],
+        )?;
+        let (y_start, y_enc) = (unperturbed.outputs[0], unperturbed.y);
+        let x = Vector3::new(y_enc[0], y_enc[1], y_enc[2]);
+        let v = Vector3::new(y_enc[3], y_enc[4], y_enc[5]);
+        let e_r = Vector3::new(x.x, x.y, 0.0).normalize();
+        let e_phi = Vector3::new(-e_r.y, e_r.x, 0.0);
+        let u_hat = draw.u_hat.x * e_r + draw.u_hat.y * e_phi + draw.u_hat.z * Vector3::z();
+        let u_vec = u * u_hat;
+        let (e1, e2) = perpendicular_basis(&u_hat);
+        let b_vec = b * (e1 * draw.impact_direction.0 + e2 * draw.impact_direction.1);
+        let subhalo = MovingSubhalo {
+            kind: self.profile.kind,
+            mass,
+            scale_radius: r_s,
+            position_at_encounter: x + b_vec,
+            velocity: u_vec + v,
+            encounter_time: t_enc,
+        };
+        let encounter = Encounter {
+            kind: self.profile.kind,
+            mass,
+            scale_radius: r_s,
+            impact_parameter: b,
+            speed: u,
+            geometry: Geometry::Vertical,
+        };
+        let dv = match frame {
+            Frame::Inertial => impulse(&encounter, &b_vec, u),
+            Frame::GalacticCentre => tidal_impulse(&encounter, &x, &b_vec, &u_vec),
+        };
+        let n_phi = self.resonance.order.n_phi as f64;
+        let delta_i_impulse = x.cross(&dv).z / n_phi;
+
+        // The subhalo acts on [t_enc - K tau, t_enc + K tau], tapered over the outer halves
+        // (symmetric, so the parallel force's impulse cancels as on the infinite line); the step
+        // is capped at tau/10 there and the integration split at the switch-off.
+        let window = StepWindow {
+            start: t_start,
+            end: t_read,
+            max_step: 0.1 * tau,
+        };
+        let subhalo = Switched {
+            inner: subhalo,
+            centre: t_enc,
+            full: 0.5 * span,
+            zero: span,
+        };
+        let outputs: Vec<f64> = (0..MEASUREMENT_POINTS)
+            .map(|i| t_read + window_length * (i as f64 + 0.5) / MEASUREMENT_POINTS as f64)
+            .collect();
+        let host = &self.host;
+        // [perturbed, unperturbed, impulse-kicked] orbits in one system
+        let joint = |perturbed: &dyn Potential| {
+            let f = |t: f64, y: &[f64; 18]| -> [f64; 18] {
+                let ap = perturbed.acceleration(&Vector3::new(y[0], y[1], y[2]), t);
+                let au = host.acceleration(&Vector3::new(y[6], y[7], y[8]), t);
+                let ai = host.acceleration(&Vector3::new(y[12], y[13], y[14]), t);
+                [
+                    y[3], y[4], y[5], ap.x, ap.y, ap.z, y[9], y[10], y[11], au.x, au.y, au.z,
+                    y[15], y[16], y[17], ai.x, ai.y, ai.z,
+                ]
+            };
+            let mut y18 = [0.0; 18];
+            for c in 0..3 {
+                y18[6 * c..6 * c + 6].copy_from_slice(&y_start);
+            }
+            let before = self
+                .integrator()
+                .integrate(f, t_start, y18, t_enc, &[window], &[])?;
+            let mut y = before.y;
+            y[15] += dv.x;
+            y[16] += dv.y;
+            y[17] += dv.z;
+            self.integrator()
+                .integrate(f, t_enc, y, t_end, &[window], &outputs)
+        };
+        let sol = match frame {
+            Frame::Inertial => joint(&Sum(host.clone(), subhalo))?,
+            Frame::GalacticCentre => joint(&Sum(host.clone(), CentreFrame(subhalo)))?,
+        };
+        let omega = 2.0 * PI / libration_period;
+        let scale = omega / self.resonance.alpha.abs();
+        // the Hann-weighted mean of the back-propagated (delta_x, delta_y) of orbit `c` against
+        // the unperturbed one
+        let measured = |c: usize| {
+            let (mut x0, mut y0, mut weights) = (0.0, 0.0, 0.0);
+            for (i, (y, &t)) in sol.outputs.iter().zip(&outputs).enumerate() {
+                let hann = (PI * (i as f64 + 0.5) / MEASUREMENT_POINTS as f64)
+                    .sin()
+                    .powi(2);
+                weights += hann;
+                let (a, u0) = (&y[6 * c..6 * c + 6], &y[6..12]);
+                let dx = (lz(a) - lz(u0)) / n_phi;
+                let dphi = (a[1].atan2(a[0]) - u0[1].atan2(u0[0]) + PI).rem_euclid(2.0 * PI) - PI;
+                let dy = scale * n_phi * dphi;
+                let (s, co) = (omega * (t - t_enc)).sin_cos();
+                x0 += hann * (dx * co - dy * s);
+                y0 += hann * (dx * s + dy * co);
+            }
+            (x0 / weights, y0 / weights)
+        };
+        let (delta_i_sim, delta_i_angle) = measured(0);
+        let (delta_i_impulse_measured, delta_i_angle_impulse_measured) = measured(2);
+        Ok(Sample {
+            delta_i_sim,
+            delta_i_angle,
+            delta_i_impulse_measured,
+            delta_i_angle_impulse_measured,
+            delta_i_impulse,
+            slow_angle: slow_angle(&y_enc, self.host.bar.pattern_speed(), t_enc),
+        })
+    }
+}
+
+/// The statistics of one cell's samples (module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CellStatistics {
+    pub slope: f64,
+    pub slope_error: f64,
+    pub scatter: f64,
+    pub response: f64,
+    pub response_error: f64,
+    pub response_energy: f64,
+    pub response_energy_error: f64,
+    /// sum delta_x0(impulse orbit) Delta I_impulse / sum Delta I_impulse^2: how well the
+    /// measurement recovers an exact impulse (the Delta I definition's check).
+    pub measurement_slope: f64,
+    pub measurement_slope_error: f64,
+    /// sum delta_y0^2 / sum delta_x0^2 of the impulse orbit: the slow-angle kick of the
+    /// impulse's radial component, which the paper's D_II leaves out.
+    pub impulse_angle_share: f64,
+    pub rms_impulse: f64,
+}
+
+/// The statistics of `samples` (at least two).
+pub fn cell_statistics(samples: &[Sample]) -> CellStatistics {
+    let n = samples.len() as f64;
+    let mean = |f: &dyn Fn(&Sample) -> f64| samples.iter().map(f).sum::<f64>() / n;
+    // r = mean(g)/mean(h) and its standard error by the delta method (g - r h has mean 0)
+    let ratio = |g: &dyn Fn(&Sample) -> f64, h: &dyn Fn(&Sample) -> f64| {
+        let mh = mean(h);
+        let r = mean(g) / mh;
+        let var = samples
+            .iter()
+            .map(|s| (g(s) - r * h(s)).powi(2))
+            .sum::<f64>()
+            / (n - 1.0);
+        (r, (var / n).sqrt() / mh.abs())
+    };
+    let im2 = |s: &Sample| s.delta_i_impulse_measured.powi(2);
+    let (slope, slope_error) = ratio(&|s| s.delta_i_sim * s.delta_i_impulse_measured, &im2);
+    let scatter = (mean(&|s| (s.delta_i_sim - slope * s.delta_i_impulse_measured).powi(2))
+        / mean(&im2))
+    .sqrt();
+    let (response, response_error) = ratio(&|s| s.delta_i_sim.powi(2), &im2);
+    let (response_energy, response_energy_error) =
+        ratio(&|s| s.delta_i_sim.powi(2) + s.delta_i_angle.powi(2), &|s| {
+            s.delta_i_impulse_measured.powi(2) + s.delta_i_angle_impulse_measured.powi(2)
+        });
+    let (measurement_slope, measurement_slope_error) =
+        ratio(&|s| s.delta_i_impulse_measured * s.delta_i_impulse, &|s| {
+            s.delta_i_impulse.powi(2)
+        });
+    CellStatistics {
+        slope,
+        slope_error,
+        scatter,
+        response,
+        response_error,
+        response_energy,
+        response_energy_error,
+        measurement_slope,
+        measurement_slope_error,
+        impulse_angle_share: mean(&|s| s.delta_i_angle_impulse_measured.powi(2)) / mean(&im2),
+        rms_impulse: mean(&|s| s.delta_i_impulse.powi(2)).sqrt(),
+    }
+}
+
+/// Fit R = (1 + (omega b/u)^2)^(-gamma) to `cells` (see [`AdiabaticFit`]).
+pub fn adiabatic_fit(cells: &[CellResponse], frequency: &str, omega: f64) -> AdiabaticFit {
+    let points: Vec<(f64, f64, f64)> = cells
+        .iter()
+        .filter(|c| c.response > 0.0 && c.response_error > 0.0)
+        .map(|c| {
+            let tau = c.impact_parameter_kpc / c.speed_km_s;
+            let x = (omega * tau).powi(2).ln_1p();
+            let w = (c.response / c.response_error).powi(2);
+            (x, c.response.ln(), w)
+        })
+        .collect();
+    let sxx: f64 = points.iter().map(|(x, _, w)| w * x * x).sum();
+    let sxy: f64 = points.iter().map(|(x, y, w)| w * x * y).sum();
+    let gamma = -sxy / sxx;
+    let chi2: f64 = points
+        .iter()
+        .map(|(x, y, w)| w * (y + gamma * x).powi(2))
+        .sum();
+    AdiabaticFit {
+        frequency: frequency.to_string(),
+        omega_km_s_kpc: omega,
+        gamma,
+        gamma_error: 1.0 / sxx.sqrt(),
+        chi2_per_dof: chi2 / (points.len().max(2) - 1) as f64,
+        cells_used: points.len(),
+    }
+}
+
+/// Run every cell in both frames; `tick` is called once per finished flyby (from worker threads).
+pub fn measure_response(
+    spec: &ResponseSpec,
+    tick: &(dyn Fn() + Sync),
+) -> Result<KickResponse, IntegrationError> {
+    let (tau_lib, measured) = spec.libration_period()?;
+    let (nm, nb, nu) = (
+        spec.masses.len(),
+        spec.impact_parameters.len(),
+        spec.speeds.len(),
+    );
+    let cells: Vec<(f64, f64, f64)> = (0..nm * nb * nu)
+        .map(|c| {
+            (
+                spec.masses[c / (nb * nu)],
+                spec.impact_parameters[(c / nu) % nb],
+                spec.speeds[c % nu],
+            )
+        })
+        .collect();
+    let draws: Vec<Vec<Draw>> = cells.iter().map(|&(m, b, u)| spec.draws(m, b, u)).collect();
+    let frames = [Frame::Inertial, Frame::GalacticCentre];
+    let ns = spec.samples;
+    let tasks = frames.len() * cells.len() * ns;
+    let results: Vec<Sample> = (0..tasks)
+        .into_par_iter()
+        .map(|t| {
+            let (f, c, s) = (t / (cells.len() * ns), (t / ns) % cells.len(), t % ns);
+            let (m, b, u) = cells[c];
+            let out = spec.measure(frames[f], m, b, u, &draws[c][s], tau_lib);
+            tick();
+            out
+        })
+        .collect::<Result<_, _>>()?;
+    let omega_orbital = spec.host.halo.angular_frequency(spec.star_radius);
+    let kappa = spec.host.halo.epicyclic_frequency(spec.star_radius);
+    let frame_response = |f: usize| {
+        let samples: Vec<Vec<Sample>> = (0..cells.len())
+            .map(|c| results[(f * cells.len() + c) * ns..(f * cells.len() + c + 1) * ns].to_vec())
+            .collect();
+        let cell_results: Vec<CellResponse> = cells
+            .iter()
+            .zip(&samples)
+            .map(|(&(m, b, u), s)| {
+                let st = cell_statistics(s);
+                CellResponse {
+                    mass_msun: m,
+                    scale_radius_kpc: spec.profile.scale_radius(m),
+                    impact_parameter_kpc: b,
+                    speed_km_s: u,
+                    crossing_time_gyr: units::to_gyr(b / u),
+                    slope: st.slope,
+                    slope_error: st.slope_error,
+                    scatter: st.scatter,
+                    response: st.response,
+                    response_error: st.response_error,
+                    response_energy: st.response_energy,
+                    response_energy_error: st.response_energy_error,
+                    measurement_slope: st.measurement_slope,
+                    measurement_slope_error: st.measurement_slope_error,
+                    impulse_angle_share: st.impulse_angle_share,
+                    rms_impulse_kpc_km_s: st.rms_impulse,
+                }
+            })
+            .collect();
+        let adiabatic_fits = vec![
+            adiabatic_fit(&cell_results, "orbital", omega_orbital),
+            adiabatic_fit(&cell_results, "epicyclic", kappa),
+        ];
+        FrameResponse {
+            frame: frames[f],
+            cells: cell_results,
+            adiabatic_fits,
+            samples,
+        }
+    };
+    let inertial = frame_response(0);
+    let galactic_centre = frame_response(1);
+    let pick = |fr: &FrameResponse, err: bool| -> Vec<f64> {
+        fr.cells
+            .iter()
+            .map(|c| if err { c.response_error } else { c.response })
+            .collect()
+    };
+    let table = ResponseTable {
+        masses_msun: spec.masses.clone(),
+        impact_parameters_kpc: spec.impact_parameters.clone(),
+        speeds_km_s: spec.speeds.clone(),
+        response_inertial: pick(&inertial, false),
+        response_inertial_error: pick(&inertial, true),
+        response_galactic_centre: pick(&galactic_centre, false),
+        response_galactic_centre_error: pick(&galactic_centre, true),
+    };
+    Ok(KickResponse {
+        masses_msun: spec.masses.clone(),
+        scale_radii_kpc: spec
+            .masses
+            .iter()
+            .map(|&m| spec.profile.scale_radius(m))
+            .collect(),
+        impact_parameters_kpc: spec.impact_parameters.clone(),
+        speeds_km_s: spec.speeds.clone(),
+        speed_quantiles: spec.speed_quantiles.clone(),
+        samples_per_cell: ns,
+        crossing_times: spec.crossing_times,
+        tolerance: spec.tolerance,
+        star_radius_kpc: spec.star_radius,
+        star_speed_km_s: spec.star_speed,
+        libration_period_gyr: units::to_gyr(tau_lib),
+        libration_period_measured: measured,
+        radial_period_gyr: units::to_gyr(spec.radial_period()),
+        orbital_frequency_km_s_kpc: omega_orbital,
+        epicyclic_frequency_km_s_kpc: kappa,
+        inertial,
+        galactic_centre,
+        table,
+        definition: DEFINITION.to_string(),
+        approximations: APPROXIMATIONS.to_string(),
+    })
+}
+
+/// |u| at the flux-weighted CDF value `p` (bisection on `flux_weighted_speed_cdf`), km/s.
+pub fn flux_weighted_speed_quantile(law: &RelativeVelocityLaw, p: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, law.star_speed + 20.0 * law.sigma);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if law.flux_weighted_speed_cdf(mid) < p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo < 1e-12 * hi {
+            break;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The speed grid's CDF values: 0.05 + 0.9 k/(n - 1), k < n (0.5 for n = 1).
+pub fn speed_quantiles(n: usize) -> Vec<f64> {
+    if n == 1 {
+        return vec![0.5];
+    }
+    (0..n)
+        .map(|k| 0.05 + 0.9 * (k as f64 / (n - 1) as f64))
+        .collect()
+}

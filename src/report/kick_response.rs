@@ -1,0 +1,53 @@
+//! `erasure kick-response`: the impulse calibrated from test-particle flybys (issue 10 item 3;
+//! the measurement itself is `orbit::kick_response`). [`kick_response`] is the pure function of
+//! a `Scenario`; its [`KickResponse`] is what the JSON, the table and the HDF5 file show.
+
+use super::ReportError;
+use super::flyby::flyby_host;
+use crate::orbit::grid::log_spaced;
+use crate::orbit::kick_response::{
+    KickResponse, ResponseSpec, flux_weighted_speed_quantile, measure_response, speed_quantiles,
+};
+use crate::scenario::Scenario;
+
+/// The measurement set-up of `s`: the flyby star and host of DESIGN.md 2.6 (with
+/// `[kick_response] speed_offset_km_s`), the population's profile and speed law, the grid.
+pub fn spec(s: &Scenario) -> Result<ResponseSpec, ReportError> {
+    let (host, resonance) = flyby_host(s)?;
+    let k = &s.kick_response;
+    let r = s.halo().v0 / s.bar.pattern_speed;
+    let population = s.population();
+    let quantiles = speed_quantiles(k.speeds);
+    let speeds = quantiles
+        .iter()
+        .map(|&p| flux_weighted_speed_quantile(&population.velocities, p))
+        .collect();
+    let b_max = population.max_impact_parameter;
+    if k.impact_parameter_min > b_max {
+        return Err(ReportError::Invalid(format!(
+            "kick_response.impact_parameter_min_kpc = {} is above subhaloes.max_impact_parameter_kpc = {b_max}",
+            k.impact_parameter_min
+        )));
+    }
+    Ok(ResponseSpec {
+        star_speed: host.halo.circular_velocity(r) + k.speed_offset,
+        host,
+        resonance,
+        star_radius: r,
+        profile: population.profile,
+        velocities: population.velocities,
+        masses: log_spaced(k.mass_min, k.mass_max, k.masses),
+        impact_parameters: log_spaced(k.impact_parameter_min, b_max, k.impact_parameters),
+        speed_quantiles: quantiles,
+        speeds,
+        samples: k.samples,
+        crossing_times: k.crossing_times,
+        tolerance: k.tolerance,
+        seed: s.seed,
+    })
+}
+
+/// The response of scenario `s` (pure; `tick` once per flyby, for a progress bar).
+pub fn kick_response(s: &Scenario, tick: &(dyn Fn() + Sync)) -> Result<KickResponse, ReportError> {
+    Ok(measure_response(&spec(s)?, tick)?)
+}

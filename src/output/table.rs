@@ -649,39 +649,6 @@ pub fn ferrers_fit_text(r: &FerrersFitReport) -> String {
     out
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn columns_line_up_whatever_the_cell_widths() {
-        let mut table = Table::new(&["quantity", "value [kpc]"]).titled("T");
-        table.push_row(["r", "6.571"]);
-        table.push_row(["a much longer name", "10"]);
-        let text = table.to_string();
-        let lines: Vec<&str> = text.lines().collect();
-        assert_eq!(lines[0], "T");
-        // Every row (header, rule, data) ends at the same column: numbers are right-aligned.
-        let ends: Vec<usize> = lines[1..].iter().map(|l| l.chars().count()).collect();
-        assert!(ends.iter().all(|&e| e == ends[0]), "{text}");
-        assert!(
-            lines[3].ends_with("6.571") && lines[4].ends_with("10"),
-            "{text}"
-        );
-    }
-
-    #[test]
-    fn numbers_keep_the_significant_digits_asked_for() {
-        assert_eq!(number(6.571428, 4), "6.571");
-        assert_eq!(number(529.0, 4), "529.0");
-        assert_eq!(number(0.0012345, 3), "0.00123");
-        assert_eq!(number(2.52e7, 3), "2.52e7");
-        assert_eq!(number(-1.5e-5, 2), "-1.5e-5");
-        assert_eq!(number(f64::INFINITY, 3), "inf");
-        assert_eq!(number(0.0, 3), "0");
-    }
-}
-
 fn frame_table(fr: &FrameResponse, title: &str) -> String {
     let mut t = Table::new(&[
         "M [M_sun]",
@@ -764,4 +731,37 @@ pub fn kick_response_text(r: &KickResponse, source: &str, seconds: f64) -> Strin
         r.definition, r.approximations
     ));
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn columns_line_up_whatever_the_cell_widths() {
+        let mut table = Table::new(&["quantity", "value [kpc]"]).titled("T");
+        table.push_row(["r", "6.571"]);
+        table.push_row(["a much longer name", "10"]);
+        let text = table.to_string();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], "T");
+        // Every row (header, rule, data) ends at the same column: numbers are right-aligned.
+        let ends: Vec<usize> = lines[1..].iter().map(|l| l.chars().count()).collect();
+        assert!(ends.iter().all(|&e| e == ends[0]), "{text}");
+        assert!(
+            lines[3].ends_with("6.571") && lines[4].ends_with("10"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn numbers_keep_the_significant_digits_asked_for() {
+        assert_eq!(number(6.571428, 4), "6.571");
+        assert_eq!(number(529.0, 4), "529.0");
+        assert_eq!(number(0.0012345, 3), "0.00123");
+        assert_eq!(number(2.52e7, 3), "2.52e7");
+        assert_eq!(number(-1.5e-5, 2), "-1.5e-5");
+        assert_eq!(number(f64::INFINITY, 3), "inf");
+        assert_eq!(number(0.0, 3), "0");
+    }
 }

@@ -3,6 +3,7 @@
 pub mod flyby_hdf5;
 pub mod h5file;
 pub mod hdf5;
+pub mod plot;
 pub mod run_json;
 pub mod stdout;
 pub mod table;

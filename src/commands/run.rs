@@ -11,7 +11,7 @@
 use crate::montecarlo::summary::RunSummary;
 use crate::output::run_json::{kick_name, mode_name, run_json};
 use crate::output::stdout::emit;
-use crate::scenario::{self, Scenario};
+use crate::scenario::Scenario;
 use crate::units;
 use std::fmt::Write;
 use std::io::IsTerminal;
@@ -19,12 +19,12 @@ use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Scenario file (TOML); the embedded fiducial scenario if absent.
-    pub scenario: Option<PathBuf>,
-    /// Override the scenario's seed.
+    #[command(flatten)]
+    pub scenario: super::ScenarioArgs,
+    /// Override the scenario's seed (shorthand for `--set seed=N`).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Override `[ensemble] stars` (validated as the key is).
+    /// Override `[ensemble] stars` (shorthand for `--set ensemble.stars=N`).
     #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(1..))]
     pub stars: Option<u64>,
     /// Worker threads (never changes a number in the results); at most the machine's cores.
@@ -43,13 +43,20 @@ pub struct Args {
 use crate::report::run::{run_scenario, setup};
 
 pub fn execute(args: Args) -> anyhow::Result<()> {
-    let mut scenario = scenario::load(args.scenario.as_deref())?;
+    // `--seed` and `--stars` are shorthands for `--set`, applied after it.
+    let integer = |flag: &str, n: u64| {
+        i64::try_from(n).map(toml::Value::Integer).map_err(|_| {
+            anyhow::anyhow!("{flag} {n}: allowed: at most {} (a TOML integer)", i64::MAX)
+        })
+    };
+    let mut shorthands = Vec::new();
     if let Some(seed) = args.seed {
-        scenario = scenario.with_seed(seed);
+        shorthands.push(("seed".to_string(), integer("--seed", seed)?));
     }
     if let Some(stars) = args.stars {
-        scenario = with_stars(&scenario, stars)?;
+        shorthands.push(("ensemble.stars".to_string(), integer("--stars", stars)?));
     }
+    let scenario = args.scenario.load(&shorthands)?;
     let threads = capped_threads(args.threads);
     let setup = setup(&scenario)?;
     if let Some(out) = &args.out {
@@ -104,18 +111,6 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
         }
     }
     Ok(())
-}
-
-/// The scenario with `[ensemble] stars = stars`, validated as if the file said so.
-fn with_stars(scenario: &Scenario, stars: u64) -> anyhow::Result<Scenario> {
-    let mut raw = scenario.resolved.clone();
-    raw.ensemble.get_or_insert_with(Default::default).stars = Some(stars);
-    raw.resolve(&scenario.source)
-        .map_err(|error| scenario::ScenarioError::Invalid {
-            file: format!("--stars {stars} ({})", scenario.source),
-            error,
-        })
-        .map_err(Into::into)
 }
 
 /// `--threads` (default: rayon's, the machine's cores), capped at the cores this process may

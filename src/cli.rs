@@ -28,6 +28,8 @@ pub enum Command {
     FlybyMap(commands::flyby::MapArgs),
     /// Fit a Ferrers bar whose bar-only force matches the analytic bar along the major axis.
     FerrersFit(commands::flyby::FerrersFitArgs),
+    /// The paper's figures (PNG and SVG) from the analytic reports.
+    Figures(commands::figures::Args),
 }
 
 /// Run the parsed command.
@@ -39,5 +41,6 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
         Command::FlybyGrid(args) => commands::flyby::execute_grid(args),
         Command::FlybyMap(args) => commands::flyby::execute_map(args),
         Command::FerrersFit(args) => commands::flyby::execute_ferrers_fit(args),
+        Command::Figures(args) => commands::figures::execute(args),
     }
 }

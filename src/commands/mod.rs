@@ -1,6 +1,7 @@
 //! One file per command: load the scenario, call the library, hand results to a writer.
 
 pub mod analytic;
+pub mod figures;
 pub mod flyby;
 pub mod run;
 

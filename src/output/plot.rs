@@ -108,11 +108,12 @@ impl Axis {
     }
 }
 
-/// A reference line with a label (empty: none).
+/// A reference line with a label (empty: none), dark grey or a palette colour.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Reference {
     pub value: f64,
     pub label: String,
+    pub colour: Option<usize>,
 }
 
 /// One panel.
@@ -181,6 +182,17 @@ impl Chart {
         self.horizontal.push(Reference {
             value,
             label: label.into(),
+            colour: None,
+        });
+        self
+    }
+
+    /// A horizontal reference line in palette colour `colour`.
+    pub fn with_horizontal_in(mut self, value: f64, label: &str, colour: usize) -> Self {
+        self.horizontal.push(Reference {
+            value,
+            label: label.into(),
+            colour: Some(colour),
         });
         self
     }
@@ -189,6 +201,7 @@ impl Chart {
         self.vertical.push(Reference {
             value,
             label: label.into(),
+            colour: None,
         });
         self
     }
@@ -361,6 +374,7 @@ where
             }
             let grey = RGBColor(60, 60, 60);
             for r in &chart.horizontal {
+                let grey = r.colour.map_or(grey, colour);
                 let drawn = ctx
                     .draw_series(DashedLineSeries::new(
                         vec![(x0, r.value), (x1, r.value)],
@@ -376,6 +390,7 @@ where
                 }
             }
             for r in &chart.vertical {
+                let grey = r.colour.map_or(grey, colour);
                 let drawn = ctx
                     .draw_series(DashedLineSeries::new(
                         vec![(r.value, y0), (r.value, y1)],

@@ -17,6 +17,7 @@
 
 pub mod analytic;
 pub mod ferrers_fit;
+pub mod figures;
 pub mod flyby;
 pub mod paper;
 pub mod run;

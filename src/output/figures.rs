@@ -1,0 +1,349 @@
+//! The paper's figures (issue 11), drawn from typed results: analytic reports of scenario
+//! variants and the figure data of `report::figures`. Each figure is named after its LaTeX
+//! label (`fig:separatrix` -> `fig_separatrix.png` / `.svg`). Where a curve depends on a choice
+//! DESIGN.md settles (the bar normalisation, the mass-function pivot m0, the volume P(r) is
+//! normalised over), the paper's choice and ours are both drawn and labelled.
+//!
+//! Nothing here computes physics: every number comes from a report.
+
+use super::plot::{Axis, Chart, Figure, Legend, Series};
+use crate::report::figures::{
+    Curve, FigureDataError, PopulationFigure, RotationCurveFigure, SeparatrixFigure, Variant,
+    population, rotation_curves, separatrix, variants,
+};
+use crate::scenario::Scenario;
+use toml::Value;
+
+const MASS_AXIS: &str = "upper mass M [M_sun]";
+const D_AXIS: &str = "D_II(<M) [kpc^2 (km/s)^2 / Gyr]";
+
+fn series_of(c: &Curve, colour: usize) -> Series {
+    Series::line(&c.label, colour, c.points())
+}
+
+/// `fig:separatrix`.
+pub fn fig_separatrix(d: &SeparatrixFigure, note: &str) -> Figure {
+    let mut chart = Chart::new(
+        &format!(
+            "Pendulum contours: Delta I_half = {:.1} kpc km/s, tau_lib = {:.2} Gyr",
+            d.half_width_kpc_km_s, d.libration_period_gyr
+        ),
+        Axis::linear("slow angle theta from the stable point [rad]").with_range(-3.2, 3.2),
+        Axis::linear("(I - I_res) / Delta I_half").with_range(-3.0, 3.0),
+    )
+    .with_legend(Legend::LowerRight);
+    for c in &d.separatrix {
+        chart = chart.with(Series::dashed(&c.label, 7, c.points()));
+    }
+    for (i, c) in d.librating.iter().enumerate() {
+        let label = if i == 0 {
+            "librating (trapped) orbits"
+        } else {
+            ""
+        };
+        chart = chart.with(Series::line(label, 0, c.points()));
+    }
+    for (i, c) in d.circulating.iter().enumerate() {
+        chart = chart.with(Series::line(&c.label, 1 + (i / 2) % 2 * 4, c.points()));
+    }
+    Figure {
+        name: "fig_separatrix".into(),
+        note: format!(
+            "{note}Solid orange: librating (trapped) orbits; outside the dashed separatrix stars circulate."
+        ),
+        panels: vec![chart],
+    }
+}
+
+/// `fig:dm_properties`.
+pub fn fig_dm_properties(d: &PopulationFigure, note: &str) -> Figure {
+    let mut top = Chart::new(
+        "Subhalo mass function",
+        Axis::log("M [M_sun]"),
+        Axis::log("dN/dlog10 M [per dex]"),
+    );
+    for (i, c) in d.mass_functions.iter().enumerate() {
+        top = top.with(series_of(c, i));
+    }
+    let mut bottom = Chart::new(
+        "Radial distribution of subhaloes (Einasto, Aquarius)",
+        Axis::log("r [kpc]"),
+        Axis::log("P(r) [kpc^-3]"),
+    )
+    .with_vertical(d.corotation_radius_kpc, "co-rotation radius")
+    .with_legend(Legend::LowerLeft);
+    for (i, c) in d.radial.iter().enumerate() {
+        bottom = bottom.with(series_of(c, 5 + i));
+    }
+    Figure {
+        name: "fig_dm_properties".into(),
+        note: note.into(),
+        panels: vec![top, bottom],
+    }
+}
+
+/// `fig:potential_vcirc`.
+pub fn fig_potential_vcirc(d: &RotationCurveFigure, note: &str) -> Figure {
+    let mut chart = Chart::new(
+        "Rotation curves along the bar's major axis",
+        Axis::linear("x [kpc]"),
+        Axis::linear("v_c [km/s] (signed: -sqrt(|x dPhi/dx|) where pushed outwards)"),
+    )
+    .with_vertical(d.corotation_radius_kpc, "co-rotation radius v0/Omega_p")
+    .with_legend(Legend::LowerRight);
+    for (i, c) in d.curves.iter().enumerate() {
+        chart = chart.with(series_of(c, i));
+    }
+    Figure {
+        name: "fig_potential_vcirc".into(),
+        note: note.into(),
+        panels: vec![chart],
+    }
+}
+
+fn cumulative(
+    v: &Variant,
+    f: impl Fn(&crate::report::analytic::CumulativePoint) -> Option<f64>,
+) -> Vec<(f64, f64)> {
+    v.report
+        .cumulative
+        .iter()
+        .filter_map(|p| f(p).map(|y| (p.mass_max_msun, y)))
+        .collect()
+}
+
+/// `fig:diffusion_coefficient`: D_II(<M) and Delta(<M) for CDM and the WDM models.
+pub fn fig_diffusion_coefficient(models: &[Variant], note: &str) -> Figure {
+    let mut top = Chart::new(
+        "Cumulative diffusion coefficient",
+        Axis::log(MASS_AXIS),
+        Axis::log(D_AXIS),
+    )
+    .with_legend(Legend::LowerRight);
+    let mut bottom = Chart::new(
+        "Dimensionless diffusion strength Delta = (4/pi) tau_lib / t_diff",
+        Axis::log(MASS_AXIS),
+        Axis::log("Delta(<M)"),
+    )
+    .with_horizontal(1.0, "Delta = 1")
+    .with_legend(Legend::LowerRight);
+    for (i, v) in models.iter().enumerate() {
+        top = top.with(Series::line(
+            &v.label,
+            i,
+            cumulative(v, |p| Some(p.d_ii_kpc2_km2_s2_per_gyr)),
+        ));
+        bottom = bottom.with(Series::line(&v.label, i, cumulative(v, |p| p.delta)));
+    }
+    Figure {
+        name: "fig_diffusion_coefficient".into(),
+        note: note.into(),
+        panels: vec![top, bottom],
+    }
+}
+
+/// `fig:timescale`: t_diff(<M) against the bar age, and Delta I_rms(8 Gyr) against half-widths.
+pub fn fig_timescale(models: &[Variant], bars: &[Variant], bar_age_gyr: f64, note: &str) -> Figure {
+    let mut top = Chart::new(
+        "Diffusion time",
+        Axis::log(MASS_AXIS),
+        Axis::log("t_diff(<M) [Gyr]"),
+    )
+    .with_horizontal(bar_age_gyr, "bar age")
+    .with_legend(Legend::UpperRight);
+    let mut bottom = Chart::new(
+        "Total change of the slow action in 8 Gyr against resonance half-widths",
+        Axis::log(MASS_AXIS),
+        Axis::log("Delta I_rms(<M, 8 Gyr) [kpc km/s]"),
+    )
+    .with_legend(Legend::LowerRight);
+    for (i, v) in models.iter().enumerate() {
+        let style = if v.label.contains("as printed") {
+            Series::dashed
+        } else {
+            Series::line
+        };
+        top = top.with(style(&v.label, i % 4, cumulative(v, |p| p.t_diff_gyr)));
+        if !v.label.contains("as printed") {
+            bottom = bottom.with(Series::line(
+                &v.label,
+                i % 4,
+                cumulative(v, |p| Some(p.delta_i_rms_8gyr_kpc_km_s)),
+            ));
+        }
+    }
+    for v in bars {
+        bottom = bottom.with_horizontal(
+            v.report.resonance.half_width_kpc_km_s,
+            &format!("Delta I_half: {}", v.label),
+        );
+    }
+    Figure {
+        name: "fig_timescale".into(),
+        note: note.into(),
+        panels: vec![top, bottom],
+    }
+}
+
+/// `fig:constraints`: t_diff(<M) with the local density scaled by 1, 1/3 and 1/6.
+pub fn fig_constraints(models: &[Variant], bar_age_gyr: f64, note: &str) -> Figure {
+    let mut chart = Chart::new(
+        "Diffusion time with the local subhalo density rescaled",
+        Axis::log(MASS_AXIS),
+        Axis::log("t_diff(<M) [Gyr]"),
+    )
+    .with_horizontal(bar_age_gyr, "bar age");
+    for (i, v) in models.iter().enumerate() {
+        let style = if v.label.contains("as printed") {
+            Series::dashed
+        } else {
+            Series::line
+        };
+        chart = chart.with(style(&v.label, i % 3, cumulative(v, |p| p.t_diff_gyr)));
+    }
+    Figure {
+        name: "fig_constraints".into(),
+        note: note.into(),
+        panels: vec![chart],
+    }
+}
+
+/// `fig:subhalo_type_compare`: D_II(<M) for Plummer and Hernquist subhaloes, and the ratios.
+pub fn fig_subhalo_type_compare(models: &[Variant], note: &str) -> Figure {
+    let mut top = Chart::new(
+        "Plummer against Hernquist subhaloes",
+        Axis::log(MASS_AXIS),
+        Axis::log(D_AXIS),
+    )
+    .with_legend(Legend::LowerRight);
+    let mut bottom = Chart::new(
+        "Relative to the Plummer D_II",
+        Axis::log(MASS_AXIS),
+        Axis::linear("D_II / D_II(Plummer)"),
+    )
+    .with_horizontal(1.0, "");
+    let reference = models
+        .first()
+        .map(|v| cumulative(v, |p| Some(p.d_ii_kpc2_km2_s2_per_gyr)));
+    for (i, v) in models.iter().enumerate() {
+        let pts = cumulative(v, |p| Some(p.d_ii_kpc2_km2_s2_per_gyr));
+        top = top.with(Series::line(&v.label, i, pts.clone()));
+        if let Some(r) = &reference {
+            let ratio = pts
+                .iter()
+                .zip(r)
+                .map(|(&(m, d), &(_, d0))| (m, d / d0))
+                .collect();
+            bottom = bottom.with(Series::line(&v.label, i, ratio));
+        }
+    }
+    Figure {
+        name: "fig_subhalo_type_compare".into(),
+        note: note.into(),
+        panels: vec![top, bottom],
+    }
+}
+
+fn s(v: &str) -> Value {
+    Value::String(v.into())
+}
+
+/// Every analytic figure of the paper for the base scenario (normally the embedded fiducial
+/// one). `note` is drawn on each (e.g. "quick: reduced runs").
+pub fn analytic_figures(base: &Scenario, note: &str) -> Result<Vec<Figure>, FigureDataError> {
+    let cdm: &[(&str, Value)] = &[];
+    let wdm5: &[(&str, Value)] = &[("subhaloes.wdm_mass_kev", Value::Float(5.0))];
+    let wdm3: &[(&str, Value)] = &[("subhaloes.wdm_mass_kev", Value::Float(3.0))];
+    let printed: &[(&str, Value)] = &[("bar.normalisation", s("as_printed"))];
+    let printed5: &[(&str, Value)] = &[
+        ("bar.normalisation", s("as_printed")),
+        ("subhaloes.wdm_mass_kev", Value::Float(5.0)),
+    ];
+    let printed3: &[(&str, Value)] = &[
+        ("bar.normalisation", s("as_printed")),
+        ("subhaloes.wdm_mass_kev", Value::Float(3.0)),
+    ];
+    let models = variants(
+        base,
+        &[("CDM", cdm), ("WDM 5 keV", wdm5), ("WDM 3 keV", wdm3)],
+    )?;
+    let timescales = variants(
+        base,
+        &[
+            ("CDM (bar normalised at co-rotation: ours)", cdm),
+            ("WDM 5 keV", wdm5),
+            ("WDM 3 keV", wdm3),
+            ("CDM, bar as printed (paper)", printed),
+            ("WDM 5 keV, bar as printed", printed5),
+            ("WDM 3 keV, bar as printed", printed3),
+        ],
+    )?;
+    let bars = variants(
+        base,
+        &[
+            ("Omega_p = 35, A = 0.02, r_b = 1.6 (ours)", cdm),
+            (
+                "Omega_p = 40 km/s/kpc",
+                &[("bar.pattern_speed_km_s_kpc", Value::Float(40.0))],
+            ),
+            ("A = 0.01", &[("bar.strength", Value::Float(0.01))]),
+            ("bar as printed", printed),
+        ],
+    )?;
+    let third: &[(&str, Value)] = &[("subhaloes.density_scale", Value::Float(1.0 / 3.0))];
+    let sixth: &[(&str, Value)] = &[("subhaloes.density_scale", Value::Float(1.0 / 6.0))];
+    let third_p: &[(&str, Value)] = &[
+        ("subhaloes.density_scale", Value::Float(1.0 / 3.0)),
+        ("bar.normalisation", s("as_printed")),
+    ];
+    let sixth_p: &[(&str, Value)] = &[
+        ("subhaloes.density_scale", Value::Float(1.0 / 6.0)),
+        ("bar.normalisation", s("as_printed")),
+    ];
+    let constraints = variants(
+        base,
+        &[
+            ("CDM (ours)", cdm),
+            ("CDM x 1/3 (ours)", third),
+            ("CDM x 1/6 (ours)", sixth),
+            ("CDM, bar as printed (paper)", printed),
+            ("CDM x 1/3, bar as printed", third_p),
+            ("CDM x 1/6, bar as printed", sixth_p),
+        ],
+    )?;
+    let profiles = variants(
+        base,
+        &[
+            ("Plummer, r_s = 1.62 kpc (M/1e8)^1/2", cdm),
+            (
+                "exact Hernquist impulse, r_s = 1.05 kpc (M/1e8)^1/2",
+                &[("subhaloes.profile", s("hernquist"))],
+            ),
+            (
+                "paper's Appendix A: Plummer kick, r_s = 1.05 kpc (M/1e8)^1/2",
+                &[("subhaloes.scale_radius_at_1e8_kpc", Value::Float(1.05))],
+            ),
+        ],
+    )?;
+    let pivot_printed: &[(&str, Value)] =
+        &[("subhaloes.mass_function_pivot_msun", Value::Float(2.25e7))];
+    let population_data = population(
+        base,
+        &[
+            ("CDM, m0 = 2.52e7 M_sun (ours, Aquarius)", cdm),
+            ("WDM 5 keV", wdm5),
+            ("WDM 3 keV", wdm3),
+            ("CDM, m0 = 2.25e7 M_sun (as printed)", pivot_printed),
+        ],
+    )?;
+    let bar_age = models.first().map_or(8.0, |v| v.report.bar_age_gyr);
+    Ok(vec![
+        fig_separatrix(&separatrix(base)?, note),
+        fig_dm_properties(&population_data, note),
+        fig_potential_vcirc(&rotation_curves(base)?, note),
+        fig_diffusion_coefficient(&models, note),
+        fig_timescale(&timescales, &bars, bar_age, note),
+        fig_constraints(&constraints, bar_age, note),
+        fig_subhalo_type_compare(&profiles, note),
+    ])
+}

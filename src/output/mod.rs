@@ -1,9 +1,11 @@
 //! Writers: JSON summaries, HDF5 files, tables. They only observe results.
 
+pub mod figures;
 pub mod flyby_hdf5;
 pub mod h5file;
 pub mod hdf5;
 pub mod kick_response_hdf5;
+pub mod plot;
 pub mod run_json;
 pub mod stdout;
 pub mod table;

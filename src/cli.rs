@@ -28,13 +28,10 @@ pub enum Command {
     FlybyMap(commands::flyby::MapArgs),
     /// Fit a Ferrers bar whose bar-only force matches the analytic bar along the major axis.
     FerrersFit(commands::flyby::FerrersFitArgs),
-<<<<<<< HEAD
     /// The impulse calibrated from flybys: response R(M, b, u) in both frames.
     KickResponse(commands::kick_response::Args),
-=======
     /// The paper's figures (PNG and SVG) from the analytic reports.
     Figures(commands::figures::Args),
->>>>>>> figs
 }
 
 /// Run the parsed command.
@@ -46,10 +43,7 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
         Command::FlybyGrid(args) => commands::flyby::execute_grid(args),
         Command::FlybyMap(args) => commands::flyby::execute_map(args),
         Command::FerrersFit(args) => commands::flyby::execute_ferrers_fit(args),
-<<<<<<< HEAD
         Command::KickResponse(args) => commands::kick_response::execute(args),
-=======
         Command::Figures(args) => commands::figures::execute(args),
->>>>>>> figs
     }
 }

@@ -388,3 +388,40 @@ fn response_key_parses_and_a_bad_value_names_it() {
         .to_string();
     assert!(e.contains("kick_response.speeds"), "{e}");
 }
+
+/// `[subhaloes] response = "calibrated"` makes `erasure analytic`'s cumulative D_II the
+/// calibrated integral of the shipped table (and the impulse one otherwise).
+#[test]
+fn analytic_report_uses_the_calibrated_response_when_asked() {
+    use erasure::diffusion::calibrated::{ResponseTable, calibrated_diffusion_coefficient};
+    use erasure::orbit::flyby::Frame;
+    let impulse = fiducial();
+    let calibrated = impulse
+        .with_override(
+            "subhaloes.response",
+            toml::Value::String("calibrated".into()),
+        )
+        .unwrap();
+    let last = |s: &erasure::scenario::Scenario| {
+        erasure::report::analytic(s)
+            .unwrap()
+            .cumulative
+            .last()
+            .unwrap()
+            .d_ii_kpc2_km2_s2_per_gyr
+    };
+    let res = calibrated.resonance().unwrap();
+    let want = erasure::units::per_time_unit_to_per_gyr(calibrated_diffusion_coefficient(
+        &res,
+        &calibrated.population(),
+        &ResponseTable::shipped().unwrap(),
+        Frame::Inertial,
+    ));
+    assert!((last(&calibrated) / want - 1.0).abs() < 1e-12);
+    let paper = erasure::units::per_time_unit_to_per_gyr(
+        erasure::diffusion::diffusion_coefficient(&res, &impulse.population(), 1e10),
+    );
+    assert!((last(&impulse) / paper - 1.0).abs() < 1e-12);
+    // the distant encounters that carry the paper's D_II kick far less than the impulse says
+    assert!(want < 0.5 * paper, "calibrated {want} vs impulse {paper}");
+}

@@ -21,6 +21,7 @@
 
 use super::paper::{BAR_AGE_GYR, TABLE1_RESONANCES};
 use super::{ReportError, finite};
+use crate::diffusion::calibrated::{ResponseTable, calibrated_diffusion_coefficient};
 use crate::diffusion::{
     diffusion_coefficient, diffusion_strength, diffusion_time, rms_action_change,
 };
@@ -28,7 +29,9 @@ use crate::galaxy::BarNormalisation;
 use crate::math::roots::bisect;
 use crate::montecarlo::impact_bands::{self, BandShare};
 use crate::montecarlo::tidal::{TidalQuadrature, diffusion_coefficient as by_quadrature};
+use crate::orbit::flyby::Frame;
 use crate::resonance::{Resonance, ResonanceError, ResonanceOrder};
+use crate::scenario::ResponseModel;
 use crate::scenario::{BarModel, KickFrame, RawScenario, Scenario};
 use crate::subhalo::{MassFunction, ProfileKind, RadialNormalisation, SubhaloPopulation};
 use crate::units;
@@ -256,13 +259,25 @@ pub fn erasure_mass(
     population: &SubhaloPopulation,
     bar_age: f64,
 ) -> Option<f64> {
+    erasure_mass_of(resonance, population, bar_age, &|m| {
+        diffusion_coefficient(resonance, population, m)
+    })
+}
+
+/// [`erasure_mass`] for any cumulative D_II(<M), `d_below(M)` (e.g. the calibrated one).
+pub fn erasure_mass_of(
+    resonance: &Resonance,
+    population: &SubhaloPopulation,
+    bar_age: f64,
+    d_below: &dyn Fn(f64) -> f64,
+) -> Option<f64> {
     let (lo, hi) = (
         population.mass_function.mass_min * (1.0 + 1e-9),
         population.mass_function.mass_max,
     );
     let half_width = resonance.half_width();
     let g = |ln_m: f64| {
-        let d = diffusion_coefficient(resonance, population, ln_m.exp());
+        let d = d_below(ln_m.exp());
         diffusion_time(half_width, d).ln() - bar_age.ln()
     };
     if hi <= lo || g(hi.ln()) > 0.0 {
@@ -533,6 +548,16 @@ fn describe(scenario: &Scenario) -> Vec<String> {
                 .to_string(),
         );
     }
+    if h.response == ResponseModel::Calibrated {
+        lines.push(
+            "note: response = \"calibrated\": the cumulative D_II, t_diff, Delta, Delta I_rms and the \
+             erasure mass integrate the impulse's mean-square kick times the response R(M, b, u) \
+             measured from test-particle orbits in the inertial frame (`erasure kick-response`, \
+             the shipped table data/kick_response_fiducial.json, measured with the analytic bar's \
+             star; R = 1 below b = 1 kpc); the tidal line and the bars stay impulse"
+                .to_string(),
+        );
+    }
     if b.model == BarModel::Ferrers {
         lines.push(
             "note: model = \"ferrers\": the analytic bar's A, r_b and normalisation enter only the \
@@ -555,10 +580,28 @@ pub fn analytic(scenario: &Scenario) -> Result<AnalyticReport, ReportError> {
     let libration_period = resonance.libration_period();
     let bar_age = units::from_gyr(BAR_AGE_GYR);
     let h = &scenario.subhaloes;
+    // D_II(<M): the paper's closed form, or with `[subhaloes] response = "calibrated"` the
+    // impulse scaled by the response measured from orbits (inertial frame, the paper's
+    // fixed-centre kick; `diffusion::calibrated`).
+    let table =
+        match h.response {
+            ResponseModel::Impulse => None,
+            ResponseModel::Calibrated => Some(ResponseTable::shipped().map_err(|e| {
+                ReportError::Invalid(format!("the shipped kick-response table: {e}"))
+            })?),
+        };
+    let d_below = |mass_max: f64| match &table {
+        None => diffusion_coefficient(&resonance, &population, mass_max),
+        Some(t) => {
+            let mut p = population;
+            p.mass_function.mass_max = mass_max;
+            calibrated_diffusion_coefficient(&resonance, &p, t, Frame::Inertial)
+        }
+    };
     let cumulative = cumulative_masses(h.mass_min, h.mass_max)
         .into_iter()
         .map(|mass_max| {
-            let d = diffusion_coefficient(&resonance, &population, mass_max);
+            let d = d_below(mass_max);
             let t_diff = diffusion_time(half_width, d);
             CumulativePoint {
                 mass_max_msun: mass_max,
@@ -589,7 +632,7 @@ pub fn analytic(scenario: &Scenario) -> Result<AnalyticReport, ReportError> {
         },
         cumulative,
         bar_age_gyr: BAR_AGE_GYR,
-        erasure_mass_msun: erasure_mass(&resonance, &population, bar_age),
+        erasure_mass_msun: erasure_mass_of(&resonance, &population, bar_age, &d_below),
         bars: bar_comparison(scenario),
         tidal: tidal_block(&resonance, &population),
         d_ii_share_by_impact_parameter: impact_bands::shares(

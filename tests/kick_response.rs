@@ -374,7 +374,11 @@ fn calibrated_diffusion_times_of_the_three_bars() {
 fn response_key_parses_and_a_bad_value_names_it() {
     use erasure::scenario::ResponseModel;
     assert_eq!(fiducial().subhaloes.response, ResponseModel::Impulse);
-    let s = erasure::scenario::parse("[subhaloes]\nresponse = \"calibrated\"\n", "r").unwrap();
+    let s = erasure::scenario::parse(
+        "[subhaloes]\nresponse = \"calibrated\"\n[ensemble]\nsampler = \"exact\"\n",
+        "r",
+    )
+    .unwrap();
     assert_eq!(s.subhaloes.response, ResponseModel::Calibrated);
     let e = erasure::scenario::parse("[subhaloes]\nresponse = \"orbits\"\n", "r.toml")
         .unwrap_err()
@@ -397,10 +401,16 @@ fn analytic_report_uses_the_calibrated_response_when_asked() {
     use erasure::orbit::flyby::Frame;
     let impulse = fiducial();
     let calibrated = impulse
-        .with_override(
-            "subhaloes.response",
-            toml::Value::String("calibrated".into()),
-        )
+        .with_overrides(&[
+            (
+                "ensemble.sampler".into(),
+                toml::Value::String("exact".into()),
+            ),
+            (
+                "subhaloes.response".into(),
+                toml::Value::String("calibrated".into()),
+            ),
+        ])
         .unwrap();
     let last = |s: &erasure::scenario::Scenario| {
         erasure::report::analytic(s)
@@ -424,4 +434,55 @@ fn analytic_report_uses_the_calibrated_response_when_asked() {
     assert!((last(&impulse) / paper - 1.0).abs() < 1e-12);
     // the distant encounters that carry the paper's D_II kick far less than the impulse says
     assert!(want < 0.5 * paper, "calibrated {want} vs impulse {paper}");
+}
+
+/// With `response = "calibrated"` the exact sampler draws the same encounters in the same order
+/// and scales each kick by sqrt(R(M, b, u)) of the shipped table: two code paths that must agree.
+#[test]
+fn calibrated_sampler_scales_each_kick_by_the_root_of_the_response() {
+    use erasure::diffusion::calibrated::ResponseTable;
+    use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler, KickModel};
+    use erasure::orbit::flyby::Frame;
+    let s = fiducial();
+    let res = s.resonance().unwrap();
+    let pop = s.population();
+    let table = ResponseTable::shipped().unwrap();
+    for (kick, frame) in [
+        (KickModel::FixedCentre, Frame::Inertial),
+        (KickModel::Tidal, Frame::GalacticCentre),
+    ] {
+        let plain = ExactSampler::new(&res, &pop, kick);
+        let calibrated = plain.clone().with_response(table.clone());
+        let (mut a, mut b) = (
+            erasure::rng::star_stream(5, 0),
+            erasure::rng::star_stream(5, 0),
+        );
+        let mut scaled = 0;
+        for _ in 0..20000 {
+            let e = plain.sample(&mut a);
+            let c = calibrated.sample(&mut b);
+            assert_eq!(
+                (e.mass, e.impact_parameter, e.speed),
+                (c.mass, c.impact_parameter, c.speed)
+            );
+            let r = table.response(frame, e.mass, e.impact_parameter, e.speed);
+            assert!((c.delta_i - e.delta_i * r.max(0.0).sqrt()).abs() <= 1e-12 * e.delta_i.abs());
+            scaled += (r != 1.0) as usize;
+        }
+        // most encounters are distant (b > 1 kpc), where the table applies
+        assert!(scaled > 19000, "{kick:?}: only {scaled} kicks scaled");
+    }
+}
+
+/// The hybrid sampler's weak sums are integrals of the plain impulse: `response = "calibrated"`
+/// with `sampler = "hybrid"` is refused, naming the key; with the exact sampler it loads.
+#[test]
+fn calibrated_response_needs_the_exact_sampler() {
+    let text = "[subhaloes]\nresponse = \"calibrated\"\n";
+    let err = erasure::scenario::parse(text, "calibrated.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("ensemble.sampler"), "{err}");
+    let ok = format!("{text}[ensemble]\nsampler = \"exact\"\n");
+    assert!(erasure::scenario::parse(&ok, "calibrated.toml").is_ok());
 }

@@ -199,14 +199,20 @@ fn table(s: &RunSummary, scenario: &Scenario, threads: usize) -> String {
     ).unwrap();
     writeln!(
         t,
-        "D_II analytic: fixed centre {:.4e}, tidal {:.4e}{} kpc^2 km^2 s^-2 / Gyr; used: {}",
+        "D_II analytic: fixed centre {:.4e}, tidal {:.4e}{} kpc^2 km^2 s^-2 / Gyr; used: {}{} = {:.4e}",
         per_gyr(s.d_analytic_fixed_centre),
         per_gyr(s.d_analytic_tidal),
         s.d_analytic_tidal_error.map_or(String::new(), |e| format!(
             " (+- {:.1e} quadrature)",
             per_gyr(e)
         )),
-        kick_name(s.kick)
+        kick_name(s.kick),
+        if scenario.subhaloes.response == crate::scenario::ResponseModel::Calibrated {
+            ", calibrated by the measured kick response (subhaloes.response)"
+        } else {
+            ""
+        },
+        per_gyr(s.d_analytic)
     )
     .unwrap();
     writeln!(

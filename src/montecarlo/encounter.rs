@@ -36,6 +36,8 @@
 //! Every sampler is exact (inverse CDF, or rejection with a bound proven in its doc comment);
 //! each one's distribution is tested by chi-square / KS in `tests/montecarlo_samplers.rs`.
 
+use crate::diffusion::calibrated::ResponseTable;
+use crate::orbit::flyby::Frame;
 use crate::resonance::Resonance;
 use crate::subhalo::{MassFunction, SubhaloPopulation, SubhaloProfile};
 use crate::units::G;
@@ -376,6 +378,10 @@ pub struct ExactSampler {
     mass_edges: Vec<f64>,
     /// Only encounters with u >= this (km/s); 0 for the full process.
     speed_cut: f64,
+    /// `[subhaloes] response = "calibrated"`: every kick scaled by sqrt(R(M, b, u)) of the
+    /// measured response table in the kick model's frame (`diffusion::calibrated`), so that the
+    /// process's D is the calibrated D_II; None: the impulse as it is.
+    response: Option<std::sync::Arc<(ResponseTable, Frame)>>,
 }
 
 impl ExactSampler {
@@ -395,7 +401,20 @@ impl ExactSampler {
             rate: population.encounter_rate(resonance.radius),
             mass_edges: decade_edges(mf.mass_min, mf.mass_max),
             speed_cut: 0.0,
+            response: None,
         }
+    }
+
+    /// The same process with every kick scaled by sqrt(R(M, b, u)) from `table` (the frame
+    /// follows the kick model: fixed centre -> inertial, tidal -> Galactic centre). No extra
+    /// draws: the draw order is unchanged.
+    pub fn with_response(mut self, table: ResponseTable) -> Self {
+        let frame = match self.kick {
+            KickModel::FixedCentre => Frame::Inertial,
+            KickModel::Tidal => Frame::GalacticCentre,
+        };
+        self.response = Some(std::sync::Arc::new((table, frame)));
+        self
     }
 
     /// (r / n_phi) 2 G, kpc (km/s)^2 / M_sun: |Delta I| = this x M / u x |h(b) b_hat . e_phi|.
@@ -494,11 +513,15 @@ impl ExactSampler {
                 )
             }
         };
+        let scale = self
+            .response
+            .as_ref()
+            .map_or(1.0, |r| r.0.response(r.1, mass, b, u).max(0.0).sqrt());
         Encounter {
             mass,
             impact_parameter: b,
             speed: u,
-            delta_i: self.kick_scale * mass / u * shape_phi,
+            delta_i: self.kick_scale * mass / u * shape_phi * scale,
         }
     }
 }

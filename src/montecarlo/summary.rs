@@ -21,6 +21,8 @@ use super::star::{Initial, Mode, StarDynamics, single_kick_threshold};
 use super::statistics::{self, Estimate, Interval, TimeSample};
 use super::tidal::{self, TidalQuadrature};
 use crate::diffusion;
+use crate::diffusion::calibrated::{ResponseTable, calibrated_diffusion_coefficient};
+use crate::orbit::flyby::Frame;
 use crate::resonance::Resonance;
 use crate::subhalo::SubhaloPopulation;
 use std::ops::Range;
@@ -36,6 +38,9 @@ pub struct RunSetup {
     pub steps_per_libration: u64,
     /// `[ensemble] sampler` and `weak_kick_limit`.
     pub sampler: SamplerChoice,
+    /// `[subhaloes] response = "calibrated"`: the measured kick-response table (exact sampler
+    /// only; the scenario refuses it with the hybrid); None: the impulse.
+    pub response: Option<ResponseTable>,
 }
 
 impl RunSetup {
@@ -59,7 +64,31 @@ impl RunSetup {
 
     /// The exact sampler of this run's encounter process.
     pub fn exact_sampler(&self) -> ExactSampler {
-        ExactSampler::new(&self.resonance, &self.population, self.kick)
+        let sampler = ExactSampler::new(&self.resonance, &self.population, self.kick);
+        match &self.response {
+            None => sampler,
+            Some(table) => sampler.with_response(table.clone()),
+        }
+    }
+
+    /// The analytic D of this run's kick model over [lo, hi]: impulse, or calibrated by the
+    /// response table in the kick model's frame.
+    pub fn analytic_diffusion(&self, lo: f64, hi: f64) -> f64 {
+        match &self.response {
+            None => analytic_diffusion(&self.resonance, &self.population, self.kick, lo, hi),
+            Some(table) => {
+                let frame = match self.kick {
+                    KickModel::FixedCentre => Frame::Inertial,
+                    KickModel::Tidal => Frame::GalacticCentre,
+                };
+                calibrated_diffusion_coefficient(
+                    &self.resonance,
+                    &with_mass_range(&self.population, lo, hi),
+                    table,
+                    frame,
+                )
+            }
+        }
     }
 
     /// The stars' dynamics: step tau_lib / steps_per_libration.
@@ -148,9 +177,10 @@ impl Predictions {
         let d_tidal_error = (setup.kick == KickModel::Tidal).then(|| {
             (d_tidal - tidal::diffusion_coefficient(res, pop, true, &TidalQuadrature::FINE)).abs()
         });
-        let d = match setup.kick {
-            KickModel::FixedCentre => d_fixed,
-            KickModel::Tidal => d_tidal,
+        let d = match (&setup.response, setup.kick) {
+            (Some(_), _) => setup.analytic_diffusion(mf.mass_min, mf.mass_max),
+            (None, KickModel::FixedCentre) => d_fixed,
+            (None, KickModel::Tidal) => d_tidal,
         };
         let (libration, libration_numerical_error) = match setup.mode {
             Mode::Free => (None, 0.0),
@@ -171,7 +201,7 @@ impl Predictions {
             .map(|w| BinPrediction {
                 mass_lo: w[0],
                 mass_hi: w[1],
-                d_analytic: analytic_diffusion(res, pop, setup.kick, w[0], w[1]),
+                d_analytic: setup.analytic_diffusion(w[0], w[1]),
                 encounter_rate: pop.encounter_rate_between(res.radius, w[0], w[1]),
             })
             .collect();

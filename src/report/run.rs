@@ -2,12 +2,13 @@
 //! `montecarlo::summary::RunSummary` (the run's report), built by `summarise`.
 
 use super::ReportError;
+use crate::diffusion::calibrated::ResponseTable;
 use crate::montecarlo::accumulate::EnsembleAccumulator;
 use crate::montecarlo::ensemble::{EnsembleSpec, StarRow};
 use crate::montecarlo::hybrid::SamplerChoice;
 use crate::montecarlo::star::Initial;
 use crate::montecarlo::summary::{self, Predictions, RunSetup, RunSummary, summarise};
-use crate::scenario::{InitialCondition, SamplerKind, Scenario};
+use crate::scenario::{InitialCondition, ResponseModel, SamplerKind, Scenario};
 
 /// The run's setup from a validated scenario (internal units).
 pub fn setup(scenario: &Scenario) -> Result<RunSetup, ReportError> {
@@ -32,6 +33,12 @@ pub fn setup(scenario: &Scenario) -> Result<RunSetup, ReportError> {
             output_interval: e.output_interval,
         },
         steps_per_libration: e.steps_per_libration,
+        response: match scenario.subhaloes.response {
+            ResponseModel::Impulse => None,
+            ResponseModel::Calibrated => Some(ResponseTable::shipped().map_err(|e| {
+                ReportError::Invalid(format!("the shipped kick-response table: {e}"))
+            })?),
+        },
         sampler: match e.sampler {
             SamplerKind::Exact => SamplerChoice::Exact,
             SamplerKind::Hybrid => SamplerChoice::Hybrid {

@@ -336,6 +336,18 @@ impl RawScenario {
                 ),
             ));
         }
+        // The hybrid sampler's weak sums are integrals of the impulse; the calibrated response
+        // scales each kick, which only the exact sampler does.
+        if scenario.subhaloes.response == super::ResponseModel::Calibrated
+            && scenario.ensemble.sampler == super::SamplerKind::Hybrid
+        {
+            return Err(KeyError::new(
+                "ensemble.sampler",
+                "\"hybrid\"",
+                "\"exact\" with subhaloes.response = \"calibrated\" (the hybrid's weak Gaussian \
+                 sums are integrals of the uncalibrated impulse)",
+            ));
+        }
         // Quantities derived from several keys, and the work and memory asked for (issue 8).
         super::limits::check_derived(&scenario)?;
         super::limits::check_size(&scenario)?;

@@ -816,6 +816,9 @@ pub enum SamplerChoice {
 /// The sampler of a run: the exact one or the hybrid, behind one [`EncounterSampler`] (a match
 /// per call; the branch is the same for a whole run, so it is predicted).
 #[derive(Clone, Debug)]
+// One sampler per run, shared by reference by every star: the exact variant's inline size
+// (216 bytes) costs nothing, and unboxed it keeps the hot `sample` call free of an indirection.
+#[allow(clippy::large_enum_variant)]
 pub enum RunSampler {
     Exact(ExactSampler),
     Hybrid(Box<HybridSampler>),

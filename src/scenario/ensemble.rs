@@ -73,9 +73,10 @@ impl RawEnsemble {
     /// Fill defaults; the result is what `resolve` validates and what outputs record.
     pub fn with_defaults(&self) -> RawEnsemble {
         RawEnsemble {
-            // 24 stars x 8 Gyr of the fiducial CDM process (1.8e3 encounters per Myr per star) is
-            // 3.5e8 encounters: about a minute on 2 cores (README's `erasure run`).
-            stars: Some(self.stars.unwrap_or(24)),
+            // 10^4 stars: the escaped fraction at 8 Gyr (~0.1 for the fiducial CDM) to a binomial
+            // standard error of ~0.003, in seconds with the hybrid sampler (README's
+            // `erasure run`); the exact sampler needs ~1.5 s per star.
+            stars: Some(self.stars.unwrap_or(10_000)),
             mode: Some(self.mode.clone().unwrap_or_else(|| "pendulum".into())),
             initial: Some(self.initial.clone().unwrap_or_else(|| "centre".into())),
             libration_amplitude: Some(self.libration_amplitude.unwrap_or(0.5)),

@@ -4,6 +4,7 @@ pub mod analytic;
 pub mod figures;
 pub mod flyby;
 pub mod kick_response;
+pub mod merge;
 pub mod run;
 
 use crate::scenario::{Override, Scenario, parse_assignment};

@@ -3,11 +3,18 @@
 //! optionally write the HDF5 file (with every star's final state under `/stars/` if
 //! `--per-star`). `--threads` never changes a number in the results.
 //!
+//! `erasure run [SCENARIO] --star-range A..B --partial PART.h5`: one part of a job array (issue
+//! 12 item 2): only the stars [A, B) of the run (0 <= A < B <= `[ensemble] stars`; every star's
+//! random stream is the one it has in the whole run), their statistics written to PART.h5
+//! (`output::partial`) and no table; `erasure merge` (`commands::merge`) joins the parts.
+//!
 //! Order (issue 8): the output path is vetted (`output::h5file::check_output`: not the scenario
 //! file, not a special file, room for the estimated size) before the computation; the results
 //! are printed before the HDF5 file is written, so a failed write loses the file and nothing
 //! else. `--stars` goes through the scenario's validation like `[ensemble] stars`, and
 //! `--threads` above the machine's cores is capped with a notice on stderr.
+//!
+//! [`render`] (the table or the JSON) is shared with `erasure merge`, which prints the same.
 
 use crate::montecarlo::ensemble::StarRow;
 use crate::montecarlo::summary::RunSummary;
@@ -40,8 +47,28 @@ pub struct Args {
     #[arg(long)]
     pub per_star: bool,
     /// Print one JSON object on stdout instead of the table.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "partial")]
     pub json: bool,
+    /// Run only the stars A..B (0 <= A < B <= [ensemble] stars; B excluded) as one part of a job
+    /// array; needs --partial.
+    #[arg(long, value_name = "A..B", value_parser = parse_star_range, requires = "partial")]
+    pub star_range: Option<std::ops::Range<u64>>,
+    /// Write the part of --star-range to this HDF5 file (for `erasure merge`); no table.
+    #[arg(long, value_name = "PART.h5", requires = "star_range", conflicts_with_all = ["out", "per_star"])]
+    pub partial: Option<PathBuf>,
+}
+
+/// `A..B` (two unsigned integers) as the range [A, B).
+fn parse_star_range(text: &str) -> Result<std::ops::Range<u64>, String> {
+    let (a, b) = text
+        .split_once("..")
+        .ok_or_else(|| format!("{text:?}: expected A..B, e.g. 0..5000 (stars A to B-1)"))?;
+    let number = |s: &str| {
+        s.trim()
+            .parse::<u64>()
+            .map_err(|_| format!("{text:?}: {s:?} is not a star index (an unsigned integer)"))
+    };
+    Ok(number(a)?..number(b)?)
 }
 
 // The run's setup and ensemble are the library's (`report::run`), shared with validation/ and
@@ -82,6 +109,9 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
     })?;
     let threads = capped_threads(args.threads);
     let setup = setup(&scenario)?;
+    if let (Some(range), Some(partial)) = (&args.star_range, &args.partial) {
+        return run_part(&scenario, &setup, range.clone(), partial, threads);
+    }
     anyhow::ensure!(
         !args.per_star || args.out.is_some(),
         "--per-star writes the stars to the HDF5 file: give --out FILE.h5 too"
@@ -105,21 +135,7 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
         ));
     }
 
-    let bar = if std::io::stderr().is_terminal() {
-        let bar = indicatif::ProgressBar::with_draw_target(
-            Some(setup.spec.stars),
-            indicatif::ProgressDrawTarget::stderr(),
-        );
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{spinner} stars {pos}/{len} [{elapsed_precise} < {eta_precise}] {wide_bar}",
-            )
-            .expect("a valid template"),
-        );
-        Some(bar)
-    } else {
-        None
-    };
+    let bar = progress_bar(setup.spec.stars);
     let progress = || {
         if let Some(b) = &bar {
             b.inc(1);
@@ -130,23 +146,10 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    if let Some(h) = summary.hybrid.as_ref().filter(|h| !h.kurtosis_ok) {
-        crate::output::stdout::notice(&format!(
-            "warning: hybrid sampler: the fourth cumulant of the weak sums changes the escape rate by {:.1e} (> {:.0e}); lower [ensemble] weak_kick_limit ({})",
-            h.escape_rate_correction, h.escape_rate_correction_bound, h.weak_kick_limit
-        ));
-    }
+    hybrid_warning(&summary);
 
     // Results first, whatever the file's fate.
-    let text = if args.json {
-        let mut value = run_json(&summary, threads, scenario.resolved_json());
-        value["resonance_provenance"] = scenario.resonance_provenance().into();
-        value["provenance"] = serde_json::to_value(crate::provenance::Provenance::of(&scenario))?;
-        format!("{}\n", serde_json::to_string_pretty(&value)?)
-    } else {
-        table(&summary, &scenario, threads)
-    };
-    emit(&text)?;
+    emit(&render(&summary, &scenario, threads, args.json)?)?;
     if let Some(out) = &args.out {
         crate::output::hdf5::write_run(out, &summary, stars.as_deref(), &scenario.resolved_toml())?;
         if !args.json {
@@ -154,6 +157,113 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// A progress bar of `stars` stars on stderr when it is a terminal.
+fn progress_bar(stars: u64) -> Option<indicatif::ProgressBar> {
+    if !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some(stars),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} stars {pos}/{len} [{elapsed_precise} < {eta_precise}] {wide_bar}",
+        )
+        .expect("a valid template"),
+    );
+    Some(bar)
+}
+
+/// The hybrid sampler's warning on stderr when its fourth-cumulant bound fails.
+pub(crate) fn hybrid_warning(summary: &RunSummary) {
+    if let Some(h) = summary.hybrid.as_ref().filter(|h| !h.kurtosis_ok) {
+        crate::output::stdout::notice(&format!(
+            "warning: hybrid sampler: the fourth cumulant of the weak sums changes the escape rate by {:.1e} (> {:.0e}); lower [ensemble] weak_kick_limit ({})",
+            h.escape_rate_correction, h.escape_rate_correction_bound, h.weak_kick_limit
+        ));
+    }
+}
+
+/// One part of a job array: the stars `range` of the run, written to `partial` (module docs).
+fn run_part(
+    scenario: &Scenario,
+    setup: &crate::montecarlo::summary::RunSetup,
+    range: std::ops::Range<u64>,
+    partial: &std::path::Path,
+    threads: usize,
+) -> anyhow::Result<()> {
+    let stars = setup.spec.stars;
+    anyhow::ensure!(
+        range.start < range.end && range.end <= stars,
+        "--star-range {}..{}: allowed: 0 <= A < B <= [ensemble] stars = {stars} (stars A to B-1)",
+        range.start,
+        range.end
+    );
+    // The accumulator's JSON: per output time, (mass decades + 1) x 4 power sums of at most 67
+    // limbs of at most 20 digits, and a few hundred bytes of plain numbers.
+    let mass_function = &setup.population.mass_function;
+    let decades = (mass_function.mass_max / mass_function.mass_min)
+        .log10()
+        .ceil()
+        .max(1.0) as u64;
+    let times = setup.spec.output_times().len() as u64;
+    let json_bytes = times * (decades + 2) * 4 * 67 * 21 + 4096;
+    let estimate = crate::output::h5file::estimated_size(
+        0,
+        1,
+        json_bytes + scenario.resolved_toml().len() as u64,
+    );
+    crate::output::h5file::check_output(partial, estimate)?;
+    let bar = progress_bar(range.end - range.start);
+    let progress = || {
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
+    };
+    let accumulator =
+        crate::report::run::run_range(setup, range.clone(), Some(threads), &progress)?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    crate::output::partial::write_part(
+        partial,
+        &crate::provenance::Provenance::of(scenario),
+        &scenario.source,
+        stars,
+        threads as u64,
+        &accumulator,
+    )?;
+    emit(&format!(
+        "part written: stars {}..{} of {stars} (star {} to {}) to {}\n",
+        range.start,
+        range.end,
+        range.start,
+        range.end - 1,
+        partial.display()
+    ))?;
+    Ok(())
+}
+
+/// The run's summary as `erasure run` prints it: the table, or with `json` one JSON object
+/// (`output::run_json` with the scenario's resonance provenance and the output's provenance).
+/// `threads` is shown as given (it changes no other number).
+pub fn render(
+    summary: &RunSummary,
+    scenario: &Scenario,
+    threads: usize,
+    json: bool,
+) -> anyhow::Result<String> {
+    Ok(if json {
+        let mut value = run_json(summary, threads, scenario.resolved_json());
+        value["resonance_provenance"] = scenario.resonance_provenance().into();
+        value["provenance"] = serde_json::to_value(crate::provenance::Provenance::of(scenario))?;
+        format!("{}\n", serde_json::to_string_pretty(&value)?)
+    } else {
+        table(summary, scenario, threads)
+    })
 }
 
 /// `--threads` (default: rayon's, the machine's cores), capped at the cores this process may

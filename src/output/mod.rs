@@ -5,6 +5,7 @@ pub mod flyby_hdf5;
 pub mod h5file;
 pub mod hdf5;
 pub mod kick_response_hdf5;
+pub mod partial;
 pub mod plot;
 pub mod run_json;
 pub mod stdout;

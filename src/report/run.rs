@@ -77,3 +77,27 @@ pub fn run_scenario(
         summary,
     })
 }
+
+/// The accumulator of the stars `range` of a run (a part of a job array: `erasure run
+/// --star-range A..B --partial FILE`), with the predictions its free series needs computed
+/// here. Accumulators of the parts of 0..N merged in star order give the bits of
+/// [`run_scenario`]'s (`montecarlo::accumulate`).
+pub fn run_range(
+    setup: &RunSetup,
+    range: std::ops::Range<u64>,
+    threads: Option<usize>,
+    progress: &(dyn Fn() + Sync),
+) -> Result<EnsembleAccumulator, ReportError> {
+    let predictions = Predictions::new(setup);
+    Ok(summary::run(setup, &predictions, range, threads, progress)?)
+}
+
+/// The summary of a run from its merged accumulator (`erasure merge`): the predictions and the
+/// sampler's diagnostics computed once, as [`run_scenario`] does, so that the accumulator of
+/// all the stars gives the summary of one run bit for bit.
+pub fn summarise_accumulator(setup: &RunSetup, accumulator: &EnsembleAccumulator) -> RunSummary {
+    let predictions = Predictions::new(setup);
+    let mut summary = summarise(setup, &predictions, accumulator);
+    summary.hybrid = setup.sampler().diagnostics().cloned();
+    summary
+}

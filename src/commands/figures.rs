@@ -1,8 +1,10 @@
-//! `erasure figures [SCENARIO] [--set KEY=VALUE] [--out DIR]`: the paper's figures as PNG and SVG,
-//! drawn from the same typed reports the JSON outputs carry (`output::figures`). Load, compute
-//! (the reports of the scenario's variants), draw, list what was written.
+//! `erasure figures [SCENARIO] [--set KEY=VALUE] [--out DIR] [--quick]`: the paper's figures and
+//! the Monte Carlo figures as PNG and SVG, drawn from the same typed reports the JSON outputs
+//! carry (`output::figures`). Load, compute (the analytic reports of the scenario's variants,
+//! then six Monte Carlo runs), draw, list what was written.
 
 use crate::output::stdout::emit;
+use std::io::IsTerminal;
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
@@ -13,6 +15,10 @@ pub struct Args {
     /// are replaced, nothing else is touched).
     #[arg(long, default_value = "figures")]
     pub out: PathBuf,
+    /// Reduced Monte Carlo runs (2000 stars each instead of 100000; about two minutes on 2
+    /// cores); each Monte Carlo figure says so.
+    #[arg(long)]
+    pub quick: bool,
 }
 
 pub fn execute(args: Args) -> anyhow::Result<()> {
@@ -20,7 +26,20 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
     if args.out.exists() && !args.out.is_dir() {
         anyhow::bail!("{}: not a directory", args.out.display());
     }
-    let figures = crate::output::figures::analytic_figures(&scenario, "")?;
+    let stars = crate::output::figures::mc_stars(args.quick);
+    let terminal = std::io::stderr().is_terminal();
+    let started = std::time::Instant::now();
+    let progress = |label: &str, i: usize, n: usize| {
+        if terminal {
+            eprintln!(
+                "figures: Monte Carlo run {}/{n}: {label}, {stars} stars ({:.0} s elapsed)",
+                i + 1,
+                started.elapsed().as_secs_f64()
+            );
+        }
+    };
+    let (figures, _) =
+        crate::output::figures::all_figures(&scenario, stars, args.quick, None, &progress)?;
     std::fs::create_dir_all(&args.out)
         .map_err(|e| anyhow::anyhow!("{}: cannot create the directory: {e}", args.out.display()))?;
     let mut listing = String::new();

@@ -347,3 +347,334 @@ pub fn analytic_figures(base: &Scenario, note: &str) -> Result<Vec<Figure>, Figu
         fig_subhalo_type_compare(&profiles, note),
     ])
 }
+
+// ---- Monte Carlo figures (issue 11 item 3): drawn from `RunSummary`s of `report::figures::mc_runs`.
+
+use crate::montecarlo::summary::RunSummary;
+use crate::report::figures::McRun;
+use crate::units;
+
+fn gyr(t: f64) -> f64 {
+    units::to_gyr(t)
+}
+
+fn per_gyr(d: f64) -> f64 {
+    units::per_time_unit_to_per_gyr(d)
+}
+
+/// Escaped and untrapped fractions of one run with their Clopper-Pearson 68% bands, and both
+/// predictions of the escaped fraction (free series with walls at +-Delta I_half; J-FP).
+fn escaped_panel(title: &str, s: &RunSummary, colour: usize) -> Chart {
+    let t: Vec<f64> = s.series.iter().map(|p| gyr(p.time)).collect();
+    let band = |f: &dyn Fn(&crate::montecarlo::statistics::TimeSample) -> Option<(f64, f64)>| {
+        s.series
+            .iter()
+            .filter_map(|p| f(p).map(|(lo, hi)| (gyr(p.time), lo, hi)))
+            .collect::<Vec<_>>()
+    };
+    let mut chart = Chart::new(
+        title,
+        Axis::linear("t [Gyr]"),
+        Axis::linear("fraction of stars"),
+    )
+    .with_legend(Legend::UpperLeft)
+    .with(
+        Series::line(
+            "escaped (measured, 68% CI)",
+            colour,
+            s.series
+                .iter()
+                .map(|p| (gyr(p.time), p.escaped.value))
+                .collect(),
+        )
+        .with_band(band(&|p| p.escaped_ci68.map(|i| (i.lo, i.hi)))),
+    )
+    .with(
+        Series::line(
+            "untrapped now (measured, 68% CI)",
+            6,
+            s.series
+                .iter()
+                .map(|p| (gyr(p.time), p.untrapped.value))
+                .collect(),
+        )
+        .with_band(band(&|p| p.untrapped_ci68.map(|i| (i.lo, i.hi)))),
+    );
+    let free: Vec<(f64, f64)> = t
+        .iter()
+        .copied()
+        .zip(s.predicted_escaped_free.iter().copied())
+        .filter(|(_, y)| y.is_finite())
+        .collect();
+    if !free.is_empty() {
+        chart = chart.with(Series::dashed("free-series prediction", 7, free));
+    }
+    if let Some(jfp) = &s.predicted_escaped_libration {
+        chart = chart.with(Series::dashed(
+            "J Fokker-Planck prediction",
+            4,
+            t.iter().copied().zip(jfp.iter().copied()).collect(),
+        ));
+    }
+    chart
+}
+
+fn run_title(r: &McRun) -> String {
+    format!(
+        "{}: {} stars, D_II = {:.3} kpc^2 (km/s)^2/Gyr, t_diff = {:.2} Gyr",
+        r.label,
+        r.summary.stars,
+        per_gyr(r.summary.d_analytic),
+        gyr(r.summary.diffusion_time)
+    )
+}
+
+/// `fig_mc_escaped`: one panel per run.
+pub fn fig_mc_escaped(runs: &[McRun], note: &str) -> Figure {
+    Figure {
+        name: "fig_mc_escaped".into(),
+        note: format!("{note}Bands: Clopper-Pearson 68% intervals. Dashed: predictions."),
+        panels: runs
+            .iter()
+            .enumerate()
+            .map(|(i, r)| escaped_panel(&run_title(r), &r.summary, i % 4))
+            .collect(),
+    }
+}
+
+/// `fig_mc_delta_i_rms`: Delta I_rms(t) = sqrt(<X^2>) of the per-star kick sums, +-1 standard
+/// error, against sqrt(2 D_II t) with the run's analytic D_II; one panel per run.
+pub fn fig_mc_delta_i_rms(runs: &[McRun], note: &str) -> Figure {
+    let panels = runs
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let s = &r.summary;
+            let measured: Vec<(f64, f64)> = s
+                .series
+                .iter()
+                .map(|p| (gyr(p.time), p.delta_i_rms.value))
+                .collect();
+            let band = s
+                .series
+                .iter()
+                .map(|p| {
+                    let e = p.delta_i_rms;
+                    (gyr(p.time), e.value - e.stderr, e.value + e.stderr)
+                })
+                .collect();
+            let predicted = s
+                .series
+                .iter()
+                .map(|p| (gyr(p.time), (2.0 * s.d_analytic * p.time).sqrt()))
+                .collect();
+            Chart::new(
+                &run_title(r),
+                Axis::linear("t [Gyr]"),
+                Axis::linear("Delta I_rms [kpc km/s]"),
+            )
+            .with_legend(Legend::LowerRight)
+            .with(Series::line("measured (+-1 standard error)", i % 6, measured).with_band(band))
+            .with(Series::dashed(
+                "sqrt(2 D_II t), analytic D_II",
+                7,
+                predicted,
+            ))
+            .with_horizontal(s.half_width, "Delta I_half")
+        })
+        .collect();
+    Figure {
+        name: "fig_mc_delta_i_rms".into(),
+        note: note.into(),
+        panels,
+    }
+}
+
+fn decade_centre(lo: f64, hi: f64) -> f64 {
+    (lo * hi).sqrt()
+}
+
+/// D measured per mass decade (points, chi-squared 68% band) against the analytic D (line).
+fn decade_d_panel(title: &str, runs: &[&McRun]) -> Chart {
+    let mut chart = Chart::new(
+        title,
+        Axis::log("subhalo mass decade (geometric centre) [M_sun]"),
+        Axis::log("D_II of the decade [kpc^2 (km/s)^2 / Gyr]"),
+    )
+    .with_legend(Legend::LowerRight);
+    for (i, r) in runs.iter().enumerate() {
+        let bins = &r.summary.bins;
+        chart = chart
+            .with(
+                Series::points(
+                    &format!("{}: measured (68% CI)", r.label),
+                    i,
+                    bins.iter()
+                        .map(|b| {
+                            (
+                                decade_centre(b.mass_lo, b.mass_hi),
+                                per_gyr(b.d_measured.value),
+                            )
+                        })
+                        .collect(),
+                )
+                .with_band(
+                    bins.iter()
+                        .filter_map(|b| {
+                            b.d_measured_ci68.map(|c| {
+                                (
+                                    decade_centre(b.mass_lo, b.mass_hi),
+                                    per_gyr(c.lo),
+                                    per_gyr(c.hi),
+                                )
+                            })
+                        })
+                        .collect(),
+                ),
+            )
+            .with(Series::dashed(
+                &format!("{}: analytic", r.label),
+                i,
+                bins.iter()
+                    .map(|b| (decade_centre(b.mass_lo, b.mass_hi), per_gyr(b.d_analytic)))
+                    .collect(),
+            ));
+    }
+    chart
+}
+
+/// `fig_mc_mass_decades`: the escaped stars counted by the mass decade their largest single kick
+/// came from, and D measured per decade against the analytic D.
+pub fn fig_mc_mass_decades(runs: &[McRun], note: &str) -> Figure {
+    let mut top = Chart::new(
+        "Escaped stars by the mass decade of the star's largest kick",
+        Axis::log("subhalo mass decade (geometric centre) [M_sun]"),
+        Axis::linear("escaped stars [count]"),
+    )
+    .with_legend(Legend::UpperLeft);
+    for (i, r) in runs.iter().enumerate() {
+        let total: u64 = r
+            .summary
+            .bins
+            .iter()
+            .map(|b| b.escaped_with_largest_kick_here)
+            .sum();
+        top = top.with(Series::points(
+            &format!(
+                "{} ({} of {} stars escaped)",
+                r.label, total, r.summary.stars
+            ),
+            i,
+            r.summary
+                .bins
+                .iter()
+                .map(|b| {
+                    (
+                        decade_centre(b.mass_lo, b.mass_hi),
+                        b.escaped_with_largest_kick_here as f64,
+                    )
+                })
+                .collect(),
+        ));
+    }
+    let all: Vec<&McRun> = runs.iter().collect();
+    Figure {
+        name: "fig_mc_mass_decades".into(),
+        note: note.into(),
+        panels: vec![top, decade_d_panel("D_II per mass decade", &all)],
+    }
+}
+
+/// `fig_mc_kick_frame`: fixed-centre against tidal kicks, the escaped fraction (with both
+/// predictions) and D per mass decade.
+pub fn fig_mc_kick_frame(fixed: &McRun, tidal: &McRun, note: &str) -> Figure {
+    Figure {
+        name: "fig_mc_kick_frame".into(),
+        note: note.into(),
+        panels: vec![
+            escaped_panel(&run_title(fixed), &fixed.summary, 0),
+            escaped_panel(&run_title(tidal), &tidal.summary, 1),
+            decade_d_panel(
+                "D_II per mass decade: fixed-centre against tidal kicks",
+                &[fixed, tidal],
+            ),
+        ],
+    }
+}
+
+/// The Monte Carlo runs every `fig_mc_*` figure reads, in this order: CDM, WDM 5 keV, WDM 3 keV,
+/// bar as printed, Ferrers bar (fixed-centre kicks), then CDM with tidal kicks.
+pub fn mc_run_sets() -> Vec<(&'static str, Vec<(&'static str, Value)>)> {
+    vec![
+        ("CDM", vec![]),
+        (
+            "WDM 5 keV",
+            vec![("subhaloes.wdm_mass_kev", Value::Float(5.0))],
+        ),
+        (
+            "WDM 3 keV",
+            vec![("subhaloes.wdm_mass_kev", Value::Float(3.0))],
+        ),
+        (
+            "CDM, bar as printed",
+            vec![("bar.normalisation", s("as_printed"))],
+        ),
+        ("CDM, Ferrers bar", vec![("bar.model", s("ferrers"))]),
+        ("CDM, tidal kicks", vec![("subhaloes.kick", s("tidal"))]),
+    ]
+}
+
+/// The four Monte Carlo figures from the runs of [`mc_run_sets`] (in its order).
+pub fn mc_figures(runs: &[McRun], note: &str) -> Result<Vec<Figure>, FigureDataError> {
+    if runs.len() != 6 {
+        return Err(FigureDataError::Report(
+            crate::report::ReportError::Invalid(format!(
+                "the Monte Carlo figures need the 6 runs of mc_run_sets, got {}",
+                runs.len()
+            )),
+        ));
+    }
+    Ok(vec![
+        fig_mc_escaped(&runs[..5], note),
+        fig_mc_delta_i_rms(&[runs[0].clone(), runs[5].clone()], note),
+        fig_mc_mass_decades(&runs[..3], note),
+        fig_mc_kick_frame(&runs[0], &runs[5], note),
+    ])
+}
+
+/// The Monte Carlo run size of `erasure figures`: `quick` (2e3 stars per run, about two minutes
+/// for all figures on 2 cores) or full (1e5 stars per run).
+pub fn mc_stars(quick: bool) -> u64 {
+    if quick { 2_000 } else { 100_000 }
+}
+
+/// Every figure: the analytic ones, then the Monte Carlo ones from runs of `stars` stars (the
+/// note "quick: reduced runs (...)" is drawn on each Monte Carlo figure when `quick`).
+/// `progress(label, i, n)` is called before each Monte Carlo run.
+pub fn all_figures(
+    base: &Scenario,
+    stars: u64,
+    quick: bool,
+    threads: Option<usize>,
+    progress: &dyn Fn(&str, usize, usize),
+) -> Result<(Vec<Figure>, Vec<McRun>), FigureDataError> {
+    let mut figures = analytic_figures(base, "")?;
+    let sets = mc_run_sets();
+    let borrowed: Vec<(&str, &[(&str, Value)])> =
+        sets.iter().map(|(l, o)| (*l, o.as_slice())).collect();
+    let runs = crate::report::figures::mc_runs(base, stars, &borrowed, threads, progress)?;
+    let e = &base.ensemble;
+    let size = format!(
+        "{stars} stars per run, {} Gyr, {:?} sampler, initial {:?}",
+        units::to_gyr(e.duration),
+        e.sampler,
+        e.initial
+    );
+    let note = if quick {
+        format!("quick: reduced runs ({size}). ")
+    } else {
+        format!("Monte Carlo: {size}. ")
+    };
+    figures.extend(mc_figures(&runs, &note)?);
+    Ok((figures, runs))
+}

@@ -6,7 +6,7 @@
 use erasure::output::figures::all_figures;
 use erasure::output::plot::write;
 
-const NAMES: [&str; 11] = [
+const NAMES: [&str; 13] = [
     "fig_separatrix",
     "fig_dm_properties",
     "fig_potential_vcirc",
@@ -14,6 +14,8 @@ const NAMES: [&str; 11] = [
     "fig_timescale",
     "fig_constraints",
     "fig_subhalo_type_compare",
+    "fig_d_ii_share_by_impact_parameter",
+    "fig_kick_response",
     "fig_mc_escaped",
     "fig_mc_delta_i_rms",
     "fig_mc_mass_decades",
@@ -112,6 +114,13 @@ fn quick_figures_are_written_with_their_names_content_and_note() {
             "fig_mc_delta_i_rms" => &["sqrt(2 D_II t)", "Delta I_rms [kpc km/s]", "tidal kicks"],
             "fig_mc_mass_decades" => &["largest kick", "analytic", "measured (68% CI)"],
             "fig_mc_kick_frame" => &["tidal kicks", "fixed-centre against tidal"],
+            "fig_d_ii_share_by_impact_parameter" => &["fixed-centre kicks", "tidal kicks"],
+            "fig_kick_response" => &[
+                "Inertial frame",
+                "Galactic-centre frame",
+                "u = ",
+                "gamma = ",
+            ],
             _ => &[],
         };
         for want in wanted {

@@ -473,7 +473,7 @@ pub fn fig_mc_delta_i_rms(runs: &[McRun], note: &str) -> Figure {
                 Axis::linear("t [Gyr]"),
                 Axis::linear("Delta I_rms [kpc km/s]"),
             )
-            .with_legend(Legend::LowerRight)
+            .with_legend(Legend::UpperLeft)
             .with(Series::line("measured (+-1 standard error)", i % 6, measured).with_band(band))
             .with(Series::dashed(
                 "sqrt(2 D_II t), analytic D_II",
@@ -659,6 +659,14 @@ pub fn all_figures(
     progress: &dyn Fn(&str, usize, usize),
 ) -> Result<(Vec<Figure>, Vec<McRun>), FigureDataError> {
     let mut figures = analytic_figures(base, "")?;
+    figures.push(fig_d_ii_share_by_impact_parameter(
+        &crate::report::analytic::analytic(base).map_err(FigureDataError::Report)?,
+        "",
+    ));
+    figures.push(fig_kick_response(
+        &crate::report::figures::kick_response_shipped()?,
+        "",
+    ));
     let sets = mc_run_sets();
     let borrowed: Vec<(&str, &[(&str, Value)])> =
         sets.iter().map(|(l, o)| (*l, o.as_slice())).collect();
@@ -677,4 +685,127 @@ pub fn all_figures(
     };
     figures.extend(mc_figures(&runs, &note)?);
     Ok((figures, runs))
+}
+
+// ---- Figures from reports already computed (issue 11 item 3, no Monte Carlo).
+
+/// `fig_d_ii_share_by_impact_parameter`: the share of D_II(<mass_max) from each impact-parameter
+/// band, fixed-centre and tidal kicks (each normalised by its own total), drawn at the band's
+/// upper edge b_hi.
+pub fn fig_d_ii_share_by_impact_parameter(
+    report: &crate::report::analytic::AnalyticReport,
+    note: &str,
+) -> Figure {
+    let bands = &report.d_ii_share_by_impact_parameter;
+    let edges: Vec<String> = bands
+        .iter()
+        .map(|b| format!("[{:.1}, {:.1}]", b.b_lo_kpc, b.b_hi_kpc))
+        .collect();
+    let chart = Chart::new(
+        "Share of D_II by impact-parameter band (point at the band's upper edge)",
+        Axis::log("upper edge b_hi of the impact-parameter band [kpc]"),
+        Axis::linear("share of D_II(<M_max) from the band").with_range(0.0, 1.0),
+    )
+    .with_legend(Legend::UpperRight)
+    .with(Series::points(
+        "fixed-centre kicks (eq. eq:diffusion)",
+        0,
+        bands
+            .iter()
+            .map(|b| (b.b_hi_kpc, b.share_fixed_centre))
+            .collect(),
+    ))
+    .with(Series::points(
+        "tidal kicks (Galactic centre's kick subtracted)",
+        1,
+        bands.iter().map(|b| (b.b_hi_kpc, b.share_tidal)).collect(),
+    ));
+    Figure {
+        name: "fig_d_ii_share_by_impact_parameter".into(),
+        note: format!("{note}Bands (kpc): {}.", edges.join(", ")),
+        panels: vec![chart],
+    }
+}
+
+/// `fig_kick_response`: R against b at the table's lowest, middle and highest speed, for the
+/// table's middle mass, both frames, points with +-1 standard
+/// error, beside the table's own orbital-frequency adiabatic fit (1 + (omega b/u)^2)^(-gamma).
+pub fn fig_kick_response(d: &crate::report::figures::KickResponseFigure, note: &str) -> Figure {
+    let t = &d.table;
+    let (nb, nu) = (t.impact_parameters_kpc.len(), t.speeds_km_s.len());
+    let im = t.masses_msun.len() / 2;
+    let speeds: Vec<usize> = if nu >= 3 {
+        vec![0, nu / 2, nu - 1]
+    } else {
+        (0..nu).collect()
+    };
+    let idx = |ib: usize, iu: usize| (im * nb + ib) * nu + iu;
+    let panel = |frame: &str, title: &str, r: &[f64], err: &[f64]| {
+        let mut chart = Chart::new(
+            title,
+            Axis::log("impact parameter b [kpc]"),
+            Axis::log("kick response R (measured / impulse)"),
+        )
+        .with_legend(Legend::LowerLeft)
+        .with_horizontal(1.0, "");
+        let fit = d
+            .fits
+            .iter()
+            .find(|f| f.frame == frame && f.frequency == "orbital");
+        for (k, &iu) in speeds.iter().enumerate() {
+            let u = t.speeds_km_s[iu];
+            let pts: Vec<(f64, f64)> = (0..nb)
+                .map(|ib| (t.impact_parameters_kpc[ib], r[idx(ib, iu)]))
+                .collect();
+            let band = (0..nb)
+                .map(|ib| {
+                    let (v, e) = (r[idx(ib, iu)], err[idx(ib, iu)]);
+                    (t.impact_parameters_kpc[ib], (v - e).max(v * 0.01), v + e)
+                })
+                .collect();
+            chart = chart
+                .with(Series::points(&format!("u = {u:.0} km/s (table)"), k, pts).with_band(band));
+            if let Some(f) = fit {
+                let law = (0..=60)
+                    .map(|i| {
+                        let b = t.impact_parameters_kpc[0]
+                            * (t.impact_parameters_kpc[nb - 1] / t.impact_parameters_kpc[0])
+                                .powf(i as f64 / 60.0);
+                        (b, (1.0 + (f.omega_km_s_kpc * b / u).powi(2)).powf(-f.gamma))
+                    })
+                    .collect();
+                let label = if k == 0 {
+                    format!(
+                        "fit (1+(omega b/u)^2)^-gamma, omega = {:.1} km/s/kpc, gamma = {:.3}, chi2/dof = {:.0}",
+                        f.omega_km_s_kpc, f.gamma, f.chi2_per_dof
+                    )
+                } else {
+                    String::new()
+                };
+                chart = chart.with(Series::dashed(&label, k, law));
+            }
+        }
+        chart
+    };
+    let m = t.masses_msun[im];
+    Figure {
+        name: "fig_kick_response".into(),
+        note: format!(
+            "{note}Shipped table data/kick_response_fiducial.json, M = {m:.0e} M_sun; bands: +-1 standard error."
+        ),
+        panels: vec![
+            panel(
+                "inertial",
+                &format!("Inertial frame (Galactic centre fixed), M = {m:.0e} M_sun"),
+                &t.response_inertial,
+                &t.response_inertial_error,
+            ),
+            panel(
+                "galactic_centre",
+                &format!("Galactic-centre frame (tidal impulse), M = {m:.0e} M_sun"),
+                &t.response_galactic_centre,
+                &t.response_galactic_centre_error,
+            ),
+        ],
+    }
 }

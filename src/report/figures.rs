@@ -304,3 +304,59 @@ pub fn mc_runs(
     }
     Ok(runs)
 }
+
+/// One adiabatic fit R = (1 + (omega b/u)^2)^(-gamma) of the shipped table, as it records it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ShippedFit {
+    /// "inertial" or "galactic_centre".
+    pub frame: String,
+    /// "orbital" or "epicyclic".
+    pub frequency: String,
+    pub omega_km_s_kpc: f64,
+    pub gamma: f64,
+    pub gamma_error: f64,
+    pub chi2_per_dof: f64,
+}
+
+/// `fig_kick_response`: the shipped kick-response table (`data/kick_response_fiducial.json`,
+/// `ResponseTable::shipped`) and the adiabatic fits it records (read from the same JSON; nothing
+/// is refitted here).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct KickResponseFigure {
+    pub table: crate::diffusion::calibrated::ResponseTable,
+    pub fits: Vec<ShippedFit>,
+}
+
+pub fn kick_response_shipped() -> Result<KickResponseFigure, FigureDataError> {
+    use crate::diffusion::calibrated::{ResponseTable, SHIPPED_JSON};
+    let invalid = |m: String| FigureDataError::Report(ReportError::Invalid(m));
+    let table = ResponseTable::shipped().map_err(|e| invalid(e.to_string()))?;
+    let json: serde_json::Value =
+        serde_json::from_str(SHIPPED_JSON).map_err(|e| invalid(e.to_string()))?;
+    let mut fits = Vec::new();
+    for frame in ["inertial", "galactic_centre"] {
+        let list = json[frame]["adiabatic_fits"].as_array().ok_or_else(|| {
+            invalid(format!(
+                "data/kick_response_fiducial.json: {frame}.adiabatic_fits missing"
+            ))
+        })?;
+        for f in list {
+            let num = |k: &str| {
+                f[k].as_f64().ok_or_else(|| {
+                    invalid(format!(
+                        "data/kick_response_fiducial.json: {frame}.adiabatic_fits.{k} missing"
+                    ))
+                })
+            };
+            fits.push(ShippedFit {
+                frame: frame.into(),
+                frequency: f["frequency"].as_str().unwrap_or("?").into(),
+                omega_km_s_kpc: num("omega_km_s_kpc")?,
+                gamma: num("gamma")?,
+                gamma_error: num("gamma_error")?,
+                chi2_per_dof: num("chi2_per_dof")?,
+            });
+        }
+    }
+    Ok(KickResponseFigure { table, fits })
+}

@@ -128,3 +128,34 @@ fn quick_figures_are_written_with_their_names_content_and_note() {
         }
     }
 }
+
+/// The validation table is computed: scaling the subhalo density by 10 (an input the paper's
+/// numbers do not depend on) changes our t_diff(<1e7 M_sun) by 10x and leaves the paper's column
+/// alone; Table 1's rows, which do not depend on the density, stay the same.
+#[test]
+fn the_validation_table_is_built_from_computed_values() {
+    use erasure::report::figures::{validation_markdown, validation_rows};
+    let base = erasure::scenario::load(None).unwrap();
+    let dense = base
+        .with_override("subhaloes.density_scale", toml::Value::Float(10.0))
+        .unwrap();
+    let a = validation_rows(&base, None).unwrap();
+    let b = validation_rows(&dense, None).unwrap();
+    assert_eq!(a.len(), b.len());
+    let row = |rows: &[erasure::report::figures::ValidationRow], q: &str| {
+        rows.iter()
+            .find(|r| r.quantity == q)
+            .unwrap_or_else(|| panic!("no row {q:?}"))
+            .clone()
+    };
+    let q = "t_diff(<1e7 M_sun) against the bar age, ours";
+    let (ra, rb) = (row(&a, q), row(&b, q));
+    assert_eq!(ra.paper, rb.paper);
+    let ta: f64 = ra.ours.trim_end_matches(" Gyr").parse().unwrap();
+    let tb: f64 = rb.ours.trim_end_matches(" Gyr").parse().unwrap();
+    // t_diff is inversely proportional to the density (D_II linear in it); 4 printed digits
+    assert!((ta / tb - 10.0).abs() < 0.01, "{ta} / {tb}");
+    let t1 = "Delta I_half(OLR) / Delta I_half(CR), Omega_p = 35 km/s/kpc";
+    assert_eq!(row(&a, t1), row(&b, t1));
+    assert_ne!(validation_markdown(&a), validation_markdown(&b));
+}

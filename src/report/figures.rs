@@ -360,3 +360,259 @@ pub fn kick_response_shipped() -> Result<KickResponseFigure, FigureDataError> {
     }
     Ok(KickResponseFigure { table, fits })
 }
+
+/// One row of `validation/REPORT.md`: a number or claim of the paper beside ours, computed.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ValidationRow {
+    pub quantity: String,
+    /// Where the paper says it (LaTeX label or section).
+    pub source: String,
+    pub paper: String,
+    pub ours: String,
+    /// ours / paper where both are numbers.
+    pub ratio: Option<f64>,
+    pub verdict: String,
+}
+
+fn cumulative_at(r: &AnalyticReport, mass: f64) -> Option<&super::analytic::CumulativePoint> {
+    r.cumulative
+        .iter()
+        .min_by(|a, b| {
+            let da = (a.mass_max_msun.ln() - mass.ln()).abs();
+            let db = (b.mass_max_msun.ln() - mass.ln()).abs();
+            da.total_cmp(&db)
+        })
+        .filter(|p| (p.mass_max_msun.ln() - mass.ln()).abs() < 0.05)
+}
+
+fn mass_text(m: Option<f64>) -> String {
+    m.map_or("none (t_diff(<M) > bar age for every M)".into(), |m| {
+        format!("{m:.2e} M_sun")
+    })
+}
+
+/// The rows of `validation/REPORT.md` computed from analytic reports of `base` and its variants
+/// (Table 1, the erasure-mass headline, the density scalings, the 1e7 M_sun insensitivity, WDM,
+/// Hernquist) and, if given, the Monte Carlo runs of `mc_runs` (the diffusion approximation's
+/// verdict). The paper's values come from `report::paper`.
+pub fn validation_rows(
+    base: &Scenario,
+    mc: Option<&[McRun]>,
+) -> Result<Vec<ValidationRow>, FigureDataError> {
+    use super::paper;
+    let mut rows = Vec::new();
+    // Table 1: printed to two decimals, so "reproduced" within half the last digit.
+    for (omega, printed) in paper::TABLE1_HALF_WIDTH_RATIOS {
+        let r = analytic(
+            &base.with_override("bar.pattern_speed_km_s_kpc", toml::Value::Float(omega))?,
+        )?;
+        for (k, (name, _)) in paper::TABLE1_RESONANCES.iter().enumerate() {
+            let Some(ours) = r.half_width_ratios.iter().find(|h| h.resonance == *name) else {
+                continue;
+            };
+            let ok = (ours.ratio - printed[k]).abs() <= 0.005 + 1e-9;
+            rows.push(ValidationRow {
+                quantity: format!(
+                    "Delta I_half({name}) / Delta I_half(CR), Omega_p = {omega} km/s/kpc"
+                ),
+                source: "tab:resonances".into(),
+                paper: format!("{:.2}", printed[k]),
+                ours: format!("{:.3}", ours.ratio),
+                ratio: Some(ours.ratio / printed[k]),
+                verdict: if ok {
+                    "reproduced (to the printed digits)".into()
+                } else {
+                    "differs beyond the printed digits".into()
+                },
+            });
+        }
+    }
+    let printed_bar = [(
+        "bar.normalisation",
+        toml::Value::String("as_printed".into()),
+    )];
+    let with = |sets: &[(&str, toml::Value)]| -> Result<AnalyticReport, FigureDataError> {
+        let mut s = base.clone();
+        for (k, v) in sets {
+            s = s.with_override(k, v.clone())?;
+        }
+        Ok(analytic(&s)?)
+    };
+    let ours = analytic(base)?;
+    let printed = with(&printed_bar)?;
+    // The headline: erased by the population above ~1e8 M_sun (sec:conclusions, fig:timescale).
+    for (label, r, why) in [
+        (
+            "bar normalised at co-rotation (ours, DESIGN.md)",
+            &ours,
+            "differs: with the bar normalised at co-rotation (DESIGN.md, bar normalisation) Delta I_half is wide and t_diff long",
+        ),
+        ("bar as printed (paper's formula)", &printed, ""),
+    ] {
+        let m = r.erasure_mass_msun;
+        let reproduced = m.is_some_and(|m| (3e7..=3e8).contains(&m));
+        rows.push(ValidationRow {
+            quantity: format!("erasure mass: t_diff(<M) = {} Gyr, {label}", r.bar_age_gyr),
+            source: "sec:conclusions, fig:timescale".into(),
+            paper: "~1e8 M_sun".into(),
+            ours: mass_text(m),
+            ratio: m.map(|m| m / 1e8),
+            verdict: if reproduced {
+                "reproduced (within a factor 3 of 1e8 M_sun)".into()
+            } else if why.is_empty() {
+                "differs: not within a factor 3 of 1e8 M_sun".into()
+            } else {
+                why.into()
+            },
+        });
+    }
+    // Below 1e7 M_sun the resonance is insensitive: t_diff(<1e7) > bar age.
+    for (label, r) in [("ours", &ours), ("bar as printed", &printed)] {
+        if let Some(p) = cumulative_at(r, 1e7) {
+            let t = p.t_diff_gyr.unwrap_or(f64::INFINITY);
+            rows.push(ValidationRow {
+                quantity: format!("t_diff(<1e7 M_sun) against the bar age, {label}"),
+                source: "abstract, sec:conclusions".into(),
+                paper: format!("> {} Gyr (insensitive below 1e7 M_sun)", r.bar_age_gyr),
+                ours: format!("{t:.3e} Gyr"),
+                ratio: None,
+                verdict: if t > r.bar_age_gyr {
+                    "reproduced".into()
+                } else {
+                    "differs: t_diff(<1e7 M_sun) is below the bar age".into()
+                },
+            });
+        }
+    }
+    // Density scalings 1/3 and 1/6 (fig:constraints): t_diff stays above the bar age up to 1e8
+    // and 1e9 M_sun respectively, i.e. the erasure mass is at least that.
+    for (scale, limit, name) in [(1.0 / 3.0, 1e8, "1/3"), (1.0 / 6.0, 1e9, "1/6")] {
+        for (label, extra) in [("ours", None), ("bar as printed", Some(&printed_bar))] {
+            let mut sets = vec![("subhaloes.density_scale", toml::Value::Float(scale))];
+            if let Some(p) = extra {
+                sets.extend(p.iter().cloned());
+            }
+            let r = with(&sets)?;
+            let m = r.erasure_mass_msun;
+            rows.push(ValidationRow {
+                quantity: format!("erasure mass with the density x {name}, {label}"),
+                source: "fig:constraints".into(),
+                paper: format!(">= ~{limit:.0e} M_sun"),
+                ours: mass_text(m),
+                ratio: m.map(|m| m / limit),
+                verdict: if m.is_none_or(|m| m >= limit / 2.0) {
+                    "reproduced (erasure mass above ~half the stated limit, or none)".into()
+                } else {
+                    "differs: erased below the stated mass".into()
+                },
+            });
+        }
+    }
+    // WDM reduces D_II below ~1e8 M_sun (sec:conclusions).
+    for kev in [5.0, 3.0] {
+        let r = with(&[("subhaloes.wdm_mass_kev", toml::Value::Float(kev))])?;
+        if let (Some(w), Some(c)) = (cumulative_at(&r, 1e8), cumulative_at(&ours, 1e8)) {
+            let q = w.d_ii_kpc2_km2_s2_per_gyr / c.d_ii_kpc2_km2_s2_per_gyr;
+            rows.push(ValidationRow {
+                quantity: format!("D_II(<1e8 M_sun), WDM {kev} keV / CDM"),
+                source: "sec:conclusions, fig:diffusion_coefficient".into(),
+                paper: "< 1 (reduced)".into(),
+                ours: format!("{q:.3}"),
+                ratio: None,
+                verdict: if q < 1.0 {
+                    "reproduced".into()
+                } else {
+                    "differs: not reduced".into()
+                },
+            });
+        }
+    }
+    // Hernquist against Plummer: "minimal difference" (app. A, fig:subhalo_type_compare).
+    let h = with(&[("subhaloes.profile", toml::Value::String("hernquist".into()))])?;
+    if let (Some(a), Some(b)) = (h.cumulative.last(), ours.cumulative.last()) {
+        let q = a.d_ii_kpc2_km2_s2_per_gyr / b.d_ii_kpc2_km2_s2_per_gyr;
+        rows.push(ValidationRow {
+            quantity: "D_II(<M_max), exact Hernquist (r_s = 1.05 kpc) / Plummer (1.62 kpc)".into(),
+            source: "fig:subhalo_type_compare".into(),
+            paper: "~1 (minimal difference)".into(),
+            ours: format!("{q:.3}"),
+            ratio: Some(q),
+            verdict: if (q - 1.0).abs() < 0.25 {
+                "reproduced (within 25%)".into()
+            } else {
+                "differs by more than 25%".into()
+            },
+        });
+    }
+    // The Monte Carlo's verdict on the diffusion approximation at the last output time.
+    for run in mc.unwrap_or(&[]) {
+        let s = &run.summary;
+        let (Some(last), Some(t)) = (
+            s.series.last(),
+            s.series.last().map(|p| units::to_gyr(p.time)),
+        ) else {
+            continue;
+        };
+        let Some(ci) = last.escaped_ci68 else {
+            continue;
+        };
+        let k = s.series.len() - 1;
+        let mut preds = Vec::new();
+        if let Some(j) = &s.predicted_escaped_libration {
+            preds.push(("J-FP", j[k]));
+        }
+        if s.predicted_escaped_free
+            .get(k)
+            .is_some_and(|v| v.is_finite())
+        {
+            preds.push(("free series", s.predicted_escaped_free[k]));
+        }
+        for (name, p) in preds {
+            rows.push(ValidationRow {
+                quantity: format!(
+                    "escaped fraction at {t:.1} Gyr, {}: {name} prediction",
+                    run.label
+                ),
+                source: "Monte Carlo (sec:diffusion's approximation)".into(),
+                paper: format!("{p:.4} (prediction)"),
+                ours: format!(
+                    "{:.4} [{:.4}, {:.4}] (68% CI, {} stars)",
+                    last.escaped.value, ci.lo, ci.hi, s.stars
+                ),
+                ratio: (p > 0.0).then(|| last.escaped.value / p),
+                verdict: if ci.contains(p) {
+                    "agrees within the 68% interval".into()
+                } else {
+                    format!(
+                        "differs: prediction outside the 68% interval ({})",
+                        if p > ci.hi {
+                            "overpredicts"
+                        } else {
+                            "underpredicts"
+                        }
+                    )
+                },
+            });
+        }
+    }
+    Ok(rows)
+}
+
+/// The rows as a Markdown table.
+pub fn validation_markdown(rows: &[ValidationRow]) -> String {
+    let mut out = String::from(
+        "| quantity | source | paper | ours | ratio ours/paper | verdict |\n|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        out.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} |\n",
+            r.quantity,
+            r.source,
+            r.paper,
+            r.ours,
+            r.ratio.map_or("".into(), |q| format!("{q:.3}")),
+            r.verdict
+        ));
+    }
+    out
+}

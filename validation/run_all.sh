@@ -20,4 +20,5 @@ run() {
 run paper_analytic cargo run -q --release --locked --example paper_analytic
 run montecarlo cargo run -q --release --locked --example montecarlo_validation -- "$stars"
 run flyby_grid cargo run -q --release --locked --example flyby_grid
+run report cargo run -q --release --locked --example report -- --quick
 echo "reports in validation/out/"

@@ -377,7 +377,12 @@ fn escaped_panel(title: &str, s: &RunSummary, colour: usize) -> Chart {
         Axis::linear("t [Gyr]"),
         Axis::linear("fraction of stars"),
     )
-    .with_legend(Legend::UpperLeft)
+    // the legend where the curves are not: above them while few stars escape, below once most do
+    .with_legend(if s.series.last().is_some_and(|p| p.escaped.value > 0.5) {
+        Legend::LowerRight
+    } else {
+        Legend::UpperLeft
+    })
     .with(
         Series::line(
             "escaped (measured, 68% CI)",

@@ -335,12 +335,12 @@ fn table(s: &RunSummary, scenario: &Scenario, threads: usize) -> String {
     writeln!(t).unwrap();
     writeln!(
         t,
-        "{:>8} {:>22} {:>26} {:>18} {:>18} {:>10} {:>10}",
+        "{:>8} {:>22} {:>26} {:>25} {:>25} {:>10} {:>10}",
         "t [Gyr]",
         "dI_rms [kpc km/s]",
         "D_meas [kpc2km2/s2/Gyr]",
-        "escaped",
-        "untrapped",
+        "escaped [68% CI]",
+        "untrapped [68% CI]",
         "pred free",
         "pred lib"
     )
@@ -352,16 +352,16 @@ fn table(s: &RunSummary, scenario: &Scenario, threads: usize) -> String {
             .map_or("-".to_string(), |v| format!("{:.4}", v[k]));
         writeln!(
             t,
-            "{:>8.3} {:>10.4} +- {:<8.2e} {:>12.4e} +- {:<9.2e} {:>7.4} +- {:<6.4} {:>7.4} +- {:<6.4} {:>10.4} {:>10}",
+            "{:>8.3} {:>10.4} +- {:<8.2e} {:>12.4e} +- {:<9.2e} {:>7.4} {:<17} {:>7.4} {:<17} {:>10.4} {:>10}",
             units::to_gyr(p.time),
             p.delta_i_rms.value,
             p.delta_i_rms.stderr,
             per_gyr(p.diffusion.value),
             per_gyr(p.diffusion.stderr),
             p.escaped.value,
-            p.escaped.stderr,
+            interval(p.escaped_ci68),
             p.untrapped.value,
-            p.untrapped.stderr,
+            interval(p.untrapped_ci68),
             s.predicted_escaped_free[k],
             lib
         ).unwrap();
@@ -463,4 +463,9 @@ fn table(s: &RunSummary, scenario: &Scenario, threads: usize) -> String {
         s.libration_numerical_error
     ).unwrap();
     t
+}
+
+/// A Clopper-Pearson 68% interval as "[lo, hi]" (never empty, also at 0/N and N/N), or "-".
+fn interval(ci: Option<crate::montecarlo::statistics::Interval>) -> String {
+    ci.map_or("-".to_string(), |c| format!("[{:.4}, {:.4}]", c.lo, c.hi))
 }

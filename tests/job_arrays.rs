@@ -8,6 +8,22 @@
 use hdf5::types::{TypeDescriptor, VarLenUnicode};
 use std::path::{Path, PathBuf};
 use std::process::Output;
+use std::sync::{RwLock, RwLockReadGuard, RwLockWriteGuard};
+
+/// HDF5 opens files without close-on-exec and locks them with `flock`. A child `erasure`
+/// spawned by another test thread while this process holds a part open read-write inherits the
+/// descriptor, and with it the lock, for its whole life: the merge that then opens the forged
+/// part fails with "unable to lock file" (seen once in CI). So spawning a child (shared) and
+/// opening a file in this process (exclusive) never overlap.
+static FORK_GUARD: RwLock<()> = RwLock::new(());
+
+fn spawning() -> RwLockReadGuard<'static, ()> {
+    FORK_GUARD.read().unwrap_or_else(|e| e.into_inner())
+}
+
+fn opening_in_process() -> RwLockWriteGuard<'static, ()> {
+    FORK_GUARD.write().unwrap_or_else(|e| e.into_inner())
+}
 
 const SCENARIO: &str = r#"
 seed = 4242
@@ -28,6 +44,7 @@ fn tmpdir(name: &str) -> PathBuf {
 }
 
 fn erasure(dir: &Path, args: &[&str]) -> Output {
+    let _guard = spawning();
     std::process::Command::new(env!("CARGO_BIN_EXE_erasure"))
         .current_dir(dir)
         .args(args)
@@ -65,6 +82,7 @@ fn part(dir: &Path, range: &str, name: &str, extra: &[&str]) {
 /// Every dataset (as exact bits) and root attribute of an HDF5 file, `command` left out, in a
 /// sorted, printable form: two files give equal lists iff their contents agree bit for bit.
 fn contents(path: &Path) -> Vec<(String, String)> {
+    let _guard = opening_in_process();
     let file = hdf5::File::open(path).unwrap();
     let mut out = Vec::new();
     for name in file.attr_names().unwrap() {
@@ -189,6 +207,7 @@ fn two_and_three_part_merges_equal_one_run_bit_for_bit_in_any_order() {
 
 /// Replace a text root attribute of an HDF5 file (as a forged or foreign part would have it).
 fn set_text_attr(path: &Path, name: &str, value: &str) {
+    let _guard = opening_in_process();
     let file = hdf5::File::open_rw(path).unwrap();
     file.delete_attr(name).unwrap();
     file.new_attr::<VarLenUnicode>()
@@ -276,6 +295,7 @@ fn merge_refuses_overlapping_missing_and_bad_parts() {
     // a corrupted accumulator: one digit changed in its JSON, caught by the CRC
     std::fs::copy(dir.join("p1.h5"), dir.join("flip.h5")).unwrap();
     {
+        let _guard = opening_in_process();
         let file = hdf5::File::open_rw(dir.join("flip.h5")).unwrap();
         let ds = file.dataset("accumulator_json").unwrap();
         let json: VarLenUnicode = ds.read_scalar().unwrap();

@@ -31,8 +31,7 @@ use super::potential::{
     CentreFrame, HostGalaxy, MovingSubhalo, Potential, Sum, equations_of_motion,
 };
 use crate::resonance::Resonance;
-use crate::subhalo::{ProfileKind, SubhaloProfile};
-use crate::units::G;
+use crate::subhalo::ProfileKind;
 use nalgebra::Vector3;
 use std::f64::consts::PI;
 
@@ -323,23 +322,12 @@ impl FlybySetup {
 }
 
 /// Straight-line impulse Delta v = (2GM/u) h(b) b_hat (paper eq. after `eq:force_plummer`),
-/// km/s. Plummer: h = b/(b^2 + r_s^2); Hernquist: the exact shape of `SubhaloProfile`.
+/// km/s: the profile's own impulse ([`ProfileKind::impulse`], the one the Monte Carlo and the
+/// analytic model use) with the encounter's mass and r_s.
 pub fn impulse(encounter: &Encounter, b_vec: &Vector3<f64>, u: f64) -> Vector3<f64> {
-    let b = b_vec.norm();
-    if b == 0.0 {
-        return Vector3::zeros();
-    }
-    let r_s = encounter.scale_radius;
-    let shape = match encounter.kind {
-        ProfileKind::Plummer => b / (b * b + r_s * r_s),
-        ProfileKind::Hernquist => SubhaloProfile {
-            kind: ProfileKind::Hernquist,
-            scale_radius_at_1e8: 1.05,
-            scale_radius_factor: 1.0,
-        }
-        .impulse_shape(b, r_s),
-    };
-    2.0 * G * encounter.mass / u * shape / b * b_vec
+    encounter
+        .kind
+        .impulse(encounter.mass, encounter.scale_radius, b_vec, u)
 }
 
 /// The star's straight-line impulse minus the Galactic centre's (at the origin) from the same

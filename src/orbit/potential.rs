@@ -4,7 +4,6 @@
 
 use crate::galaxy::{AnalyticBar, CoredLogHalo};
 use crate::subhalo::ProfileKind;
-use crate::units::G;
 use nalgebra::Vector3;
 
 use super::ferrers::FerrersBar;
@@ -185,32 +184,16 @@ impl MovingSubhalo {
     }
 }
 
+/// The profile's own potential and acceleration ([`ProfileKind::potential`],
+/// [`ProfileKind::acceleration`]) about the subhalo's position at t.
 impl Potential for MovingSubhalo {
     fn potential(&self, x: &Vector3<f64>, t: f64) -> f64 {
         let d = (x - self.position(t)).norm();
-        let gm = G * self.mass;
-        match self.kind {
-            ProfileKind::Plummer => -gm / (d * d + self.scale_radius * self.scale_radius).sqrt(),
-            ProfileKind::Hernquist => -gm / (d + self.scale_radius),
-        }
+        self.kind.potential(self.mass, self.scale_radius, d)
     }
     fn acceleration(&self, x: &Vector3<f64>, t: f64) -> Vector3<f64> {
-        let dv = x - self.position(t);
-        let gm = G * self.mass;
-        match self.kind {
-            ProfileKind::Plummer => {
-                let s2 = dv.norm_squared() + self.scale_radius * self.scale_radius;
-                -gm / (s2 * s2.sqrt()) * dv
-            }
-            ProfileKind::Hernquist => {
-                let d = dv.norm();
-                if d == 0.0 {
-                    return Vector3::zeros();
-                }
-                let s = d + self.scale_radius;
-                -gm / (d * s * s) * dv
-            }
-        }
+        self.kind
+            .acceleration(self.mass, self.scale_radius, &(x - self.position(t)))
     }
 }
 

@@ -23,6 +23,75 @@ pub enum ProfileKind {
     Hernquist,
 }
 
+/// The one implementation of each profile's potential, attraction and straight-line impulse, as
+/// functions of (M, r_s): the Monte Carlo and the analytic model reach them through
+/// [`SubhaloProfile`] (which supplies r_s(M)), the orbit code's moving subhalo and the flyby's
+/// impulse through [`ProfileKind`] with the encounter's own r_s.
+impl ProfileKind {
+    /// Phi(r) of a subhalo of `mass` (M_sun) and scale radius `r_s` (kpc) at distance r (kpc),
+    /// (km/s)^2: Plummer -GM/sqrt(r^2 + r_s^2), Hernquist -GM/(r + r_s).
+    #[inline]
+    pub fn potential(self, mass: f64, r_s: f64, r: f64) -> f64 {
+        let gm = G * mass;
+        match self {
+            ProfileKind::Plummer => -gm / (r * r + r_s * r_s).sqrt(),
+            ProfileKind::Hernquist => -gm / (r + r_s),
+        }
+    }
+
+    /// -grad Phi at `separation` = x - x_subhalo (kpc), (km/s)^2/kpc: Plummer
+    /// -GM d/(d^2 + r_s^2)^(3/2), Hernquist -GM d/(|d| (|d| + r_s)^2) (0 at d = 0, where the
+    /// cusp's force has no direction).
+    #[inline]
+    pub fn acceleration(self, mass: f64, r_s: f64, separation: &Vector3<f64>) -> Vector3<f64> {
+        let gm = G * mass;
+        match self {
+            ProfileKind::Plummer => {
+                let s2 = separation.norm_squared() + r_s * r_s;
+                -gm / (s2 * s2.sqrt()) * separation
+            }
+            ProfileKind::Hernquist => {
+                let d = separation.norm();
+                if d == 0.0 {
+                    return Vector3::zeros();
+                }
+                let s = d + r_s;
+                -gm / (d * s * s) * separation
+            }
+        }
+    }
+
+    /// |dPhi/dr| at distance r (kpc), (km/s)^2/kpc: the magnitude of [`Self::acceleration`].
+    pub fn attraction(self, mass: f64, r_s: f64, r: f64) -> f64 {
+        -self.acceleration(mass, r_s, &Vector3::new(r, 0.0, 0.0)).x
+    }
+
+    /// The shape factor h(b; r_s) (1/kpc): derivation in [`SubhaloProfile::impulse_shape`].
+    #[inline]
+    pub fn impulse_shape(self, b: f64, r_s: f64) -> f64 {
+        match self {
+            // b = 0 is a head-on passage: no transverse kick (and 0/0 for a point mass)
+            ProfileKind::Plummer if b == 0.0 => 0.0,
+            ProfileKind::Plummer => b / (b * b + r_s * r_s),
+            ProfileKind::Hernquist => hernquist_shape(b, r_s),
+        }
+    }
+
+    /// Delta v = (2GM/u) h(|b|; r_s) b_hat (km/s) on a star at rest from a subhalo of `mass`
+    /// (M_sun) and scale radius `r_s` (kpc) passing on the straight line b_vec + u_vec t (b_vec
+    /// perpendicular to u_vec, pointing from the star to the closest approach; kpc, km/s).
+    /// 0 for b = 0 (head-on: no transverse kick).
+    #[inline]
+    pub fn impulse(self, mass: f64, r_s: f64, b_vec: &Vector3<f64>, u: f64) -> Vector3<f64> {
+        let b = b_vec.norm();
+        if b == 0.0 {
+            return Vector3::zeros();
+        }
+        let h = self.impulse_shape(b, r_s);
+        b_vec * (2.0 * G * mass / u * h / b)
+    }
+}
+
 /// A profile and its mass-size relation r_s(M) = f_s r_8 (M / 1e8 M_sun)^(1/2).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SubhaloProfile {
@@ -64,22 +133,16 @@ impl SubhaloProfile {
         self.scale_radius_factor * self.scale_radius_at_1e8 * (mass / 1e8).sqrt()
     }
 
-    /// Potential of a subhalo of `mass` (M_sun) at distance r (kpc), (km/s)^2.
+    /// Potential of a subhalo of `mass` (M_sun) at distance r (kpc), (km/s)^2
+    /// ([`ProfileKind::potential`] with r_s(M)).
     pub fn potential(&self, mass: f64, r: f64) -> f64 {
-        let a = self.scale_radius(mass);
-        match self.kind {
-            ProfileKind::Plummer => -G * mass / (r * r + a * a).sqrt(),
-            ProfileKind::Hernquist => -G * mass / (r + a),
-        }
+        self.kind.potential(mass, self.scale_radius(mass), r)
     }
 
-    /// Magnitude of the attraction at distance r, -dPhi/dr > 0, (km/s)^2/kpc.
+    /// Magnitude of the attraction at distance r, -dPhi/dr > 0, (km/s)^2/kpc
+    /// ([`ProfileKind::attraction`] with r_s(M)).
     pub fn attraction(&self, mass: f64, r: f64) -> f64 {
-        let a = self.scale_radius(mass);
-        match self.kind {
-            ProfileKind::Plummer => G * mass * r / (r * r + a * a).powf(1.5),
-            ProfileKind::Hernquist => G * mass / ((r + a) * (r + a)),
-        }
+        self.kind.attraction(mass, self.scale_radius(mass), r)
     }
 
     /// The shape factor h(b; r_s) (1/kpc) of the straight-line impulse
@@ -108,26 +171,18 @@ impl SubhaloProfile {
     /// coefficients of e^k; it is analytic through c = 1. For b < a the closed form is evaluated
     /// as h = b (a arccosh(a/b)/sqrt(a^2 - b^2) - 1)/(a^2 - b^2), with
     /// arccosh(a/b) = ln(a + sqrt(a^2 - b^2)) - ln b, so tiny b neither overflows nor cancels.
+    #[inline]
     pub fn impulse_shape(&self, b: f64, r_s: f64) -> f64 {
-        match self.kind {
-            // b = 0 is a head-on passage: no transverse kick (and 0/0 for a point mass)
-            ProfileKind::Plummer if b == 0.0 => 0.0,
-            ProfileKind::Plummer => b / (b * b + r_s * r_s),
-            ProfileKind::Hernquist => hernquist_shape(b, r_s),
-        }
+        self.kind.impulse_shape(b, r_s)
     }
 
     /// Delta v (km/s) on a star at rest from a subhalo of `mass` passing on the straight line
     /// b_vec + u_vec t (b_vec perpendicular to u_vec; kpc, km/s): (2GM/u) h(|b|) b_hat.
     /// The star is pulled towards the subhalo's closest approach, i.e. along +b_vec when b_vec
     /// points from the star to the subhalo.
+    /// ([`ProfileKind::impulse`] with r_s(M)).
     pub fn impulse(&self, mass: f64, b_vec: &Vector3<f64>, u: f64) -> Vector3<f64> {
-        let b = b_vec.norm();
-        if b == 0.0 {
-            return Vector3::zeros();
-        }
-        let h = self.impulse_shape(b, self.scale_radius(mass));
-        b_vec * (2.0 * G * mass / u * h / b)
+        self.kind.impulse(mass, self.scale_radius(mass), b_vec, u)
     }
 
     /// B(M) = 2 * integral_0^b_max b h(b)^2 db (dimensionless), the impact-parameter integral of

@@ -7,6 +7,22 @@ use hdf5::types::VarLenUnicode;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::{RwLock, RwLockReadGuard, RwLockWriteGuard};
+
+/// HDF5 opens files without close-on-exec and flocks them: a child forked while this process
+/// holds a file open inherits the lock, and the child (or a later one) that opens that file
+/// fails with "unable to lock file" (`FORK_GUARD` in tests/job_arrays.rs). The tests here run
+/// in parallel threads, so spawning a child (shared) and opening a file in-process (exclusive)
+/// never overlap, and each test opens its files only after every child that touches them exited.
+static FORK_GUARD: RwLock<()> = RwLock::new(());
+
+fn spawning() -> RwLockReadGuard<'static, ()> {
+    FORK_GUARD.read().unwrap_or_else(|e| e.into_inner())
+}
+
+fn opening_in_process() -> RwLockWriteGuard<'static, ()> {
+    FORK_GUARD.write().unwrap_or_else(|e| e.into_inner())
+}
 
 /// A scenario small enough for every command to take well under a second: a short Monte Carlo
 /// of 4 stars counting only M > 1e8 M_sun, 2 slow angles over 4 Gyr for the flyby, a 2 x 2 x 2
@@ -59,6 +75,7 @@ fn tmpdir(name: &str) -> PathBuf {
 }
 
 fn json_of(command: &str, scenario: &Path, extra: &[&str]) -> Value {
+    let _guard = spawning();
     let out = Command::new(env!("CARGO_BIN_EXE_erasure"))
         .arg(command)
         .arg(scenario)
@@ -155,16 +172,64 @@ fn every_json_carries_the_provenance_and_its_scenario_reproduces_the_result() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A tiny `[kick_response]` grid (1 x 2 x 1 cells, 3 samples) for the kick-response file.
+const TINY_KICK_RESPONSE: &str = "
+[kick_response]
+masses = 1
+impact_parameters = 2
+speeds = 1
+samples = 3
+";
+
+/// Every dataset below `group` (recursively), with its path.
+fn datasets(group: &hdf5::Group, out: &mut Vec<(String, hdf5::Dataset)>) {
+    for ds in group.datasets().unwrap() {
+        out.push((ds.name(), ds));
+    }
+    for g in group.groups().unwrap() {
+        datasets(&g, out);
+    }
+}
+
+/// The layout convention (issue 7 item 3): every dataset of every kind of HDF5 file the program
+/// writes (run, merged run, job-array part, flyby grid and map, kick response) carries a
+/// non-empty `units` and `description` attribute, and every file the JSON provenance as root
+/// attributes.
 #[test]
-fn every_hdf5_file_carries_the_same_provenance_as_the_json() {
+fn every_hdf5_file_carries_the_provenance_and_the_layout_convention() {
     let dir = tmpdir("provenance-h5");
     let path = dir.join("small.toml");
-    std::fs::write(&path, SMALL).unwrap();
-    for command in ["run", "flyby-grid", "flyby-map"] {
-        let h5 = dir.join(format!("{command}.h5"));
-        let json = json_of(command, &path, &["--out", h5.to_str().unwrap()]);
+    std::fs::write(&path, format!("{SMALL}{TINY_KICK_RESPONSE}")).unwrap();
+    let h5 = |name: &str| dir.join(format!("{name}.h5"));
+    let out_arg = |name: &str| h5(name).to_str().unwrap().to_string();
+    // Every child first (each under the spawning guard), then the files, in this process.
+    let mut jsons = Vec::new();
+    for command in ["run", "flyby-grid", "flyby-map", "kick-response"] {
+        let json = json_of(command, &path, &["--out", &out_arg(command)]);
+        jsons.push((command, json));
+    }
+    {
+        let _guard = spawning();
+        for (range, part) in [("0..2", "part0"), ("2..4", "part1")] {
+            let out = Command::new(env!("CARGO_BIN_EXE_erasure"))
+                .args(["run", path.to_str().unwrap(), "--star-range", range])
+                .args(["--partial", &out_arg(part)])
+                .output()
+                .unwrap();
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        }
+        let out = Command::new(env!("CARGO_BIN_EXE_erasure"))
+            .args(["merge", &out_arg("part0"), &out_arg("part1")])
+            .args(["--out", &out_arg("merged")])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+
+    let _guard = opening_in_process();
+    for (command, json) in &jsons {
         let p = &json["provenance"];
-        let file = hdf5::File::open(&h5).unwrap();
+        let file = hdf5::File::open(h5(command)).unwrap();
         // The same process wrote both, so even the command line is the same.
         for (attr, key) in [
             ("command", "command"),
@@ -180,21 +245,32 @@ fn every_hdf5_file_carries_the_same_provenance_as_the_json() {
         }
         let seed: u64 = file.attr("seed").unwrap().read_scalar().unwrap();
         assert_eq!(seed, 97531, "{command}");
-        if command != "run" {
-            // The flyby files' convention: a `units` and a `description` on every dataset.
-            // (The run file's datasets carry `units`; their descriptions belong to its writer.)
-            for name in file.member_names().unwrap() {
-                let ds = file.dataset(&name).unwrap();
-                for attr in ["units", "description"] {
-                    let a: VarLenUnicode = ds
-                        .attr(attr)
-                        .unwrap_or_else(|e| panic!("{command}: {name} has no {attr}: {e}"))
-                        .read_scalar()
-                        .unwrap();
-                    assert!(!a.as_str().is_empty(), "{command}: {name}.{attr}");
-                }
+    }
+    let kinds = ["run", "merged", "part0", "flyby-grid", "flyby-map", "kick-response"];
+    for kind in kinds {
+        let file = hdf5::File::open(h5(kind)).unwrap();
+        assert_eq!(text_attr(&file, "version"), erasure::provenance::VERSION);
+        let mut all = Vec::new();
+        datasets(&file, &mut all);
+        assert!(all.len() >= 2 || kind == "part0", "{kind}: {} datasets", all.len());
+        for (name, ds) in &all {
+            for attr in ["units", "description"] {
+                let a: VarLenUnicode = ds
+                    .attr(attr)
+                    .unwrap_or_else(|e| panic!("{kind}: {name} has no {attr}: {e}"))
+                    .read_scalar()
+                    .unwrap();
+                assert!(!a.as_str().trim().is_empty(), "{kind}: {name}.{attr} is empty");
             }
         }
     }
+    // Control: the walk sees nested groups (the run file's datasets all sit in groups), so a
+    // dataset without the attributes would be found.
+    let run = hdf5::File::open(h5("run")).unwrap();
+    let mut all = Vec::new();
+    datasets(&run, &mut all);
+    assert!(all.iter().any(|(n, _)| n.starts_with("/time_series/")));
+    assert!(run.member_names().unwrap().iter().all(|n| run.dataset(n).is_err()));
+    drop(run);
     std::fs::remove_dir_all(&dir).unwrap();
 }

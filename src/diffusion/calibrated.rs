@@ -188,7 +188,7 @@ impl ResponseTable {
 /// `velocity_integral` (20 nodes per sigma/2 over [0, v_* + 14 sigma]).
 fn speed_node_weights(population: &SubhaloPopulation, speeds: &[f64]) -> Vec<f64> {
     let v = &population.velocities;
-    let hi = v.star_speed + 14.0 * v.sigma;
+    let hi = v.speed_cut();
     let panels = (hi / (0.5 * v.sigma)).ceil() as usize;
     (0..speeds.len())
         .map(|k| {

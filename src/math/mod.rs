@@ -2,6 +2,7 @@
 //! Physics modules call these; nothing here knows about the Galaxy.
 
 pub mod elliptic;
+pub mod gauss;
 pub mod quad;
 pub mod roots;
 pub mod special;

@@ -5,31 +5,14 @@
 //!   J. D. Cook's implementation): adaptive up to about 350 evaluations, tolerant of integrable
 //!   endpoint singularities (r^{2+alpha} at r = 0 in the Einasto normalisation) and, through
 //!   `tanh_sinh_to_infinity`, of semi-infinite ranges. It stops at a requested *absolute* error.
-//! - `gauss_legendre` (fixed 20-point rule from `gauss-quad`, cached, on equal panels): for the
+//! - `gauss_legendre` (fixed 20-point rule of `math::gauss`, cached, on equal panels): for the
 //!   smooth, analytic nested integrals of the diffusion model (over ln M, ln b, u). The error of
 //!   an n-point rule on a panel of width w for an integrand analytic in a Bernstein ellipse of
 //!   parameter rho decays as rho^{-2n}; callers pick panels so that rho >= 3, i.e. relative error
 //!   below 1e-18 per panel, and verify it by halving the panels in their tests.
 
-use gauss_quad::legendre::GaussLegendre;
-use std::num::NonZeroUsize;
-use std::sync::OnceLock;
-
 /// Points of the fixed Gauss-Legendre rule used on each panel.
 pub const GAUSS_LEGENDRE_ORDER: usize = 20;
-
-/// The cached nodes and weights on [-1, 1].
-fn rule() -> &'static [(f64, f64)] {
-    static RULE: OnceLock<Vec<(f64, f64)>> = OnceLock::new();
-    RULE.get_or_init(|| {
-        let n = NonZeroUsize::new(GAUSS_LEGENDRE_ORDER).expect("order is positive");
-        GaussLegendre::new(n)
-            .as_node_weight_pairs()
-            .iter()
-            .map(|&(x, w)| (x, w))
-            .collect()
-    })
-}
 
 /// Result of an adaptive integral: the value, the routine's own error estimate (absolute) and the
 /// number of integrand evaluations.
@@ -66,21 +49,10 @@ pub fn tanh_sinh_to_infinity(f: impl Fn(f64) -> f64, a: f64, abs_tol: f64) -> In
     )
 }
 
-/// integral_a^b f(x) dx with the 20-point Gauss-Legendre rule on `panels` equal panels.
+/// integral_a^b f(x) dx with the 20-point Gauss-Legendre rule on `panels` equal panels (the
+/// cached rule of [`crate::math::gauss`]).
 pub fn gauss_legendre(f: impl Fn(f64) -> f64, a: f64, b: f64, panels: usize) -> f64 {
-    let panels = panels.max(1);
-    let w = (b - a) / panels as f64;
-    let half = 0.5 * w;
-    let mut total = 0.0;
-    for p in 0..panels {
-        let mid = a + (p as f64 + 0.5) * w;
-        let mut s = 0.0;
-        for &(x, wt) in rule() {
-            s += wt * f(mid + half * x);
-        }
-        total += half * s;
-    }
-    total
+    crate::math::gauss::integrate_panels(f, a, b, GAUSS_LEGENDRE_ORDER, panels)
 }
 
 /// integral_a^b f(x) dx (0 < a < b) on a logarithmic grid: x = e^t, dx = x dt, with 20-point

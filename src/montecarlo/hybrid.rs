@@ -145,17 +145,7 @@ pub const DEFAULT_WEAK_KICK_LIMIT: f64 = 0.02;
 
 /// Gauss-Legendre nodes and weights for integral_a^b on `panels` equal panels of `n` nodes.
 fn gl_nodes(n: usize, panels: usize, a: f64, b: f64) -> Vec<(f64, f64)> {
-    let rule = gauss_quad::GaussLegendre::new(n.max(1).try_into().expect("n >= 1"));
-    let panels = panels.max(1);
-    let width = (b - a) / panels as f64;
-    let mut out = Vec::with_capacity(n * panels);
-    for p in 0..panels {
-        let mid = a + (p as f64 + 0.5) * width;
-        for &(x, w) in rule.as_node_weight_pairs().iter() {
-            out.push((mid + 0.5 * width * x, 0.5 * width * w));
-        }
-    }
-    out
+    crate::math::gauss::panel_nodes(n, panels, a, b)
 }
 
 /// Nodes in ln rho over [lo, hi] (panels of at most `efolds` e-folds), returned as (rho, weight
@@ -564,7 +554,7 @@ impl HybridSampler {
             let next = speed_edges.last().expect("non-empty") * 1.25;
             speed_edges.push(next.min(100.0));
         }
-        let u_top = v.star_speed + 12.0 * v.sigma;
+        let u_top = v.speed_cut();
         while *speed_edges.last().expect("non-empty") < u_top {
             let next = speed_edges.last().expect("non-empty") + 10.0;
             speed_edges.push(next.min(u_top));
@@ -915,7 +905,7 @@ impl<'a> WeakQuadrature<'a> {
         boundary: &'a WeakBoundary,
     ) -> Self {
         let v = population.velocities;
-        let grid = speed_grid(v.star_speed + 14.0 * v.sigma);
+        let grid = speed_grid(v.speed_cut());
         let f_over_u = move |u: f64| if u > 0.0 { v.speed_density(u) / u } else { 0.0 };
         let (v2, v4, mu_nodes, w2, w4) = match boundary.kick {
             KickModel::FixedCentre => (

@@ -18,7 +18,8 @@
 //! Shares are each band's D over the sum of the bands of the same kick model, so they add to 1.
 
 use super::encounter::perpendicular_basis;
-use super::tidal::{TidalQuadrature, integrate, nodes, speed_weight};
+use super::tidal::{TidalQuadrature, speed_weight};
+use crate::math::gauss::{panel_nodes as nodes, weighted_sum as integrate};
 use crate::resonance::Resonance;
 use crate::subhalo::{SubhaloPopulation, SubhaloProfile};
 use crate::units::G;

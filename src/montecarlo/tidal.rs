@@ -25,6 +25,7 @@
 //! at |b| < b_max about the star; F^2 ~ r^2/b^4 there, so the relative error is ~(r/b_max)^3.
 
 use super::encounter::perpendicular_basis;
+use crate::math::gauss::{panel_nodes as nodes, weighted_sum as integrate};
 use crate::math::quad::gauss_legendre;
 use crate::resonance::Resonance;
 use crate::subhalo::velocity::fisher_cosine_density;
@@ -70,26 +71,6 @@ impl TidalQuadrature {
         radial_efolds_per_panel: 1.5,
         angle_panels: 2,
     };
-}
-
-/// Gauss-Legendre nodes and weights for integral_a^b on `panels` equal panels of `n` nodes.
-pub(crate) fn nodes(n: usize, panels: usize, a: f64, b: f64) -> Vec<(f64, f64)> {
-    let rule = gauss_quad::GaussLegendre::new(n.max(1).try_into().expect("n >= 1"));
-    let panels = panels.max(1);
-    let width = (b - a) / panels as f64;
-    (0..panels)
-        .flat_map(|p| {
-            let mid = a + (p as f64 + 0.5) * width;
-            rule.as_node_weight_pairs()
-                .iter()
-                .map(move |&(x, w)| (mid + 0.5 * width * x, 0.5 * width * w))
-                .collect::<Vec<_>>()
-        })
-        .collect()
-}
-
-pub(crate) fn integrate(n: &[(f64, f64)], f: impl Fn(f64) -> f64) -> f64 {
-    n.iter().map(|&(x, w)| w * f(x)).sum()
 }
 
 /// G(M, u_hat) = integral over the disc of (F(b) . e_phi)^2 d^2b (kpc^-0: dimensionless), for
@@ -176,7 +157,7 @@ pub fn geometric_factor(
 /// 1/u^2 with the Fisher weight of the direction (f(u) ~ u^2 at 0, so the integrand is finite).
 pub fn speed_weight(population: &SubhaloPopulation, mu: f64, u_min: f64) -> f64 {
     let v = &population.velocities;
-    let u_max = v.star_speed + 12.0 * v.sigma;
+    let u_max = v.speed_cut();
     if u_min >= u_max {
         return 0.0;
     }
@@ -267,7 +248,76 @@ pub fn diffusion_coefficient_with_speed_cut(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::quad::tanh_sinh_to_infinity;
+    use crate::math::special::erfc;
     use crate::subhalo::ProfileKind;
+    use crate::subhalo::velocity::{RelativeVelocityLaw, SPEED_CUT_SIGMAS};
+
+    /// The flux-weighted law's mass beyond U, integral_U^inf u f(u) du / <u>, in closed form
+    /// without the cancellation of 1 - CDF: with
+    /// T(s0; w) = integral_{s0}^inf (s + w)^2 exp(-s^2/2 sigma^2) ds
+    ///          = sigma^2 (s0 + 2w) exp(-s0^2/2 sigma^2)
+    ///            + sigma sqrt(pi/2) (sigma^2 + w^2) erfc(s0/(sqrt2 sigma)),
+    /// the tail is [T(U - v; v) - T(U + v; -v)] / (sigma v sqrt(2 pi) <u>); as v -> 0 it tends
+    /// to the Maxwellian's (1 + x^2/2) exp(-x^2/2), x = U/sigma.
+    fn flux_weighted_tail(law: &RelativeVelocityLaw, cut: f64) -> f64 {
+        let (s, v) = (law.sigma, law.star_speed);
+        if v == 0.0 {
+            let x = cut / s;
+            return (1.0 + 0.5 * x * x) * (-0.5 * x * x).exp();
+        }
+        let t = |s0: f64, w: f64| {
+            s * s * (s0 + 2.0 * w) * (-s0 * s0 / (2.0 * s * s)).exp()
+                + s * (PI / 2.0).sqrt() * (s * s + w * w) * erfc(s0 / (2f64.sqrt() * s))
+        };
+        (t(cut - v, v) - t(cut + v, -v)) / (s * v * (2.0 * PI).sqrt() * law.mean_speed())
+    }
+
+    #[test]
+    fn speed_cut_neglects_less_than_its_stated_tail() {
+        // SPEED_CUT_SIGMAS's doc: at most 99 exp(-98) = 2.7e-41 beyond v_* + 14 sigma, the
+        // largest at v_* -> 0.
+        let bound = 2.71e-41;
+        assert_eq!(SPEED_CUT_SIGMAS, 14.0);
+        for v_over_sigma in [0.0, 0.05, 0.3, 1.15, 3.0, 10.0] {
+            let law = RelativeVelocityLaw {
+                sigma: 200.0,
+                star_speed: 200.0 * v_over_sigma,
+            };
+            let tail = flux_weighted_tail(&law, law.speed_cut());
+            assert!(
+                tail > 0.0 && tail < bound,
+                "v_*/sigma = {v_over_sigma}: tail {tail:e}"
+            );
+            // The closed form against quadrature of the density itself (v_* > 0; the density's
+            // own closed form holds there), at the cut and at a cut of 3 sigma, where the tail
+            // (~1e-2) is also 1 - CDF: the closed form is what the assertion above measures.
+            if v_over_sigma > 0.0 {
+                for cut in [law.speed_cut(), law.star_speed + 3.0 * law.sigma] {
+                    let want = flux_weighted_tail(&law, cut);
+                    let q = tanh_sinh_to_infinity(
+                        |u| law.flux_weighted_speed_density(u),
+                        cut,
+                        1e-9 * want / law.sigma,
+                    )
+                    .value;
+                    assert!(
+                        (q / want - 1.0).abs() < 1e-6,
+                        "v_*/sigma = {v_over_sigma}, cut {cut}: {q:e} vs {want:e}"
+                    );
+                }
+                let cut = law.star_speed + 3.0 * law.sigma;
+                let one_minus_cdf = 1.0 - law.flux_weighted_speed_cdf(cut);
+                assert!((one_minus_cdf - flux_weighted_tail(&law, cut)).abs() < 1e-12);
+            }
+        }
+        // Control: a 3 sigma cut would neglect far more than the bound (so the test can fail).
+        let law = RelativeVelocityLaw {
+            sigma: 200.0,
+            star_speed: 230.0,
+        };
+        assert!(flux_weighted_tail(&law, law.star_speed + 3.0 * law.sigma) > 1e-3);
+    }
 
     fn plummer() -> SubhaloProfile {
         SubhaloProfile {

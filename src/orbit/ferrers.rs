@@ -96,10 +96,7 @@ impl FerrersBar {
     /// The same bar with an n-node Gauss-Legendre rule for the shell integrals (for
     /// convergence checks; the default is [`FERRERS_NODES`]).
     pub fn with_quadrature_nodes(mut self, n: usize) -> Self {
-        let rule =
-            gauss_quad::GaussLegendre::new(std::num::NonZeroUsize::new(n.max(1)).expect("n >= 1"));
-        let pairs: Vec<(f64, f64)> = rule
-            .into_node_weight_pairs()
+        let pairs: Vec<(f64, f64)> = crate::math::gauss::rule(n)
             .iter()
             .map(|&(x, w)| ((0.5 * (x + 1.0)).powi(2), 0.5 * w))
             .collect();

@@ -27,7 +27,7 @@ fn dataset(
     units_attr: &str,
     description: &str,
 ) -> hdf5::Result<()> {
-    write_dataset(file, name, &shape, data, units_attr, Some(description))
+    write_dataset(file, name, &shape, data, units_attr, description)
 }
 
 fn write_flyby_provenance(

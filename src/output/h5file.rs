@@ -84,26 +84,29 @@ pub fn write_text_attr(location: &hdf5::Location, name: &str, value: &str) -> hd
         .write_scalar(&text(value))
 }
 
-/// A dataset of `shape` (row-major `data`) with its `units` attribute and, if given, a
-/// `description` attribute.
+/// A dataset of `shape` (row-major `data`; an empty `shape` is a scalar holding `data[0]`) with
+/// its `units` and `description` attributes: the layout convention of every HDF5 file erasure
+/// writes (run files, flyby and kick-response files, job-array parts), all written through here.
+/// `units` is "1" for a dimensionless number; neither may be empty.
 pub fn write_dataset<T: hdf5::H5Type>(
     group: &hdf5::Group,
     name: &str,
     shape: &[usize],
     data: &[T],
     units: &str,
-    description: Option<&str>,
+    description: &str,
 ) -> hdf5::Result<()> {
+    assert!(
+        !units.is_empty() && !description.is_empty(),
+        "dataset {name}: every dataset carries non-empty units and description"
+    );
     let ds = group
         .new_dataset::<T>()
         .shape(shape.to_vec())
         .create(name)?;
     ds.write_raw(data)?;
     write_text_attr(&ds, "units", units)?;
-    if let Some(description) = description {
-        write_text_attr(&ds, "description", description)?;
-    }
-    Ok(())
+    write_text_attr(&ds, "description", description)
 }
 
 /// The provenance every output file carries as root attributes: `seed` (u64), `scenario` (the

@@ -92,7 +92,7 @@ fn frame_group(
         ),
     ];
     for (n, data, units, description) in cells {
-        write_dataset(&g, n, shape, &data, units, Some(description))?;
+        write_dataset(&g, n, shape, &data, units, description)?;
     }
     let mut sample_shape = shape.to_vec();
     sample_shape.push(fr.samples.first().map_or(0, Vec::len));
@@ -105,7 +105,7 @@ fn frame_group(
         &sample_shape,
         &flat(&|s| s.delta_i_sim),
         "kpc km/s",
-        Some("measured Delta I = delta_x0 (back-propagated, radial-period averaged) per sample"),
+        "measured Delta I = delta_x0 (back-propagated, radial-period averaged) per sample",
     )?;
     write_dataset(
         &g,
@@ -113,9 +113,7 @@ fn frame_group(
         &sample_shape,
         &flat(&|s| s.delta_i_angle),
         "kpc km/s",
-        Some(
-            "delta_y0 = (omega/|alpha|) delta_theta0, the action-scaled slow-angle change per sample",
-        ),
+        "delta_y0 = (omega/|alpha|) delta_theta0, the action-scaled slow-angle change per sample",
     )?;
     write_dataset(
         &g,
@@ -123,7 +121,7 @@ fn frame_group(
         &sample_shape,
         &flat(&|s| s.delta_i_impulse),
         "kpc km/s",
-        Some("impulse Delta I = (x x Delta v)_z / n_phi of this frame per sample"),
+        "impulse Delta I = (x x Delta v)_z / n_phi of this frame per sample",
     )?;
     write_dataset(
         &g,
@@ -131,7 +129,7 @@ fn frame_group(
         &sample_shape,
         &flat(&|s| s.delta_i_impulse_measured),
         "kpc km/s",
-        Some("delta_x0 of the orbit kicked by the exact impulse at t_enc, measured as delta_i_sim"),
+        "delta_x0 of the orbit kicked by the exact impulse at t_enc, measured as delta_i_sim",
     )?;
     write_dataset(
         &g,
@@ -139,7 +137,7 @@ fn frame_group(
         &sample_shape,
         &flat(&|s| s.delta_i_angle_impulse_measured),
         "kpc km/s",
-        Some("delta_y0 of the impulse-kicked orbit"),
+        "delta_y0 of the impulse-kicked orbit",
     )?;
     write_dataset(
         &g,
@@ -147,7 +145,7 @@ fn frame_group(
         &sample_shape,
         &flat(&|s| s.slow_angle),
         "rad",
-        Some("slow angle 2 (phi - Omega_p t) at t_enc (stable point pi)"),
+        "slow angle 2 (phi - Omega_p t) at t_enc (stable point pi)",
     )?;
     write_text_attr(&g, "frame", name)
 }
@@ -173,7 +171,7 @@ pub fn write(
             &[shape[0]],
             &result.masses_msun,
             "M_sun",
-            Some("subhalo mass M (axis 0)"),
+            "subhalo mass M (axis 0)",
         )?;
         write_dataset(
             f,
@@ -181,7 +179,7 @@ pub fn write(
             &[shape[0]],
             &result.scale_radii_kpc,
             "kpc",
-            Some("Plummer/Hernquist r_s(M) (axis 0)"),
+            "Plummer/Hernquist r_s(M) (axis 0)",
         )?;
         write_dataset(
             f,
@@ -189,7 +187,7 @@ pub fn write(
             &[shape[1]],
             &result.impact_parameters_kpc,
             "kpc",
-            Some("impact parameter b (axis 1)"),
+            "impact parameter b (axis 1)",
         )?;
         write_dataset(
             f,
@@ -197,7 +195,7 @@ pub fn write(
             &[shape[2]],
             &result.speeds_km_s,
             "km/s",
-            Some("relative speed |u| (axis 2)"),
+            "relative speed |u| (axis 2)",
         )?;
         write_dataset(
             f,
@@ -205,7 +203,7 @@ pub fn write(
             &[shape[2]],
             &result.speed_quantiles,
             "1",
-            Some("flux-weighted CDF value of each speed (axis 2)"),
+            "flux-weighted CDF value of each speed (axis 2)",
         )?;
         frame_group(f, "inertial", &result.inertial, &shape)?;
         frame_group(f, "galactic_centre", &result.galactic_centre, &shape)

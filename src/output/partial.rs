@@ -109,15 +109,14 @@ pub fn write_part(
         ] {
             file.new_attr::<u64>().create(name)?.write_scalar(&value)?;
         }
-        let ds = file
-            .new_dataset::<VarLenUnicode>()
-            .shape(())
-            .create("accumulator_json")?;
-        ds.write_scalar(&crate::output::h5file::text(&json))?;
-        write_text_attr(
-            &ds,
-            "units",
+        crate::output::h5file::write_dataset(
+            file,
+            "accumulator_json",
+            &[],
+            &[crate::output::h5file::text(&json)],
             "JSON; internal units (kpc, km/s, M_sun, kpc/(km/s))",
+            "the part's ensemble accumulator (power sums, counts and per-star records of its \
+             star range) as JSON, read back bit for bit by `erasure merge`",
         )
     })
 }

@@ -5,10 +5,8 @@ use super::ReportError;
 use crate::diffusion::calibrated::ResponseTable;
 use crate::montecarlo::accumulate::EnsembleAccumulator;
 use crate::montecarlo::ensemble::{EnsembleSpec, StarRow};
-use crate::montecarlo::hybrid::SamplerChoice;
-use crate::montecarlo::star::Initial;
 use crate::montecarlo::summary::{self, Predictions, RunSetup, RunSummary, summarise};
-use crate::scenario::{InitialCondition, ResponseModel, SamplerKind, Scenario};
+use crate::scenario::{ResponseModel, Scenario};
 
 /// The run's setup from a validated scenario (internal units).
 pub fn setup(scenario: &Scenario) -> Result<RunSetup, ReportError> {
@@ -22,13 +20,7 @@ pub fn setup(scenario: &Scenario) -> Result<RunSetup, ReportError> {
         spec: EnsembleSpec {
             seed: scenario.seed,
             stars: e.stars,
-            initial: match e.initial {
-                InitialCondition::Centre => Initial::Centre,
-                InitialCondition::Island => Initial::Island,
-                InitialCondition::Orbit => Initial::Orbit {
-                    amplitude: e.libration_amplitude,
-                },
-            },
+            initial: e.initial,
             duration: e.duration,
             output_interval: e.output_interval,
         },
@@ -39,12 +31,7 @@ pub fn setup(scenario: &Scenario) -> Result<RunSetup, ReportError> {
                 ReportError::Invalid(format!("the shipped kick-response table: {e}"))
             })?),
         },
-        sampler: match e.sampler {
-            SamplerKind::Exact => SamplerChoice::Exact,
-            SamplerKind::Hybrid => SamplerChoice::Hybrid {
-                weak_kick_limit: e.weak_kick_limit,
-            },
-        },
+        sampler: e.sampler,
     })
 }
 

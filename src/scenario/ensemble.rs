@@ -39,34 +39,26 @@ pub struct RawEnsemble {
 /// `[ensemble] mode` (`"pendulum"`, `"free"`): the Monte Carlo's own type, one enum for both.
 pub use crate::montecarlo::star::Mode as EnsembleMode;
 
-/// `[ensemble] sampler`: every encounter drawn one by one, or the hybrid split
-/// (`montecarlo::hybrid`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SamplerKind {
-    Exact,
-    Hybrid,
-}
+/// `[ensemble] sampler` with its `weak_kick_limit`: the Monte Carlo's own type
+/// (`montecarlo::hybrid::SamplerChoice`), one enum for both (no mirror copy joined by a match).
+pub use crate::montecarlo::hybrid::SamplerChoice as SamplerKind;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum InitialCondition {
-    Centre,
-    Island,
-    Orbit,
-}
+/// `[ensemble] initial` with its `libration_amplitude`: the Monte Carlo's own type
+/// (`montecarlo::star::Initial`; `"orbit"` carries the amplitude), one enum for both.
+pub use crate::montecarlo::star::Initial as InitialCondition;
 
 /// Validated `[ensemble]`, internal units (times in kpc/(km/s)).
 #[derive(Clone, Debug, PartialEq)]
 pub struct EnsembleConfig {
     pub stars: u64,
     pub mode: EnsembleMode,
+    /// Where the stars start; `Orbit` holds `libration_amplitude` (fraction of J_sep).
     pub initial: InitialCondition,
-    pub libration_amplitude: f64,
     pub duration: f64,
     pub output_interval: f64,
     pub steps_per_libration: u64,
+    /// The sampler; `Hybrid` holds `weak_kick_limit`, L / Delta I_half of its weak set.
     pub sampler: SamplerKind,
-    /// L / Delta I_half of the hybrid's weak set (dimensionless).
-    pub weak_kick_limit: f64,
 }
 
 impl RawEnsemble {
@@ -115,18 +107,6 @@ impl RawEnsemble {
                 ));
             }
         };
-        let initial = match d.initial.as_deref().unwrap_or_default() {
-            "centre" => InitialCondition::Centre,
-            "island" => InitialCondition::Island,
-            "orbit" => InitialCondition::Orbit,
-            other => {
-                return Err(KeyError::new(
-                    "ensemble.initial",
-                    format!("{other:?}"),
-                    "\"centre\", \"island\" or \"orbit\"",
-                ));
-            }
-        };
         let amplitude = d.libration_amplitude.unwrap_or_default();
         if !(amplitude.is_finite() && (0.0..1.0).contains(&amplitude)) {
             return Err(KeyError::new(
@@ -135,6 +115,18 @@ impl RawEnsemble {
                 "a fraction of the separatrix action in [0, 1)",
             ));
         }
+        let initial = match d.initial.as_deref().unwrap_or_default() {
+            "centre" => InitialCondition::Centre,
+            "island" => InitialCondition::Island,
+            "orbit" => InitialCondition::Orbit { amplitude },
+            other => {
+                return Err(KeyError::new(
+                    "ensemble.initial",
+                    format!("{other:?}"),
+                    "\"centre\", \"island\" or \"orbit\"",
+                ));
+            }
+        };
         let duration = positive("ensemble.duration_gyr", d.duration_gyr.unwrap_or_default())?;
         let interval = positive(
             "ensemble.output_interval_myr",
@@ -176,17 +168,6 @@ impl RawEnsemble {
                 ),
             ));
         }
-        let sampler = match d.sampler.as_deref().unwrap_or_default() {
-            "exact" => SamplerKind::Exact,
-            "hybrid" => SamplerKind::Hybrid,
-            other => {
-                return Err(KeyError::new(
-                    "ensemble.sampler",
-                    format!("{other:?}"),
-                    "\"exact\" or \"hybrid\"",
-                ));
-            }
-        };
         let limit = d.weak_kick_limit.unwrap_or_default();
         if !(limit.is_finite() && limit > 0.0 && limit <= 1.0) {
             return Err(KeyError::new(
@@ -195,16 +176,27 @@ impl RawEnsemble {
                 "a fraction of Delta I_half in (0, 1]",
             ));
         }
+        let sampler = match d.sampler.as_deref().unwrap_or_default() {
+            "exact" => SamplerKind::Exact,
+            "hybrid" => SamplerKind::Hybrid {
+                weak_kick_limit: limit,
+            },
+            other => {
+                return Err(KeyError::new(
+                    "ensemble.sampler",
+                    format!("{other:?}"),
+                    "\"exact\" or \"hybrid\"",
+                ));
+            }
+        };
         Ok(EnsembleConfig {
             stars,
             mode,
             initial,
-            libration_amplitude: amplitude,
             duration: units::from_gyr(duration),
             output_interval: units::from_myr(interval),
             steps_per_libration: steps,
             sampler,
-            weak_kick_limit: limit,
         })
     }
 }

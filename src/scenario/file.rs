@@ -339,7 +339,7 @@ impl RawScenario {
         // The hybrid sampler's weak sums are integrals of the impulse; the calibrated response
         // scales each kick, which only the exact sampler does.
         if scenario.subhaloes.response == super::ResponseModel::Calibrated
-            && scenario.ensemble.sampler == super::SamplerKind::Hybrid
+            && matches!(scenario.ensemble.sampler, super::SamplerKind::Hybrid { .. })
         {
             return Err(KeyError::new(
                 "ensemble.sampler",

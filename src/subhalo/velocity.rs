@@ -18,6 +18,16 @@ pub struct RelativeVelocityLaw {
     pub star_speed: f64,
 }
 
+/// The speed cut of every quadrature and table over the relative-speed law: u <= v_* + 14 sigma
+/// ([`RelativeVelocityLaw::speed_cut`]). Why 14: the flux-weighted law u f(u)/<u> puts at most
+/// (1 + k^2/2) exp(-k^2/2) = 99 exp(-98) = 2.7e-41 of its mass beyond k = 14 sigma above v_*
+/// (the v_* -> 0 limit, where the tail is widest relative to sigma; for v_* > 0 it is smaller),
+/// and every weight the program integrates (f(u)/u, lambda f(u)/u, f(u)/u^3) is lighter in the
+/// tail than u f(u). So the cut changes no sum by more than ~1e-40 of it, far below f64
+/// rounding, while the range stays short enough for panels of width sigma/2. The test
+/// `speed_cut_neglects_less_than_its_stated_tail` (`montecarlo::tidal`) computes the tail.
+pub const SPEED_CUT_SIGMAS: f64 = 14.0;
+
 /// Below v_*/sigma of this the flux-weighted CDF is integrated numerically: its closed form is a
 /// difference of two terms whose sum is O(v_*/sigma) smaller, costing ~2e-16 sigma/v_* absolute.
 const CDF_SLOW_STAR: f64 = 0.05;
@@ -101,6 +111,12 @@ impl RelativeVelocityLaw {
         (g / (s * v * (2.0 * PI).sqrt() * self.mean_speed())).clamp(0.0, 1.0)
     }
 
+    /// The highest relative speed any integral or table considers, v_* + 14 sigma, km/s
+    /// ([`SPEED_CUT_SIGMAS`] gives why).
+    pub fn speed_cut(&self) -> f64 {
+        self.star_speed + SPEED_CUT_SIGMAS * self.sigma
+    }
+
     /// xi(u) = u v_* / sigma^2, the Fisher concentration of the direction of u about -e_phi.
     pub fn concentration(&self, u: f64) -> f64 {
         u * self.star_speed / (self.sigma * self.sigma)
@@ -131,7 +147,7 @@ impl RelativeVelocityLaw {
 
     /// integral_{u_lo}^inf w(u) f(u)/u du on the panel rule of `velocity_integral`.
     fn inverse_moment_between(&self, u_lo: f64, w: impl Fn(f64) -> f64) -> f64 {
-        let hi = self.star_speed + 14.0 * self.sigma;
+        let hi = self.speed_cut();
         if u_lo >= hi {
             return 0.0;
         }

@@ -216,14 +216,22 @@ fn every_hdf5_file_carries_the_provenance_and_the_layout_convention() {
                 .args(["--partial", &out_arg(part)])
                 .output()
                 .unwrap();
-            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
         }
         let out = Command::new(env!("CARGO_BIN_EXE_erasure"))
             .args(["merge", &out_arg("part0"), &out_arg("part1")])
             .args(["--out", &out_arg("merged")])
             .output()
             .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
     }
 
     let _guard = opening_in_process();
@@ -246,13 +254,24 @@ fn every_hdf5_file_carries_the_provenance_and_the_layout_convention() {
         let seed: u64 = file.attr("seed").unwrap().read_scalar().unwrap();
         assert_eq!(seed, 97531, "{command}");
     }
-    let kinds = ["run", "merged", "part0", "flyby-grid", "flyby-map", "kick-response"];
+    let kinds = [
+        "run",
+        "merged",
+        "part0",
+        "flyby-grid",
+        "flyby-map",
+        "kick-response",
+    ];
     for kind in kinds {
         let file = hdf5::File::open(h5(kind)).unwrap();
         assert_eq!(text_attr(&file, "version"), erasure::provenance::VERSION);
         let mut all = Vec::new();
         datasets(&file, &mut all);
-        assert!(all.len() >= 2 || kind == "part0", "{kind}: {} datasets", all.len());
+        assert!(
+            all.len() >= 2 || kind == "part0",
+            "{kind}: {} datasets",
+            all.len()
+        );
         for (name, ds) in &all {
             for attr in ["units", "description"] {
                 let a: VarLenUnicode = ds
@@ -260,7 +279,10 @@ fn every_hdf5_file_carries_the_provenance_and_the_layout_convention() {
                     .unwrap_or_else(|e| panic!("{kind}: {name} has no {attr}: {e}"))
                     .read_scalar()
                     .unwrap();
-                assert!(!a.as_str().trim().is_empty(), "{kind}: {name}.{attr} is empty");
+                assert!(
+                    !a.as_str().trim().is_empty(),
+                    "{kind}: {name}.{attr} is empty"
+                );
             }
         }
     }
@@ -270,7 +292,12 @@ fn every_hdf5_file_carries_the_provenance_and_the_layout_convention() {
     let mut all = Vec::new();
     datasets(&run, &mut all);
     assert!(all.iter().any(|(n, _)| n.starts_with("/time_series/")));
-    assert!(run.member_names().unwrap().iter().all(|n| run.dataset(n).is_err()));
+    assert!(
+        run.member_names()
+            .unwrap()
+            .iter()
+            .all(|n| run.dataset(n).is_err())
+    );
     drop(run);
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -1,4 +1,10 @@
 //! Bracketed root finding.
+//!
+//! Why not argmin's `BrentRoot`? It stops at a requested tolerance (eff_tol = 2 eps |b| +
+//! tol/2), where the callers here (the erasure mass, resonance radii) want the root to f64's
+//! resolution with no tolerance to choose, which bisection gives in at most ~60 halvings of a
+//! bracket of doubles; and argmin 0.11.0 brings rand 0.9.5 beside the program's rand 0.10
+//! (checked with `cargo tree`, 2026-12-15). A handful of roots per command makes speed moot.
 
 /// A root of `f` in [a, b], where f(a) and f(b) differ in sign, by bisection to the
 /// resolution of f64 (at most 200 halvings). Returns `None` if the bracket does not change sign.

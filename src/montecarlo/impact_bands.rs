@@ -18,7 +18,7 @@
 //! Shares are each band's D over the sum of the bands of the same kick model, so they add to 1.
 
 use super::encounter::perpendicular_basis;
-use super::tidal::{TidalQuadrature, speed_weight};
+use super::tidal::{COINCIDENT_CENTRES, INNER_DISC, TidalQuadrature, speed_weight};
 use crate::math::gauss::{panel_nodes as nodes, weighted_sum as integrate};
 use crate::resonance::Resonance;
 use crate::subhalo::{SubhaloPopulation, SubhaloProfile};
@@ -121,11 +121,11 @@ pub fn geometric_factor_by_band(
         }
     };
     let bands = edges.len() - 1;
-    if tidal && dn < 1e-9 * r_s {
+    if tidal && dn < COINCIDENT_CENTRES * r_s {
         return vec![0.0; bands]; // the two impulses coincide: no tidal kick
     }
     // (F . e)^2 ~ rho^2 / r_s^4 below r_s about either centre: rho < 1e-3 r_s adds ~1e-12 of G
-    let rho_min = 1e-3 * r_s;
+    let rho_min = INNER_DISC * r_s;
     // integral over [a, z) of f(rho) rho d rho, Gauss-Legendre in ln rho
     let radial = |a: f64, z: f64, f: &dyn Fn(f64) -> f64| -> f64 {
         let a = a.max(rho_min);

@@ -191,10 +191,20 @@ pub fn reflecting_absorbing_survival(
     out
 }
 
+/// Finite volumes and Crank-Nicolson steps of the J Fokker-Planck solve behind
+/// [`libration_escaped_fraction`]. The scheme is second order in both, so halving both (the
+/// solve's reported error bar, `libration_numerical_error` of every run) changes it ~4-fold.
+/// With 400 x 4000 that bar is measured at 1e-13 for a short run (0.5 Gyr, 1e8-1e10 M_sun)
+/// from the centre and 3.5e-4 from a libration orbit (`initial = "orbit"`, a sharp initial
+/// density), below the binomial error of 1e4 stars (~3e-3); the solve costs milliseconds.
+pub const FOKKER_PLANCK_CELLS: usize = 400;
+pub const FOKKER_PLANCK_STEPS: usize = 4000;
+
 /// The slow-diffusion (J Fokker-Planck) escaped fraction 1 - S(t) at `times` for the pendulum
 /// `p` kicked with slow-action diffusion coefficient `d_ii`, and the largest change of that
-/// fraction between the resolution used (400 cells, 4000 steps) and half of it: a numerical error
-/// bar for the solve (not for the slow-diffusion approximation itself).
+/// fraction between the resolution used ([`FOKKER_PLANCK_CELLS`] cells, [`FOKKER_PLANCK_STEPS`]
+/// steps) and half of it: a numerical error bar for the solve (its convergence check, reported
+/// with every run; not an error bar for the slow-diffusion approximation itself).
 pub fn libration_escaped_fraction(
     p: &Pendulum,
     d_ii: f64,
@@ -203,8 +213,9 @@ pub fn libration_escaped_fraction(
 ) -> (Vec<f64>, f64) {
     let j_sep = p.separatrix_action();
     let d = |j: f64| p.action_diffusion(j, d_ii);
-    let fine = reflecting_absorbing_survival(d, j_sep, initial, times, 400, 4000);
-    let coarse = reflecting_absorbing_survival(d, j_sep, initial, times, 200, 2000);
+    let (cells, steps) = (FOKKER_PLANCK_CELLS, FOKKER_PLANCK_STEPS);
+    let fine = reflecting_absorbing_survival(d, j_sep, initial, times, cells, steps);
+    let coarse = reflecting_absorbing_survival(d, j_sep, initial, times, cells / 2, steps / 2);
     let err = fine
         .iter()
         .zip(&coarse)

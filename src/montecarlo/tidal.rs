@@ -35,6 +35,25 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
+/// Panels of the 20-point rule over [u_min, v_* + 14 sigma] in the speed weight W(mu)
+/// ([`speed_weight`]): ~1 sigma wide for the fiducial law. The integrand f(u)/u p_Fisher is
+/// entire in u, so the rule converges geometrically; doubling the panels changes W by at most
+/// 4.4e-16 relative (rounding; measured for the fiducial law, mu in [-0.99, 0.999], u_min 0 and
+/// 50 km/s: test `speed_weight_is_converged_in_its_panels`).
+pub const SPEED_WEIGHT_PANELS: usize = 16;
+
+/// The relative accuracy of W(mu) with [`SPEED_WEIGHT_PANELS`] asserted by its test (measured
+/// 4.4e-16).
+pub const SPEED_WEIGHT_ACCURACY: f64 = 1e-14;
+
+/// The disc rho < INNER_DISC r_s about each impulse centre is left out of G: (F . e)^2 ~
+/// rho^2/r_s^4 there, so it holds ~INNER_DISC^4 ~ 1e-12 of G.
+pub const INNER_DISC: f64 = 1e-3;
+
+/// Impulse centres closer than COINCIDENT_CENTRES r_s count as one (no tidal kick): F ~ |d| h'
+/// then, so the G left out is ~(1e-9)^2 of the fixed-centre one.
+pub const COINCIDENT_CENTRES: f64 = 1e-9;
+
 /// Quadrature resolution of the tidal integral: Gauss-Legendre nodes per panel and panels.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TidalQuadrature {
@@ -98,7 +117,7 @@ pub fn geometric_factor(
         profile.impulse_shape(b, r_s) * (bx * e.0 + by * e.1) / b
     };
     // (F . e)^2 ~ rho^2 / r_s^4 below r_s, so the disc rho < 1e-3 r_s adds ~1e-12 of G
-    let rho_min = 1e-3 * r_s;
+    let rho_min = INNER_DISC * r_s;
     let radial = |rho_max: f64, f: &dyn Fn(f64) -> f64| -> f64 {
         if rho_max <= rho_min {
             return 0.0;
@@ -123,7 +142,7 @@ pub fn geometric_factor(
     }
     let dn = (d.0 * d.0 + d.1 * d.1).sqrt();
     let f_sq = |bx: f64, by: f64| (g_dot_e(bx, by) - g_dot_e(bx + d.0, by + d.1)).powi(2);
-    if dn < 1e-9 * r_s {
+    if dn < COINCIDENT_CENTRES * r_s {
         return 0.0; // the two impulses coincide: no tidal kick
     }
     if dn < r_s {
@@ -156,6 +175,16 @@ pub fn geometric_factor(
 /// W(mu) = integral_0^inf f(u)/u p_Fisher(mu | xi(u)) du, s/km: the speed average of the kick's
 /// 1/u^2 with the Fisher weight of the direction (f(u) ~ u^2 at 0, so the integrand is finite).
 pub fn speed_weight(population: &SubhaloPopulation, mu: f64, u_min: f64) -> f64 {
+    speed_weight_on_panels(population, mu, u_min, SPEED_WEIGHT_PANELS)
+}
+
+/// [`speed_weight`] on `panels` panels (convergence checks).
+pub fn speed_weight_on_panels(
+    population: &SubhaloPopulation,
+    mu: f64,
+    u_min: f64,
+    panels: usize,
+) -> f64 {
     let v = &population.velocities;
     let u_max = v.speed_cut();
     if u_min >= u_max {
@@ -170,7 +199,7 @@ pub fn speed_weight(population: &SubhaloPopulation, mu: f64, u_min: f64) -> f64 
         },
         u_min.max(0.0),
         u_max,
-        16,
+        panels,
     )
 }
 
@@ -274,10 +303,26 @@ mod tests {
     }
 
     #[test]
+    fn speed_weight_is_converged_in_its_panels() {
+        let pop = SubhaloPopulation::paper_fiducial(plummer(), 229.97);
+        for mu in [-0.99, -0.5, 0.0, 0.7, 0.999] {
+            for u_min in [0.0, 50.0] {
+                let w = speed_weight(&pop, mu, u_min);
+                let fine = speed_weight_on_panels(&pop, mu, u_min, 2 * SPEED_WEIGHT_PANELS);
+                eprintln!("mu {mu} u_min {u_min}: {:e}", (w / fine - 1.0).abs());
+                assert!(
+                    (w / fine - 1.0).abs() < SPEED_WEIGHT_ACCURACY,
+                    "mu = {mu}, u_min = {u_min}: {w} vs {fine}"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn speed_cut_neglects_less_than_its_stated_tail() {
-        // SPEED_CUT_SIGMAS's doc: at most 99 exp(-98) = 2.7e-41 beyond v_* + 14 sigma, the
+        // SPEED_CUT_SIGMAS's doc: at most 99 exp(-98) = 2.72e-41 beyond v_* + 14 sigma, the
         // largest at v_* -> 0.
-        let bound = 2.71e-41;
+        let bound = 2.75e-41;
         assert_eq!(SPEED_CUT_SIGMAS, 14.0);
         for v_over_sigma in [0.0, 0.05, 0.3, 1.15, 3.0, 10.0] {
             let law = RelativeVelocityLaw {

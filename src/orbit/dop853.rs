@@ -14,6 +14,22 @@
 //! short, violent event (a subhalo's closest approach) pass it as a [`StepWindow`], so the
 //! adaptive step cannot step over it: the integration is split at the window's edges and
 //! the step is capped inside it.
+//!
+//! Why not the `ode_solvers` crate (its `Dop853` is the same Hairer method)? Checked on
+//! 2026-12-15 against ode_solvers 0.6.2 (its source and `cargo tree` in a scratch crate):
+//! - it depends on nalgebra 0.34.2, the program on 0.35 (DEPENDENCIES.md): a second nalgebra in
+//!   the build, and its state vectors would be converted at every call;
+//! - output at arbitrary times (the encounter times and t_enc + each delay of
+//!   `flyby::FlybySetup::unperturbed`) exists only as `OutputType::Continuous`, which keeps the
+//!   dense-output coefficients of every step of the run (`ContinuousOutputModel`), memory
+//!   proportional to the steps, where this integrator evaluates the interpolant only in the
+//!   steps that contain a requested time; `OutputType::Dense` gives equidistant times only;
+//! - its step control has one global `h_max` and no window, so a [`StepWindow`] would become
+//!   three integrations glued by hand;
+//! - switching would move every flyby number by the integration tolerance (another step
+//!   sequence), not by rounding, and the flyby results are pinned by tests and the README.
+//! So this module stays, tested against Kepler orbits and convergence order
+//! (tests/orbit_integrator.rs).
 
 // The coefficients are quoted with Hairer's digits; index loops over the N components read
 // like the formulas.

@@ -35,6 +35,56 @@ use crate::subhalo::ProfileKind;
 use nalgebra::Vector3;
 use std::f64::consts::PI;
 
+/// L_z samples over the unperturbed run from which [`libration`] measures the period and the
+/// amplitude (`FlybySetup::unperturbed`). Crossings are interpolated linearly between samples,
+/// so the period's error falls as the square of the spacing: 4096 samples over the fiducial
+/// 8 Gyr are one per ~2 Myr, ~450 per libration (0.89 Gyr). Measured over 4 Gyr (test
+/// `flyby_settings_are_converged`): twice the samples move the period by 2.6e-7 relative, an
+/// eighth of them by 1.4e-5 (64 times more: second order, as it should be).
+pub const LIBRATION_SAMPLES: usize = 4096;
+
+/// The relative accuracy of the measured libration period that [`LIBRATION_SAMPLES`] gives
+/// (measured 2.6e-7, see above).
+pub const LIBRATION_PERIOD_ACCURACY: f64 = 1e-6;
+
+/// Where the adaptive step is capped around closest approach (a [`StepWindow`]): within
+/// `crossings` crossing times t_cross = sqrt(b^2 + r_s^2)/|u| either side of t_enc, at most
+/// `step_fraction` t_cross per step, so a fast, close passage is never stepped over.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EncounterWindow {
+    pub crossings: f64,
+    pub step_fraction: f64,
+}
+
+impl EncounterWindow {
+    /// +-30 crossing times at <= t_cross/10 per step. The force of a Plummer or Hernquist
+    /// subhalo 30 t_cross away is below 1/900 of its peak and varies on the scale of the time
+    /// itself, which the unconstrained error control follows; inside, ten steps per crossing
+    /// resolve the pulse. Doubling the window and halving the cap change Delta L_z by at most
+    /// 2.0e-9 of the impulse's kick at the default tolerance 1e-12 (measured for b = 0.3 kpc,
+    /// |w| = 100 km/s and b = 1 kpc, |w| = 600 km/s, M = 1e8 M_sun, two slow angles, three
+    /// delays; test `flyby_settings_are_converged`), below [`ENCOUNTER_WINDOW_ACCURACY`].
+    pub const STANDARD: Self = Self {
+        crossings: 30.0,
+        step_fraction: 0.1,
+    };
+}
+
+/// The change of Delta L_z, as a fraction of the impulse's kick, that halving
+/// [`EncounterWindow::STANDARD`]'s step cap and doubling its width may cause (measured 2.0e-9).
+pub const ENCOUNTER_WINDOW_ACCURACY: f64 = 1e-8;
+
+/// Floors of the crossing time's length (kpc) and speed (km/s): a point mass through the star
+/// (b = r_s = 0) still gets a finite window, and a subhalo co-moving with the star (u = 0) a
+/// finite one rather than an infinite or NaN time.
+const CROSSING_LENGTH_FLOOR: f64 = 1e-3;
+const CROSSING_SPEED_FLOOR: f64 = 1e-6;
+
+/// Below this fraction of b, the projection of b e_phi perpendicular to u counts as zero (e_phi
+/// parallel to u) and e_R is projected instead: well above rounding (1e-16), far below any
+/// geometry a grid asks for.
+const PARALLEL_PROJECTION: f64 = 1e-12;
+
 /// Direction of the subhalo's Galactic-frame velocity.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Geometry {
@@ -157,7 +207,17 @@ impl FlybySetup {
         slow_angles: usize,
         delays: &[f64],
     ) -> Result<UnperturbedOrbit, IntegrationError> {
-        let samples = 4096;
+        self.unperturbed_sampled(encounter_time, slow_angles, delays, LIBRATION_SAMPLES)
+    }
+
+    /// [`Self::unperturbed`] with `samples` L_z samples for the libration (convergence checks).
+    pub fn unperturbed_sampled(
+        &self,
+        encounter_time: f64,
+        slow_angles: usize,
+        delays: &[f64],
+        samples: usize,
+    ) -> Result<UnperturbedOrbit, IntegrationError> {
         let times: Vec<f64> = (0..=samples)
             .map(|i| self.duration * i as f64 / samples as f64)
             .collect();
@@ -238,7 +298,7 @@ impl FlybySetup {
         let b0 = encounter.impact_parameter * e_phi;
         let mut b_vec = b0 - b0.dot(&u_hat) * u_hat;
         let norm = b_vec.norm();
-        if norm > 1e-12 * encounter.impact_parameter {
+        if norm > PARALLEL_PROJECTION * encounter.impact_parameter {
             b_vec *= encounter.impact_parameter / norm;
         } else {
             // e_phi parallel to u: fall back to e_R projected perpendicular to u.
@@ -266,20 +326,32 @@ impl FlybySetup {
         k: usize,
         t_end: f64,
     ) -> Result<FlybyOutcome, IntegrationError> {
+        self.perturbed_in_window(encounter, orbit, k, t_end, &EncounterWindow::STANDARD)
+    }
+
+    /// [`Self::perturbed`] with another step window about closest approach (convergence checks).
+    pub fn perturbed_in_window(
+        &self,
+        encounter: &Encounter,
+        orbit: &UnperturbedOrbit,
+        k: usize,
+        t_end: f64,
+        encounter_window: &EncounterWindow,
+    ) -> Result<FlybyOutcome, IntegrationError> {
         let t_enc = orbit.encounter_times[k];
         let y_enc = orbit.encounter_states[k];
         let (subhalo, b_vec, u) = self.place_subhalo(encounter, &y_enc, t_enc);
         let u_norm = u.norm();
-        // The encounter lasts ~ sqrt(b^2 + r_s^2)/u: cap the step at a tenth of that within
-        // 30 crossing times of closest approach, so a fast, close passage is never stepped over.
+        // The encounter lasts ~ sqrt(b^2 + r_s^2)/u (`EncounterWindow`).
         let crossing = (encounter.impact_parameter.powi(2) + encounter.scale_radius.powi(2))
             .sqrt()
-            .max(1e-3)
-            / u_norm.max(1e-6);
+            .max(CROSSING_LENGTH_FLOOR)
+            / u_norm.max(CROSSING_SPEED_FLOOR);
+        let reach = encounter_window.crossings * crossing;
         let window = StepWindow {
-            start: (t_enc - 30.0 * crossing).max(0.0),
-            end: (t_enc + 30.0 * crossing).min(t_end),
-            max_step: 0.1 * crossing,
+            start: (t_enc - reach).max(0.0),
+            end: (t_enc + reach).min(t_end),
+            max_step: encounter_window.step_fraction * crossing,
         };
         let outputs: Vec<f64> = orbit.delays.iter().map(|d| t_enc + d).collect();
         let y0 = self.initial_state();
@@ -416,6 +488,97 @@ mod tests {
         assert!(r2_score(&y, &[2.5; 4]).abs() < 1e-15);
         let r = r2_score(&[3.0, -0.5, 2.0, 7.0], &[2.5, 0.0, 2.0, 8.0]);
         assert!((r - 0.948_608_137_044_967_8).abs() < 1e-12, "{r}");
+    }
+
+    /// The star of DESIGN.md 2.6 in the fiducial halo and analytic bar, at the default
+    /// tolerance (1e-12), over `gyr`.
+    fn fiducial_setup(gyr: f64) -> FlybySetup {
+        use crate::galaxy::{AnalyticBar, BarNormalisation, CoredLogHalo};
+        use crate::orbit::AnalyticBar3d;
+        use crate::orbit::potential::Bar3d;
+        use crate::resonance::ResonanceOrder;
+        let halo = CoredLogHalo::new(230.0, 0.1);
+        let bar = AnalyticBar::new(0.02, 1.6, 35.0, BarNormalisation::Corotation, &halo);
+        let r = 230.0 / 35.0;
+        let star_speed = halo.circular_velocity(r) + 10.0;
+        FlybySetup {
+            resonance: Resonance::new(ResonanceOrder::COROTATION, &halo, &bar).unwrap(),
+            host: HostGalaxy {
+                halo,
+                bar: Bar3d::Analytic(AnalyticBar3d::new(bar, None)),
+            },
+            star_radius: r,
+            star_speed,
+            duration: crate::units::from_gyr(gyr),
+            tolerance: 1e-12,
+            frame: Frame::Inertial,
+        }
+    }
+
+    #[test]
+    fn flyby_settings_are_converged() {
+        // The sampling of the libration: twice the samples, the same period to
+        // LIBRATION_PERIOD_ACCURACY (linear interpolation of the crossings: error ~ spacing^2).
+        let setup = fiducial_setup(4.0);
+        let t_enc = crate::units::from_gyr(1.0);
+        let delays: Vec<f64> = [0.0, 0.05, 0.3].map(crate::units::from_gyr).to_vec();
+        let orbit = setup.unperturbed(t_enc, 2, &delays).unwrap();
+        let fine = setup
+            .unperturbed_sampled(t_enc, 2, &delays, 2 * LIBRATION_SAMPLES)
+            .unwrap();
+        let (p, q) = (
+            orbit.libration_period.unwrap(),
+            fine.libration_period.unwrap(),
+        );
+        eprintln!("libration period {p} vs {q}: {:e}", (p / q - 1.0).abs());
+        assert!(
+            (p / q - 1.0).abs() < LIBRATION_PERIOD_ACCURACY,
+            "{p} vs {q}"
+        );
+        // Control: an eighth of the samples is more than ten times worse (second order: 64
+        // times), so the comparison resolves the sampling error rather than noise.
+        let coarse = setup
+            .unperturbed_sampled(t_enc, 2, &delays, LIBRATION_SAMPLES / 8)
+            .unwrap();
+        let c = coarse.libration_period.unwrap();
+        eprintln!("coarse period {c}: {:e}", (c / q - 1.0).abs());
+        assert!((c / q - 1.0).abs() > 10.0 * (p / q - 1.0).abs());
+
+        // The step window: twice as wide and half the step cap, the same Delta L_z to
+        // ENCOUNTER_WINDOW_ACCURACY of the kick, for a close, slow passage and a fast one.
+        let wider = EncounterWindow {
+            crossings: 2.0 * EncounterWindow::STANDARD.crossings,
+            step_fraction: 0.5 * EncounterWindow::STANDARD.step_fraction,
+        };
+        for (b, speed) in [(0.3, 100.0), (1.0, 600.0)] {
+            let encounter = Encounter {
+                kind: ProfileKind::Plummer,
+                mass: 1e8,
+                scale_radius: 1.62,
+                impact_parameter: b,
+                speed,
+                geometry: Geometry::Vertical,
+            };
+            for k in 0..2 {
+                let a = setup
+                    .perturbed(&encounter, &orbit, k, setup.duration)
+                    .unwrap();
+                let w = setup
+                    .perturbed_in_window(&encounter, &orbit, k, setup.duration, &wider)
+                    .unwrap();
+                let scale = a.delta_lz_impulse.abs();
+                for (x, y) in a.delta_lz_sim.iter().zip(&w.delta_lz_sim) {
+                    eprintln!(
+                        "b {b} u {speed} k {k}: {x} vs {y}: {:e}",
+                        (x - y).abs() / scale
+                    );
+                    assert!(
+                        (x - y).abs() < ENCOUNTER_WINDOW_ACCURACY * scale,
+                        "b = {b}, |w| = {speed}, k = {k}: {x} vs {y} (kick {scale})"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -264,6 +264,16 @@ pub fn erasure_mass(
     })
 }
 
+/// The bisection for the erasure mass starts this fraction above mass_min: at mass_min itself
+/// D_II(<M) = 0 and ln t_diff is infinite, one part in 1e9 above it D_II > 0 and the sign test
+/// is finite; the root moves by less than that fraction of mass_min, below any printed digit.
+pub const ERASURE_BRACKET_OFFSET: f64 = 1e-9;
+
+/// Relative slack when matching the half-decade grid of [`cumulative_masses`] to mass_min and
+/// mass_max: 1e-12 absorbs the rounding of 10^(k/2) (~1e-16) and of masses read from TOML,
+/// while two distinct half decades differ by a factor 3.16.
+pub const CUMULATIVE_GRID_SLACK: f64 = 1e-12;
+
 /// [`erasure_mass`] for any cumulative D_II(<M), `d_below(M)` (e.g. the calibrated one).
 pub fn erasure_mass_of(
     resonance: &Resonance,
@@ -272,7 +282,7 @@ pub fn erasure_mass_of(
     d_below: &dyn Fn(f64) -> f64,
 ) -> Option<f64> {
     let (lo, hi) = (
-        population.mass_function.mass_min * (1.0 + 1e-9),
+        population.mass_function.mass_min * (1.0 + ERASURE_BRACKET_OFFSET),
         population.mass_function.mass_max,
     );
     let half_width = resonance.half_width();
@@ -299,7 +309,7 @@ pub fn cumulative_masses(mass_min: f64, mass_max: f64) -> Vec<f64> {
         }
     };
     let start = (2.0 * CUMULATIVE_MASS_START.log10()).round() as i32;
-    let tolerance = 1e-12;
+    let tolerance = CUMULATIVE_GRID_SLACK;
     let mut masses: Vec<f64> = (start..)
         .map(half_decade)
         .take_while(|&m| m <= mass_max * (1.0 + tolerance))

@@ -20,7 +20,7 @@ pub struct RelativeVelocityLaw {
 
 /// The speed cut of every quadrature and table over the relative-speed law: u <= v_* + 14 sigma
 /// ([`RelativeVelocityLaw::speed_cut`]). Why 14: the flux-weighted law u f(u)/<u> puts at most
-/// (1 + k^2/2) exp(-k^2/2) = 99 exp(-98) = 2.7e-41 of its mass beyond k = 14 sigma above v_*
+/// (1 + k^2/2) exp(-k^2/2) = 99 exp(-98) = 2.72e-41 of its mass beyond k = 14 sigma above v_*
 /// (the v_* -> 0 limit, where the tail is widest relative to sigma; for v_* > 0 it is smaller),
 /// and every weight the program integrates (f(u)/u, lambda f(u)/u, f(u)/u^3) is lighter in the
 /// tail than u f(u). So the cut changes no sum by more than ~1e-40 of it, far below f64

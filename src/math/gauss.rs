@@ -18,8 +18,10 @@ use std::sync::OnceLock;
 /// uses more than 24 nodes; convergence tests go to 48).
 pub const MAX_CACHED_ORDER: usize = 128;
 
-static RULES: [OnceLock<Box<[(f64, f64)]>>; MAX_CACHED_ORDER] =
-    [const { OnceLock::new() }; MAX_CACHED_ORDER];
+/// One order's (node, weight) pairs, filled on first use.
+type CachedRule = OnceLock<Box<[(f64, f64)]>>;
+
+static RULES: [CachedRule; MAX_CACHED_ORDER] = [const { OnceLock::new() }; MAX_CACHED_ORDER];
 
 fn compute(n: usize) -> Box<[(f64, f64)]> {
     let n = NonZeroUsize::new(n).expect("a Gauss-Legendre rule needs n >= 1 nodes");

@@ -28,6 +28,7 @@
 //!   three integrations glued by hand;
 //! - switching would move every flyby number by the integration tolerance (another step
 //!   sequence), not by rounding, and the flyby results are pinned by tests and the README.
+//!
 //! So this module stays, tested against Kepler orbits and convergence order
 //! (tests/orbit_integrator.rs).
 

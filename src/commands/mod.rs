@@ -6,6 +6,7 @@ pub mod flyby;
 pub mod kick_response;
 pub mod merge;
 pub mod run;
+pub mod scan;
 
 use crate::scenario::{Override, Scenario, parse_assignment};
 use std::path::PathBuf;

@@ -70,10 +70,21 @@ fn write_contents(
     scenario_toml: &str,
 ) -> hdf5::Result<()> {
     write_provenance(file, summary.seed, scenario_toml)?;
-    write_text_attr(file, "mode", mode_name(summary.mode))?;
-    write_text_attr(file, "kick", kick_name(summary.kick))?;
+    write_run_datasets(file, summary, stars)
+}
 
-    let ts = file.create_group("time_series")?;
+/// A run's results under `group` (a file's root, or a group of `erasure scan`'s file): the
+/// attributes `mode` and `kick`, the groups `time_series/`, `mass_bins/` and, if `stars` is
+/// given, `stars/`, exactly as the module docs lay out a run file (provenance aside).
+pub fn write_run_datasets(
+    group: &hdf5::Group,
+    summary: &RunSummary,
+    stars: Option<&[StarRow]>,
+) -> hdf5::Result<()> {
+    write_text_attr(group, "mode", mode_name(summary.mode))?;
+    write_text_attr(group, "kick", kick_name(summary.kick))?;
+
+    let ts = group.create_group("time_series")?;
     let s = &summary.series;
     let col = |f: &dyn Fn(&crate::montecarlo::statistics::TimeSample) -> f64| -> Vec<f64> {
         s.iter().map(f).collect()
@@ -150,7 +161,7 @@ fn write_contents(
         d_unit,
     )?;
 
-    let mb = file.create_group("mass_bins")?;
+    let mb = group.create_group("mass_bins")?;
     let bins = &summary.bins;
     let bcol = |f: &dyn Fn(&crate::montecarlo::summary::MassBin) -> f64| -> Vec<f64> {
         bins.iter().map(f).collect()
@@ -212,13 +223,13 @@ fn write_contents(
     dataset(&mb, "escaped_with_largest_kick_here", &largest_here, "1")?;
 
     if let Some(rows) = stars {
-        write_stars(file, rows)?;
+        write_stars(group, rows)?;
     }
     Ok(())
 }
 
-fn write_stars(file: &hdf5::File, rows: &[StarRow]) -> hdf5::Result<()> {
-    let st = file.create_group("stars")?;
+fn write_stars(group: &hdf5::Group, rows: &[StarRow]) -> hdf5::Result<()> {
+    let st = group.create_group("stars")?;
     let f = |g: &dyn Fn(&StarRow) -> f64| -> Vec<f64> { rows.iter().map(g).collect() };
     let flag =
         |g: &dyn Fn(&StarRow) -> bool| -> Vec<u8> { rows.iter().map(|r| g(r) as u8).collect() };

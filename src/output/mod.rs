@@ -8,5 +8,7 @@ pub mod kick_response_hdf5;
 pub mod partial;
 pub mod plot;
 pub mod run_json;
+pub mod scan_hdf5;
+pub mod scan_table;
 pub mod stdout;
 pub mod table;

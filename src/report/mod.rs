@@ -11,6 +11,7 @@
 //! - [`flyby()`], [`flyby_grid`], [`flyby_map`] (module [`mod@flyby`]): test-particle flybys;
 //! - [`ferrers_fit()`] ([`ferrers_fit::FerrersFitReport`]): a Ferrers bar fitted to the analytic one;
 //! - [`run`]: the Monte Carlo's setup and ensemble (its summary is `montecarlo::summary`);
+//! - [`scan`]: a product of overrides, one run per point, a summary row per point;
 //! - [`paper`]: the paper's tables and constants with their sources.
 //!
 //! [`Scenario`]: crate::scenario::Scenario
@@ -22,6 +23,7 @@ pub mod flyby;
 pub mod kick_response;
 pub mod paper;
 pub mod run;
+pub mod scan;
 
 pub use analytic::analytic;
 pub use ferrers_fit::ferrers_fit;

@@ -105,11 +105,10 @@ fn split_top_level(text: &str) -> Result<Vec<String>, String> {
             '"' | '\'' => quote = Some(c),
             '[' => depth.push(']'),
             '{' => depth.push('}'),
-            ']' | '}' => {
-                if depth.pop() != Some(c) {
-                    return Err(format!("an unmatched `{c}`"));
-                }
-            }
+            ']' | '}' => match depth.pop() {
+                Some(close) if close == c => {}
+                _ => return Err(format!("an unmatched `{c}`")),
+            },
             ',' if depth.is_empty() => {
                 pieces.push(std::mem::take(&mut current));
                 continue;
@@ -223,7 +222,6 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
 
     let threads = capped_threads(args.threads);
     let started = Instant::now();
-    let mut done_work = 0.0;
     let mut results = Vec::with_capacity(plan.len());
     for (i, point) in plan.points.iter().enumerate() {
         let point_started = Instant::now();
@@ -238,12 +236,13 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
             b.finish_and_clear();
         }
         crate::commands::run::hybrid_warning(&result.summary);
-        done_work += point.work;
+        // The mean time per point so far: the expected work is a poor clock for the hybrid
+        // sampler, whose cost is mostly pendulum steps and the few strong encounters.
         let elapsed = started.elapsed().as_secs_f64();
-        let left = if i + 1 < plan.len() && done_work > 0.0 {
+        let left = if i + 1 < plan.len() {
             format!(
-                "; about {:.0} s left at this pace",
-                elapsed / done_work * (work - done_work)
+                "; about {:.0} s left at the mean time per point so far",
+                elapsed / (i + 1) as f64 * (plan.len() - i - 1) as f64
             )
         } else {
             String::new()

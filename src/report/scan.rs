@@ -89,7 +89,7 @@ pub enum ScanError {
         count: usize,
         overrides: String,
         #[source]
-        source: ScenarioError,
+        source: Box<ScenarioError>,
     },
     #[error("scan point {} of {count} (index {index}: {overrides}): {stage}", .index + 1)]
     PointFailed {
@@ -98,7 +98,7 @@ pub enum ScanError {
         overrides: String,
         stage: &'static str,
         #[source]
-        source: ReportError,
+        source: Box<ReportError>,
     },
 }
 
@@ -207,14 +207,14 @@ pub fn plan(base: &Scenario, definition: ScanDefinition) -> Result<ScanPlan, Sca
                     index,
                     count,
                     overrides: overrides_text(&overrides),
-                    source,
+                    source: Box::new(source),
                 })?;
         let setup = setup(&scenario).map_err(|source| ScanError::PointFailed {
             index,
             count,
             overrides: overrides_text(&overrides),
             stage: "cannot set up its run",
-            source,
+            source: Box::new(source),
         })?;
         let e = &setup.spec;
         let encounters = setup.population.encounter_rate(setup.resonance.radius) * e.duration;
@@ -311,7 +311,7 @@ impl ScanPlan {
             count: self.len(),
             overrides: overrides_text(&p.overrides),
             stage,
-            source,
+            source: Box::new(source),
         };
         let analytic = super::analytic(&p.scenario).map_err(|e| failed("analytic model", e))?;
         let RunOutput { summary, .. } = run_scenario(&p.setup, threads, false, progress)

@@ -56,8 +56,9 @@ fn column<T: hdf5::H5Type>(
     name: &str,
     data: &[T],
     unit: &str,
+    description: &str,
 ) -> hdf5::Result<()> {
-    write_dataset(group, name, &[data.len()], data, unit, None)
+    write_dataset(group, name, &[data.len()], data, unit, description)
 }
 
 fn pairs(
@@ -65,19 +66,13 @@ fn pairs(
     name: &str,
     rows: &[Option<[f64; 2]>],
     unit: &str,
+    description: &str,
 ) -> hdf5::Result<()> {
     let flat: Vec<f64> = rows
         .iter()
         .flat_map(|r| r.unwrap_or([f64::NAN; 2]))
         .collect();
-    write_dataset(
-        group,
-        name,
-        &[rows.len(), 2],
-        &flat,
-        unit,
-        Some("68% interval [lo, hi] per point (NaN where undefined)"),
-    )
+    write_dataset(group, name, &[rows.len(), 2], &flat, unit, description)
 }
 
 fn write_summary(file: &hdf5::File, points: &[ScanPoint]) -> hdf5::Result<()> {
@@ -85,34 +80,67 @@ fn write_summary(file: &hdf5::File, points: &[ScanPoint]) -> hdf5::Result<()> {
     let f = |get: &dyn Fn(&ScanPoint) -> f64| -> Vec<f64> { points.iter().map(get).collect() };
     let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
     let index: Vec<u64> = points.iter().map(|p| p.index as u64).collect();
-    column(&g, "index", &index, "1")?;
+    column(
+        &g,
+        "index",
+        &index,
+        "1",
+        "point index (row-major, last --vary fastest)",
+    )?;
     let stars: Vec<u64> = points.iter().map(|p| p.stars).collect();
-    column(&g, "stars", &stars, "1")?;
+    column(&g, "stars", &stars, "1", "stars in the point's ensemble")?;
     let seeds: Vec<u64> = points.iter().map(|p| p.seed).collect();
-    column(&g, "seed", &seeds, "1")?;
+    column(&g, "seed", &seeds, "1", "the point's seed")?;
     let d_unit = "kpc^2 km^2 s^-2 Gyr^-1";
     column(
         &g,
         "d_ii_analytic_kpc2_km2_s2_per_gyr",
         &f(&|p| p.d_ii_analytic_kpc2_km2_s2_per_gyr),
         d_unit,
+        "analytic D_II of the run's kick model",
     )?;
-    column(&g, "t_diff_gyr", &f(&|p| nan(p.t_diff_gyr)), "Gyr")?;
+    column(
+        &g,
+        "t_diff_gyr",
+        &f(&|p| nan(p.t_diff_gyr)),
+        "Gyr",
+        "diffusion time t_diff (NaN where undefined)",
+    )?;
     column(
         &g,
         "erasure_mass_msun",
         &f(&|p| nan(p.erasure_mass_msun)),
         "M_sun",
+        "mass at which t_diff(<M) equals the bar age (NaN: none up to mass_max_msun)",
     )?;
-    column(&g, "last_time_gyr", &f(&|p| p.last_time_gyr), "Gyr")?;
-    column(&g, "escaped_fraction", &f(&|p| p.escaped_fraction), "1")?;
+    column(
+        &g,
+        "last_time_gyr",
+        &f(&|p| p.last_time_gyr),
+        "Gyr",
+        "the last output time, at which the fractions are taken",
+    )?;
+    column(
+        &g,
+        "escaped_fraction",
+        &f(&|p| p.escaped_fraction),
+        "1",
+        "escaped fraction at the last output time",
+    )?;
     let escaped: Vec<_> = points.iter().map(|p| p.escaped_fraction_ci68).collect();
-    pairs(&g, "escaped_fraction_ci68", &escaped, "1")?;
+    pairs(
+        &g,
+        "escaped_fraction_ci68",
+        &escaped,
+        "1",
+        "Clopper-Pearson 68% interval [lo, hi] of the escaped fraction per point",
+    )?;
     column(
         &g,
         "d_ii_measured_kpc2_km2_s2_per_gyr",
         &f(&|p| nan(p.d_ii_measured_kpc2_km2_s2_per_gyr)),
         d_unit,
+        "D_II measured from the ensemble at the last output time (NaN where undefined)",
     )?;
     let measured: Vec<_> = points
         .iter()
@@ -123,6 +151,7 @@ fn write_summary(file: &hdf5::File, points: &[ScanPoint]) -> hdf5::Result<()> {
         "d_ii_measured_ci68_kpc2_km2_s2_per_gyr",
         &measured,
         d_unit,
+        "68% interval [lo, hi] of the measured D_II per point (NaN where undefined)",
     )
 }
 

@@ -87,6 +87,11 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
+            // Under MPI, a failure before the run is said once, by the lowest failed rank.
+            #[cfg(feature = "mpi")]
+            if !commands::mpi::report_error(&error) {
+                return ExitCode::FAILURE;
+            }
             // Not eprintln!: it panics when stderr fails, and the exit code says enough then.
             let mut err = std::io::stderr().lock();
             let mut shown = error.to_string();
@@ -100,6 +105,8 @@ fn main() -> ExitCode {
                     shown.push_str(&cause);
                 }
             }
+            #[cfg(feature = "mpi")]
+            commands::mpi::finalize_after_report();
             ExitCode::FAILURE
         }
     }

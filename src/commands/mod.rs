@@ -5,6 +5,8 @@ pub mod figures;
 pub mod flyby;
 pub mod kick_response;
 pub mod merge;
+#[cfg(feature = "mpi")]
+pub mod mpi;
 pub mod run;
 
 use crate::scenario::{Override, Scenario, parse_assignment};

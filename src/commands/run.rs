@@ -37,6 +37,8 @@ pub struct Args {
     #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(1..))]
     pub stars: Option<u64>,
     /// Worker threads (never changes a number in the results); at most the machine's cores.
+    /// Under MPI (`--features mpi`), per rank; default there: this rank's cores divided by the
+    /// ranks on its node (at least 1).
     #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(1..))]
     pub threads: Option<u64>,
     /// Write the run to this HDF5 file.
@@ -73,9 +75,12 @@ fn parse_star_range(text: &str) -> Result<std::ops::Range<u64>, String> {
 
 // The run's setup and ensemble are the library's (`report::run`), shared with validation/ and
 // tests/.
-use crate::report::run::{RunOutput, run_scenario, setup};
+use crate::report::run::{RunOutput, setup};
 
-pub fn execute(args: Args) -> anyhow::Result<()> {
+pub fn execute(#[allow(unused_mut)] mut args: Args) -> anyhow::Result<()> {
+    // Under MPI: which rank this is, ranks > 0 silenced, --threads per rank (`commands::mpi`).
+    #[cfg(feature = "mpi")]
+    let mut ranks = super::mpi::Ranks::start_run(&mut args)?;
     // `--seed` and `--stars` are shorthands for `--set`, applied after it.
     let integer = |flag: &str, n: u64| {
         i64::try_from(n).map(toml::Value::Integer).map_err(|_| {
@@ -141,8 +146,16 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
             b.inc(1);
         }
     };
+    #[cfg(not(feature = "mpi"))]
     let RunOutput { stars, summary, .. } =
-        run_scenario(&setup, Some(threads), args.per_star, &progress)?;
+        crate::report::run::run_scenario(&setup, Some(threads), args.per_star, &progress)?;
+    // Under MPI each rank runs its share of the stars and rank 0 goes on with the merged run.
+    #[cfg(feature = "mpi")]
+    let Some(RunOutput { stars, summary, .. }) =
+        ranks.run_scenario(&scenario, &setup, threads, args.per_star, &progress)?
+    else {
+        return Ok(());
+    };
     if let Some(b) = &bar {
         b.finish_and_clear();
     }

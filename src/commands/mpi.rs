@@ -43,8 +43,9 @@
 //! of a node never oversubscribe its cores by default.
 //!
 //! Without `mpirun` (a singleton, size 1) and under `mpirun -n 1` the run is the one-process
-//! run. A job-array part (`--star-range`, `--partial`) is a one-process thing: refused under
-//! K > 1 ranks, where the ranks split the stars themselves.
+//! run, through the same code (`report::run::run_scenario`) as in a build without MPI. A
+//! job-array part (`--star-range`, `--partial`) is a one-process thing: refused under K > 1
+//! ranks, where the ranks split the stars themselves.
 //!
 //! For other commands (`erasure scan`'s points, say): [`Ranks::start`], [`Ranks::share`] of the
 //! items and [`Ranks::gather`] of any serde value give the same pattern.
@@ -246,6 +247,12 @@ impl Ranks {
         progress: &(dyn Fn() + Sync),
     ) -> anyhow::Result<Option<RunOutput>> {
         self.agree_all_started(scenario, per_star)?;
+        if self.size == 1 {
+            // One rank (no mpirun, or `mpirun -n 1`): the one-process run itself.
+            let output =
+                crate::report::run::run_scenario(setup, Some(threads), per_star, progress)?;
+            return Ok(Some(output));
+        }
         let stars = setup.spec.stars;
         let range = self.share(stars);
         if self.rank == 0 && self.size > 1 {

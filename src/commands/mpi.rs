@@ -182,11 +182,12 @@ impl Ranks {
         Self::share_of(self.rank, self.size, n)
     }
 
-    /// Every rank's `local` on rank 0, in rank order (`Some`); `None` on the other ranks. A
-    /// rank's `Err` (a failure in its work) travels in place of its value; rank 0 receives all
-    /// the messages before it returns the first `Err` as "MPI rank r of K: ...", so no rank is
-    /// left waiting. Each value goes through `merge` on rank 0 as it arrives (rank 0's own
-    /// first), so rank 0 never holds more than one undecoded message.
+    /// Every rank's `local`, handed to `merge` on rank 0 in rank order (rank 0's own first) as
+    /// each arrives, so rank 0 never holds more than one undecoded message; `Ok(true)` on rank
+    /// 0, `Ok(false)` on the others once theirs is sent. A rank's `Err` (a failure in its work)
+    /// travels in place of its value; rank 0 receives all the messages before it returns the
+    /// first failure (an `Err` or a failed `merge`) as "MPI rank r of K: ...", so no rank is
+    /// left waiting. Called once by every rank.
     pub fn gather<T: Serialize + DeserializeOwned>(
         &mut self,
         local: Result<T, String>,

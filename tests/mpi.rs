@@ -148,7 +148,10 @@ fn json_without_command(text: &str) -> serde_json::Value {
 
 /// The table without its last line (`written: FILE`, which names the file).
 fn table_without_written(text: &str) -> &str {
-    let cut = text.trim_end().rfind('\n').expect("a table of several lines");
+    let cut = text
+        .trim_end()
+        .rfind('\n')
+        .expect("a table of several lines");
     assert!(text[cut..].contains("written: "), "{text}");
     &text[..cut]
 }
@@ -238,7 +241,11 @@ fn more_ranks_than_stars_leaves_a_rank_empty_and_changes_no_bit() {
 #[test]
 fn a_bad_scenario_fails_on_every_rank_and_is_said_once() {
     let dir = tmpdir("bad");
-    let out = erasure(&dir, Some(3), &["run", "s.toml", "--set", "ensemble.stars=0"]);
+    let out = erasure(
+        &dir,
+        Some(3),
+        &["run", "s.toml", "--set", "ensemble.stars=0"],
+    );
     assert!(!out.status.success());
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(

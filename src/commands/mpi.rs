@@ -48,7 +48,11 @@
 //! ranks, where the ranks split the stars themselves.
 //!
 //! For other commands (`erasure scan`'s points, say): [`Ranks::start`], [`Ranks::share`] of the
-//! items and [`Ranks::gather`] of any serde value give the same pattern.
+//! items and [`Ranks::gather`] of any serde value give the same pattern. Under K > 1 ranks every
+//! path out of a command that started the ranks goes through [`Ranks::gather`] (as
+//! [`Ranks::run_scenario`] does) or fails: a [`Ranks`] dropped before it is taken for a failure
+//! before the work (its universe kept for [`report_error`]), so a new early `Ok` return under
+//! MPI (a resumed checkpoint, say) must gather first.
 
 use crate::montecarlo::ensemble::StarRow;
 use crate::montecarlo::summary::{self, Predictions, RunSetup};

@@ -161,22 +161,7 @@ impl EnsembleAccumulator {
 
     /// Add the stars of `other`, whose range must be adjacent to this one's (either side).
     pub fn merge(&mut self, other: &Self) -> Result<(), MergeError> {
-        let same = |a: &[f64], b: &[f64]| {
-            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
-        };
-        if !same(&self.times, &other.times) {
-            return Err(MergeError::Incompatible {
-                what: "output times",
-            });
-        }
-        if !same(&self.mass_bin_edges, &other.mass_bin_edges) {
-            return Err(MergeError::Incompatible { what: "mass bins" });
-        }
-        if self.free_series != other.free_series {
-            return Err(MergeError::Incompatible {
-                what: "free-series parameters (D_II or Delta I_half)",
-            });
-        }
+        self.compatible(other)?;
         if other.star_count() == 0 {
             return Ok(());
         }
@@ -194,15 +179,7 @@ impl EnsembleAccumulator {
                 b: other.stars.clone(),
             });
         }
-        for (a, b) in self.per_time.iter_mut().zip(&other.per_time) {
-            a.kick_sums.merge(&b.kick_sums);
-            for (x, y) in a.bin_sums.iter_mut().zip(&b.bin_sums) {
-                x.merge(y);
-            }
-            a.escaped += b.escaped;
-            a.untrapped += b.untrapped;
-            a.free_survival.merge(&b.free_survival);
-        }
+        self.add_per_time(other);
         self.escaped += other.escaped;
         self.single_kick_escapes += other.single_kick_escapes;
         for (a, b) in self
@@ -214,6 +191,161 @@ impl EnsembleAccumulator {
         }
         self.largest_kick = larger_kick(self.largest_kick, other.largest_kick);
         self.encounters += other.encounters;
+        Ok(())
+    }
+
+    /// Add only the per-output-time sums of `other` (the power sums of X and X_bin, the escaped
+    /// and untrapped counts, the free survival), leaving the star range and the per-run totals
+    /// alone. This is the reduction of the time-major driver (`montecarlo::checkpoint`), whose
+    /// stars [`record`](Self::record) their output times epoch by epoch into accumulators with
+    /// no star closed yet, and are closed with [`finish_star`](Self::finish_star) only at the
+    /// end. The sums are exact, so the order of the records changes no bit.
+    pub fn merge_per_time(&mut self, other: &Self) -> Result<(), MergeError> {
+        self.compatible(other)?;
+        self.add_per_time(other);
+        Ok(())
+    }
+
+    /// Same output times (bits), mass bins (bits) and free-series parameters?
+    fn compatible(&self, other: &Self) -> Result<(), MergeError> {
+        let same = |a: &[f64], b: &[f64]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+        };
+        if !same(&self.times, &other.times) {
+            return Err(MergeError::Incompatible {
+                what: "output times",
+            });
+        }
+        if !same(&self.mass_bin_edges, &other.mass_bin_edges) {
+            return Err(MergeError::Incompatible { what: "mass bins" });
+        }
+        if self.free_series != other.free_series {
+            return Err(MergeError::Incompatible {
+                what: "free-series parameters (D_II or Delta I_half)",
+            });
+        }
+        Ok(())
+    }
+
+    fn add_per_time(&mut self, other: &Self) {
+        for (a, b) in self.per_time.iter_mut().zip(&other.per_time) {
+            a.kick_sums.merge(&b.kick_sums);
+            for (x, y) in a.bin_sums.iter_mut().zip(&b.bin_sums) {
+                x.merge(y);
+            }
+            a.escaped += b.escaped;
+            a.untrapped += b.untrapped;
+            a.free_survival.merge(&b.free_survival);
+        }
+    }
+
+    /// Is this an accumulator this run could have made? The output times and mass-bin edges
+    /// (bits) and the free-series parameters must be the run's, every per-time and per-bin
+    /// vector must have the length they imply, and the counts must be consistent with the
+    /// recorded stars. `recorded[k]` is the number of stars recorded at output time k: for a
+    /// closed accumulator (a part, a run) every star of `stars` at every time, see
+    /// [`validate`](Self::validate); for the time-major driver's records, the stars that have
+    /// reached time k. An accumulator read from a file (a part, a checkpoint) is checked with
+    /// this before it is merged or summarised, so a forged or mismatched one is refused with a
+    /// message instead of being merged into nonsense or making an index panic.
+    pub fn validate_records(
+        &self,
+        times: &[f64],
+        mass_bin_edges: &[f64],
+        free_series: Option<FreeSeries>,
+        recorded: &[u64],
+    ) -> Result<(), String> {
+        let run = Self::new(times, mass_bin_edges, free_series);
+        self.compatible(&run).map_err(|e| e.to_string())?;
+        let bins = run.escaped_by_largest_kick_bin.len();
+        if self.per_time.len() != times.len() || recorded.len() != times.len() {
+            return Err(format!(
+                "{} per-time accumulators for {} output times",
+                self.per_time.len(),
+                times.len()
+            ));
+        }
+        if self.escaped_by_largest_kick_bin.len() != bins {
+            return Err(format!(
+                "{} largest-kick mass bins for {bins} mass bins",
+                self.escaped_by_largest_kick_bin.len()
+            ));
+        }
+        if self.stars.start > self.stars.end {
+            return Err(format!("a backwards star range {:?}", self.stars));
+        }
+        for (k, (a, &n)) in self.per_time.iter().zip(recorded).enumerate() {
+            if a.bin_sums.len() != bins {
+                return Err(format!(
+                    "output time {k}: {} mass-bin sums for {bins} mass bins",
+                    a.bin_sums.len()
+                ));
+            }
+            if a.kick_sums.count != n || a.bin_sums.iter().any(|b| b.count != n) {
+                return Err(format!(
+                    "output time {k}: {} kick sums recorded, {n} stars should be",
+                    a.kick_sums.count
+                ));
+            }
+            if a.escaped > n || a.untrapped > n {
+                return Err(format!(
+                    "output time {k}: {} escaped, {} untrapped of {n} stars",
+                    a.escaped, a.untrapped
+                ));
+            }
+        }
+        let closed = self.star_count();
+        if self.escaped > closed
+            || self.single_kick_escapes > self.escaped
+            || (bins > 0 && self.escaped_by_largest_kick_bin.iter().sum::<u64>() != self.escaped)
+        {
+            return Err(format!(
+                "{} escaped ({} by a single kick, {} by largest-kick bin) of {closed} stars",
+                self.escaped,
+                self.single_kick_escapes,
+                self.escaped_by_largest_kick_bin.iter().sum::<u64>()
+            ));
+        }
+        if let Some((star, _)) = self.largest_kick
+            && !self.stars.contains(&star)
+        {
+            return Err(format!(
+                "the largest kick's star {star} is outside the stars {:?}",
+                self.stars
+            ));
+        }
+        Ok(())
+    }
+
+    /// [`validate_records`](Self::validate_records) for a closed accumulator: every star of its
+    /// range recorded at every output time, and the escaped count at the last time equal to the
+    /// stars escaped by the end (a star never un-escapes).
+    pub fn validate(
+        &self,
+        times: &[f64],
+        mass_bin_edges: &[f64],
+        free_series: Option<FreeSeries>,
+    ) -> Result<(), String> {
+        let n = self.star_count();
+        self.validate_records(times, mass_bin_edges, free_series, &vec![n; times.len()])?;
+        if let Some(last) = self.per_time.last()
+            && last.escaped != self.escaped
+        {
+            return Err(format!(
+                "{} stars escaped at the last output time but {} by the end",
+                last.escaped, self.escaped
+            ));
+        }
+        if (n > 0) != self.largest_kick.is_some() {
+            return Err(format!(
+                "{n} stars but {} largest kick",
+                if self.largest_kick.is_some() {
+                    "a"
+                } else {
+                    "no"
+                }
+            ));
+        }
         Ok(())
     }
 

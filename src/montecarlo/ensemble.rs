@@ -122,7 +122,7 @@ pub struct StarRow {
 }
 
 impl StarRow {
-    fn new(initial: (f64, f64), s: &StarState) -> Self {
+    pub(crate) fn new(initial: (f64, f64), s: &StarState) -> Self {
         Self {
             index: s.index,
             initial,

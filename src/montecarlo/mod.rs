@@ -19,6 +19,7 @@
 //! in the order documented in `star.rs` and `encounter.rs`.
 
 pub mod accumulate;
+pub mod checkpoint;
 pub mod encounter;
 pub mod ensemble;
 pub mod exact_sum;

@@ -22,6 +22,8 @@ pub enum Command {
     Run(commands::run::Args),
     /// Join the parts of a job array (`run --star-range A..B --partial PART.h5`) into one run.
     Merge(commands::merge::Args),
+    /// Continue a checkpointed run (`run --checkpoint FILE.h5 --checkpoint-every-gyr X`).
+    Resume(commands::resume::Args),
     /// One test-particle flyby in the barred Galaxy, against the impulse approximation.
     Flyby(commands::flyby::FlybyArgs),
     /// The paper's (M, b, |w|) grid of flybys and its R^2 table (Table 2).
@@ -42,6 +44,7 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
         Command::Analytic(args) => commands::analytic::execute(args),
         Command::Run(args) => commands::run::execute(args),
         Command::Merge(args) => commands::merge::execute(args),
+        Command::Resume(args) => commands::resume::execute(args),
         Command::Flyby(args) => commands::flyby::execute_flyby(args),
         Command::FlybyGrid(args) => commands::flyby::execute_grid(args),
         Command::FlybyMap(args) => commands::flyby::execute_map(args),

@@ -5,6 +5,7 @@ pub mod figures;
 pub mod flyby;
 pub mod kick_response;
 pub mod merge;
+pub mod resume;
 pub mod run;
 
 use crate::scenario::{Override, Scenario, parse_assignment};

@@ -14,6 +14,9 @@
 //! else. `--stars` goes through the scenario's validation like `[ensemble] stars`, and
 //! `--threads` above the machine's cores is capped with a notice on stderr.
 //!
+//! `--checkpoint FILE.h5 --checkpoint-every-gyr X`: the run saves its whole state as it goes and
+//! `erasure resume FILE.h5` continues it (`commands::resume`).
+//!
 //! [`render`] (the table or the JSON) is shared with `erasure merge`, which prints the same.
 
 use crate::montecarlo::ensemble::StarRow;
@@ -56,6 +59,13 @@ pub struct Args {
     /// Write the part of --star-range to this HDF5 file (for `erasure merge`); no table.
     #[arg(long, value_name = "PART.h5", requires = "star_range", conflicts_with_all = ["out", "per_star"])]
     pub partial: Option<PathBuf>,
+    /// Save the whole run state to this HDF5 file every --checkpoint-every-gyr of simulated
+    /// time (atomically); `erasure resume FILE.h5` continues it (`commands::resume`).
+    #[arg(long, value_name = "FILE.h5", requires = "checkpoint_every_gyr", conflicts_with_all = ["partial", "star_range"])]
+    pub checkpoint: Option<PathBuf>,
+    /// Simulated time between checkpoints, Gyr (rounded up to the next output time).
+    #[arg(long, value_name = "GYR", requires = "checkpoint")]
+    pub checkpoint_every_gyr: Option<f64>,
 }
 
 /// `A..B` (two unsigned integers) as the range [A, B).
@@ -135,6 +145,17 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
         ));
     }
 
+    if let (Some(path), Some(every_gyr)) = (&args.checkpoint, args.checkpoint_every_gyr) {
+        let out = args.out.as_deref().map(std::path::absolute).transpose()?;
+        let flags = crate::output::checkpoint::RunFlags {
+            out,
+            per_star: args.per_star,
+            json: args.json,
+            every_gyr,
+        };
+        return super::resume::start(&scenario, &setup, path, flags, threads);
+    }
+
     let bar = progress_bar(setup.spec.stars);
     let progress = || {
         if let Some(b) = &bar {
@@ -160,7 +181,7 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
 }
 
 /// A progress bar of `stars` stars on stderr when it is a terminal.
-fn progress_bar(stars: u64) -> Option<indicatif::ProgressBar> {
+pub(crate) fn progress_bar(stars: u64) -> Option<indicatif::ProgressBar> {
     if !std::io::stderr().is_terminal() {
         return None;
     }
@@ -269,7 +290,7 @@ pub fn render(
 /// `--threads` (default: rayon's, the machine's cores), capped at the cores this process may
 /// use (`std::thread::available_parallelism`) with a notice: more threads than cores only
 /// slow the run (10000 threads turned a 3 s run into 133 s).
-fn capped_threads(requested: Option<u64>) -> usize {
+pub(crate) fn capped_threads(requested: Option<u64>) -> usize {
     let cores = std::thread::available_parallelism().map_or(1, usize::from);
     match requested {
         None => rayon::current_num_threads().clamp(1, cores),

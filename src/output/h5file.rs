@@ -38,6 +38,7 @@ use std::io::ErrorKind;
 use std::os::unix::ffi::{OsStrExt, OsStringExt};
 use std::os::unix::fs::{FileTypeExt, MetadataExt, PermissionsExt};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 use std::sync::{Mutex, OnceLock};
 
 /// Why an HDF5 file could not be written.
@@ -205,7 +206,15 @@ fn install_signal_cleanup() {
         let _ = std::thread::Builder::new()
             .name("erasure-signal-cleanup".into())
             .spawn(move || {
-                if let Some(signal) = signals.forever().next() {
+                for signal in signals.forever() {
+                    // the first signal while deferred is the caller's to act on
+                    if DEFERRED.load(Ordering::SeqCst)
+                        && PENDING
+                            .compare_exchange(0, signal, Ordering::SeqCst, Ordering::SeqCst)
+                            .is_ok()
+                    {
+                        continue;
+                    }
                     let list = temporaries().lock().unwrap_or_else(|e| e.into_inner());
                     for path in list.iter() {
                         let _ = std::fs::remove_file(path);
@@ -215,6 +224,26 @@ fn install_signal_cleanup() {
                 }
             });
     });
+}
+
+static DEFERRED: AtomicBool = AtomicBool::new(false);
+static PENDING: AtomicI32 = AtomicI32::new(0);
+
+/// From now on, the first SIGINT, SIGTERM or SIGHUP does not end the process: it is recorded
+/// for [`pending_signal`], so a long computation can stop at a safe point and save its state
+/// (`erasure run --checkpoint`). A second signal ends the process as before (temporary files
+/// removed, default action).
+pub fn defer_termination_signals() {
+    install_signal_cleanup();
+    DEFERRED.store(true, Ordering::SeqCst);
+}
+
+/// The signal received since [`defer_termination_signals`], if any.
+pub fn pending_signal() -> Option<i32> {
+    match PENDING.load(Ordering::SeqCst) {
+        0 => None,
+        s => Some(s),
+    }
 }
 
 /// A registered temporary file: removed (and unregistered) when dropped, unless `keep`, and

@@ -1,5 +1,6 @@
 //! Writers: JSON summaries, HDF5 files, tables. They only observe results.
 
+pub mod checkpoint;
 pub mod figures;
 pub mod flyby_hdf5;
 pub mod h5file;

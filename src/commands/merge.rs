@@ -8,7 +8,9 @@
 //! another version or git commit of erasure than this one (the summary computed here must be the
 //! one the parts' program would compute); parts of different resolved scenarios (which holds the
 //! seed) or seeds; ranges that overlap, leave stars out, or do not end at `[ensemble] stars`
-//! (the union must be exactly 0..N); an `--out` that is one of the parts.
+//! (the union must be exactly 0..N); an accumulator whose output times, mass bins, free series,
+//! shapes or counts are not those of the scenario (`EnsembleAccumulator::validate`); an `--out`
+//! that is one of the parts.
 //!
 //! Bit-identity: the parts are merged in star order whatever the order of the arguments
 //! (`montecarlo::accumulate`: the exact sums make any partition of 0..N give the accumulator
@@ -146,13 +148,29 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
         crate::output::h5file::estimated_size(12 * times, 24, scenario_toml.len() as u64),
     )?;
 
+    // every part against the scenario's output times, mass bins and free series
+    let predictions = crate::montecarlo::summary::Predictions::new(&setup);
+    let sampler = setup.sampler();
+    let output_times = setup.spec.output_times();
+    let edges = crate::montecarlo::EncounterSampler::mass_bin_edges(&sampler);
+    for (path, part) in &parts {
+        part.accumulator
+            .validate(&output_times, edges, Some(predictions.free_series()))
+            .map_err(|e| {
+                anyhow::anyhow!(
+                    "{}: not a usable erasure part of its scenario: {e}",
+                    path.display()
+                )
+            })?;
+    }
     let mut accumulator = parts[0].1.accumulator.clone();
     for (path, part) in &parts[1..] {
         accumulator
             .merge(&part.accumulator)
             .map_err(|e| anyhow::anyhow!("{}: cannot merge it: {e}", path.display()))?;
     }
-    let summary = crate::report::run::summarise_accumulator(&setup, &accumulator);
+    let mut summary = crate::montecarlo::summary::summarise(&setup, &predictions, &accumulator);
+    summary.hybrid = sampler.diagnostics().cloned();
     super::run::hybrid_warning(&summary);
     emit(&super::run::render(
         &summary, &scenario, threads, args.json,

@@ -373,6 +373,24 @@ mod tests {
         );
         assert_eq!(time_rows, rows);
 
+        // the closed accumulator is valid for its run; forged ones are refused, not merged
+        let edges = star_major.mass_bin_edges.clone();
+        let times = setup.spec.output_times();
+        star_major.validate(&times, &edges, free).unwrap();
+        let mut forged = star_major.clone();
+        forged.per_time.pop();
+        assert!(forged.validate(&times, &edges, free).is_err());
+        let mut forged = star_major.clone();
+        forged.per_time[1].escaped = setup.spec.stars + 1;
+        assert!(forged.validate(&times, &edges, free).is_err());
+        let mut forged = star_major.clone();
+        forged.escaped_by_largest_kick_bin.push(0);
+        assert!(forged.validate(&times, &edges, free).is_err());
+        let mut forged = star_major.clone();
+        forged.stars = 0..setup.spec.stars + 1;
+        assert!(forged.validate(&times, &edges, free).is_err());
+        assert!(star_major.validate(&times[1..], &edges, free).is_err());
+
         // control: star 3's stream moved on by one draw must change the result
         let _: u64 = rand::Rng::next_u64(&mut control.flights[3].state.rng);
         for &end in &ends {

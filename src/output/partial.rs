@@ -22,7 +22,8 @@
 //! Reading ([`read_part`]) refuses, naming the file: a file HDF5 cannot open (truncated or not
 //! HDF5), one without the part attributes (another erasure output, or no erasure file), a
 //! `part_format` other than this program's, a CRC mismatch, JSON that does not parse, and a
-//! stored range that disagrees with the accumulator's.
+//! stored range that disagrees with the accumulator's, and an accumulator whose shapes or counts
+//! are inconsistent (`EnsembleAccumulator::validate`: a forged part is refused, not merged).
 
 use crate::montecarlo::accumulate::EnsembleAccumulator;
 use crate::output::h5file::{
@@ -176,6 +177,15 @@ pub fn read_part(path: &Path) -> Result<Part, PartError> {
     }
     let accumulator: EnsembleAccumulator = serde_json::from_str(json)
         .map_err(|e| fail(format!("the accumulator's JSON does not parse: {e}")))?;
+    // internally consistent (shapes, counts); `erasure merge` then checks it against the
+    // scenario's output times, mass bins and free series
+    accumulator
+        .validate(
+            &accumulator.times,
+            &accumulator.mass_bin_edges,
+            accumulator.free_series,
+        )
+        .map_err(|e| fail(format!("its accumulator is inconsistent: {e}")))?;
     let (start, end) = (u64_attr("star_start")?, u64_attr("star_end")?);
     if accumulator.stars != (start..end) {
         return Err(fail(format!(

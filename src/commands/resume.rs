@@ -196,6 +196,8 @@ fn drive(
     let per_star = bytes_per_star(bins) as u64;
     // the held state, and the columns a save builds beside it (8 bytes x (21 + bins) a star)
     let needed = spec.stars * (per_star + 8 * (21 + bins as u64));
+    // from here a signal stops the run at the next star and saves it (module docs)
+    h5file::defer_termination_signals();
     let memory = available_memory();
     notice(&format!(
         "checkpointed run: {} stars held in memory, {} bytes each (+ {} while saving) = {}{}",
@@ -224,7 +226,6 @@ fn drive(
         path,
         h5file::estimated_size(file_size / 8, 4, scenario.resolved_toml().len() as u64),
     )?;
-    h5file::defer_termination_signals();
 
     let predictions = Predictions::new(setup);
     let free = Some(predictions.free_series());

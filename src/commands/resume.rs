@@ -164,6 +164,29 @@ fn vet_outputs(scenario: &Scenario, setup: &RunSetup, flags: &RunFlags) -> anyho
     Ok(())
 }
 
+/// Say where the run stopped and end the process with `signal` (its default action, as an
+/// uncheckpointed run would end), after the checkpoint of `state` was saved to `path`.
+fn end_by_signal(signal: i32, path: &Path, state: &RunState) -> ! {
+    let times = &state.records.times;
+    let k = state.reached();
+    notice(&format!(
+        "interrupted by {}: checkpoint written to {} (every star at t = {:.4} Gyr, {k} of {} \
+         output times; {} stars further); continue with `erasure resume {}`",
+        signal_name(signal),
+        path.display(),
+        if k == 0 {
+            0.0
+        } else {
+            units::to_gyr(times[k - 1])
+        },
+        times.len(),
+        state.flights.iter().filter(|f| f.reached > k).count(),
+        path.display()
+    ));
+    let _ = signal_hook::low_level::emulate_default_handler(signal);
+    std::process::exit(128 + signal);
+}
+
 fn signal_name(signal: i32) -> String {
     match signal {
         libc::SIGINT => "SIGINT".into(),
@@ -260,13 +283,29 @@ fn drive(
     let times = state.records.times.clone();
     let provenance = crate::provenance::Provenance::of(scenario);
     let save = |state: &RunState| {
+        let clock = std::time::Instant::now();
         write_checkpoint(path, &provenance, &scenario.source, flags, state).map_err(|e| {
             anyhow::anyhow!(e).context(format!(
                 "the checkpoint {} was not saved (the run stops; the previous checkpoint, if \
                  any, is intact)",
                 path.display()
             ))
-        })
+        })?;
+        let k = state.reached();
+        notice(&format!(
+            "checkpoint saved to {}: every star at t = {:.4} Gyr ({k} of {} output times); {} in \
+             {:.3} s",
+            path.display(),
+            if k == 0 {
+                0.0
+            } else {
+                units::to_gyr(times[k - 1])
+            },
+            times.len(),
+            std::fs::metadata(path).map_or("?".into(), |m| h5file::human_bytes(m.len())),
+            clock.elapsed().as_secs_f64()
+        ));
+        anyhow::Ok(())
     };
     let total = spec.stars * times.len() as u64;
     let done: u64 = state.flights.iter().map(|f| f.reached as u64).sum();
@@ -290,26 +329,12 @@ fn drive(
             if let Some(b) = &bar {
                 b.abandon();
             }
-            let k = state.reached();
-            notice(&format!(
-                "interrupted by {}: checkpoint written to {} (every star at t = \
-                 {:.4} Gyr, {k} of {} output times; {} stars further); continue with `erasure \
-                 resume {}`",
-                signal_name(signal),
-                path.display(),
-                if k == 0 {
-                    0.0
-                } else {
-                    units::to_gyr(times[k - 1])
-                },
-                times.len(),
-                state.flights.iter().filter(|f| f.reached > k).count(),
-                path.display()
-            ));
-            // end with the signal, as an uncheckpointed run would
-            let _ = signal_hook::low_level::emulate_default_handler(signal);
-            std::process::exit(128 + signal);
+            end_by_signal(signal, path, &state);
         }
+    }
+    // a signal after the last save: the checkpoint holds the complete run
+    if let Some(signal) = h5file::pending_signal() {
+        end_by_signal(signal, path, &state);
     }
     if let Some(b) = &bar {
         b.finish_and_clear();

@@ -23,7 +23,9 @@
 //!   process controls: a failed write, a panic (a drop guard), and SIGINT, SIGTERM or SIGHUP
 //!   during the write (a `signal-hook` thread removes the registered temporary files, then
 //!   re-raises the signal with its default action, so the exit status still says which signal
-//!   ended the process). Only SIGKILL (or a power cut) can leave one behind.
+//!   ended the process). Only SIGKILL (or a power cut) can leave one behind. A long computation
+//!   may take the first of those signals for itself ([`defer_termination_signals`]: a
+//!   checkpointed run stops at a safe point and saves); a second one still ends the process.
 //! - **Temporary names** are `.NAME.erasure-tmp-PID` beside the target. When that would exceed
 //!   the 255-byte name limit, NAME is cut to fit and followed by `~` and 16 hexadecimal digits
 //!   of a hash (64-bit FNV-1a) of the whole name, so any name the directory can hold can be

@@ -161,9 +161,9 @@ impl RunState {
                     return (acc, false);
                 }
                 let from = f.reached;
-                for k in from..end {
+                for (k, &t) in times.iter().enumerate().take(end).skip(from) {
                     let s = &mut f.state;
-                    s.advance_to(times[k], dynamics, sampler);
+                    s.advance_to(t, dynamics, sampler);
                     acc.record(k, s.kick_sum, &s.bin_sums, s.escaped, s.untrapped);
                 }
                 f.reached = end;

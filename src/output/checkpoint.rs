@@ -34,8 +34,8 @@
 //! with its shape, then the CRC. The caller then checks the state against the scenario
 //! (`RunState::validate`).
 //!
-//! Size: 8 x (12 + 9 + mass bins) bytes per star (216 with 6 bins; uncompressed) plus the
-//! accumulator's JSON and the scenario text.
+//! Size: 8 x (12 + 9 + mass bins) bytes per star (208 with the fiducial 5 bins; uncompressed)
+//! plus the accumulator's JSON and the scenario text (1e5 fiducial stars: 20.9 MB).
 
 use crate::montecarlo::accumulate::EnsembleAccumulator;
 use crate::montecarlo::checkpoint::{Flight, RunState};

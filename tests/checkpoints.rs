@@ -7,7 +7,8 @@
 //! path (no checkpoint). Each checks that what it resumed from was a genuine mid-run state (the
 //! resume reports how many output times every star had reached; fewer than all, and the killed
 //! run left no output). The refusals are each checked to name the file and to leave it as it
-//! was. One scenario of 12000 stars over 2 Gyr (16 output times; about 1 s of CPU a run), so the
+//! was; the faults (a missing or vanishing directory, a full disk on a small tmpfs where the
+//! machine allows mounting one) to stop the run by name and leave no partial file. One scenario of 12000 stars over 2 Gyr (16 output times; about 1 s of CPU a run), so the
 //! file runs in about 10 s on 2 cores.
 
 use hdf5::types::{TypeDescriptor, VarLenUnicode};
@@ -415,5 +416,58 @@ fn unwritable_and_vanishing_paths_stop_the_run_naming_the_file() {
     assert_eq!(&json_without_command(&json), json_ref);
     assert_eq!(&contents(&dir.join("o/out.h5")), contents_ref);
     assert!(!dir.join("ck.h5").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A full disk (issue 12 item 5): the checkpoint on a 4 MB tmpfs mounted in a private mount
+/// namespace (`unshare -rm`, so nothing outside the test's shell sees it, and it vanishes with
+/// the shell; skipped with a message where the machine allows no such mount). The up-front
+/// check passes (one checkpoint of ~2.5 MB fits) and so does the first save, but the second,
+/// written beside the first before the rename, does not fit: the run stops naming the file and
+/// "no space left on device", no temporary file is left, and the first checkpoint is whole (it
+/// resumes to the uninterrupted run's bits).
+#[test]
+fn a_full_disk_stops_the_run_and_keeps_the_last_checkpoint() {
+    let dir = tmpdir("full");
+    std::fs::create_dir(dir.join("small")).unwrap();
+    let script = r#"mount -t tmpfs -o size=4m tmpfs small || exit 99
+"$0" run s.toml --threads 2 --out out.h5 --json --checkpoint small/ck.h5 --checkpoint-every-gyr 0.25 > /dev/null 2> err.txt
+status=$?
+ls -A small > listing.txt
+cp small/ck.h5 ck.h5
+exit $status"#;
+    let status = {
+        let _guard = spawning();
+        Command::new("unshare")
+            .current_dir(&dir)
+            .args(["-rm", "sh", "-c", script, env!("CARGO_BIN_EXE_erasure")])
+            .stderr(Stdio::null())
+            .status()
+    };
+    let status = match status {
+        Ok(s) if s.code() != Some(99) && dir.join("err.txt").exists() => s,
+        other => {
+            eprintln!("skipped: cannot mount a small tmpfs here (unshare -rm, mount): {other:?}");
+            std::fs::remove_dir_all(&dir).unwrap();
+            return;
+        }
+    };
+    let err = std::fs::read_to_string(dir.join("err.txt")).unwrap();
+    assert!(!status.success(), "{err}");
+    assert!(
+        err.contains("small/ck.h5") && err.contains("no space left on device"),
+        "{err}"
+    );
+    assert!(
+        err.contains("(2 of 16 output times)"),
+        "one save fitted: {err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("listing.txt")).unwrap(),
+        "ck.h5\n",
+        "no temporary file left on the full disk"
+    );
+    assert!(!dir.join("out.h5").exists());
+    assert_eq!(resume_and_compare(&dir, "ck.h5", "out.h5"), 2);
     std::fs::remove_dir_all(&dir).unwrap();
 }

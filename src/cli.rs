@@ -24,6 +24,8 @@ pub enum Command {
     Merge(commands::merge::Args),
     /// A parameter scan: one run per point of a product of `--vary` overrides, one HDF5 file.
     Scan(commands::scan::Args),
+    /// Continue a checkpointed run (`run --checkpoint FILE.h5 --checkpoint-every-gyr X`).
+    Resume(commands::resume::Args),
     /// One test-particle flyby in the barred Galaxy, against the impulse approximation.
     Flyby(commands::flyby::FlybyArgs),
     /// The paper's (M, b, |w|) grid of flybys and its R^2 table (Table 2).
@@ -45,6 +47,7 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
         Command::Run(args) => commands::run::execute(args),
         Command::Merge(args) => commands::merge::execute(args),
         Command::Scan(args) => commands::scan::execute(args),
+        Command::Resume(args) => commands::resume::execute(args),
         Command::Flyby(args) => commands::flyby::execute_flyby(args),
         Command::FlybyGrid(args) => commands::flyby::execute_grid(args),
         Command::FlybyMap(args) => commands::flyby::execute_map(args),

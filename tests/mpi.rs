@@ -271,6 +271,25 @@ fn a_bad_scenario_fails_on_every_rank_and_is_said_once() {
     assert_eq!(stderr.matches("erasure: error:").count(), 1, "{stderr}");
     assert!(stderr.contains("--star-range/--partial"), "{stderr}");
     assert!(!dir.join("p.h5").exists());
+
+    // So is a checkpointed run (its state is every star's, saved into one file).
+    let out = erasure(
+        &dir,
+        Some(2),
+        &[
+            "run",
+            "s.toml",
+            "--checkpoint",
+            "ck.h5",
+            "--checkpoint-every-gyr",
+            "0.1",
+        ],
+    );
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(stderr.matches("erasure: error:").count(), 1, "{stderr}");
+    assert!(stderr.contains("--checkpoint"), "{stderr}");
+    assert!(!dir.join("ck.h5").exists());
 }
 
 #[test]

@@ -7,6 +7,7 @@ pub mod kick_response;
 pub mod merge;
 #[cfg(feature = "mpi")]
 pub mod mpi;
+pub mod resume;
 pub mod run;
 pub mod scan;
 

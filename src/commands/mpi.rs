@@ -144,8 +144,8 @@ impl Ranks {
         })
     }
 
-    /// [`Ranks::start`] for `erasure run`: refuse a job-array part under K > 1 ranks and set
-    /// the per-rank default of `--threads` (module docs).
+    /// [`Ranks::start`] for `erasure run`: refuse a job-array part and a checkpoint under K > 1
+    /// ranks and set the per-rank default of `--threads` (module docs).
     pub fn start_run(args: &mut super::run::Args) -> anyhow::Result<Self> {
         let ranks = Self::start()?;
         if ranks.size > 1 {
@@ -154,6 +154,13 @@ impl Ranks {
                 "--star-range/--partial: a job-array part is one process; under mpirun with {} \
                  ranks leave them out (the ranks split the stars themselves) or run the part \
                  without mpirun",
+                ranks.size
+            );
+            // Every rank would hold, and save, the whole run state into the one file.
+            anyhow::ensure!(
+                args.checkpoint.is_none(),
+                "--checkpoint: a checkpointed run is one process (its state is every star's); \
+                 under mpirun with {} ranks leave it out, or checkpoint a run without mpirun",
                 ranks.size
             );
             if args.threads.is_none() {

@@ -23,7 +23,9 @@
 //!   process controls: a failed write, a panic (a drop guard), and SIGINT, SIGTERM or SIGHUP
 //!   during the write (a `signal-hook` thread removes the registered temporary files, then
 //!   re-raises the signal with its default action, so the exit status still says which signal
-//!   ended the process). Only SIGKILL (or a power cut) can leave one behind.
+//!   ended the process). Only SIGKILL (or a power cut) can leave one behind. A long computation
+//!   may take the first of those signals for itself ([`defer_termination_signals`]: a
+//!   checkpointed run stops at a safe point and saves); a second one still ends the process.
 //! - **Temporary names** are `.NAME.erasure-tmp-PID` beside the target. When that would exceed
 //!   the 255-byte name limit, NAME is cut to fit and followed by `~` and 16 hexadecimal digits
 //!   of a hash (64-bit FNV-1a) of the whole name, so any name the directory can hold can be
@@ -38,6 +40,7 @@ use std::io::ErrorKind;
 use std::os::unix::ffi::{OsStrExt, OsStringExt};
 use std::os::unix::fs::{FileTypeExt, MetadataExt, PermissionsExt};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 use std::sync::{Mutex, OnceLock};
 
 /// Why an HDF5 file could not be written.
@@ -208,7 +211,15 @@ fn install_signal_cleanup() {
         let _ = std::thread::Builder::new()
             .name("erasure-signal-cleanup".into())
             .spawn(move || {
-                if let Some(signal) = signals.forever().next() {
+                for signal in signals.forever() {
+                    // the first signal while deferred is the caller's to act on
+                    if DEFERRED.load(Ordering::SeqCst)
+                        && PENDING
+                            .compare_exchange(0, signal, Ordering::SeqCst, Ordering::SeqCst)
+                            .is_ok()
+                    {
+                        continue;
+                    }
                     let list = temporaries().lock().unwrap_or_else(|e| e.into_inner());
                     for path in list.iter() {
                         let _ = std::fs::remove_file(path);
@@ -218,6 +229,26 @@ fn install_signal_cleanup() {
                 }
             });
     });
+}
+
+static DEFERRED: AtomicBool = AtomicBool::new(false);
+static PENDING: AtomicI32 = AtomicI32::new(0);
+
+/// From now on, the first SIGINT, SIGTERM or SIGHUP does not end the process: it is recorded
+/// for [`pending_signal`], so a long computation can stop at a safe point and save its state
+/// (`erasure run --checkpoint`). A second signal ends the process as before (temporary files
+/// removed, default action).
+pub fn defer_termination_signals() {
+    install_signal_cleanup();
+    DEFERRED.store(true, Ordering::SeqCst);
+}
+
+/// The signal received since [`defer_termination_signals`], if any.
+pub fn pending_signal() -> Option<i32> {
+    match PENDING.load(Ordering::SeqCst) {
+        0 => None,
+        s => Some(s),
+    }
 }
 
 /// A registered temporary file: removed (and unregistered) when dropped, unless `keep`, and

@@ -147,11 +147,51 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
         b.finish_and_clear();
     }
     hybrid_warning(&summary);
+    // `[rare_events]`: the conditioned ensembles, one per count k (`report::rare`).
+    let rare = match &scenario.rare_events {
+        None => None,
+        Some(config) => {
+            let bar = progress_bar(setup.spec.stars * config.counts.len() as u64);
+            let progress = || {
+                if let Some(b) = &bar {
+                    b.inc(1);
+                }
+            };
+            let report = crate::report::rare::rare_events(
+                &setup,
+                config,
+                &summary,
+                Some(threads),
+                &progress,
+            )?;
+            if let Some(b) = &bar {
+                b.finish_and_clear();
+            }
+            Some(report)
+        }
+    };
 
     // Results first, whatever the file's fate.
-    emit(&render(&summary, &scenario, threads, args.json)?)?;
+    let mut text = render(&summary, &scenario, threads, args.json)?;
+    if let Some(r) = &rare {
+        if args.json {
+            let mut value: serde_json::Value = serde_json::from_str(&text)?;
+            value["rare_events"] = serde_json::to_value(r)?;
+            text = format!("{}\n", serde_json::to_string_pretty(&value)?);
+        } else {
+            text.push('\n');
+            text.push_str(&crate::output::rare_events::table(r));
+        }
+    }
+    emit(&text)?;
     if let Some(out) = &args.out {
-        crate::output::hdf5::write_run(out, &summary, stars.as_deref(), &scenario.resolved_toml())?;
+        crate::output::hdf5::write_run_with_rare_events(
+            out,
+            &summary,
+            stars.as_deref(),
+            &scenario.resolved_toml(),
+            rare.as_ref(),
+        )?;
         if !args.json {
             emit(&format!("written: {}\n", out.display()))?;
         }
@@ -196,6 +236,10 @@ fn run_part(
     threads: usize,
 ) -> anyhow::Result<()> {
     let stars = setup.spec.stars;
+    anyhow::ensure!(
+        scenario.rare_events.is_none(),
+        "--star-range: a job-array part runs the ordinary ensemble only; the scenario's [rare_events] section needs a whole `erasure run` (remove the section for the parts)"
+    );
     anyhow::ensure!(
         range.start < range.end && range.end <= stars,
         "--star-range {}..{}: allowed: 0 <= A < B <= [ensemble] stars = {stars} (stars A to B-1)",

@@ -12,6 +12,8 @@
 //! - `statistics`: estimators with standard errors and 68% intervals valid at any N;
 //! - `summary`: the run's setup, its predictions (computed once, before the run), the run itself
 //!   ([`run`]) and its reduction to a [`RunSummary`] ([`summarise`]);
+//! - `rare`: rare events, the run conditioned on k encounters of a rare class and recombined
+//!   with Poisson weights;
 //! - `prediction`: free-diffusion survival series and the J Fokker-Planck slow-diffusion limit;
 //! - `tidal`: the analytic D_II of tidal kicks (a numerical integral over encounters).
 //!
@@ -25,6 +27,7 @@ pub mod exact_sum;
 pub mod hybrid;
 pub mod impact_bands;
 pub mod prediction;
+pub mod rare;
 pub mod star;
 pub mod statistics;
 pub mod summary;

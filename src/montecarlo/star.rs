@@ -7,6 +7,10 @@
 //! 2. the first waiting time E_1 ~ Exp(1), t_1 = E_1 / Gamma;
 //! 3. at each encounter, the encounter's draws (`encounter.rs`), then the next waiting time.
 //!
+//! Encounters imposed at given times (`StarState::force_encounters`, the rare-event
+//! conditioning of `rare.rs`) draw nothing from this stream: they are merged in time order with
+//! the sampled ones and applied the same way.
+//!
 //! Stepping (`mode = "pendulum"`): the pendulum is advanced over a fixed grid of steps of length
 //! dt <= tau_lib / steps_per_libration by Yoshida's fourth-order symplectic scheme
 //! (`Pendulum::advance`); the kicks whose sampled times fall in a step (t_n, t_n + dt] are applied
@@ -99,6 +103,11 @@ pub struct StarState {
     /// The absolute time of the next encounter.
     pub next_encounter: f64,
     pub rng: Pcg64,
+    /// Encounters imposed at given times on top of the process (`rare.rs`: the k encounters of a
+    /// rare class), latest first so the next one is `last()`; empty for an ordinary star (and
+    /// then left out of a checkpoint, which therefore reads as before).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub forced: Vec<(f64, Encounter)>,
 }
 
 impl StarState {
@@ -144,9 +153,20 @@ impl StarState {
             encounters: 0,
             next_encounter: gap / sampler.rate(),
             rng,
+            forced: Vec::new(),
         };
         state.untrapped = state.is_outside(dynamics);
         state
+    }
+
+    /// Impose `events` (time, encounter), internal times after `self.time`, on top of the
+    /// process: each is applied at its time exactly as a sampled kick would be (after the weak
+    /// sums of the stretch ending at it, theta frozen within the step, first passage tested), and
+    /// draws nothing from the star's stream, so the ordinary process's draws are unchanged.
+    pub fn force_encounters(&mut self, mut events: Vec<(f64, Encounter)>) {
+        events.extend(self.forced.drain(..));
+        events.sort_by(|a, b| b.0.total_cmp(&a.0));
+        self.forced = events;
     }
 
     /// Outside the separatrix now? (free mode: outside the walls)
@@ -213,7 +233,9 @@ impl StarState {
         sampler: &S,
     ) {
         let weak = sampler.weak_variance_rate() > 0.0;
-        if !weak && self.next_encounter > t_next {
+        // the next imposed encounter (`force_encounters`), +inf without one
+        let mut t_forced = self.forced.last().map_or(f64::INFINITY, |f| f.0);
+        if !weak && self.next_encounter > t_next && t_forced > t_next {
             return;
         }
         let p = &dynamics.pendulum;
@@ -225,13 +247,31 @@ impl StarState {
             Mode::Free => p.half_width() * p.half_width(),
         };
         let mut t_last = t_start;
-        while self.next_encounter <= t_next {
-            let t_kick = self.next_encounter;
+        loop {
+            let forced_first = t_forced < self.next_encounter;
+            let t_kick = if forced_first {
+                t_forced
+            } else {
+                self.next_encounter
+            };
+            if t_kick > t_next {
+                break;
+            }
             if weak {
                 self.weak_walk(t_kick - t_last, t_kick, x2_limit, sampler);
                 t_last = t_kick;
             }
-            if let Some(e) = sampler.next_event(&mut self.rng) {
+            let event = if forced_first {
+                let (_, e) = self.forced.pop().expect("t_forced is finite");
+                t_forced = self.forced.last().map_or(f64::INFINITY, |f| f.0);
+                Some(e)
+            } else {
+                let e = sampler.next_event(&mut self.rng);
+                let gap: f64 = Exp1.sample(&mut self.rng);
+                self.next_encounter += gap / rate;
+                e
+            };
+            if let Some(e) = event {
                 self.x += e.delta_i;
                 self.kick_sum += e.delta_i;
                 self.bin_sums[mass_bin(edges, e.mass)] += e.delta_i;
@@ -245,8 +285,6 @@ impl StarState {
                     self.escaped_by_single_kick = e.delta_i.abs() >= dynamics.single_kick_threshold;
                 }
             }
-            let gap: f64 = Exp1.sample(&mut self.rng);
-            self.next_encounter += gap / rate;
         }
         if weak {
             self.weak_walk(t_next - t_last, t_next, x2_limit, sampler);

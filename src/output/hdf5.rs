@@ -22,6 +22,8 @@
 //!   `largest_kick_mass_msun`, `largest_kick_impact_parameter_kpc`, `largest_kick_speed_km_s`,
 //!   `largest_kick_delta_i_kpc_km_s`.
 //!
+//! - `/rare_events/` (only with a `[rare_events]` section): `output::rare_events`.
+//!
 //! The file is written by `output::h5file::write_atomically` (a temporary file in the same
 //! directory, renamed into place), so a failure (or a crash) never leaves a partial file under
 //! the requested name; see that module for what an output path may be.
@@ -282,5 +284,23 @@ pub fn write_run(
 ) -> Result<(), Hdf5WriteError> {
     write_atomically(path, |file| {
         write_contents(file, summary, stars, scenario_toml)
+    })
+}
+
+/// [`write_run`] with the rare-event group `/rare_events` (`output::rare_events`) when `rare` is
+/// given (a run with a `[rare_events]` section).
+pub fn write_run_with_rare_events(
+    path: &Path,
+    summary: &RunSummary,
+    stars: Option<&[StarRow]>,
+    scenario_toml: &str,
+    rare: Option<&crate::report::rare::RareEventsReport>,
+) -> Result<(), Hdf5WriteError> {
+    write_atomically(path, |file| {
+        write_contents(file, summary, stars, scenario_toml)?;
+        match rare {
+            Some(r) => crate::output::rare_events::write_group(file, r),
+            None => Ok(()),
+        }
     })
 }

@@ -7,6 +7,7 @@ pub mod hdf5;
 pub mod kick_response_hdf5;
 pub mod partial;
 pub mod plot;
+pub mod rare_events;
 pub mod run_json;
 pub mod stdout;
 pub mod table;

@@ -11,6 +11,7 @@
 //! - [`flyby()`], [`flyby_grid`], [`flyby_map`] (module [`mod@flyby`]): test-particle flybys;
 //! - [`ferrers_fit()`] ([`ferrers_fit::FerrersFitReport`]): a Ferrers bar fitted to the analytic one;
 //! - [`run`]: the Monte Carlo's setup and ensemble (its summary is `montecarlo::summary`);
+//! - [`rare`]: the rare-event conditioning of a run (`[rare_events]`);
 //! - [`paper`]: the paper's tables and constants with their sources.
 //!
 //! [`Scenario`]: crate::scenario::Scenario
@@ -21,6 +22,7 @@ pub mod figures;
 pub mod flyby;
 pub mod kick_response;
 pub mod paper;
+pub mod rare;
 pub mod run;
 
 pub use analytic::analytic;

@@ -14,6 +14,7 @@ use super::ensemble::RawEnsemble;
 use super::error::{KeyError, ScenarioError, finite, non_negative, positive};
 use super::flyby::RawFlyby;
 use super::kick_response::RawKickResponse;
+use super::rare_events::RawRareEvents;
 use super::{
     BarConfig, BarModel, GalaxyConfig, KickFrame, ResonanceConfig, ResponseModel, Scenario,
     SubhaloConfig,
@@ -62,6 +63,9 @@ pub struct RawScenario {
     pub ensemble: Option<RawEnsemble>,
     pub flyby: Option<RawFlyby>,
     pub kick_response: Option<RawKickResponse>,
+    /// Absent unless given (no defaults fill it): an ordinary run's record has no such section.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rare_events: Option<RawRareEvents>,
 }
 
 /// `[galaxy]`: the cored logarithmic halo (paper eq. `logarithmic`).
@@ -247,17 +251,21 @@ impl RawScenario {
         let bar = self.bar.clone().unwrap_or_default().with_defaults();
         let resonance = self.resonance.clone().unwrap_or_default().with_defaults();
         let star_speed = default_star_speed(&galaxy, &bar, &resonance);
+        let subhaloes = self
+            .subhaloes
+            .clone()
+            .unwrap_or_default()
+            .with_defaults(star_speed);
+        let rare_events = self
+            .rare_events
+            .as_ref()
+            .map(|r| r.with_defaults(subhaloes.mass_max_msun));
         RawScenario {
             seed: Some(self.seed.unwrap_or(DEFAULT_SEED)),
             galaxy: Some(galaxy),
             bar: Some(bar),
             resonance: Some(resonance),
-            subhaloes: Some(
-                self.subhaloes
-                    .clone()
-                    .unwrap_or_default()
-                    .with_defaults(star_speed),
-            ),
+            subhaloes: Some(subhaloes),
             ensemble: Some(self.ensemble.clone().unwrap_or_default().with_defaults()),
             flyby: Some(self.flyby.clone().unwrap_or_default().with_defaults()),
             kick_response: Some(
@@ -266,6 +274,7 @@ impl RawScenario {
                     .unwrap_or_default()
                     .with_defaults(),
             ),
+            rare_events,
         }
     }
 
@@ -308,6 +317,11 @@ impl RawScenario {
             .unwrap_or_default()
             .with_defaults()
             .resolve()?;
+        let rare_events = d
+            .rare_events
+            .as_ref()
+            .map(|r| r.resolve(&subhaloes))
+            .transpose()?;
         let scenario = Scenario {
             seed: d.seed.unwrap_or(DEFAULT_SEED),
             galaxy,
@@ -317,6 +331,7 @@ impl RawScenario {
             ensemble,
             flyby,
             kick_response,
+            rare_events,
             resolved: d,
             given: self.clone(),
             source: source.to_string(),
@@ -351,6 +366,8 @@ impl RawScenario {
         // Quantities derived from several keys, and the work and memory asked for (issue 8).
         super::limits::check_derived(&scenario)?;
         super::limits::check_size(&scenario)?;
+        // A [rare_events] class must lie in the hybrid's strong set.
+        super::rare_events::check_sampler(&scenario)?;
         Ok(scenario)
     }
 }

@@ -12,6 +12,7 @@ pub mod flyby;
 pub mod kick_response;
 pub mod limits;
 mod overrides;
+pub mod rare_events;
 
 pub use ensemble::{EnsembleConfig, EnsembleMode, InitialCondition, SamplerKind};
 pub use error::{KeyError, ScenarioError};
@@ -23,6 +24,7 @@ pub use file::{
 pub use flyby::FlybyConfig;
 pub use kick_response::KickResponseConfig;
 pub use overrides::{Override, parse_assignment};
+pub use rare_events::RareEventsConfig;
 
 use crate::galaxy::{AnalyticBar, BarNormalisation, CoredLogHalo};
 use crate::orbit::bar_fourier::bar_resonance;
@@ -126,6 +128,8 @@ pub struct Scenario {
     pub ensemble: EnsembleConfig,
     pub flyby: FlybyConfig,
     pub kick_response: KickResponseConfig,
+    /// `[rare_events]`, None when the file has no such section.
+    pub rare_events: Option<RareEventsConfig>,
     /// Every key with its resolved value, external units (what outputs record): the canonical
     /// record, every default filled; the typed fields above are derived from it by `resolve`.
     pub resolved: RawScenario,
@@ -149,6 +153,7 @@ impl PartialEq for Scenario {
             ensemble,
             flyby,
             kick_response,
+            rare_events,
             resolved,
             given: _,
             source,
@@ -161,6 +166,7 @@ impl PartialEq for Scenario {
             && *ensemble == other.ensemble
             && *flyby == other.flyby
             && *kick_response == other.kick_response
+            && *rare_events == other.rare_events
             && *resolved == other.resolved
             && *source == other.source
     }

@@ -61,7 +61,10 @@ fn fixture() -> &'static Fixture {
         let scenario = parse(SCENARIO, "rare-test").expect("the test scenario");
         assert_eq!(scenario.ensemble.stars, STARS);
         let setup = setup(&scenario).unwrap();
-        let config = scenario.rare_events.clone().expect("a [rare_events] section");
+        let config = scenario
+            .rare_events
+            .clone()
+            .expect("a [rare_events] section");
         let other = setup_of(&scenario.with_seed(8));
         let unconditioned = run_scenario(&other, None, false, &|| {}).unwrap().summary;
         let report = rare_events(&setup, &config, &unconditioned, None, &|| {}).unwrap();
@@ -289,7 +292,10 @@ fn forced_encounters_follow_the_class_law_of_the_full_process() {
         &col(&full, |e| e.impact_parameter),
         &col(&wrong, |e| e.impact_parameter),
     );
-    assert!(p < 1e-6, "the control (b on the whole disc) passed: p = {p}");
+    assert!(
+        p < 1e-6,
+        "the control (b on the whole disc) passed: p = {p}"
+    );
     // the forced times: k uniform times on [0, T), from the class stream of (seed, star, k)
     let t = setup.spec.duration;
     let times: Vec<f64> = (0..2000)
@@ -298,10 +304,16 @@ fn forced_encounters_follow_the_class_law_of_the_full_process() {
         .collect();
     let mean = times.iter().sum::<f64>() / times.len() as f64;
     let sigma = (1.0 / 12.0 / times.len() as f64).sqrt();
-    assert!((mean - 0.5).abs() < K_SIGMA * sigma, "mean time / T = {mean}");
+    assert!(
+        (mean - 0.5).abs() < K_SIGMA * sigma,
+        "mean time / T = {mean}"
+    );
     assert!(times.iter().all(|&x| (0.0..1.0).contains(&x)));
     assert_eq!(forced.forced(3, 17, 4, t), forced.forced(3, 17, 4, t));
-    assert_ne!(forced.forced(3, 17, 4, t)[..1], forced.forced(3, 18, 4, t)[..1]);
+    assert_ne!(
+        forced.forced(3, 17, 4, t)[..1],
+        forced.forced(3, 18, 4, t)[..1]
+    );
 }
 
 #[test]
@@ -359,7 +371,11 @@ fn error_of(text: &str) -> String {
 fn bad_rare_event_keys_are_refused_naming_the_key() {
     let exact = "[ensemble]\nsampler = \"exact\"\n[rare_events]\n";
     for (extra, key, says) in [
-        ("mass_min_msun = 1e4", "rare_events.mass_min_msun", "[1e5, 1e10)"),
+        (
+            "mass_min_msun = 1e4",
+            "rare_events.mass_min_msun",
+            "[1e5, 1e10)",
+        ),
         (
             "mass_min_msun = 1e9\nmass_max_msun = 1e8",
             "rare_events.mass_max_msun",
@@ -438,4 +454,69 @@ fn the_report_carries_the_scenario_class() {
         let shift = e.encounters_per_star - e0 - e.k as f64;
         assert!(shift.abs() < 1.0, "{e:?}");
     }
+}
+
+#[test]
+fn the_run_file_holds_the_rare_event_group_with_units() {
+    use hdf5::types::VarLenUnicode;
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("rare.h5");
+    erasure::output::hdf5::write_run_with_rare_events(
+        &path,
+        &f.unconditioned,
+        None,
+        &f.scenario.resolved_toml(),
+        Some(&f.report),
+    )
+    .unwrap();
+    let file = hdf5::File::open(&path).unwrap();
+    let g = file.group("rare_events").unwrap();
+    let names = g.member_names().unwrap();
+    assert!(names.len() >= 25, "{names:?}");
+    for name in &names {
+        let ds = g.dataset(name).unwrap();
+        let u: VarLenUnicode = ds.attr("units").unwrap().read_scalar().unwrap();
+        assert!(!u.as_str().is_empty(), "{name}");
+    }
+    let k: Vec<u64> = g.dataset("k").unwrap().read_raw().unwrap();
+    assert_eq!(k, f.config.counts);
+    let escaped = g.dataset("escaped_fraction").unwrap();
+    assert_eq!(escaped.shape(), vec![10, f.report.times_gyr.len()]);
+    let values: Vec<f64> = escaped.read_raw().unwrap();
+    assert_eq!(
+        values[3 * f.report.times_gyr.len()],
+        f.report.ensembles[3].escaped_fraction[0]
+    );
+    let ci = g.dataset("escaped_fraction_ci68").unwrap();
+    assert_eq!(ci.shape(), vec![10, f.report.times_gyr.len(), 2]);
+    let rec: Vec<f64> = g
+        .dataset("recombined_escaped_fraction")
+        .unwrap()
+        .read_raw()
+        .unwrap();
+    assert_eq!(rec, f.report.recombined_escaped_fraction);
+    // the ordinary groups are there as in a run without the section
+    assert!(file.group("time_series").is_ok() && file.group("mass_bins").is_ok());
+    drop(file);
+}
+
+#[test]
+fn the_json_and_table_views_carry_the_report() {
+    let f = fixture();
+    let value = serde_json::to_value(&f.report).unwrap();
+    assert_eq!(
+        value["expected_class_encounters"],
+        f.report.expected_class_encounters
+    );
+    assert_eq!(value["ensembles"][2]["k"], 2);
+    assert_eq!(
+        value["ensembles"][0]["escaped_fraction_ci68"][0]
+            .as_array()
+            .map(Vec::len),
+        Some(2)
+    );
+    let table = erasure::output::rare_events::table(&f.report);
+    assert!(table.contains("lambda T = 2.0559") && table.contains("P(escape|k) [68% CI]"));
+    assert_eq!(table.lines().count(), 2 + 10 + 2 + f.report.times_gyr.len());
 }

@@ -36,8 +36,12 @@
 //! the hybrid samples strong encounters up to u_top = v_* + 12 sigma (it drops the rest, a
 //! fraction below 1e-31), so the condition is b*(mass_min, u_top) >= b_max,C
 //! ([`strong_set_radius`]); the scenario refuses a class that fails it, naming `[rare_events]`
-//! and `ensemble.weak_kick_limit` (we chose the refusal over removing the class from the weak
-//! variance: for any class that matters the condition holds at the default limit, see the README).
+//! and `ensemble.weak_kick_limit` and the largest limit that holds. We chose the refusal over
+//! removing the class's weak part from the weak variance (which would need a second quadrature
+//! of the weak set, per decade, restricted to the class): lowering the limit only costs more
+//! strong draws. At the default limit 0.02 the fiducial class M >= 1e9 M_sun within 5 kpc fails
+//! (a 1e9 M_sun subhalo faster than ~920 km/s kicks by less than 0.02 Delta I_half even at b = 0);
+//! it holds for limits <= 6.9e-3, and `scenarios/rare_events.toml` uses 0.005.
 //! Class encounters faster than u_top are in the forced draws and in lambda but not in the
 //! hybrid's process: the same < 1e-31 approximation as the hybrid's own.
 //!

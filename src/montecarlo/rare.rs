@@ -341,13 +341,18 @@ impl RareAccumulator {
     /// Record one star: `flags[a][t]` = (escaped, untrapped) in ensemble a at output time t.
     fn record(&mut self, index: u64, flags: &[Vec<(bool, bool)>], encounters: &[u64]) {
         let n = self.counts.len();
-        for t in 0..self.times.len() {
+        for (t, (escaped, untrapped)) in self
+            .escaped
+            .iter_mut()
+            .zip(self.untrapped.iter_mut())
+            .enumerate()
+        {
             for a in 0..n {
                 for b in 0..n {
                     let (ea, ua) = flags[a][t];
                     let (eb, ub) = flags[b][t];
-                    self.escaped[t][a * n + b] += u64::from(ea && eb);
-                    self.untrapped[t][a * n + b] += u64::from(ua && ub);
+                    escaped[a * n + b] += u64::from(ea && eb);
+                    untrapped[a * n + b] += u64::from(ua && ub);
                 }
             }
         }

@@ -164,7 +164,7 @@ impl StarState {
     /// sums of the stretch ending at it, theta frozen within the step, first passage tested), and
     /// draws nothing from the star's stream, so the ordinary process's draws are unchanged.
     pub fn force_encounters(&mut self, mut events: Vec<(f64, Encounter)>) {
-        events.extend(self.forced.drain(..));
+        events.append(&mut self.forced);
         events.sort_by(|a, b| b.0.total_cmp(&a.0));
         self.forced = events;
     }

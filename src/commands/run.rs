@@ -14,6 +14,10 @@
 //! else. `--stars` goes through the scenario's validation like `[ensemble] stars`, and
 //! `--threads` above the machine's cores is capped with a notice on stderr.
 //!
+//! With a `[rare_events]` section the run also runs the conditioned ensembles (`report::rare`)
+//! and appends their section to the table, the key `rare_events` to the JSON and the group
+//! `/rare_events` to the HDF5 file; `--star-range` parts refuse such a scenario.
+//!
 //! [`render`] (the table or the JSON) is shared with `erasure merge`, which prints the same.
 
 use crate::montecarlo::ensemble::StarRow;

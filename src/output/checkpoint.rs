@@ -483,6 +483,9 @@ pub fn read_checkpoint(path: &Path) -> Result<Checkpoint, CheckpointError> {
                     encounters: u[1],
                     next_encounter: r[7],
                     rng: rng_from_words(&u[5..9]),
+                    // rare events' forced kicks: a checkpointed run has none (refused with
+                    // `[rare_events]` by `erasure run`)
+                    forced: Vec::new(),
                 },
             }
         })

@@ -12,6 +12,7 @@
 //! - [`ferrers_fit()`] ([`ferrers_fit::FerrersFitReport`]): a Ferrers bar fitted to the analytic one;
 //! - [`run`]: the Monte Carlo's setup and ensemble (its summary is `montecarlo::summary`);
 //! - [`scan`]: a product of overrides, one run per point, a summary row per point;
+//! - [`rare`]: the rare-event conditioning of a run (`[rare_events]`);
 //! - [`paper`]: the paper's tables and constants with their sources.
 //!
 //! [`Scenario`]: crate::scenario::Scenario
@@ -22,6 +23,7 @@ pub mod figures;
 pub mod flyby;
 pub mod kick_response;
 pub mod paper;
+pub mod rare;
 pub mod run;
 pub mod scan;
 

@@ -91,6 +91,15 @@ pub enum ScanError {
         #[source]
         source: Box<ScenarioError>,
     },
+    #[error(
+        "scan point {} of {count} (index {index}: {overrides}): the scenario has a [rare_events] section, but a scan runs the ordinary ensembles only; remove the section, or run the point as its own `erasure run`",
+        .index + 1
+    )]
+    RareEvents {
+        index: usize,
+        count: usize,
+        overrides: String,
+    },
     #[error("scan point {} of {count} (index {index}: {overrides}): {stage}", .index + 1)]
     PointFailed {
         index: usize,
@@ -209,6 +218,14 @@ pub fn plan(base: &Scenario, definition: ScanDefinition) -> Result<ScanPlan, Sca
                     overrides: overrides_text(&overrides),
                     source: Box::new(source),
                 })?;
+        // A point's group holds the ordinary run only: a silently dropped section would be lost.
+        if scenario.rare_events.is_some() {
+            return Err(ScanError::RareEvents {
+                index,
+                count,
+                overrides: overrides_text(&overrides),
+            });
+        }
         let setup = setup(&scenario).map_err(|source| ScanError::PointFailed {
             index,
             count,

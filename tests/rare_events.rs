@@ -529,7 +529,12 @@ fn a_scan_refuses_a_scenario_with_rare_events_rather_than_drop_the_section() {
         values,
     };
     let stars = vec![toml::Value::Integer(2), toml::Value::Integer(3)];
-    let plain = parse("[ensemble]\nstars = 2\nduration_gyr = 0.1\n", "plain").unwrap();
+    // the exact sampler, so that the section is valid (the hybrid's limit is another test's)
+    let plain = parse(
+        "[ensemble]\nsampler = \"exact\"\nstars = 2\nduration_gyr = 0.1\n",
+        "plain",
+    )
+    .unwrap();
     // the control: the same scan without the section plans
     let def = ScanDefinition::new(vec![axis("ensemble.stars", stars.clone())]).unwrap();
     assert!(plan(&plain, def).is_ok());

@@ -1,16 +1,26 @@
 //! Encounters per second per core of the exact sampler, and the ratio to a reference loop
-//! (`cargo bench --bench encounters`). Plain `harness = false` timing: one thread, the fiducial
-//! CDM population (1e5..1e10 M_sun, Plummer, fixed centre and tidal).
+//! (`cargo bench --bench encounters`; `-- exact` for the first three lines only, e.g. under
+//! `perf record`). Plain `harness = false` timing: one thread, the fiducial CDM population
+//! (1e5..1e10 M_sun, Plummer, fixed centre and tidal), 2e7 encounters per loop. Times are the
+//! thread's CPU time (`CLOCK_THREAD_CPUTIME_ID`), so a core shared with other jobs slows the
+//! figures less than it would the wall clock; it still slows them (shared caches, a sibling
+//! hyperthread), which is why every figure is also given as a ratio to the reference loop
+//! measured in the same run.
 //!
-//! Reference loop: the random draws alone that one accepted encounter needs at minimum (one
-//! uniform for the mass, two normals + one uniform for the speed, one uniform for the Fisher
-//! cosine, two uniform pairs for the two disc points, one exponential for the waiting time),
-//! with no rejection and no arithmetic: the floor any exact sampler built on these draws pays.
+//! Reference loop: a fixed yardstick of the machine's speed, ten bare random draws (seven
+//! uniforms, two normals and one exponential, rand_distr's ziggurats) per iteration with no
+//! rejection and no arithmetic; about what one encounter of the exact sampler draws (one
+//! exponential for the mass, one uniform and ~2.8 exponentials for the speed, one exponential
+//! for the Fisher cosine, ~2.5 uniforms for the disc point, one exponential for the waiting
+//! time: ~9.3 draws for fixed-centre kicks, ~11.9 for tidal ones), so a ratio near 1 would mean
+//! the sampler costs no more than its draws. The loop is kept unchanged across versions so that
+//! ratios compare.
 //!
 //! Then the cost of one star-Gyr of the fiducial pendulum run (centre start, 256 steps per
 //! libration) with the exact sampler and with the hybrid sampler at three `weak_kick_limit`s,
-//! in seconds and in units of the reference loop's time per encounter (i.e. how many bare
-//! encounter draws one star-Gyr costs), and the hybrid's one-off construction time.
+//! in CPU seconds and in units of the reference loop's time per iteration (i.e. how many
+//! reference iterations one star-Gyr costs), and the hybrid's one-off construction time (wall:
+//! its quadratures run on rayon's threads).
 
 use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler, KickModel};
 use erasure::montecarlo::hybrid::HybridSampler;
@@ -19,16 +29,31 @@ use erasure::rng::star_stream;
 use rand::RngExt;
 use rand_distr::{Distribution, Exp1, StandardNormal};
 use std::hint::black_box;
-use std::time::Instant;
+
+/// CPU time of this thread, s: on a shared machine the wall clock also counts the time the
+/// thread waits for a core, which the CPU clock does not (the figures are per core).
+fn cpu_seconds() -> f64 {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec through a valid pointer
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID)");
+    t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
+}
 
 fn main() {
     let scenario = erasure::scenario::load(None).expect("embedded scenario");
     let resonance = scenario.resonance().expect("fiducial resonance");
     let population = scenario.population();
     let n: u64 = 20_000_000;
+    // `cargo bench --bench encounters -- exact`: the reference and exact-sampler loops only
+    // (for profiling: `perf record -g target/release/deps/encounters-* exact`)
+    let exact_only = std::env::args().any(|a| a == "exact");
 
     let mut rng = star_stream(1, 0);
-    let t = Instant::now();
+    let t = cpu_seconds();
     let mut acc = 0.0;
     for _ in 0..n {
         let a: f64 = rng.random();
@@ -44,13 +69,13 @@ fn main() {
         acc += a + z1 + z2 + b + c + d + e + f + g + x;
     }
     black_box(acc);
-    let reference = n as f64 / t.elapsed().as_secs_f64();
+    let reference = n as f64 / (cpu_seconds() - t);
     println!("reference loop (the draws alone): {reference:.3e} per s per core");
 
     for kick in [KickModel::FixedCentre, KickModel::Tidal] {
         let sampler = ExactSampler::new(&resonance, &population, kick);
         let mut rng = star_stream(1, 0);
-        let t = Instant::now();
+        let t = cpu_seconds();
         let mut acc = 0.0;
         for _ in 0..n {
             let e = sampler.sample(&mut rng);
@@ -58,13 +83,16 @@ fn main() {
             acc += e.delta_i + gap;
         }
         black_box(acc);
-        let rate = n as f64 / t.elapsed().as_secs_f64();
+        let rate = n as f64 / (cpu_seconds() - t);
         println!(
             "exact sampler, {kick:?}: {rate:.3e} encounters per s per core; ratio to reference {:.2}",
             rate / reference
         );
     }
 
+    if exact_only {
+        return;
+    }
     let dynamics = StarDynamics {
         mode: Mode::Pendulum,
         pendulum: resonance.pendulum(),
@@ -74,7 +102,7 @@ fn main() {
     let gyr = erasure::units::from_gyr(1.0);
     // seconds per star-Gyr of `sampler` over `stars` stars of one Gyr each
     fn per_star_gyr<S: EncounterSampler>(s: &S, d: &StarDynamics, stars: u64, gyr: f64) -> f64 {
-        let t = Instant::now();
+        let t = cpu_seconds();
         let mut acc = 0.0;
         for i in 0..stars {
             let mut star = StarState::new(1, i, Initial::Centre, d, s);
@@ -82,7 +110,7 @@ fn main() {
             acc += star.x;
         }
         black_box(acc);
-        t.elapsed().as_secs_f64() / stars as f64
+        (cpu_seconds() - t) / stars as f64
     }
     for kick in [KickModel::FixedCentre, KickModel::Tidal] {
         let exact = ExactSampler::new(&resonance, &population, kick);
@@ -92,13 +120,14 @@ fn main() {
             cost * reference
         );
         for limit in [0.01, 0.02, 0.05] {
-            let t = Instant::now();
+            // wall time: the construction's quadratures run on rayon's threads
+            let t = std::time::Instant::now();
             let hybrid =
                 HybridSampler::new(&resonance, &population, kick, limit, dynamics.max_step);
             let build = t.elapsed().as_secs_f64();
             let h = per_star_gyr(&hybrid, &dynamics, 400, gyr);
             println!(
-                "{kick:?} hybrid, weak_kick_limit {limit}: {h:.3e} s per star-Gyr = {:.3e} reference draws; {:.0}x faster than exact; built in {build:.3} s",
+                "{kick:?} hybrid, weak_kick_limit {limit}: {h:.3e} s per star-Gyr = {:.3e} reference draws; {:.0}x faster than exact; built in {build:.3} s wall",
                 h * reference,
                 cost / h
             );

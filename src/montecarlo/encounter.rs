@@ -8,23 +8,34 @@
 //! 1. the mass M from dN/dM S(M) on [mass_min, mass_max] ([`MassSampler`]);
 //! 2. the speed u from the flux-weighted law u f(u) / <u> ([`FluxSpeedSampler`]);
 //! 3. the cosine mu of the angle between u_hat and -e_phi from the von Mises-Fisher law with
-//!    concentration xi(u) = u v_* / sigma^2 ([`fisher_cosine`]), then (tidal kicks only) the
-//!    azimuth of u_hat about e_phi, uniform ([`unit_disc_point`], normalised);
+//!    concentration xi(u) = u v_* / sigma^2 (as 1 - y, [`fisher_gap`]), then (tidal kicks only)
+//!    the azimuth of u_hat about e_phi, uniform ([`unit_disc_point`], normalised);
 //! 4. the impact vector b uniform on the disc of radius b_max perpendicular to u
 //!    ([`unit_disc_point`] in an orthonormal basis of the plane perpendicular to u_hat; for
 //!    fixed-centre kicks only its component along the projection of e_phi is used, so the
-//!    azimuth of step 3 is not drawn).
+//!    azimuth of step 3 is not drawn: one disc point per encounter, not two).
 //!
-//! Steps 3-4 and the kick are [`ExactSampler::kick_on_disc`], which the hybrid sampler
-//! (`hybrid.rs`) calls with its own disc radius b*(M, u).
+//! Steps 3-4 and the kick are also [`ExactSampler::kick_on_disc`], which the hybrid sampler
+//! (`hybrid.rs`) calls with its own disc radius b*(M, u): the same laws and the same kick
+//! formulae, but its draws keep the inversions below (the hybrid's runs keep their bits, and
+//! its cost is in its steps, not its few strong encounters).
 //!
 //! Draw by draw (so another program can reproduce a star): every U is `rng.random::<f64>()` of
-//! rand 0.10, i.e. (next_u64 >> 11) * 2^-53 in [0, 1), and waiting times are rand_distr 0.6's
-//! `Exp1` (ziggurat). Mass: [U (choose the envelope piece; WDM with M_hm inside the range only)],
-//! U (invert the piece), [U (accept; WDM only)], repeated until accepted. Speed: U (mixture
-//! index k), then k + 2 values U (Gamma(k + 2) as -ln prod(1 - U)), repeated while u < the speed
-//! cut if one is set. Direction: U (Fisher cosine, W = 1 - U), then pairs (U, U) until a point of
-//! the unit disc (azimuth; tidal only). Impact point: pairs (U, U) until a point of the unit disc.
+//! rand 0.10, i.e. (next_u64 >> 11) * 2^-53 in [0, 1), and every E (and the waiting times) is
+//! rand_distr 0.6's `Exp1` (ziggurat). The exact sampler ([`ExactSampler`]'s `sample`; issue 9
+//! item 5 replaced the inversions by these folds, same laws):
+//! - mass ([`MassSampler::sample_by_exponential`]): [U (choose the envelope piece; WDM with
+//!   M_hm inside the range only)], E (folded into the piece; U instead for a piece nearly flat
+//!   in ln M), [U (accept; WDM only)], repeated until accepted;
+//! - speed: U (mixture index k), then k + 2 values E (Gamma(k + 2) as their sum), repeated while
+//!   u < the speed cut if one is set;
+//! - direction: E (Fisher, y = (E/xi) mod 2; U and the inversion for xi < 1e-3), then (tidal
+//!   only) pairs (U, U) until a point of the unit disc (azimuth);
+//! - impact point: pairs (U, U) until a point of the unit disc.
+//!
+//! The hybrid's strong encounters ([`MassSampler::sample`], [`ExactSampler::kick_on_disc`]):
+//! mass as above but U (invert the piece) instead of E; direction U (Fisher cosine by
+//! inversion, W = 1 - U), then (tidal only) the azimuth pairs; impact point as above.
 //!
 //! Then Delta v from the profile's impulse and Delta I = (r/n_phi) Delta v . e_phi
 //! (`KickModel::FixedCentre`), or with the impulse on the Galactic centre from the same straight
@@ -33,16 +44,18 @@
 //! Local frame: e_R = (1, 0, 0), e_phi = (0, 1, 0), e_z = (0, 0, 1); the star moves with
 //! v_* e_phi, so u = w - v_* e_phi has mean direction -e_phi; the Galactic centre is at -r e_R.
 //!
-//! Every sampler is exact (inverse CDF, or rejection with a bound proven in its doc comment);
-//! each one's distribution is tested by chi-square / KS in `tests/montecarlo_samplers.rs`.
+//! Every sampler is exact (inverse CDF, folding of an exponential, or rejection with a bound
+//! proven in its doc comment; the rounding of each fold is bounded in its doc comment); each
+//! one's distribution is tested by chi-square / KS in `tests/montecarlo_samplers.rs`.
 
 use crate::diffusion::calibrated::ResponseTable;
 use crate::orbit::flyby::Frame;
 use crate::resonance::Resonance;
-use crate::subhalo::{MassFunction, SubhaloPopulation, SubhaloProfile};
+use crate::subhalo::{MassFunction, ProfileKind, SubhaloPopulation, SubhaloProfile};
 use crate::units::G;
 use nalgebra::Vector3;
 use rand::{Rng, RngExt};
+use rand_distr::{Distribution, Exp1};
 
 /// In which frame the star is kicked (DESIGN.md 2.4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -123,11 +136,21 @@ struct PowerLawPiece {
     inv_q: f64,
     lo_q: f64,
     hi_q: f64,
+    /// ln(hi/lo), the width of the piece in Z = ln M
+    width: f64,
+    /// 1/width
+    inv_width: f64,
+    /// 1/|q|
+    inv_rate: f64,
 }
+
+/// Below this |q| ln(hi/lo) a power-law piece is drawn by inversion, not by folding.
+const MASS_FOLD_MIN: f64 = 1e-3;
 
 impl PowerLawPiece {
     fn new(lo: f64, hi: f64, p: f64) -> Self {
         let q = 1.0 - p;
+        let width = (hi / lo).ln();
         Self {
             lo,
             hi,
@@ -135,7 +158,36 @@ impl PowerLawPiece {
             inv_q: 1.0 / q,
             lo_q: lo.powf(q),
             hi_q: hi.powf(q),
+            width,
+            inv_width: 1.0 / width,
+            inv_rate: 1.0 / q.abs(),
         }
+    }
+
+    /// A draw of the piece's law from one `Exp1` value `e`, by folding (see
+    /// [`MassSampler::sample_by_exponential`]): Z = ln M has density proportional to e^(q Z) on
+    /// [ln lo, ln hi], an exponential of rate |q| truncated to a width W = ln(hi/lo), so
+    /// (e/|q|) mod W is the distance of Z from the end where the density peaks (lo for q < 0,
+    /// hi for q > 0). Needs |q| W >= [`MASS_FOLD_MIN`].
+    #[inline]
+    fn fold(&self, e: f64) -> f64 {
+        let t = e * self.inv_rate;
+        let mut z = t - ((t * self.inv_width) as i64) as f64 * self.width;
+        // t/W rounded up across an integer leaves z just below 0: wrap it (once per ~1e16)
+        if z < 0.0 {
+            z += self.width;
+        }
+        let m = if self.q < 0.0 {
+            self.lo * z.exp()
+        } else {
+            self.hi * (-z).exp()
+        };
+        m.clamp(self.lo, self.hi)
+    }
+
+    /// Whether [`Self::fold`] may be used (the exponential is not too flat over the piece).
+    fn foldable(&self) -> bool {
+        self.q.abs() * self.width >= MASS_FOLD_MIN
     }
 
     /// integral_lo^hi M^(-p) dM.
@@ -228,6 +280,56 @@ impl MassSampler {
             }
         }
     }
+
+    /// Draw M (M_sun) from the same law as [`Self::sample`] with one logarithm fewer: the piece
+    /// is inverted by folding an exponential (`Exp1`, ziggurat) instead of a uniform, and the
+    /// WDM acceptance S(M)/envelope(M) is one power, (max(M, M_hm)/(M + M_hm))^beta (the two
+    /// cases of the envelope in one expression). The exact sampler's `sample` uses it; the hybrid
+    /// keeps [`Self::sample`] so that its runs keep their bits.
+    ///
+    /// Folding: Z = ln(M/lo) has density proportional to e^(q Z) on [0, W], W = ln(hi/lo), the
+    /// law of (E/|q|) mod W measured from lo (q < 0) or from hi (q > 0), E ~ Exp(1)
+    /// (memorylessness, as in [`fisher_gap`]); M = lo e^Z or hi e^(-Z), one exponential.
+    /// Rounding, with t = fl(E/|q|): K = trunc(t/W) can be off by one only where t/W is within
+    /// 2^-52 of an integer (then z < 0 is wrapped; z just below W is left, a set of probability
+    /// ~1e-16 moved by <= W); otherwise z = t - fl(K W) is exact by Sterbenz (K W in [t/2, t]
+    /// for K >= 1), so |z - (t mod W)| <= ulp(t)/2 + K |fl(W) - W| <= 2^-52 t. With t <= 45/|q|
+    /// (E <= 45 for every double the ziggurat returns but with probability < 3e-20) this is
+    /// 2^-52 x 45/|q|, 1.1e-14 for CDM (|q| = 0.9) and 2.5e-14 below M_hm (|q| = 0.4): the
+    /// relative error of M, below that of the exponential's own rounding budget (1e-13).
+    /// Checked on a grid by `mass_fold_agrees_with_the_exact_remainder`. Pieces with
+    /// |q| W < 1e-3 (nearly flat in ln M) are inverted as in [`Self::sample`].
+    #[inline]
+    pub fn sample_by_exponential<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
+        loop {
+            let piece = if self.pieces.len() == 1 {
+                &self.pieces[0]
+            } else {
+                let u: f64 = rng.random();
+                let i = self.cumulative.iter().position(|&c| u < c).unwrap_or(0);
+                &self.pieces[i.min(self.pieces.len() - 1)]
+            };
+            let m = if piece.foldable() {
+                piece.fold(Exp1.sample(rng))
+            } else {
+                piece.invert(rng.random())
+            };
+            let Some(m_hm) = self.half_mode_mass else {
+                return m;
+            };
+            // S/envelope = (M/(M + M_hm))^beta / min(1, (M/M_hm)^beta)
+            let accept = (m.max(m_hm) / (m + m_hm)).powf(self.beta);
+            if rng.random::<f64>() < accept {
+                return m;
+            }
+        }
+    }
+}
+
+/// The folding of [`MassSampler::sample_by_exponential`] for one piece, for tests: the draw of
+/// the CDM law M^(-p) on [lo, hi] from the exponential value `e`.
+pub fn fold_power_law(lo: f64, hi: f64, p: f64, e: f64) -> f64 {
+    PowerLawPiece::new(lo, hi, p).fold(e)
 }
 
 /// Sampler of the flux-weighted relative speed, density g(u) = u f(u) / <u>
@@ -240,10 +342,15 @@ impl MassSampler {
 /// t = u^2/2s^2: u^{2k+3} du = s^{2k+4} 2^{k+1} t^{k+1} dt). The mixture weight of term k is
 /// proportional to w_k = (2 a^2)^k (k+1)! / (2k+1)!, a = v/s, with
 /// w_{k+1}/w_k = a^2 (k+2) / ((2k+3)(k+1)) (w_0 = 1): k is drawn by sequential inversion
-/// (the weights fall faster than geometrically; mean k ~ a^2/2 + 1), and T as the sum of k + 2
-/// standard exponentials, -ln(U_1 ... U_{k+2}) (a product of at most 32 uniforms cannot
-/// underflow; beyond that, a sum of logarithms). For the fiducial a = 1.15, about 5 uniforms and
-/// one logarithm per speed. The normalisation sum_k w_k is summed once, to round-off.
+/// (the weights fall faster than geometrically: for the fiducial a = 1.15, P(k = 0, 1, 2, 3) =
+/// 0.43, 0.38, 0.15, 0.04, mean k = 0.82; the first 8 partial sums are tabulated and compared
+/// without branches), and T as the sum of k + 2
+/// standard exponentials drawn by rand_distr's `Exp1` (the ziggurat of Marsaglia & Tsang 2000,
+/// exact: one 64-bit draw, a table look-up and a multiply in 98.9% of cases, a logarithm only in
+/// its base strip, 1/256 x 1.1% of draws). For the fiducial a = 1.15, one uniform and 2.8
+/// exponentials per speed, and no logarithm (issue 9 item 5; until then T was
+/// -ln(U_1 ... U_{k+2}), one logarithm per speed, the same law). The normalisation sum_k w_k is
+/// summed once, to round-off.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FluxSpeedSampler {
     /// v_*, km/s
@@ -254,7 +361,14 @@ pub struct FluxSpeedSampler {
     a2: f64,
     /// sum_k w_k
     total_weight: f64,
+    /// The partial sums w_0 + ... + w_j, j < [`SPEED_TABLE`]: k is the number of them <= U x
+    /// total, counted without a branch while k < SPEED_TABLE (P(k >= 8) ~ 1e-6 for the fiducial
+    /// a = 1.15); beyond, the sequential inversion continues from the table's end.
+    partial_sums: [f64; SPEED_TABLE],
 }
+
+/// Entries of [`FluxSpeedSampler`]'s mixture table.
+const SPEED_TABLE: usize = 8;
 
 impl FluxSpeedSampler {
     pub fn new(star_speed: f64, sigma: f64) -> Self {
@@ -271,40 +385,61 @@ impl FluxSpeedSampler {
             w = next;
             k += 1;
         }
+        let mut partial_sums = [0.0; SPEED_TABLE];
+        let (mut w, mut acc) = (1.0_f64, 0.0_f64);
+        for (k, p) in partial_sums.iter_mut().enumerate() {
+            acc += w;
+            *p = acc;
+            w *= a2 * (k as f64 + 2.0) / ((2.0 * k as f64 + 3.0) * (k as f64 + 1.0));
+        }
         Self {
             star_speed,
             sigma,
             a2,
             total_weight: total,
+            partial_sums,
         }
+    }
+
+    /// The weight w_k of mixture term k (w_0 = 1).
+    fn weight(&self, k: usize) -> f64 {
+        (0..k).fold(1.0, |w, j| {
+            w * self.a2 * (j as f64 + 2.0) / ((2.0 * j as f64 + 3.0) * (j as f64 + 1.0))
+        })
     }
 
     /// Draw u (km/s).
     #[inline]
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
-        // k by sequential inversion of the weights w_k / total
-        let mut u = rng.random::<f64>() * self.total_weight;
-        let (mut w, mut k) = (1.0_f64, 0u64);
-        while u >= w {
-            u -= w;
-            let next = w * self.a2 * (k as f64 + 2.0) / ((2.0 * k as f64 + 3.0) * (k as f64 + 1.0));
-            if next <= 0.0 {
-                break; // round-off left u just above the last representable weight
+        // k by inversion of the weights w_k / total: the smallest k with x < w_0 + ... + w_k
+        let x = rng.random::<f64>() * self.total_weight;
+        let mut k = self
+            .partial_sums
+            .iter()
+            .map(|&c| (x >= c) as usize)
+            .sum::<usize>();
+        if k == SPEED_TABLE {
+            // beyond the table (rare): sequential inversion from its end
+            let mut rest = x - self.partial_sums[SPEED_TABLE - 1];
+            let mut w = self.weight(SPEED_TABLE);
+            while rest >= w {
+                rest -= w;
+                let next =
+                    w * self.a2 * (k as f64 + 2.0) / ((2.0 * k as f64 + 3.0) * (k as f64 + 1.0));
+                if next <= 0.0 {
+                    break; // round-off left x just above the last representable weight
+                }
+                w = next;
+                k += 1;
             }
-            w = next;
-            k += 1;
         }
-        // T ~ Gamma(k + 2, 1) as a sum of k + 2 exponentials
-        let shape = k + 2;
-        let t = if shape <= 32 {
-            let mut product = 1.0_f64;
-            for _ in 0..shape {
-                product *= 1.0 - rng.random::<f64>();
-            }
-            -product.ln()
-        } else {
-            (0..shape).map(|_| -(1.0 - rng.random::<f64>()).ln()).sum()
-        };
+        // T ~ Gamma(k + 2, 1) as a sum of k + 2 standard exponentials (ziggurat: no logarithm
+        // but in its rare base-strip case)
+        let mut t = 0.0_f64;
+        for _ in 0..k + 2 {
+            let e: f64 = Exp1.sample(rng);
+            t += e;
+        }
         self.sigma * (2.0 * t).sqrt()
     }
 }
@@ -329,6 +464,52 @@ pub fn fisher_cosine<R: Rng + ?Sized>(rng: &mut R, xi: f64) -> f64 {
         1.0 + (1.0 - w * (1.0 - (-2.0 * xi).exp())).ln() / xi
     };
     mu.clamp(-1.0, 1.0)
+}
+
+/// Below this concentration [`fisher_gap`] inverts the CDF instead of folding an exponential.
+pub const FISHER_FOLD_MIN_CONCENTRATION: f64 = 1e-3;
+
+/// y = 1 - mu of the von Mises-Fisher law of concentration `xi` >= 0 (the law of
+/// [`fisher_cosine`]): density xi e^(-xi y) / (1 - e^(-2 xi)) on [0, 2], an exponential of rate
+/// xi truncated to [0, 2]. Drawn without a transcendental function by folding: if E ~ Exp(1),
+/// then E/xi mod 2 has exactly that law (the exponential is memoryless: with E/xi = 2K + Y, the
+/// remainder Y is independent of the integer K and has density proportional to e^(-xi y) on
+/// [0, 2)). One `Exp1` draw (ziggurat) replaces the uniform, the exponential and the logarithm of
+/// the inversion (issue 9 item 5).
+///
+/// Rounding: t = E x fl(1/xi) (or, in the exact sampler, E x fl(fl(1/u) fl(sigma^2/v_*))) has
+/// relative error <= 3 x 2^-53 (three roundings); K = floor(t/2) is exact (t/2 is), and t - 2K
+/// is exact (2K is a multiple of ulp(t) and |t - 2K| < 2 <= t when K >= 1), so the only error
+/// is that of t, |Delta y| <= 3 x 2^-53 E/xi. For xi >= 1e-3 ([`FISHER_FOLD_MIN_CONCENTRATION`])
+/// and E <= 40 (P(E > 40) = e^-40 = 4e-18) that is <= 1.4e-11, a shift of the sampled CDF by at
+/// most sup density x 1.4e-11 <= 1.4e-11 at xi = 1e-3, and less at larger xi, where the shift,
+/// 3 x 2^-53 E/xi, is that fraction of the law's own scale 1/xi. The test
+/// `fisher_gap_fold_is_exact_after_the_product` checks the exactness of the fold on a dense
+/// grid. Below 1e-3 (u < 0.17 km/s for the fiducial star, probability ~1e-12 per encounter) the
+/// fold would lose 2^-53 E/xi absolute, so the CDF is inverted as in [`fisher_cosine`] (one U,
+/// `1 - fisher_cosine`). An infinite E (ln 0 in the ziggurat's tail, probability ~5e-20) gives
+/// y = 2.
+#[inline]
+pub fn fisher_gap<R: Rng + ?Sized>(rng: &mut R, xi: f64) -> f64 {
+    fisher_gap_given_inverse(rng, xi, 1.0 / xi)
+}
+
+/// [`fisher_gap`] with 1/xi computed by the caller (`inverse` = 1/xi to a few roundings).
+#[inline]
+fn fisher_gap_given_inverse<R: Rng + ?Sized>(rng: &mut R, xi: f64, inverse: f64) -> f64 {
+    if xi < FISHER_FOLD_MIN_CONCENTRATION {
+        return 1.0 - fisher_cosine(rng, xi);
+    }
+    let e: f64 = Exp1.sample(rng);
+    fold_by_two(e * inverse)
+}
+
+/// t mod 2 for 0 <= t < 2^53, exactly (see [`fisher_gap`]); 2 for t = +inf. The truncating
+/// conversion is the floor for t >= 0 and, unlike `f64::floor` on baseline x86-64, one
+/// instruction.
+#[inline]
+pub fn fold_by_two(t: f64) -> f64 {
+    (t - 2.0 * ((0.5 * t) as i64) as f64).min(2.0)
 }
 
 /// A point uniform on the unit disc by rejection from the square [-1, 1]^2 (acceptance pi/4,
@@ -366,8 +547,13 @@ pub struct ExactSampler {
     mass: MassSampler,
     speed: FluxSpeedSampler,
     profile: SubhaloProfile,
+    /// r_s^2 / M = (f_s r_8)^2 / 1e8 M_sun, kpc^2/M_sun, for the Plummer profile (its closed-form
+    /// shape in `sample`); None for Hernquist.
+    plummer_core_per_mass: Option<f64>,
     /// v_* / sigma^2, so that xi = u * this.
     concentration_per_speed: f64,
+    /// sigma^2 / v_* (inf for v_* = 0), so that 1/xi = this / u.
+    speed_per_concentration: f64,
     /// b_max, kpc
     max_impact_parameter: f64,
     /// r_res, kpc (also the distance to the Galactic centre)
@@ -394,7 +580,15 @@ impl ExactSampler {
             mass: MassSampler::new(mf),
             speed: FluxSpeedSampler::new(v.star_speed, v.sigma),
             profile: population.profile,
+            plummer_core_per_mass: match population.profile.kind {
+                ProfileKind::Plummer => {
+                    let p = &population.profile;
+                    Some((p.scale_radius_factor * p.scale_radius_at_1e8).powi(2) / 1e8)
+                }
+                ProfileKind::Hernquist => None,
+            },
             concentration_per_speed: v.star_speed / (v.sigma * v.sigma),
+            speed_per_concentration: v.sigma * v.sigma / v.star_speed,
             max_impact_parameter: population.max_impact_parameter,
             radius: resonance.radius,
             kick_scale: resonance.radius / resonance.order.n_phi as f64 * 2.0 * G,
@@ -440,6 +634,13 @@ impl ExactSampler {
 #[inline]
 pub fn relative_velocity_direction<R: Rng + ?Sized>(rng: &mut R, xi: f64) -> Vector3<f64> {
     let mu = fisher_cosine(rng, xi);
+    direction_with_cosine(rng, mu)
+}
+
+/// The unit direction of u with cosine `mu` about -e_phi and its azimuth about e_phi uniform,
+/// from one uniform disc point (normalised: no trigonometry).
+#[inline]
+pub fn direction_with_cosine<R: Rng + ?Sized>(rng: &mut R, mu: f64) -> Vector3<f64> {
     let (cx, cy, r2) = unit_disc_point(rng);
     let s = ((1.0 - mu * mu).max(0.0) / r2).sqrt();
     Vector3::new(s * cx, -mu, s * cy)
@@ -454,14 +655,72 @@ impl EncounterSampler for ExactSampler {
         &self.mass_edges
     }
 
+    /// Steps 1-4 of the module's draw order, with the Fisher cosine as 1 - [`fisher_gap`] (no
+    /// transcendental function) and, for the Plummer profile, the shapes in closed form without
+    /// a square root: fixed centre h(b) p_x/rho = b_max p_x / (b_max^2 rho^2 + r_s^2), r_s^2 = c M;
+    /// tidal b_y/(b^2 + r_s^2) - c_y/(|c_perp|^2 + r_s^2) over one common denominator.
     #[inline]
     fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Encounter {
-        let mass = self.mass.sample(rng);
+        let mass = self.mass.sample_by_exponential(rng);
         let mut u = self.speed.sample(rng);
         while u < self.speed_cut {
             u = self.speed.sample(rng);
         }
-        self.kick_on_disc(rng, mass, u, self.max_impact_parameter)
+        let inverse_u = 1.0 / u;
+        let y = fisher_gap_given_inverse(
+            rng,
+            u * self.concentration_per_speed,
+            inverse_u * self.speed_per_concentration,
+        );
+        let b_max = self.max_impact_parameter;
+        let (b, shape_phi) = match self.kick {
+            KickModel::FixedCentre => {
+                // as in `kick_on_disc`: b_vec . e_phi = b_max p_x sqrt(1 - mu^2), and
+                // 1 - mu^2 = y (2 - y) without cancellation near mu = 1
+                let e_perp = (y * (2.0 - y)).sqrt();
+                let (px, _, rho2) = unit_disc_point(rng);
+                let b = b_max * rho2.sqrt();
+                let shape = match self.plummer_core_per_mass {
+                    Some(c) => b_max * px / (b_max * b_max * rho2 + c * mass),
+                    None => {
+                        let r_s = self.profile.scale_radius(mass);
+                        self.profile.impulse_shape(b, r_s) * px / rho2.sqrt()
+                    }
+                };
+                (b, shape * e_perp)
+            }
+            KickModel::Tidal => {
+                let mu = 1.0 - y;
+                let u_hat = direction_with_cosine(rng, mu);
+                match self.plummer_core_per_mass {
+                    // Plummer: h(rho)/rho = 1/(rho^2 + r_s^2), so the star's and the centre's
+                    // e_phi components need neither |b_c| nor a division by a length
+                    Some(c) => {
+                        let (e1, e2) = perpendicular_basis(&u_hat);
+                        let (px, py, rho2) = unit_disc_point(rng);
+                        let b_vec = (e1 * px + e2 * py) * b_max;
+                        let mut cv = b_vec;
+                        cv.x += self.radius;
+                        let c_perp = cv - u_hat * cv.dot(&u_hat);
+                        let r_s2 = c * mass;
+                        let d_star = b_max * b_max * rho2 + r_s2;
+                        let d_centre = c_perp.norm_squared() + r_s2;
+                        (
+                            b_max * rho2.sqrt(),
+                            (b_vec.y * d_centre - c_perp.y * d_star) / (d_star * d_centre),
+                        )
+                    }
+                    None => self.tidal_shape(rng, &u_hat, self.profile.scale_radius(mass), b_max),
+                }
+            }
+        };
+        let scale = self.response_scale(mass, b, u);
+        Encounter {
+            mass,
+            impact_parameter: b,
+            speed: u,
+            delta_i: self.kick_scale * mass * inverse_u * shape_phi * scale,
+        }
     }
 }
 
@@ -496,27 +755,52 @@ impl ExactSampler {
             }
             KickModel::Tidal => {
                 let u_hat = relative_velocity_direction(rng, xi);
-                let (e1, e2) = perpendicular_basis(&u_hat);
-                let (px, py, rho2) = unit_disc_point(rng);
-                let b_vec = (e1 * px + e2 * py) * b_max;
-                let b = b_max * rho2.sqrt();
-                // The centre sits at -r e_R: the subhalo passes it at b_vec + r e_R + u t, whose
-                // perpendicular part is the centre's impact vector.
-                let mut c = b_vec;
-                c.x += self.radius;
-                let c_perp = c - u_hat * c.dot(&u_hat);
-                let b_c = c_perp.norm();
-                let star = self.profile.impulse_shape(b, r_s) * b_vec.y / b;
-                (
-                    b,
-                    star - self.profile.impulse_shape(b_c, r_s) * c_perp.y / b_c,
-                )
+                self.tidal_shape(rng, &u_hat, r_s, b_max)
             }
         };
-        let scale = self
-            .response
+        self.encounter(mass, b, u, shape_phi)
+    }
+
+    /// Step 4 for the tidal kick given the direction `u_hat`: the impact point (one uniform disc
+    /// point) on the disc of radius `b_max` perpendicular to u, and (|b|, the e_phi component of
+    /// h(b) b_hat minus that of the Galactic centre's impulse from the same straight line).
+    #[inline]
+    fn tidal_shape<R: Rng + ?Sized>(
+        &self,
+        rng: &mut R,
+        u_hat: &Vector3<f64>,
+        r_s: f64,
+        b_max: f64,
+    ) -> (f64, f64) {
+        let (e1, e2) = perpendicular_basis(u_hat);
+        let (px, py, rho2) = unit_disc_point(rng);
+        let b_vec = (e1 * px + e2 * py) * b_max;
+        let b = b_max * rho2.sqrt();
+        // The centre sits at -r e_R: the subhalo passes it at b_vec + r e_R + u t, whose
+        // perpendicular part is the centre's impact vector.
+        let mut c = b_vec;
+        c.x += self.radius;
+        let c_perp = c - u_hat * c.dot(u_hat);
+        let b_c = c_perp.norm();
+        let star = self.profile.impulse_shape(b, r_s) * b_vec.y / b;
+        (
+            b,
+            star - self.profile.impulse_shape(b_c, r_s) * c_perp.y / b_c,
+        )
+    }
+
+    /// sqrt(R(M, b, u)) of the response table, 1 without one.
+    #[inline]
+    fn response_scale(&self, mass: f64, b: f64, u: f64) -> f64 {
+        self.response
             .as_ref()
-            .map_or(1.0, |r| r.0.response(r.1, mass, b, u).max(0.0).sqrt());
+            .map_or(1.0, |r| r.0.response(r.1, mass, b, u).max(0.0).sqrt())
+    }
+
+    /// The encounter with Delta I = K M/u x `shape_phi` (x sqrt(R) with a response table).
+    #[inline]
+    fn encounter(&self, mass: f64, b: f64, u: f64, shape_phi: f64) -> Encounter {
+        let scale = self.response_scale(mass, b, u);
         Encounter {
             mass,
             impact_parameter: b,

@@ -38,7 +38,8 @@ const K_SIGMA: f64 = 5.0;
 const P_MIN: f64 = 1e-6;
 /// Stars per ensemble run (exact and hybrid alike): with escaped fractions p ~ 0.1-0.4 the
 /// two-proportion standard error is sqrt(2 p (1 - p) / 5000) = 0.006-0.010, so k = 5 resolves
-/// differences of 0.03-0.05; the bad setting differs by more (measured: z = 6-8).
+/// differences of 0.03-0.05; the bad setting differs by more (measured: z = 6-8 with fixed-centre
+/// kicks; the tidal control runs with 4 x STARS, see `hybrid_equals_exact_tidal`).
 const STARS: u64 = 5000;
 
 fn fiducial() -> (Resonance, SubhaloPopulation) {
@@ -577,6 +578,17 @@ fn ensemble_case(
     seed: u64,
     limits: &[f64],
 ) -> Vec<(f64, (f64, f64, String))> {
+    ensemble_case_with_stars(kick, mode, seed, limits, STARS)
+}
+
+/// [`ensemble_case`] with `stars` stars per run.
+fn ensemble_case_with_stars(
+    kick: KickModel,
+    mode: Mode,
+    seed: u64,
+    limits: &[f64],
+    stars: u64,
+) -> Vec<(f64, (f64, f64, String))> {
     let (res, pop, duration) = reduced(kick);
     let dyn_ = dynamics(&res, mode);
     let d = match kick {
@@ -589,12 +601,12 @@ fn ensemble_case(
         ),
     };
     let exact = ExactSampler::new(&res, &pop, kick);
-    let a = run(&exact, &dyn_, seed, STARS, duration);
+    let a = run(&exact, &dyn_, seed, stars, duration);
     limits
         .iter()
         .map(|&limit| {
             let h = HybridSampler::new(&res, &pop, kick, limit, dyn_.max_step);
-            let b = run(&h, &dyn_, seed + 1000, STARS, duration);
+            let b = run(&h, &dyn_, seed + 1000, stars, duration);
             (limit, compare(&a, &b, d, mode == Mode::Pendulum))
         })
         .collect()
@@ -646,9 +658,12 @@ fn hybrid_equals_exact_tidal() {
         &ensemble_case(KickModel::Tidal, Mode::Pendulum, 4, &[0.05, 0.1, 0.25]),
         "tidal, pendulum, seed 4",
     );
+    // The tidal control has less power than the fixed-centre ones: at 5000 stars its largest
+    // |z| was 3.4-4.5 over five seeds (the escaped fractions at the first and last times, of
+    // opposite signs), below k = 5. Four times the stars doubles the expected z (~7-9).
     check(
-        &ensemble_case(KickModel::Tidal, Mode::Free, 5, &[0.1, 1e3]),
-        "tidal, free, seed 5",
+        &ensemble_case_with_stars(KickModel::Tidal, Mode::Free, 5, &[0.1, 1e3], 4 * STARS),
+        "tidal, free, seed 5, 20000 stars",
     );
 }
 

@@ -27,7 +27,8 @@
 //! - mass ([`MassSampler::sample_by_exponential`]): [U (choose the envelope piece; WDM with
 //!   M_hm inside the range only)], E (folded into the piece; U instead for a piece nearly flat
 //!   in ln M), [U (accept; WDM only)], repeated until accepted;
-//! - speed: U (mixture index k), then k + 2 values E (Gamma(k + 2) as their sum), repeated while
+//! - speed: U (mixture index k), then three values E and, for k >= 2, k - 1 more (Gamma(k + 2)
+//!   as the sum of the first k + 2; the third is drawn and discarded when k = 0), repeated while
 //!   u < the speed cut if one is set;
 //! - direction: E (Fisher, y = (E/xi) mod 2; U and the inversion for xi < 1e-3), then (tidal
 //!   only) pairs (U, U) until a point of the unit disc (azimuth);
@@ -347,8 +348,8 @@ pub fn fold_power_law(lo: f64, hi: f64, p: f64, e: f64) -> f64 {
 /// without branches), and T as the sum of k + 2
 /// standard exponentials drawn by rand_distr's `Exp1` (the ziggurat of Marsaglia & Tsang 2000,
 /// exact: one 64-bit draw, a table look-up and a multiply in 98.9% of cases, a logarithm only in
-/// its base strip, 1/256 x 1.1% of draws). For the fiducial a = 1.15, one uniform and 2.8
-/// exponentials per speed, and no logarithm (issue 9 item 5; until then T was
+/// its base strip, 1/256 x 1.1% of draws). For the fiducial a = 1.15, one uniform and 3.2
+/// exponentials per speed (2.8 used: see the code for the discarded one), and no logarithm (issue 9 item 5; until then T was
 /// -ln(U_1 ... U_{k+2}), one logarithm per speed, the same law). The normalisation sum_k w_k is
 /// summed once, to round-off.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -434,9 +435,14 @@ impl FluxSpeedSampler {
             }
         }
         // T ~ Gamma(k + 2, 1) as a sum of k + 2 standard exponentials (ziggurat: no logarithm
-        // but in its rare base-strip case)
-        let mut t = 0.0_f64;
-        for _ in 0..k + 2 {
+        // but in its rare base-strip case). Three are always drawn and the third is added only
+        // for k >= 1 (a select, not a branch: k = 0 or 1 in 81% of fiducial draws, and a
+        // mispredicted loop exit costs more than a discarded draw); k - 1 more for k >= 2.
+        let e1: f64 = Exp1.sample(rng);
+        let e2: f64 = Exp1.sample(rng);
+        let e3: f64 = Exp1.sample(rng);
+        let mut t = e1 + e2 + if k >= 1 { e3 } else { 0.0 };
+        for _ in 1..k {
             let e: f64 = Exp1.sample(rng);
             t += e;
         }

@@ -70,7 +70,7 @@ fn main() {
     }
     black_box(acc);
     let reference = n as f64 / (cpu_seconds() - t);
-    println!("reference loop (the draws alone): {reference:.3e} per s per core");
+    println!("reference loop (ten bare draws): {reference:.3e} iterations per CPU s per core");
 
     for kick in [KickModel::FixedCentre, KickModel::Tidal] {
         let sampler = ExactSampler::new(&resonance, &population, kick);
@@ -85,7 +85,7 @@ fn main() {
         black_box(acc);
         let rate = n as f64 / (cpu_seconds() - t);
         println!(
-            "exact sampler, {kick:?}: {rate:.3e} encounters per s per core; ratio to reference {:.2}",
+            "exact sampler, {kick:?}: {rate:.3e} encounters per CPU s per core; ratio to reference {:.2}",
             rate / reference
         );
     }
@@ -116,7 +116,7 @@ fn main() {
         let exact = ExactSampler::new(&resonance, &population, kick);
         let cost = per_star_gyr(&exact, &dynamics, 4, gyr);
         println!(
-            "{kick:?} exact: {cost:.3e} s per star-Gyr = {:.3e} reference draws",
+            "{kick:?} exact: {cost:.3e} CPU s per star-Gyr = {:.3e} reference iterations",
             cost * reference
         );
         for limit in [0.01, 0.02, 0.05] {
@@ -127,7 +127,7 @@ fn main() {
             let build = t.elapsed().as_secs_f64();
             let h = per_star_gyr(&hybrid, &dynamics, 400, gyr);
             println!(
-                "{kick:?} hybrid, weak_kick_limit {limit}: {h:.3e} s per star-Gyr = {:.3e} reference draws; {:.0}x faster than exact; built in {build:.3} s wall",
+                "{kick:?} hybrid, weak_kick_limit {limit}: {h:.3e} CPU s per star-Gyr = {:.3e} reference iterations; {:.0}x faster than exact; built in {build:.3} s wall",
                 h * reference,
                 cost / h
             );

@@ -328,7 +328,7 @@ impl MassSampler {
 }
 
 /// The folding of [`MassSampler::sample_by_exponential`] for one piece, for tests: the draw of
-/// the CDM law M^(-p) on [lo, hi] from the exponential value `e`.
+/// the law proportional to M^(-p) on [lo, hi] from the exponential value `e` (M_sun).
 pub fn fold_power_law(lo: f64, hi: f64, p: f64, e: f64) -> f64 {
     PowerLawPiece::new(lo, hi, p).fold(e)
 }
@@ -345,11 +345,11 @@ pub fn fold_power_law(lo: f64, hi: f64, p: f64, e: f64) -> f64 {
 /// w_{k+1}/w_k = a^2 (k+2) / ((2k+3)(k+1)) (w_0 = 1): k is drawn by sequential inversion
 /// (the weights fall faster than geometrically: for the fiducial a = 1.15, P(k = 0, 1, 2, 3) =
 /// 0.43, 0.38, 0.15, 0.04, mean k = 0.82; the first 8 partial sums are tabulated and compared
-/// without branches), and T as the sum of k + 2
-/// standard exponentials drawn by rand_distr's `Exp1` (the ziggurat of Marsaglia & Tsang 2000,
-/// exact: one 64-bit draw, a table look-up and a multiply in 98.9% of cases, a logarithm only in
-/// its base strip, 1/256 x 1.1% of draws). For the fiducial a = 1.15, one uniform and 3.2
-/// exponentials per speed (2.8 used: see the code for the discarded one), and no logarithm (issue 9 item 5; until then T was
+/// without branches), and T as the sum of k + 2 standard exponentials drawn by rand_distr's
+/// `Exp1` (the ziggurat of Marsaglia & Tsang 2000, exact: one 64-bit draw, a table look-up and a
+/// multiply in 98.9% of cases, a logarithm only in its base strip, 1/256 x 1.1% of draws). For
+/// the fiducial a = 1.15, one uniform and 3.2 exponentials per speed (2.8 used; the code says
+/// why one is discarded when k = 0) and no logarithm (issue 9 item 5; until then T was
 /// -ln(U_1 ... U_{k+2}), one logarithm per speed, the same law). The normalisation sum_k w_k is
 /// summed once, to round-off.
 #[derive(Clone, Copy, Debug, PartialEq)]

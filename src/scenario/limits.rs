@@ -32,7 +32,10 @@ use crate::units;
 pub const MAX_SPEED_PANELS: f64 = 1e5;
 
 /// At most this many expected encounters plus pendulum steps in one `erasure run`: about
-/// 16 days of one core at the exact sampler's measured 7e6 encounters per second (README).
+/// 6 days of one core at the exact sampler's measured 1.9e7 encounters per second (README).
+/// The encounters counted are the exact process's, also for the hybrid sampler, which draws
+/// only a small fraction of them (0.06 of 1833 per star per Myr for the fiducial run), so
+/// the limit refuses hybrid runs (e.g. 1e6 fiducial stars over 8 Gyr) that would take hours.
 pub const MAX_RUN_WORK: f64 = 1e13;
 
 /// At most this many perturbed orbits in one `flyby-grid` or `flyby-map`: about 3.5 days of
@@ -299,7 +302,7 @@ pub fn check_size(s: &Scenario) -> Result<(), KeyError> {
             key,
             value,
             format!(
-                "a run of at most {MAX_RUN_WORK:e} encounters plus pendulum steps (about 16 days \
+                "a run of at most {MAX_RUN_WORK:e} encounters plus pendulum steps (about 6 days \
                  of one core); this one expects {work:.2e}: {} stars x ({encounters:.2e} \
                  encounters + {steps:.2e} steps) per star over duration_gyr = {} (encounter \
                  rate {:.3e} per star per Myr, tau_lib = {:.3} Gyr)",

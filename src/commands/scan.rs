@@ -127,22 +127,6 @@ fn split_top_level(text: &str) -> Result<Vec<String>, String> {
     Ok(pieces)
 }
 
-/// `--threads` (default: rayon's, the machine's cores), capped at the cores this process may
-/// use with a notice, as `erasure run` does.
-fn capped_threads(requested: Option<u64>) -> usize {
-    let cores = std::thread::available_parallelism().map_or(1, usize::from);
-    match requested {
-        None => rayon::current_num_threads().clamp(1, cores),
-        Some(n) if n > cores as u64 => {
-            notice(&format!(
-                "--threads {n} is more than the {cores} cores available to this process; using {cores}"
-            ));
-            cores
-        }
-        Some(n) => n as usize,
-    }
-}
-
 /// A progress bar of one point's stars on stderr when it is a terminal.
 fn progress_bar(point: usize, count: usize, stars: u64) -> Option<indicatif::ProgressBar> {
     if !std::io::stderr().is_terminal() {
@@ -220,7 +204,7 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
         crate::output::h5file::estimated_size(values, datasets, text_bytes),
     )?;
 
-    let threads = capped_threads(args.threads);
+    let threads = super::run::capped_threads(args.threads);
     let started = Instant::now();
     let mut results = Vec::with_capacity(plan.len());
     for (i, point) in plan.points.iter().enumerate() {

@@ -1,7 +1,7 @@
 //! The figure writer: decodable PNG and well-formed SVG with the expected names and content that
 //! is not blank (pixel variance, every series' colour present, labels in the SVG text).
 
-use erasure::output::plot::{Axis, Chart, Figure, Legend, Series, size, write};
+use erasure::output::plot::{Axis, Chart, Figure, Legend, ROW_HEIGHT, Series, size, write};
 
 fn figure() -> Figure {
     let xs: Vec<f64> = (0..50).map(|i| 1e5 * 10f64.powf(i as f64 / 10.0)).collect();
@@ -40,6 +40,8 @@ fn figure() -> Figure {
     Figure {
         name: "fig_test".into(),
         note: "test figure".into(),
+        columns: 1,
+        row_height: ROW_HEIGHT,
         panels: vec![top, bottom],
     }
 }
@@ -114,6 +116,8 @@ fn a_figure_without_data_is_an_error_and_leaves_nothing() {
     let empty = Figure {
         name: "fig_empty".into(),
         note: String::new(),
+        columns: 1,
+        row_height: ROW_HEIGHT,
         panels: vec![Chart::new("empty", Axis::linear("x"), Axis::log("y"))],
     };
     assert!(write(&empty, dir.path()).is_err());

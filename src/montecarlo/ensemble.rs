@@ -57,6 +57,8 @@ pub fn output_times(duration: f64, interval: f64) -> Vec<f64> {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Snapshot {
     pub kick_sum: f64,
+    /// Libration angle from the stable point, wrapped to (-pi, pi] (`StarState::theta`).
+    pub theta: f64,
     pub x: f64,
     pub escaped: bool,
     pub untrapped: bool,
@@ -89,6 +91,7 @@ pub fn run_star<S: EncounterSampler>(
         star.advance_to(t, dynamics, sampler);
         snapshots.push(Snapshot {
             kick_sum: star.kick_sum,
+            theta: star.theta,
             x: star.x,
             escaped: star.escaped,
             untrapped: star.untrapped,

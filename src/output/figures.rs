@@ -6,7 +6,7 @@
 //!
 //! Nothing here computes physics: every number comes from a report.
 
-use super::plot::{Axis, Chart, Figure, Legend, Series};
+use super::plot::{Axis, Chart, Figure, Legend, ROW_HEIGHT, Series};
 use crate::report::figures::{
     Curve, FigureDataError, PopulationFigure, RotationCurveFigure, SeparatrixFigure, Variant,
     population, rotation_curves, separatrix, variants,
@@ -51,6 +51,8 @@ pub fn fig_separatrix(d: &SeparatrixFigure, note: &str) -> Figure {
         note: format!(
             "{note}Solid orange: librating (trapped) orbits; outside the dashed separatrix stars circulate."
         ),
+        columns: 1,
+        row_height: ROW_HEIGHT,
         panels: vec![chart],
     }
 }
@@ -78,6 +80,8 @@ pub fn fig_dm_properties(d: &PopulationFigure, note: &str) -> Figure {
     Figure {
         name: "fig_dm_properties".into(),
         note: note.into(),
+        columns: 1,
+        row_height: ROW_HEIGHT,
         panels: vec![top, bottom],
     }
 }
@@ -97,6 +101,8 @@ pub fn fig_potential_vcirc(d: &RotationCurveFigure, note: &str) -> Figure {
     Figure {
         name: "fig_potential_vcirc".into(),
         note: note.into(),
+        columns: 1,
+        row_height: ROW_HEIGHT,
         panels: vec![chart],
     }
 }
@@ -138,6 +144,8 @@ pub fn fig_diffusion_coefficient(models: &[Variant], note: &str) -> Figure {
     Figure {
         name: "fig_diffusion_coefficient".into(),
         note: note.into(),
+        columns: 1,
+        row_height: ROW_HEIGHT,
         panels: vec![top, bottom],
     }
 }
@@ -181,6 +189,8 @@ pub fn fig_timescale(models: &[Variant], bars: &[Variant], bar_age_gyr: f64, not
     Figure {
         name: "fig_timescale".into(),
         note: note.into(),
+        columns: 1,
+        row_height: ROW_HEIGHT,
         panels: vec![top, bottom],
     }
 }
@@ -204,6 +214,8 @@ pub fn fig_constraints(models: &[Variant], bar_age_gyr: f64, note: &str) -> Figu
     Figure {
         name: "fig_constraints".into(),
         note: note.into(),
+        columns: 1,
+        row_height: ROW_HEIGHT,
         panels: vec![chart],
     }
 }
@@ -240,6 +252,8 @@ pub fn fig_subhalo_type_compare(models: &[Variant], note: &str) -> Figure {
     Figure {
         name: "fig_subhalo_type_compare".into(),
         note: note.into(),
+        columns: 1,
+        row_height: ROW_HEIGHT,
         panels: vec![top, bottom],
     }
 }
@@ -439,6 +453,8 @@ pub fn fig_mc_escaped(runs: &[McRun], note: &str) -> Figure {
     Figure {
         name: "fig_mc_escaped".into(),
         note: format!("{note}Bands: Clopper-Pearson 68% intervals. Dashed: predictions."),
+        columns: 1,
+        row_height: ROW_HEIGHT,
         panels: runs
             .iter()
             .enumerate()
@@ -491,6 +507,8 @@ pub fn fig_mc_delta_i_rms(runs: &[McRun], note: &str) -> Figure {
     Figure {
         name: "fig_mc_delta_i_rms".into(),
         note: note.into(),
+        columns: 1,
+        row_height: ROW_HEIGHT,
         panels,
     }
 }
@@ -586,6 +604,8 @@ pub fn fig_mc_mass_decades(runs: &[McRun], note: &str) -> Figure {
     Figure {
         name: "fig_mc_mass_decades".into(),
         note: note.into(),
+        columns: 1,
+        row_height: ROW_HEIGHT,
         panels: vec![top, decade_d_panel("D_II per mass decade", &all)],
     }
 }
@@ -596,6 +616,8 @@ pub fn fig_mc_kick_frame(fixed: &McRun, tidal: &McRun, note: &str) -> Figure {
     Figure {
         name: "fig_mc_kick_frame".into(),
         note: note.into(),
+        columns: 1,
+        row_height: ROW_HEIGHT,
         panels: vec![
             escaped_panel(&run_title(fixed), &fixed.summary, 0),
             escaped_panel(&run_title(tidal), &tidal.summary, 1),
@@ -728,6 +750,8 @@ pub fn fig_d_ii_share_by_impact_parameter(
     Figure {
         name: "fig_d_ii_share_by_impact_parameter".into(),
         note: format!("{note}Bands (kpc): {}.", edges.join(", ")),
+        columns: 1,
+        row_height: ROW_HEIGHT,
         panels: vec![chart],
     }
 }
@@ -798,6 +822,8 @@ pub fn fig_kick_response(d: &crate::report::figures::KickResponseFigure, note: &
         note: format!(
             "{note}Shipped table data/kick_response_fiducial.json, M = {m:.0e} M_sun; bands: +-1 standard error."
         ),
+        columns: 1,
+        row_height: ROW_HEIGHT,
         panels: vec![
             panel(
                 "inertial",

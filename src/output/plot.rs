@@ -33,6 +33,8 @@ pub enum Mark {
     Line,
     Dashed,
     Points,
+    /// Small dots (radius 2 px) for scatter plots of many points.
+    Dots,
 }
 
 /// One curve: points (x, y), an optional band (x, lo, hi) drawn as a translucent area, a legend
@@ -67,6 +69,13 @@ impl Series {
     pub fn points(label: &str, colour: usize, points: Vec<(f64, f64)>) -> Self {
         Self {
             mark: Mark::Points,
+            ..Self::line(label, colour, points)
+        }
+    }
+
+    pub fn dots(label: &str, colour: usize, points: Vec<(f64, f64)>) -> Self {
+        Self {
+            mark: Mark::Dots,
             ..Self::line(label, colour, points)
         }
     }
@@ -126,7 +135,56 @@ pub struct Chart {
     pub horizontal: Vec<Reference>,
     pub vertical: Vec<Reference>,
     pub legend: Legend,
+    /// A colour map of cells drawn under everything else, with its colour bar at the right.
+    pub heatmap: Option<Heatmap>,
+    /// Contour lines of fields sampled on grids (marching squares, [`contour_segments`]).
+    pub contours: Vec<Contours>,
 }
+
+/// The colour map of a [`Heatmap`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ColourScale {
+    /// Sequential, dark purple to yellow (viridis).
+    Viridis,
+    /// Diverging, blue (low) through white (the middle of the range) to red (high).
+    Diverging,
+}
+
+/// Cells [x_edges[i], x_edges[i+1]] x [y_edges[j], y_edges[j+1]] coloured by `values[j][i]`
+/// (non-finite values, and non-positive ones on a log scale, are left blank), with a colour bar
+/// labelled `label` (quantity and unit). `range` fixes the colour range (default: the finite
+/// data range); values outside it take the end colours.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Heatmap {
+    pub x_edges: Vec<f64>,
+    pub y_edges: Vec<f64>,
+    pub values: Vec<Vec<f64>>,
+    pub scale: ColourScale,
+    pub log: bool,
+    pub range: Option<(f64, f64)>,
+    pub label: String,
+}
+
+/// Contour lines z(x_i, y_j) = level of a field sampled at grid nodes, `z[j][i]`, in palette
+/// colour `colour` ([`COLOUR_WHITE`] for white), solid or dashed, with a legend label (empty:
+/// none).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Contours {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub z: Vec<Vec<f64>>,
+    pub levels: Vec<f64>,
+    pub label: String,
+    pub colour: usize,
+    pub dashed: bool,
+}
+
+/// The palette index of white (for lines over a dark colour map); in legends it is drawn light
+/// grey.
+pub const COLOUR_WHITE: usize = 1000;
+
+/// The height of one row of panels, px.
+pub const ROW_HEIGHT: u32 = 420;
 
 /// Where a panel's legend goes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -165,7 +223,19 @@ impl Chart {
             horizontal: Vec::new(),
             vertical: Vec::new(),
             legend: Legend::UpperRight,
+            heatmap: None,
+            contours: Vec::new(),
         }
+    }
+
+    pub fn with_heatmap(mut self, h: Heatmap) -> Self {
+        self.heatmap = Some(h);
+        self
+    }
+
+    pub fn with_contours(mut self, c: Contours) -> Self {
+        self.contours.push(c);
+        self
     }
 
     pub fn with_legend(mut self, legend: Legend) -> Self {
@@ -208,11 +278,14 @@ impl Chart {
 }
 
 /// A figure: a name (the file stem, e.g. `fig_separatrix`), a caption-like note drawn at the
-/// bottom (e.g. "quick: reduced runs"), and its panels, stacked vertically.
+/// bottom (e.g. "quick: reduced runs"), and its panels, filled row by row into `columns`
+/// columns (1: stacked vertically), each row `row_height` px high ([`ROW_HEIGHT`] by default).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Figure {
     pub name: String,
     pub note: String,
+    pub columns: usize,
+    pub row_height: u32,
     pub panels: Vec<Chart>,
 }
 
@@ -229,7 +302,162 @@ const PALETTE: [RGBColor; 8] = [
 ];
 
 fn colour(i: usize) -> RGBColor {
+    if i == COLOUR_WHITE {
+        return WHITE;
+    }
     PALETTE[i % PALETTE.len()]
+}
+
+/// The colour of a line in a legend: white drawn light grey, so that it shows on the legend's
+/// white box.
+fn legend_colour(i: usize) -> RGBColor {
+    if i == COLOUR_WHITE {
+        RGBColor(190, 190, 190)
+    } else {
+        colour(i)
+    }
+}
+
+/// Viridis (matplotlib's default map; van der Walt & Smith 2015), 8 control points, and a
+/// blue-white-red diverging map (after ColorBrewer's RdBu), interpolated linearly in RGB.
+const VIRIDIS: [(u8, u8, u8); 8] = [
+    (68, 1, 84),
+    (70, 50, 127),
+    (54, 92, 141),
+    (39, 127, 143),
+    (31, 162, 136),
+    (74, 194, 110),
+    (160, 219, 57),
+    (254, 232, 37),
+];
+const DIVERGING: [(u8, u8, u8); 5] = [
+    (33, 102, 172),
+    (146, 197, 222),
+    (247, 247, 247),
+    (244, 165, 130),
+    (178, 24, 43),
+];
+
+/// The colour at f in [0, 1] (clamped) of a colour scale.
+pub fn scale_colour(scale: ColourScale, f: f64) -> RGBColor {
+    let stops: &[(u8, u8, u8)] = match scale {
+        ColourScale::Viridis => &VIRIDIS,
+        ColourScale::Diverging => &DIVERGING,
+    };
+    let f = if f.is_finite() { f.clamp(0.0, 1.0) } else { 0.0 };
+    let pos = f * (stops.len() - 1) as f64;
+    let i = (pos.floor() as usize).min(stops.len() - 2);
+    let t = pos - i as f64;
+    let mix = |a: u8, b: u8| (a as f64 + t * (b as f64 - a as f64)).round() as u8;
+    let (a, b) = (stops[i], stops[i + 1]);
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+impl Heatmap {
+    /// The colour range: `range`, or the finite (log: positive) data range.
+    pub fn colour_range(&self) -> Option<(f64, f64)> {
+        if let Some(r) = self.range {
+            return Some(r);
+        }
+        let (lo, hi) = self
+            .values
+            .iter()
+            .flatten()
+            .filter(|v| v.is_finite() && (!self.log || **v > 0.0))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        (lo.is_finite() && hi.is_finite()).then(|| {
+            if hi > lo {
+                (lo, hi)
+            } else if self.log {
+                (lo / 2.0, lo * 2.0)
+            } else {
+                (lo - 0.5, hi + 0.5)
+            }
+        })
+    }
+
+    /// Where v falls in the colour range, 0..1 (log: in log v); None for a blank cell.
+    fn fraction(&self, v: f64, (lo, hi): (f64, f64)) -> Option<f64> {
+        if !v.is_finite() || (self.log && v <= 0.0) {
+            return None;
+        }
+        Some(if self.log {
+            (v.ln() - lo.ln()) / (hi.ln() - lo.ln())
+        } else {
+            (v - lo) / (hi - lo)
+        })
+    }
+}
+
+/// Marching squares: the segments of the contour z = `level` of a field sampled at the nodes
+/// (x[i], y[j]), `z[j][i]`. On each cell the crossing points on its edges are found by linear
+/// interpolation of z (geometric in x or y where `log_x`/`log_y`: the axis is drawn in log
+/// coordinates); a saddle cell (opposite corners on the same side) is resolved by the mean of
+/// its corners. Cells with a non-finite corner are skipped.
+pub fn contour_segments(
+    x: &[f64],
+    y: &[f64],
+    z: &[Vec<f64>],
+    level: f64,
+    log_x: bool,
+    log_y: bool,
+) -> Vec<[(f64, f64); 2]> {
+    let lerp = |a: f64, b: f64, t: f64, log: bool| {
+        if log {
+            a * (b / a).powf(t)
+        } else {
+            a + t * (b - a)
+        }
+    };
+    let mut out = Vec::new();
+    for j in 0..y.len().saturating_sub(1) {
+        for i in 0..x.len().saturating_sub(1) {
+            let (Some(r0), Some(r1)) = (z.get(j), z.get(j + 1)) else {
+                continue;
+            };
+            // corners counter-clockwise from (i, j)
+            let c = [
+                (x[i], y[j], r0.get(i).copied().unwrap_or(f64::NAN)),
+                (x[i + 1], y[j], r0.get(i + 1).copied().unwrap_or(f64::NAN)),
+                (x[i + 1], y[j + 1], r1.get(i + 1).copied().unwrap_or(f64::NAN)),
+                (x[i], y[j + 1], r1.get(i).copied().unwrap_or(f64::NAN)),
+            ];
+            if c.iter().any(|p| !p.2.is_finite()) {
+                continue;
+            }
+            let above: Vec<bool> = c.iter().map(|p| p.2 >= level).collect();
+            // the crossing on edge k (corner k to corner k+1), if its ends differ
+            let cross = |k: usize| -> Option<(f64, f64)> {
+                let (a, b) = (c[k], c[(k + 1) % 4]);
+                if above[k] == above[(k + 1) % 4] {
+                    return None;
+                }
+                let t = (level - a.2) / (b.2 - a.2);
+                Some((lerp(a.0, b.0, t, log_x), lerp(a.1, b.1, t, log_y)))
+            };
+            let pts: Vec<(usize, (f64, f64))> =
+                (0..4).filter_map(|k| cross(k).map(|p| (k, p))).collect();
+            match pts.len() {
+                2 => out.push([pts[0].1, pts[1].1]),
+                4 => {
+                    let centre = c.iter().map(|p| p.2).sum::<f64>() / 4.0 >= level;
+                    // centre on corner 0's side: corners 0 and 2 join through the centre and
+                    // corners 1 and 3 are cut off; else corners 0 and 2 are.
+                    if centre == above[0] {
+                        out.push([pts[0].1, pts[1].1]);
+                        out.push([pts[2].1, pts[3].1]);
+                    } else {
+                        out.push([pts[3].1, pts[0].1]);
+                        out.push([pts[1].1, pts[2].1]);
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    out
 }
 
 static FONT: Once = Once::new();
@@ -244,9 +472,17 @@ fn register() {
     });
 }
 
-/// Pixel size of a figure: 1000 px wide, 420 px per panel plus a strip for the note.
+/// Pixel size of a figure: 1000 px wide for one column, 650 px per column for more; `row_height`
+/// per row of panels plus a strip for the note.
 pub fn size(figure: &Figure) -> (u32, u32) {
-    (1000, 420 * figure.panels.len().max(1) as u32 + 40)
+    let columns = figure.columns.max(1);
+    let rows = figure.panels.len().max(1).div_ceil(columns);
+    let width = if columns == 1 {
+        1000
+    } else {
+        650 * columns as u32
+    };
+    (width, figure.row_height.max(100) * rows as u32 + 40)
 }
 
 /// The finite data range of a panel on one axis (log: positive values only), padded.
@@ -268,6 +504,12 @@ fn data_range(chart: &Chart, x_axis: bool) -> Option<(f64, f64)> {
                 values.push(hi);
             }
         }
+    }
+    if let Some(h) = &chart.heatmap {
+        values.extend(if x_axis { &h.x_edges } else { &h.y_edges });
+    }
+    for c in &chart.contours {
+        values.extend(if x_axis { &c.x } else { &c.y });
     }
     let refs = if x_axis {
         &chart.vertical
@@ -315,7 +557,16 @@ where
 {
     let (x0, x1) = data_range(chart, true).ok_or_else(|| format!("{name}: no finite x data"))?;
     let (y0, y1) = data_range(chart, false).ok_or_else(|| format!("{name}: no finite y data"))?;
-    let mut builder = ChartBuilder::on(area);
+    let area = match &chart.heatmap {
+        Some(h) => {
+            let (w, _) = area.dim_in_pixel();
+            let (main, bar) = area.split_horizontally(w.saturating_sub(135));
+            draw_colour_bar(&bar, h, name)?;
+            main
+        }
+        None => area.clone(),
+    };
+    let mut builder = ChartBuilder::on(&area);
     builder
         .caption(&chart.title, ("sans-serif", 22))
         .margin(12)
@@ -335,8 +586,39 @@ where
                 .y_label_formatter(&|v| tick_label(*v))
                 .draw()
                 .map_err(|e| format!("{e:?}"))?;
+            if let Some(h) = &chart.heatmap {
+                if let Some(range) = h.colour_range() {
+                    let ok = |v: f64, log: bool| v.is_finite() && (!log || v > 0.0);
+                    let mut cells = Vec::new();
+                    for (j, row) in h.values.iter().enumerate() {
+                        for (i, &v) in row.iter().enumerate() {
+                            let (Some(&xa), Some(&xb), Some(&ya), Some(&yb)) = (
+                                h.x_edges.get(i),
+                                h.x_edges.get(i + 1),
+                                h.y_edges.get(j),
+                                h.y_edges.get(j + 1),
+                            ) else {
+                                continue;
+                            };
+                            if ![xa, xb].iter().all(|&x| ok(x, chart.x.log))
+                                || ![ya, yb].iter().all(|&y| ok(y, chart.y.log))
+                            {
+                                continue;
+                            }
+                            if let Some(f) = h.fraction(v, range) {
+                                cells.push(Rectangle::new(
+                                    [(xa, ya), (xb, yb)],
+                                    scale_colour(h.scale, f).filled(),
+                                ));
+                            }
+                        }
+                    }
+                    ctx.draw_series(cells).map_err(|e| format!("{e:?}"))?;
+                }
+            }
             for s in &chart.series {
                 let c = colour(s.colour);
+                let lc = legend_colour(s.colour);
                 if !s.band.is_empty() {
                     let mut poly: Vec<(f64, f64)> =
                         s.band.iter().map(|&(x, _, hi)| (x, hi)).collect();
@@ -365,11 +647,45 @@ where
                     Mark::Points => ctx
                         .draw_series(pts.into_iter().map(|p| Circle::new(p, 4, c.filled())))
                         .map_err(|e| format!("{e:?}"))?,
+                    Mark::Dots => ctx
+                        .draw_series(pts.into_iter().map(|p| Circle::new(p, 2, c.filled())))
+                        .map_err(|e| format!("{e:?}"))?,
                 };
                 if !s.label.is_empty() {
                     drawn.label(&s.label).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3))
+                        PathElement::new(vec![(x, y), (x + 24, y)], lc.stroke_width(3))
                     });
+                }
+            }
+            for con in &chart.contours {
+                let c = colour(con.colour);
+                let lc = legend_colour(con.colour);
+                let mut labelled = con.label.is_empty();
+                for &level in &con.levels {
+                    let segments =
+                        contour_segments(&con.x, &con.y, &con.z, level, chart.x.log, chart.y.log);
+                    if segments.is_empty() {
+                        continue;
+                    }
+                    let drawn = if con.dashed {
+                        ctx.draw_series(segments.into_iter().flat_map(|seg| {
+                            DashedLineSeries::new(seg.to_vec(), 6, 4, c.stroke_width(2))
+                        }))
+                        .map_err(|e| format!("{e:?}"))?
+                    } else {
+                        ctx.draw_series(
+                            segments
+                                .into_iter()
+                                .map(|seg| PathElement::new(seg.to_vec(), c.stroke_width(2))),
+                        )
+                        .map_err(|e| format!("{e:?}"))?
+                    };
+                    if !labelled {
+                        labelled = true;
+                        drawn.label(&con.label).legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 24, y)], lc.stroke_width(2))
+                        });
+                    }
                 }
             }
             let grey = RGBColor(60, 60, 60);
@@ -406,6 +722,7 @@ where
                 }
             }
             let labelled = chart.series.iter().any(|s| !s.label.is_empty())
+                || chart.contours.iter().any(|c| !c.label.is_empty())
                 || chart.horizontal.iter().any(|r| !r.label.is_empty())
                 || chart.vertical.iter().any(|r| !r.label.is_empty());
             if labelled {
@@ -449,6 +766,67 @@ where
     }
 }
 
+/// The colour bar of a heatmap: a column of 100 cells over the colour range, tick labels and the
+/// heatmap's label on its left (plotters has no colour bar of its own).
+fn draw_colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    h: &Heatmap,
+    name: &str,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let (lo, hi) = h
+        .colour_range()
+        .ok_or_else(|| format!("{name}: a heatmap without finite values"))?;
+    let n = 100;
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .margin_top(46)
+        .margin_bottom(62)
+        .margin_right(20)
+        .y_label_area_size(90);
+    macro_rules! bar {
+        ($ctx:expr, $edge:expr) => {{
+            let mut ctx = $ctx;
+            ctx.configure_mesh()
+                .disable_x_mesh()
+                .disable_y_mesh()
+                .x_labels(0)
+                .y_desc(&h.label)
+                .label_style(("sans-serif", 15))
+                .axis_desc_style(("sans-serif", 16))
+                .y_label_formatter(&|v| tick_label(*v))
+                .draw()
+                .map_err(|e| format!("{e:?}"))?;
+            ctx.draw_series((0..n).map(|k| {
+                let (a, b) = ($edge(k), $edge(k + 1));
+                let f = (k as f64 + 0.5) / n as f64;
+                Rectangle::new([(0.0, a), (1.0, b)], scale_colour(h.scale, f).filled())
+            }))
+            .map_err(|e| format!("{e:?}"))?;
+            Ok::<(), String>(())
+        }};
+    }
+    if h.log {
+        let edge = |k: usize| lo * (hi / lo).powf(k as f64 / n as f64);
+        bar!(
+            builder
+                .build_cartesian_2d(0.0..1.0, (lo..hi).log_scale())
+                .map_err(|e| format!("{e:?}"))?,
+            edge
+        )
+    } else {
+        let edge = |k: usize| lo + (hi - lo) * k as f64 / n as f64;
+        bar!(
+            builder
+                .build_cartesian_2d(0.0..1.0, lo..hi)
+                .map_err(|e| format!("{e:?}"))?,
+            edge
+        )
+    }
+}
+
 fn draw_figure<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     figure: &Figure,
@@ -459,7 +837,9 @@ where
     root.fill(&WHITE).map_err(|e| format!("{e:?}"))?;
     let (_, h) = root.dim_in_pixel();
     let (body, foot) = root.split_vertically(h - 40);
-    let panels = body.split_evenly((figure.panels.len().max(1), 1));
+    let columns = figure.columns.max(1);
+    let rows = figure.panels.len().max(1).div_ceil(columns);
+    let panels = body.split_evenly((rows, columns));
     for (area, chart) in panels.iter().zip(&figure.panels) {
         draw_chart(area, chart, &figure.name)?;
     }
@@ -518,7 +898,42 @@ pub fn write(figure: &Figure, dir: &Path) -> Result<(), PlotError> {
 
 #[cfg(test)]
 mod tests {
-    use super::tick_label;
+    use super::{ColourScale, contour_segments, scale_colour, tick_label};
+
+    /// The contour r = 1 of z = x^2 + y^2 on a 41 x 41 grid over [-2, 2]^2: every segment end
+    /// lies within the interpolation error (h^2/8 times the curvature, h = 0.1: < 0.02) of the
+    /// circle, the segments add up to its length 2 pi within 1%, and a level outside the data
+    /// gives none.
+    #[test]
+    fn contour_of_a_paraboloid_is_the_circle() {
+        let nodes: Vec<f64> = (0..41).map(|i| -2.0 + 0.1 * i as f64).collect();
+        let z: Vec<Vec<f64>> = nodes
+            .iter()
+            .map(|&y| nodes.iter().map(|&x| x * x + y * y).collect())
+            .collect();
+        let segs = contour_segments(&nodes, &nodes, &z, 1.0, false, false);
+        assert!(segs.len() > 40);
+        let mut length = 0.0;
+        for [a, b] in &segs {
+            for p in [a, b] {
+                let r = (p.0 * p.0 + p.1 * p.1).sqrt();
+                assert!((r - 1.0).abs() < 0.02, "{p:?} at r = {r}");
+            }
+            length += ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt();
+        }
+        assert!((length / (2.0 * std::f64::consts::PI) - 1.0).abs() < 0.01, "{length}");
+        assert!(contour_segments(&nodes, &nodes, &z, 100.0, false, false).is_empty());
+    }
+
+    #[test]
+    fn colour_scales_run_from_end_to_end() {
+        let v = |f| scale_colour(ColourScale::Viridis, f);
+        assert_eq!((v(0.0).0, v(0.0).1, v(0.0).2), (68, 1, 84));
+        assert_eq!((v(1.0).0, v(1.0).1, v(1.0).2), (254, 232, 37));
+        assert_eq!(v(2.0), v(1.0));
+        let d = scale_colour(ColourScale::Diverging, 0.5);
+        assert_eq!((d.0, d.1, d.2), (247, 247, 247));
+    }
 
     #[test]
     fn tick_labels_are_compact() {

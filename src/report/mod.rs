@@ -11,15 +11,19 @@
 //! - [`flyby()`], [`flyby_grid`], [`flyby_map`] (module [`mod@flyby`]): test-particle flybys;
 //! - [`ferrers_fit()`] ([`ferrers_fit::FerrersFitReport`]): a Ferrers bar fitted to the analytic one;
 //! - [`run`]: the Monte Carlo's setup and ensemble (its summary is `montecarlo::summary`);
+//! - [`orbits`]: sampled flyby orbits and the resonant orbit for the orbit figures;
+//! - [`ensemble_views`]: per-star views of ensembles (kick-sum distribution, (theta, x) snapshots);
 //! - [`paper`]: the paper's tables and constants with their sources.
 //!
 //! [`Scenario`]: crate::scenario::Scenario
 
 pub mod analytic;
+pub mod ensemble_views;
 pub mod ferrers_fit;
 pub mod figures;
 pub mod flyby;
 pub mod kick_response;
+pub mod orbits;
 pub mod paper;
 pub mod run;
 

@@ -1,12 +1,13 @@
 //! `erasure figures --quick` through its library call on a tiny input (100 stars per Monte Carlo
-//! run, 2 Gyr): every figure is written as decodable PNG and well-formed SVG under its expected
-//! name, is not blank (pixel variance), carries its plotted series' labels, and the Monte Carlo
-//! figures (only they) carry the "quick: reduced runs" note.
+//! run, 2 Gyr, a 6 x 3 x 3 flyby grid and 5 x 5 maps with one slow angle): every figure is
+//! written as decodable PNG and well-formed SVG under its expected name, is not blank (pixel
+//! variance), carries its plotted series' labels, and the figures drawn from reduced runs (only
+//! they) carry the "quick: reduced" note.
 
-use erasure::output::figures::all_figures;
+use erasure::output::figures::{FigureSizes, all_figures};
 use erasure::output::plot::write;
 
-const NAMES: [&str; 13] = [
+const NAMES: [&str; 20] = [
     "fig_separatrix",
     "fig_dm_properties",
     "fig_potential_vcirc",
@@ -16,11 +17,41 @@ const NAMES: [&str; 13] = [
     "fig_subhalo_type_compare",
     "fig_d_ii_share_by_impact_parameter",
     "fig_kick_response",
+    "fig_DeltaI_grid",
+    "fig_comparison_slow",
+    "fig_resonance",
+    "fig_orbits",
+    "fig_orbits_more",
     "fig_mc_escaped",
     "fig_mc_delta_i_rms",
     "fig_mc_mass_decades",
     "fig_mc_kick_frame",
+    "fig_mc_kick_distribution",
+    "fig_mc_phase_space",
 ];
+
+/// The figures drawn from reduced runs at these sizes.
+const REDUCED: [&str; 8] = [
+    "fig_DeltaI_grid",
+    "fig_comparison_slow",
+    "fig_mc_escaped",
+    "fig_mc_delta_i_rms",
+    "fig_mc_mass_decades",
+    "fig_mc_kick_frame",
+    "fig_mc_kick_distribution",
+    "fig_mc_phase_space",
+];
+
+fn tiny() -> FigureSizes {
+    FigureSizes {
+        quick: true,
+        mc_stars: 100,
+        distribution_stars: 400,
+        phase_space_stars: 100,
+        flyby_grid: Some((3, 3, 1)),
+        flyby_map: Some((5, 5, 1)),
+    }
+}
 
 fn svg_texts(svg: &str) -> Vec<String> {
     let doc = roxmltree::Document::parse(svg).expect("well-formed SVG");
@@ -37,30 +68,39 @@ fn quick_figures_are_written_with_their_names_content_and_note() {
         .with_override("ensemble.duration_gyr", toml::Value::Float(2.0))
         .unwrap();
     let calls = std::sync::Mutex::new(Vec::new());
-    let (figures, runs) = all_figures(&base, 100, true, Some(2), &|label, i, n| {
+    let all = all_figures(&base, &tiny(), Some(2), &|label, i, n| {
         calls.lock().unwrap().push((label.to_string(), i, n))
     })
     .unwrap();
-    // six Monte Carlo runs of the requested size, each announced once, in order
-    assert_eq!(runs.len(), 6);
+    let (figures, runs) = (&all.figures, &all.runs);
+    // eight Monte Carlo runs of the requested size, then five more stages, each announced
+    // once, in order
+    assert_eq!(runs.len(), 8);
     assert!(runs.iter().all(|r| r.summary.stars == 100));
     let calls = calls.into_inner().unwrap();
-    assert_eq!(calls.len(), 6);
+    assert_eq!(calls.len(), 13);
     assert!(
         calls
             .iter()
             .enumerate()
-            .all(|(k, (_, i, n))| *i == k && *n == 6)
+            .all(|(k, (_, i, n))| *i == k && *n == 13)
+    );
+    assert_eq!(
+        (
+            all.flyby_grid.impact_parameters,
+            all.flyby_grid.subhalo_speeds
+        ),
+        (3, 3)
     );
 
     let names: Vec<&str> = figures.iter().map(|f| f.name.as_str()).collect();
     assert_eq!(names, NAMES);
     let dir = tempfile::tempdir().unwrap();
-    for f in &figures {
+    for f in figures {
         write(f, dir.path()).unwrap();
     }
     if let Ok(keep) = std::env::var("ERASURE_KEEP_TEST_FIGURES") {
-        for f in &figures {
+        for f in figures {
             write(f, std::path::Path::new(&keep)).unwrap();
         }
     }
@@ -96,12 +136,20 @@ fn quick_figures_are_written_with_their_names_content_and_note() {
         let texts =
             svg_texts(&std::fs::read_to_string(dir.path().join(format!("{name}.svg"))).unwrap());
         let has = |want: &str| texts.iter().any(|t| t.contains(want));
-        let quick_note = has("quick: reduced runs (100 stars per run, 2 Gyr");
+        let quick_note = has("quick: reduced");
         assert_eq!(
             quick_note,
-            name.starts_with("fig_mc_"),
-            "{name}: the quick note belongs on the Monte Carlo figures only"
+            REDUCED.contains(&name),
+            "{name}: the quick note belongs on the figures of reduced runs only"
         );
+        if name.starts_with("fig_mc_") {
+            assert!(
+                has("quick: reduced runs (100 stars per run, 2 Gyr")
+                    || has("quick: reduced runs (400 stars")
+                    || has("quick: reduced runs (100 stars per ensemble"),
+                "{name}: the note states the run size"
+            );
+        }
         let wanted: &[&str] = match name {
             "fig_mc_escaped" => &[
                 "escaped (measured, 68% CI)",
@@ -121,6 +169,30 @@ fn quick_figures_are_written_with_their_names_content_and_note() {
                 "u = ",
                 "gamma = ",
             ],
+            "fig_DeltaI_grid" => &[
+                "|Delta I| / (2 Delta I_half)",
+                "r_s(M) of the scenario",
+                "analytic bar",
+                "Ferrers",
+                "scale radius r_s [kpc]",
+            ],
+            "fig_comparison_slow" => &["M = 1e5 M_sun", "M = 1e10 M_sun", "R^2 = ", "b [kpc]"],
+            "fig_resonance" => &["equipotentials", "analytic bar", "Ferrers", "y' [kpc]"],
+            "fig_orbits" => &[
+                "in-plane",
+                "vertical",
+                "L_z [kpc km/s]",
+                "E_J(t) - E_J(0)",
+                "Delta I / width",
+            ],
+            "fig_orbits_more" => &["f_s = 0.1", "f_s = 0.25", "M = 1e10"],
+            "fig_mc_kick_distribution" => &[
+                "Gaussian of the same variance",
+                "2 D_II t",
+                "excess kurtosis",
+                "probability density",
+            ],
+            "fig_mc_phase_space" => &["separatrix", "escaped", "Ferrers bar", "t = 8.0 Gyr"],
             _ => &[],
         };
         for want in wanted {
@@ -139,8 +211,8 @@ fn the_validation_table_is_built_from_computed_values() {
     let dense = base
         .with_override("subhaloes.density_scale", toml::Value::Float(10.0))
         .unwrap();
-    let a = validation_rows(&base, None).unwrap();
-    let b = validation_rows(&dense, None).unwrap();
+    let a = validation_rows(&base, None, None).unwrap();
+    let b = validation_rows(&dense, None, None).unwrap();
     assert_eq!(a.len(), b.len());
     let row = |rows: &[erasure::report::figures::ValidationRow], q: &str| {
         rows.iter()
@@ -158,4 +230,85 @@ fn the_validation_table_is_built_from_computed_values() {
     let t1 = "Delta I_half(OLR) / Delta I_half(CR), Omega_p = 35 km/s/kpc";
     assert_eq!(row(&a, t1), row(&b, t1));
     assert_ne!(validation_markdown(&a), validation_markdown(&b));
+    // B_P does not depend on the density; it follows b_max: ln(b_max^2/kappa) - 1 gains
+    // 2 ln 2 = 1.386 when b_max doubles
+    let bp = "B_P = ln(b_max^2/kappa) - 1, Plummer r_s(M)";
+    assert_eq!(row(&a, bp), row(&b, bp));
+    assert_eq!(row(&a, bp).ours, "27.150");
+    let wide = base
+        .with_override(
+            "subhaloes.max_impact_parameter_kpc",
+            toml::Value::Float(420.0),
+        )
+        .unwrap();
+    let w = validation_rows(&wide, None, None).unwrap();
+    let bw: f64 = row(&w, bp).ours.parse().unwrap();
+    assert!((bw - 27.150 - 2.0 * 2f64.ln()).abs() < 2e-3, "{bw}");
+    assert!(row(&w, bp).verdict.starts_with("differs"));
+    // the calibrated-kick rows: the calibrated D_II is linear in the density like the impulse
+    // one, so their ratio stays and the D_II printed in the paper column scales by 10
+    let cal = "calibrated kicks: D_II(<1e10 M_sun) calibrated / impulse, ours";
+    let (ca, cb) = (row(&a, cal), row(&b, cal));
+    assert_eq!(
+        ca.ratio.map(|q| format!("{q:.6}")),
+        cb.ratio.map(|q| format!("{q:.6}"))
+    );
+    assert_ne!(ca.paper, cb.paper);
+}
+
+/// The Table 2 rows and the Monte Carlo verdicts are built from the grid and the runs they are
+/// given: a tiny grid in the table's layout gives seven R^2 rows whose values are the grid's own,
+/// and a verdict flips when the prediction is moved outside the interval.
+#[test]
+fn table2_rows_and_verdicts_follow_their_inputs() {
+    use erasure::report::figures::{
+        mc_verdict_summary, mc_verdicts, table2_markdown, validation_rows,
+    };
+    let base = erasure::scenario::load(None).unwrap();
+    let mut s = base.clone();
+    for (k, v) in [
+        ("flyby.grid_impact_parameters", 3),
+        ("flyby.grid_speeds", 3),
+        ("flyby.grid_slow_angles", 1),
+    ] {
+        s = s.with_override(k, toml::Value::Integer(v)).unwrap();
+    }
+    let grid = erasure::report::flyby_grid(&s, &|| {}).unwrap();
+    let rows = validation_rows(&base, None, Some(&grid)).unwrap();
+    let r2: Vec<_> = rows
+        .iter()
+        .filter(|r| r.source == "tab:r2_scores")
+        .collect();
+    assert_eq!(r2.len(), 7);
+    let d = grid
+        .delays_gyr
+        .iter()
+        .position(|&t| (t - 0.025).abs() < 1e-12)
+        .unwrap();
+    assert_eq!(r2[0].ours, format!("{:.3}", grid.r2_per_mass[0][d]));
+    assert_eq!(r2[6].ours, format!("{:.3}", grid.r2_all_masses[d]));
+    assert!(
+        table2_markdown(&grid)
+            .unwrap()
+            .contains(&format!("{:.2}", grid.r2_all_masses[0]))
+    );
+
+    let runs = erasure::report::figures::mc_runs(
+        &base
+            .with_override("ensemble.duration_gyr", toml::Value::Float(1.0))
+            .unwrap(),
+        50,
+        &[("CDM", &[])],
+        Some(1),
+        &|_, _, _| {},
+    )
+    .unwrap();
+    let v = mc_verdicts(&runs, &[1.0]);
+    assert_eq!(v.len(), 1);
+    let mut moved = v[0].clone();
+    moved.j_fp = Some(moved.ci68.1 + 0.1);
+    assert_eq!(moved.j_fp_verdict(), "overpredicts");
+    moved.j_fp = Some(0.5 * (moved.ci68.0 + moved.ci68.1));
+    assert_eq!(moved.j_fp_verdict(), "agrees");
+    assert!(mc_verdict_summary(&[moved])[0].contains("agrees within the 68% interval at 1 of 1"));
 }

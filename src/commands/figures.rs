@@ -1,7 +1,8 @@
 //! `erasure figures [SCENARIO] [--set KEY=VALUE] [--out DIR] [--quick]`: the paper's figures and
 //! the Monte Carlo figures as PNG and SVG, drawn from the same typed reports the JSON outputs
 //! carry (`output::figures`). Load, compute (the analytic reports of the scenario's variants,
-//! then six Monte Carlo runs), draw, list what was written.
+//! eight Monte Carlo runs, a flyby grid and map, sampled orbits, a kick-sum distribution and
+//! phase-space snapshots), draw, list what was written.
 
 use crate::output::stdout::emit;
 use std::io::IsTerminal;
@@ -15,8 +16,8 @@ pub struct Args {
     /// are replaced, nothing else is touched).
     #[arg(long, default_value = "figures")]
     pub out: PathBuf,
-    /// Reduced Monte Carlo runs (2000 stars each instead of 100000; about two minutes on 2
-    /// cores); each Monte Carlo figure says so.
+    /// Reduced runs (2000 stars per Monte Carlo run instead of 100000, a 20 x 20 flyby grid
+    /// instead of 40 x 40; about two minutes on 2 cores); each reduced figure says so.
     #[arg(long)]
     pub quick: bool,
 }
@@ -26,20 +27,19 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
     if args.out.exists() && !args.out.is_dir() {
         anyhow::bail!("{}: not a directory", args.out.display());
     }
-    let stars = crate::output::figures::mc_stars(args.quick);
+    let sizes = crate::output::figures::FigureSizes::of(args.quick);
     let terminal = std::io::stderr().is_terminal();
     let started = std::time::Instant::now();
     let progress = |label: &str, i: usize, n: usize| {
         if terminal {
             eprintln!(
-                "figures: Monte Carlo run {}/{n}: {label}, {stars} stars ({:.0} s elapsed)",
+                "figures: stage {}/{n}: {label} ({:.0} s elapsed)",
                 i + 1,
                 started.elapsed().as_secs_f64()
             );
         }
     };
-    let (figures, _) =
-        crate::output::figures::all_figures(&scenario, stars, args.quick, None, &progress)?;
+    let figures = crate::output::figures::all_figures(&scenario, &sizes, None, &progress)?.figures;
     std::fs::create_dir_all(&args.out)
         .map_err(|e| anyhow::anyhow!("{}: cannot create the directory: {e}", args.out.display()))?;
     let mut listing = String::new();

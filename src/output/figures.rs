@@ -630,7 +630,9 @@ pub fn fig_mc_kick_frame(fixed: &McRun, tidal: &McRun, note: &str) -> Figure {
 }
 
 /// The Monte Carlo runs every `fig_mc_*` figure reads, in this order: CDM, WDM 5 keV, WDM 3 keV,
-/// bar as printed, Ferrers bar (fixed-centre kicks), then CDM with tidal kicks.
+/// bar as printed, Ferrers bar (fixed-centre kicks), then CDM with tidal kicks; then two runs
+/// for the diffusion approximation's verdict by mass range, the printed bar with the mass
+/// function cut at 1e8 and at 1e9 M_sun.
 pub fn mc_run_sets() -> Vec<(&'static str, Vec<(&'static str, Value)>)> {
     vec![
         ("CDM", vec![]),
@@ -648,15 +650,30 @@ pub fn mc_run_sets() -> Vec<(&'static str, Vec<(&'static str, Value)>)> {
         ),
         ("CDM, Ferrers bar", vec![("bar.model", s("ferrers"))]),
         ("CDM, tidal kicks", vec![("subhaloes.kick", s("tidal"))]),
+        (
+            "CDM, bar as printed, M < 1e8 M_sun",
+            vec![
+                ("bar.normalisation", s("as_printed")),
+                ("subhaloes.mass_max_msun", Value::Float(1e8)),
+            ],
+        ),
+        (
+            "CDM, bar as printed, M < 1e9 M_sun",
+            vec![
+                ("bar.normalisation", s("as_printed")),
+                ("subhaloes.mass_max_msun", Value::Float(1e9)),
+            ],
+        ),
     ]
 }
 
-/// The four Monte Carlo figures from the runs of [`mc_run_sets`] (in its order).
+/// The four Monte Carlo figures from the runs of [`mc_run_sets`] (in its order; the first six
+/// are drawn).
 pub fn mc_figures(runs: &[McRun], note: &str) -> Result<Vec<Figure>, FigureDataError> {
-    if runs.len() != 6 {
+    if runs.len() < 6 {
         return Err(FigureDataError::Report(
             crate::report::ReportError::Invalid(format!(
-                "the Monte Carlo figures need the 6 runs of mc_run_sets, got {}",
+                "the Monte Carlo figures need the first 6 runs of mc_run_sets, got {}",
                 runs.len()
             )),
         ));
@@ -675,16 +692,116 @@ pub fn mc_stars(quick: bool) -> u64 {
     if quick { 2_000 } else { 100_000 }
 }
 
-/// Every figure: the analytic ones, then the Monte Carlo ones from runs of `stars` stars (the
-/// note "quick: reduced runs (...)" is drawn on each Monte Carlo figure when `quick`).
-/// `progress(label, i, n)` is called before each Monte Carlo run.
+/// How large the runs behind the figures are. `None` for a flyby grid or map: the scenario's own
+/// `[flyby]` sizes (the paper's).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FigureSizes {
+    /// Reduced runs: said on every figure whose data are reduced.
+    pub quick: bool,
+    /// Stars per Monte Carlo run of [`mc_run_sets`].
+    pub mc_stars: u64,
+    /// Stars of the 1 Gyr kick-sum distribution.
+    pub distribution_stars: u64,
+    /// Stars per ensemble of the (theta, x) snapshots.
+    pub phase_space_stars: u64,
+    /// (impact parameters, speeds, slow angles) of the `fig:comparison_slow` grid.
+    pub flyby_grid: Option<(usize, usize, usize)>,
+    /// (masses, scale radii, slow angles) of the `fig:DeltaI_grid` map.
+    pub flyby_map: Option<(usize, usize, usize)>,
+}
+
+impl FigureSizes {
+    /// `erasure figures --quick` (about two minutes on 2 cores): 2000 stars per run, 2e4 stars
+    /// for the kick distribution, 2000 per phase-space ensemble, the flyby grid at 20 x 20 x 2
+    /// (the paper's 40 x 40, 4 slow angles: 8 times the orbits), the map as the scenario's.
+    pub fn quick() -> Self {
+        Self {
+            quick: true,
+            mc_stars: mc_stars(true),
+            distribution_stars: 20_000,
+            phase_space_stars: 2_000,
+            flyby_grid: Some((20, 20, 2)),
+            flyby_map: None,
+        }
+    }
+
+    /// Full size: 1e5 stars per run, 1e6 for the kick distribution, 5000 per phase-space
+    /// ensemble (more would only hide each other), the scenario's flyby grid and map.
+    pub fn full() -> Self {
+        Self {
+            quick: false,
+            mc_stars: mc_stars(false),
+            distribution_stars: 1_000_000,
+            phase_space_stars: 5_000,
+            flyby_grid: None,
+            flyby_map: None,
+        }
+    }
+
+    pub fn of(quick: bool) -> Self {
+        if quick { Self::quick() } else { Self::full() }
+    }
+}
+
+/// Every figure and the results behind the validation report.
+pub struct AllFigures {
+    pub figures: Vec<Figure>,
+    pub runs: Vec<McRun>,
+    pub flyby_grid: crate::report::flyby::FlybyGridReport,
+}
+
+/// The stages of [`all_figures`] after the analytic figures, as announced to `progress`.
+pub fn stage_labels() -> Vec<String> {
+    let mut l: Vec<String> = mc_run_sets()
+        .iter()
+        .map(|(label, _)| format!("Monte Carlo run: {label}"))
+        .collect();
+    l.extend(
+        [
+            "flyby grid (fig_comparison_slow, Table 2)",
+            "flyby map (fig_DeltaI_grid)",
+            "orbits (fig_resonance, fig_orbits, fig_orbits_more)",
+            "kick-sum distribution at 1 Gyr",
+            "(theta, x) snapshots",
+        ]
+        .map(String::from),
+    );
+    l
+}
+
+fn orbit_case(
+    mass_msun: f64,
+    scale_radius_factor: f64,
+    geometry: crate::orbit::flyby::Geometry,
+) -> crate::report::orbits::OrbitCase {
+    crate::report::orbits::OrbitCase {
+        mass_msun,
+        scale_radius_factor,
+        b_over_rs: 1.0,
+        speed_km_s: 200.0,
+        geometry,
+    }
+}
+
+/// Every figure: the analytic ones, the flyby ones, then the Monte Carlo ones from runs of the
+/// sizes `sizes` (the note "quick: reduced ..." is drawn on each figure whose data are reduced
+/// when `sizes.quick`). `progress(label, i, n)` is called before each stage of
+/// [`stage_labels`].
 pub fn all_figures(
     base: &Scenario,
-    stars: u64,
-    quick: bool,
+    sizes: &FigureSizes,
     threads: Option<usize>,
     progress: &dyn Fn(&str, usize, usize),
-) -> Result<(Vec<Figure>, Vec<McRun>), FigureDataError> {
+) -> Result<AllFigures, FigureDataError> {
+    use crate::orbit::flyby::Geometry;
+    use crate::report::{ensemble_views, orbits};
+    let labels = stage_labels();
+    let n = labels.len();
+    let mut stage = 0;
+    let mut next = || {
+        progress(&labels[stage], stage, n);
+        stage += 1;
+    };
     let mut figures = analytic_figures(base, "")?;
     figures.push(fig_d_ii_share_by_impact_parameter(
         &crate::report::analytic::analytic(base).map_err(FigureDataError::Report)?,
@@ -695,23 +812,134 @@ pub fn all_figures(
         "",
     ));
     let sets = mc_run_sets();
-    let borrowed: Vec<(&str, &[(&str, Value)])> =
-        sets.iter().map(|(l, o)| (*l, o.as_slice())).collect();
-    let runs = crate::report::figures::mc_runs(base, stars, &borrowed, threads, progress)?;
+    let mut runs = Vec::with_capacity(sets.len());
+    for (label, overrides) in &sets {
+        next();
+        runs.extend(crate::report::figures::mc_runs(
+            base,
+            sizes.mc_stars,
+            &[(label, overrides.as_slice())],
+            threads,
+            &|_, _, _| {},
+        )?);
+    }
     let e = &base.ensemble;
     let size = format!(
-        "{stars} stars per run, {} Gyr, {:?} sampler, initial {:?}",
+        "{} stars per run, {} Gyr, {:?} sampler, initial {:?}",
+        sizes.mc_stars,
         units::to_gyr(e.duration),
         e.sampler,
         e.initial
     );
-    let note = if quick {
+    let note = if sizes.quick {
         format!("quick: reduced runs ({size}). ")
     } else {
         format!("Monte Carlo: {size}. ")
     };
+    // the flyby grid and map, reduced where asked
+    let mut flyby = base.clone();
+    let mut grid_note = String::new();
+    if let Some((nb, nw, k)) = sizes.flyby_grid {
+        for (key, v) in [
+            ("flyby.grid_impact_parameters", nb),
+            ("flyby.grid_speeds", nw),
+            ("flyby.grid_slow_angles", k),
+        ] {
+            flyby = flyby.with_override(key, Value::Integer(v as i64))?;
+        }
+        if sizes.quick {
+            grid_note = format!(
+                "quick: reduced grid ({nb} b x {nw} |w| x {k} slow angles per mass; the paper's 40 x 40). "
+            );
+        }
+    }
+    next();
+    let grid = crate::report::flyby_grid(&flyby, &|| {})?;
+    let mut map_scenario = base.clone();
+    let mut map_note = String::new();
+    if let Some((nm, nr, k)) = sizes.flyby_map {
+        for (key, v) in [
+            ("flyby.map_masses", nm),
+            ("flyby.map_scale_radii", nr),
+            ("flyby.grid_slow_angles", k),
+        ] {
+            map_scenario = map_scenario.with_override(key, Value::Integer(v as i64))?;
+        }
+        if sizes.quick {
+            map_note = format!("quick: reduced map ({nm} M x {nr} r_s x {k} slow angles). ");
+        }
+    }
+    next();
+    let maps = [
+        crate::report::flyby_map(
+            &map_scenario.with_override("bar.model", s("analytic"))?,
+            &|| {},
+        )?,
+        crate::report::flyby_map(
+            &map_scenario.with_override("bar.model", s("ferrers"))?,
+            &|| {},
+        )?,
+    ];
+    figures.push(fig_delta_i_grid(&maps, &map_note));
+    figures.push(fig_comparison_slow(
+        &crate::report::figures::comparison_maps(&grid, 0.025),
+        &grid_note,
+    ));
+    next();
+    let ferrers = base.with_override("bar.model", s("ferrers"))?;
+    let analytic_bar = base.with_override("bar.model", s("analytic"))?;
+    figures.push(fig_resonance(
+        &[
+            orbits::resonance_orbit(&analytic_bar)?,
+            orbits::resonance_orbit(&ferrers)?,
+        ],
+        "",
+    ));
+    let main: Vec<orbits::FlybyOrbit> = [
+        (Geometry::Vertical, 1.0),
+        (Geometry::Vertical, 0.5),
+        (Geometry::InPlane, 1.0),
+        (Geometry::InPlane, 0.5),
+    ]
+    .iter()
+    .map(|&(g, f)| orbits::flyby_orbit(&ferrers, &orbit_case(1e9, f, g)))
+    .collect::<Result<_, _>>()?;
+    figures.push(fig_orbits(&main, ""));
+    let more: Vec<orbits::FlybyOrbit> = [1e9, 1e10]
+        .iter()
+        .flat_map(|&m| [1.0, 0.5, 0.25, 0.1].map(|f| (m, f)))
+        .map(|(m, f)| orbits::flyby_orbit(&ferrers, &orbit_case(m, f, Geometry::Vertical)))
+        .collect::<Result<_, _>>()?;
+    figures.push(fig_orbits_more(&more, ""));
     figures.extend(mc_figures(&runs, &note)?);
-    Ok((figures, runs))
+    next();
+    let dist = ensemble_views::kick_distribution(base, sizes.distribution_stars, 1.0, 60, threads)?;
+    let reduced = |what: &str, stars: u64| {
+        if sizes.quick {
+            format!("quick: reduced runs ({stars} stars{what}). ")
+        } else {
+            format!("Monte Carlo: {stars} stars{what}. ")
+        }
+    };
+    figures.push(fig_mc_kick_distribution(
+        &dist,
+        &reduced(", free diffusion, 1 Gyr", sizes.distribution_stars),
+    ));
+    next();
+    let times = [0.0, 1.0, 4.0, 8.0];
+    let ours = ensemble_views::phase_space(base, sizes.phase_space_stars, &times, 0.5, threads)?;
+    let ferrers_ps =
+        ensemble_views::phase_space(&ferrers, sizes.phase_space_stars, &times, 0.5, threads)?;
+    figures.push(fig_mc_phase_space(
+        &[("analytic bar", &ours), ("Ferrers bar", &ferrers_ps)],
+        &separatrix(base)?,
+        &reduced(" per ensemble", sizes.phase_space_stars),
+    ));
+    Ok(AllFigures {
+        figures,
+        runs,
+        flyby_grid: grid,
+    })
 }
 
 // ---- Figures from reports already computed (issue 11 item 3, no Monte Carlo).
@@ -838,5 +1066,472 @@ pub fn fig_kick_response(d: &crate::report::figures::KickResponseFigure, note: &
                 &t.response_galactic_centre_error,
             ),
         ],
+    }
+}
+
+// ---- Flyby figures (`fig:DeltaI_grid`, `fig:comparison_slow`, `fig:resonance`, `fig:orbits`,
+// `fig:orbits_more`): drawn from `report::flyby_map`, `report::flyby_grid` (through
+// `report::figures::comparison_maps`) and `report::orbits`.
+
+use super::plot::{COLOUR_WHITE, ColourScale, Contours, Heatmap, cell_edges};
+use crate::report::ensemble_views::{KickDistribution, PhaseSpace};
+use crate::report::figures::ComparisonFigure;
+use crate::report::flyby::FlybyMapReport;
+use crate::report::orbits::{FlybyOrbit, ResonancePanel, SampledOrbit};
+
+fn transpose(rows: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let n = rows.first().map_or(0, Vec::len);
+    (0..n)
+        .map(|j| rows.iter().map(|r| r[j]).collect())
+        .collect()
+}
+
+/// `fig:DeltaI_grid`: one panel per map (e.g. per bar), [`delta_i_grid_panel`].
+pub fn fig_delta_i_grid(maps: &[FlybyMapReport], note: &str) -> Figure {
+    Figure {
+        name: "fig_DeltaI_grid".into(),
+        note: format!(
+            "{note}|mean over slow angles of Delta I| of the test-particle flyby (Galactic centre fixed): \
+             kicks of opposite sign at different slow angles cancel along the dark streak near the \
+             separatrix contour. Delta I_half = {}.",
+            maps.iter()
+                .map(|m| format!(
+                    "{:.1} kpc km/s ({})",
+                    m.half_width_kpc_km_s,
+                    m.bar.split(" (").next().unwrap_or("")
+                ))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        columns: 1,
+        row_height: 560,
+        panels: maps.iter().map(delta_i_grid_panel).collect(),
+    }
+}
+
+/// |Delta I| / (2 Delta I_half) over (M, r_s) at b = (b/r_s) r_s, with the contour
+/// |Delta I| = 2 Delta I_half (the separatrix width, solid white) and the scenario's r_s(M)
+/// (dashed white).
+pub fn delta_i_grid_panel(d: &FlybyMapReport) -> Chart {
+    let (xe, ye) = (
+        cell_edges(&d.masses_msun, true),
+        cell_edges(&d.scale_radii_kpc, true),
+    );
+    // values[j = r_s][i = M]: the report's rows are masses
+    let z = transpose(&d.delta_i_over_width);
+    let (r_lo, r_hi) = (ye[0], ye[ye.len() - 1]);
+    let relation: Vec<(f64, f64)> = d
+        .masses_msun
+        .iter()
+        .zip(&d.scenario_scale_radius_kpc)
+        .map(|(&m, &r)| (m, r))
+        .filter(|&(_, r)| (r_lo..=r_hi).contains(&r))
+        .collect();
+    Chart::new(
+        &format!(
+            "{}: {} flyby, b = {} r_s, |w| = {} km/s, at t_enc + {} Gyr",
+            d.bar.split(" (").next().unwrap_or(""),
+            d.geometry,
+            d.impact_parameter_over_scale_radius,
+            d.subhalo_speed_km_s,
+            d.reference_delay_gyr
+        ),
+        Axis::log("subhalo mass M [M_sun]").with_range(xe[0], xe[xe.len() - 1]),
+        Axis::log("scale radius r_s [kpc]").with_range(r_lo, r_hi),
+    )
+    .with_legend(Legend::UpperLeft)
+    .with_heatmap(Heatmap {
+        x_edges: xe,
+        y_edges: ye,
+        values: z.clone(),
+        scale: ColourScale::Viridis,
+        log: true,
+        range: None,
+        label: "|Delta I| / (2 Delta I_half)".into(),
+    })
+    .with_contours(Contours {
+        x: d.masses_msun.clone(),
+        y: d.scale_radii_kpc.clone(),
+        z,
+        levels: vec![1.0],
+        label: "|Delta I| = 2 Delta I_half (separatrix width), white".into(),
+        colour: COLOUR_WHITE,
+        dashed: false,
+    })
+    .with(Series::dashed(
+        &format!("r_s(M) of the scenario ({} profile), white", d.profile),
+        COLOUR_WHITE,
+        relation,
+    ))
+}
+
+/// `fig:comparison_slow`: per mass, (|Delta L_z^imp| - |Delta L_z^sim|) / (|imp| + |sim|) over
+/// (|w|, b): red where the impulse overestimates the simulated kick, blue where it underestimates.
+pub fn fig_comparison_slow(d: &ComparisonFigure, note: &str) -> Figure {
+    let xe = cell_edges(&d.subhalo_speeds_km_s, false);
+    let ye = cell_edges(&d.impact_parameters_kpc, false);
+    let panels = d
+        .masses_msun
+        .iter()
+        .enumerate()
+        .map(|(m, &mass)| {
+            let values: Vec<Vec<f64>> = d.difference[m]
+                .iter()
+                .map(|row| row.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+                .collect();
+            Chart::new(
+                &format!("M = {mass:.0e} M_sun: R^2 = {:.2}", d.r2_per_mass[m]),
+                Axis::linear("subhalo speed |w| (Galactic frame) [km/s]")
+                    .with_range(xe[0], xe[xe.len() - 1]),
+                Axis::linear("impact parameter b [kpc]").with_range(ye[0], ye[ye.len() - 1]),
+            )
+            .with_heatmap(Heatmap {
+                x_edges: xe.clone(),
+                y_edges: ye.clone(),
+                values,
+                scale: ColourScale::Diverging,
+                log: false,
+                range: Some((-1.0, 1.0)),
+                label: "(|imp| - |sim|) / (|imp| + |sim|)".into(),
+            })
+        })
+        .collect();
+    let u = &d.relative_speeds_km_s;
+    Figure {
+        name: "fig_comparison_slow".into(),
+        note: format!(
+            "{note}{} encounters, Delta L_z at t_enc + {} Gyr, mean over {} slow angles; |u| = {:.0}..{:.0} km/s. Red: impulse overestimates; blue: underestimates.",
+            d.geometry,
+            d.delay_gyr,
+            d.slow_angles,
+            u.first().copied().unwrap_or(f64::NAN),
+            u.last().copied().unwrap_or(f64::NAN)
+        ),
+        columns: 2,
+        row_height: 400,
+        panels,
+    }
+}
+
+fn orbit_points(o: &SampledOrbit, from_gyr: f64, to_gyr: f64) -> Vec<(f64, f64)> {
+    o.times_gyr
+        .iter()
+        .zip(o.x_bar_kpc.iter().zip(&o.y_bar_kpc))
+        .filter(|(t, _)| **t >= from_gyr && **t <= to_gyr)
+        .map(|(_, (&x, &y))| (x, y))
+        .collect()
+}
+
+/// `fig:resonance`: the flyby star's unperturbed orbit in the bar frame over the host's
+/// equipotentials in the plane, one panel per bar.
+pub fn fig_resonance(panels: &[ResonancePanel], note: &str) -> Figure {
+    let charts = panels
+        .iter()
+        .map(|p| {
+            let half = p.potential.x_kpc.last().copied().unwrap_or(10.0);
+            let end = p.orbit.times_gyr.last().copied().unwrap_or(0.0);
+            let bar_name = p.bar.split(" (").next().unwrap_or(&p.bar).to_string();
+            Chart::new(
+                &format!(
+                    "{bar_name}: tau_lib = {:.2} Gyr, dv = {} km/s",
+                    p.libration_period_gyr, p.speed_offset_km_s
+                ),
+                Axis::linear("x' along the bar's major axis [kpc]").with_range(-half, half),
+                Axis::linear("y' [kpc]").with_range(-half, half),
+            )
+            .with_legend(Legend::LowerLeft)
+            .with_contours(Contours {
+                x: p.potential.x_kpc.clone(),
+                y: p.potential.y_kpc.clone(),
+                z: p.potential.phi_km2_s2.clone(),
+                levels: p.potential.levels_km2_s2.clone(),
+                label: "equipotentials of halo + bar (z = 0)".into(),
+                colour: 2,
+                dashed: false,
+            })
+            .with(Series::line(
+                &format!("orbit over {end:.0} Gyr (bar frame)"),
+                7,
+                orbit_points(&p.orbit, 0.0, end),
+            ))
+        })
+        .collect();
+    Figure {
+        name: "fig_resonance".into(),
+        note: format!(
+            "{note}Frame rotating with the bar (major axis along x'); the star starts at (0, r_CR, 0), r_CR = {:.2} kpc.",
+            panels.first().map_or(f64::NAN, |p| p.corotation_radius_kpc)
+        ),
+        columns: 2,
+        row_height: 640,
+        panels: charts,
+    }
+}
+
+fn orbit_title(o: &FlybyOrbit) -> String {
+    format!(
+        "{}, M = {:.0e}, f_s = {}: Delta I / width = {:.3}",
+        o.geometry.replace('_', "-"),
+        o.subhalo_mass_msun,
+        o.scale_radius_factor,
+        o.delta_i_over_width
+    )
+}
+
+/// One orbit panel: the unperturbed orbit (grey), the perturbed orbit after the encounter
+/// (colour) and the subhalo's position at closest approach, in the bar frame.
+fn orbit_panel(o: &FlybyOrbit, colour: usize) -> Chart {
+    let end = o.perturbed.times_gyr.last().copied().unwrap_or(0.0);
+    let lim = 10.0;
+    let (sx, sy, _) = o.subhalo_at_encounter_bar_kpc;
+    Chart::new(
+        &orbit_title(o),
+        Axis::linear("x' (bar frame) [kpc]").with_range(-lim, lim),
+        Axis::linear("y' [kpc]").with_range(-lim, lim),
+    )
+    .with_legend(Legend::LowerLeft)
+    .with(Series::line(
+        "unperturbed",
+        6,
+        orbit_points(&o.unperturbed, 0.0, end),
+    ))
+    .with(Series::line(
+        &format!("after the encounter at {:.1} Gyr", o.encounter_time_gyr),
+        colour,
+        orbit_points(&o.perturbed, o.encounter_time_gyr, end),
+    ))
+    .with(Series::points(
+        "subhalo at closest approach",
+        7,
+        vec![(sx, sy)],
+    ))
+}
+
+fn time_panel(
+    title: &str,
+    y: &str,
+    orbits: &[(&FlybyOrbit, usize)],
+    f: impl Fn(&SampledOrbit) -> &Vec<f64>,
+) -> Chart {
+    let mut chart =
+        Chart::new(title, Axis::linear("t [Gyr]"), Axis::linear(y)).with_legend(Legend::LowerLeft);
+    if let Some((o, _)) = orbits.first() {
+        chart = chart.with(Series::line(
+            "unperturbed",
+            6,
+            o.unperturbed
+                .times_gyr
+                .iter()
+                .copied()
+                .zip(f(&o.unperturbed).iter().copied())
+                .collect(),
+        ));
+    }
+    for (o, c) in orbits {
+        chart = chart.with(Series::line(
+            &format!(
+                "{}, M = {:.0e}, f_s = {}",
+                o.geometry.replace('_', "-"),
+                o.subhalo_mass_msun,
+                o.scale_radius_factor
+            ),
+            *c,
+            o.perturbed
+                .times_gyr
+                .iter()
+                .copied()
+                .zip(f(&o.perturbed).iter().copied())
+                .collect(),
+        ));
+    }
+    chart
+}
+
+/// `fig:orbits`: vertical (red) and in-plane (blue) encounters at b = r_s, two concentrations
+/// each; then L_z(t) and E_J(t) of all four.
+pub fn fig_orbits(orbits: &[FlybyOrbit], note: &str) -> Figure {
+    let colour = |o: &FlybyOrbit| if o.geometry == "vertical" { 4 } else { 5 };
+    let mut panels: Vec<Chart> = orbits.iter().map(|o| orbit_panel(o, colour(o))).collect();
+    let all: Vec<(&FlybyOrbit, usize)> = orbits
+        .iter()
+        .enumerate()
+        .map(|(i, o)| (o, [4, 0, 5, 1][i % 4]))
+        .collect();
+    panels.push(time_panel(
+        "z-component of the angular momentum",
+        "L_z [kpc km/s]",
+        &all,
+        |o| &o.lz_kpc_km_s,
+    ));
+    panels.push(time_panel(
+        "Jacobi integral of the host, change since t = 0",
+        "E_J(t) - E_J(0) [(km/s)^2]",
+        &all,
+        |o| &o.jacobi_change_km2_s2,
+    ));
+    Figure {
+        name: "fig_orbits".into(),
+        note: format!(
+            "{note}b = r_s, |w| = {} km/s; orbits in the frame rotating with the bar; Delta I at t_enc + {} Gyr, width = 2 Delta I_half. Host: halo + {}.",
+            orbits.first().map_or(f64::NAN, |o| o.subhalo_speed_km_s),
+            orbits.first().map_or(f64::NAN, |o| o.reference_delay_gyr),
+            orbits.first().map_or("?", |o| o.bar.as_str())
+        ),
+        columns: 2,
+        row_height: 560,
+        panels,
+    }
+}
+
+/// `fig:orbits_more`: vertical encounters over masses and concentrations.
+pub fn fig_orbits_more(orbits: &[FlybyOrbit], note: &str) -> Figure {
+    Figure {
+        name: "fig_orbits_more".into(),
+        note: format!(
+            "{note}Vertical encounters, b = r_s, w0 = {} km/s, r_s = f_s r_s(M); grey: unperturbed, red: after the encounter; Delta I at t_enc + {} Gyr, width = 2 Delta I_half. Host: halo + {}.",
+            orbits.first().map_or(f64::NAN, |o| o.subhalo_speed_km_s),
+            orbits.first().map_or(f64::NAN, |o| o.reference_delay_gyr),
+            orbits.first().map_or("?", |o| o.bar.as_str())
+        ),
+        columns: 2,
+        row_height: 520,
+        panels: orbits.iter().map(|o| orbit_panel(o, 4)).collect(),
+    }
+}
+
+// ---- Per-star Monte Carlo figures (issue 11 item 3), from `report::ensemble_views`.
+
+/// `fig_mc_kick_distribution`: the density of one star's Delta I at t (free diffusion) in units
+/// of its sample sigma, log y, against the unit Gaussian and the Gaussian of 2 D_II t.
+pub fn fig_mc_kick_distribution(d: &KickDistribution, note: &str) -> Figure {
+    let width = d.edges.get(1).map_or(1.0, |e| e - d.edges[0]);
+    let centres: Vec<f64> = d.edges.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
+    let n = d.stars as f64;
+    let measured: Vec<(f64, f64)> = centres
+        .iter()
+        .copied()
+        .zip(d.density.iter().copied())
+        .collect();
+    let band = centres
+        .iter()
+        .zip(&d.counts)
+        .filter(|(_, c)| **c > 0)
+        .map(|(&x, &c)| {
+            let (p, e) = (c as f64 / (n * width), (c as f64).sqrt() / (n * width));
+            (x, (p - e).max(p * 0.05), p + e)
+        })
+        .collect();
+    let tails = d
+        .tail_fractions
+        .iter()
+        .map(|t| {
+            format!(
+                "P(|X| > {}s) = {:.2e} (Gaussian {:.1e})",
+                t.sigmas, t.measured, t.gaussian
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(", ");
+    let chart = Chart::new(
+        &format!(
+            "One star's Delta I at {} Gyr, {} stars: sigma = {:.1} kpc km/s, excess kurtosis {:.1}",
+            d.time_gyr, d.stars, d.sigma_kpc_km_s, d.excess_kurtosis
+        ),
+        Axis::linear("Delta I / sigma (sigma: sample standard deviation)"),
+        Axis::log("probability density [per unit Delta I / sigma]"),
+    )
+    .with_legend(Legend::LowerMiddle)
+    .with(Series::points("measured (+-1 Poisson error)", 5, measured).with_band(band))
+    .with(Series::line(
+        "Gaussian of the same variance",
+        7,
+        d.gaussian.points(),
+    ))
+    .with(Series::dashed(
+        &format!(
+            "Gaussian of variance 2 D_II t (sigma = {:.1} kpc km/s)",
+            d.sigma_analytic_kpc_km_s
+        ),
+        4,
+        d.gaussian_analytic.points(),
+    ));
+    Figure {
+        name: "fig_mc_kick_distribution".into(),
+        note: format!("{note}{tails}."),
+        columns: 1,
+        row_height: ROW_HEIGHT + 100,
+        panels: vec![chart],
+    }
+}
+
+/// `fig_mc_phase_space`: the stars in (theta, x/Delta I_half) over the separatrix at a few times,
+/// one column per ensemble; trapped stars blue, escaped ones vermillion; stars beyond the axes
+/// counted in the title.
+pub fn fig_mc_phase_space(
+    ensembles: &[(&str, &PhaseSpace)],
+    separatrix: &SeparatrixFigure,
+    note: &str,
+) -> Figure {
+    let lim = 3.0;
+    let rows = ensembles
+        .iter()
+        .map(|(_, p)| p.snapshots.len())
+        .max()
+        .unwrap_or(0);
+    let mut panels = Vec::new();
+    for k in 0..rows {
+        for (label, p) in ensembles {
+            let Some(s) = p.snapshots.get(k) else {
+                continue;
+            };
+            let inside = |x: f64| x.abs() <= lim;
+            let pick = |esc: bool| -> Vec<(f64, f64)> {
+                s.theta_rad
+                    .iter()
+                    .zip(&s.x_over_half_width)
+                    .zip(&s.escaped)
+                    .filter(|((_, x), e)| **e == esc && inside(**x))
+                    .map(|((&t, &x), _)| (t, x))
+                    .collect()
+            };
+            let off = s.x_over_half_width.iter().filter(|x| !inside(**x)).count();
+            let mut chart = Chart::new(
+                &format!(
+                    "{label}, t = {:.1} Gyr: {:.1}% escaped, {off} off scale",
+                    s.time_gyr,
+                    100.0 * s.escaped_fraction
+                ),
+                Axis::linear("theta [rad]").with_range(-3.2, 3.2),
+                Axis::linear("(I - I_res) / Delta I_half").with_range(-lim, lim),
+            )
+            .with_legend(Legend::LowerRight)
+            .with(Series::dots("trapped so far", 5, pick(false)))
+            .with(Series::dots("escaped", 4, pick(true)));
+            for (i, c) in separatrix.separatrix.iter().enumerate() {
+                chart = chart.with(Series::line(
+                    if i == 0 { "separatrix" } else { "" },
+                    7,
+                    c.points(),
+                ));
+            }
+            panels.push(chart);
+        }
+    }
+    let sizes = ensembles
+        .iter()
+        .map(|(l, p)| {
+            format!(
+                "{l}: {} stars, tau_lib = {:.2} Gyr",
+                p.stars, p.libration_period_gyr
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ");
+    Figure {
+        name: "fig_mc_phase_space".into(),
+        note: format!("{note}{sizes}."),
+        columns: ensembles.len().max(1),
+        row_height: 400,
+        panels,
     }
 }

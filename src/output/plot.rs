@@ -194,6 +194,7 @@ pub enum Legend {
     UpperLeft,
     LowerRight,
     LowerLeft,
+    LowerMiddle,
 }
 
 /// A tick label: "0", powers of ten and values outside [1e-3, 1e4) as "1e5" or "2.5e-4",
@@ -344,7 +345,11 @@ pub fn scale_colour(scale: ColourScale, f: f64) -> RGBColor {
         ColourScale::Viridis => &VIRIDIS,
         ColourScale::Diverging => &DIVERGING,
     };
-    let f = if f.is_finite() { f.clamp(0.0, 1.0) } else { 0.0 };
+    let f = if f.is_finite() {
+        f.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let pos = f * (stops.len() - 1) as f64;
     let i = (pos.floor() as usize).min(stops.len() - 2);
     let t = pos - i as f64;
@@ -391,6 +396,38 @@ impl Heatmap {
     }
 }
 
+/// The cell edges around grid nodes for a [`Heatmap`]: midpoints between neighbours (geometric
+/// where `log`), the ends half a spacing beyond the first and last nodes.
+pub fn cell_edges(nodes: &[f64], log: bool) -> Vec<f64> {
+    let n = nodes.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    if n == 1 {
+        let v = nodes[0];
+        return if log {
+            vec![v / 1.5, v * 1.5]
+        } else {
+            vec![v - 0.5, v + 0.5]
+        };
+    }
+    let mid = |a: f64, b: f64| if log { (a * b).sqrt() } else { 0.5 * (a + b) };
+    let mut e = Vec::with_capacity(n + 1);
+    let first = if log {
+        nodes[0] * (nodes[0] / nodes[1]).sqrt()
+    } else {
+        nodes[0] - 0.5 * (nodes[1] - nodes[0])
+    };
+    e.push(first);
+    e.extend(nodes.windows(2).map(|w| mid(w[0], w[1])));
+    e.push(if log {
+        nodes[n - 1] * (nodes[n - 1] / nodes[n - 2]).sqrt()
+    } else {
+        nodes[n - 1] + 0.5 * (nodes[n - 1] - nodes[n - 2])
+    });
+    e
+}
+
 /// Marching squares: the segments of the contour z = `level` of a field sampled at the nodes
 /// (x[i], y[j]), `z[j][i]`. On each cell the crossing points on its edges are found by linear
 /// interpolation of z (geometric in x or y where `log_x`/`log_y`: the axis is drawn in log
@@ -421,7 +458,11 @@ pub fn contour_segments(
             let c = [
                 (x[i], y[j], r0.get(i).copied().unwrap_or(f64::NAN)),
                 (x[i + 1], y[j], r0.get(i + 1).copied().unwrap_or(f64::NAN)),
-                (x[i + 1], y[j + 1], r1.get(i + 1).copied().unwrap_or(f64::NAN)),
+                (
+                    x[i + 1],
+                    y[j + 1],
+                    r1.get(i + 1).copied().unwrap_or(f64::NAN),
+                ),
                 (x[i], y[j + 1], r1.get(i).copied().unwrap_or(f64::NAN)),
             ];
             if c.iter().any(|p| !p.2.is_finite()) {
@@ -472,17 +513,50 @@ fn register() {
     });
 }
 
-/// Pixel size of a figure: 1000 px wide for one column, 650 px per column for more; `row_height`
-/// per row of panels plus a strip for the note.
-pub fn size(figure: &Figure) -> (u32, u32) {
+/// Pixel width of a figure: 1000 px for one column, 650 px per column for more.
+fn width(figure: &Figure) -> u32 {
     let columns = figure.columns.max(1);
-    let rows = figure.panels.len().max(1).div_ceil(columns);
-    let width = if columns == 1 {
+    if columns == 1 {
         1000
     } else {
         650 * columns as u32
-    };
-    (width, figure.row_height.max(100) * rows as u32 + 40)
+    }
+}
+
+/// The note broken into lines at spaces so that each fits the figure's width (16 px DejaVu Sans
+/// averages under 9 px a character).
+fn note_lines(figure: &Figure) -> Vec<String> {
+    let max = (width(figure) as usize).saturating_sub(24) / 9;
+    let mut lines: Vec<String> = Vec::new();
+    let mut line = String::new();
+    for word in figure.note.split_whitespace() {
+        if !line.is_empty() && line.len() + 1 + word.len() > max {
+            lines.push(std::mem::take(&mut line));
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(word);
+    }
+    if !line.is_empty() {
+        lines.push(line);
+    }
+    lines
+}
+
+/// The height of the strip for the note under the panels.
+fn foot_height(figure: &Figure) -> u32 {
+    20 + 20 * note_lines(figure).len().max(1) as u32
+}
+
+/// Pixel size of a figure: [`width`], `row_height` per row of panels plus a strip for the note.
+pub fn size(figure: &Figure) -> (u32, u32) {
+    let columns = figure.columns.max(1);
+    let rows = figure.panels.len().max(1).div_ceil(columns);
+    (
+        width(figure),
+        figure.row_height.max(100) * rows as u32 + foot_height(figure),
+    )
 }
 
 /// The finite data range of a panel on one axis (log: positive values only), padded.
@@ -560,7 +634,7 @@ where
     let area = match &chart.heatmap {
         Some(h) => {
             let (w, _) = area.dim_in_pixel();
-            let (main, bar) = area.split_horizontally(w.saturating_sub(135));
+            let (main, bar) = area.split_horizontally(w.saturating_sub(170));
             draw_colour_bar(&bar, h, name)?;
             main
         }
@@ -735,6 +809,7 @@ where
                         Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
                         Legend::LowerRight => SeriesLabelPosition::LowerRight,
                         Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
+                        Legend::LowerMiddle => SeriesLabelPosition::LowerMiddle,
                     })
                     .draw()
                     .map_err(|e| format!("{e:?}"))?;
@@ -784,27 +859,29 @@ where
     builder
         .margin_top(46)
         .margin_bottom(62)
-        .margin_right(20)
-        .y_label_area_size(90);
+        .margin_right(30)
+        .y_label_area_size(95);
     macro_rules! bar {
         ($ctx:expr, $edge:expr) => {{
             let mut ctx = $ctx;
-            ctx.configure_mesh()
-                .disable_x_mesh()
-                .disable_y_mesh()
-                .x_labels(0)
-                .y_desc(&h.label)
-                .label_style(("sans-serif", 15))
-                .axis_desc_style(("sans-serif", 16))
-                .y_label_formatter(&|v| tick_label(*v))
-                .draw()
-                .map_err(|e| format!("{e:?}"))?;
+            // the cells first: tick labels may reach into the plotting area and must stay on top
             ctx.draw_series((0..n).map(|k| {
                 let (a, b) = ($edge(k), $edge(k + 1));
                 let f = (k as f64 + 0.5) / n as f64;
                 Rectangle::new([(0.0, a), (1.0, b)], scale_colour(h.scale, f).filled())
             }))
             .map_err(|e| format!("{e:?}"))?;
+            ctx.configure_mesh()
+                .disable_x_mesh()
+                .disable_y_mesh()
+                .x_labels(0)
+                .y_labels(6)
+                .y_desc(&h.label)
+                .label_style(("sans-serif", 15))
+                .axis_desc_style(("sans-serif", 16))
+                .y_label_formatter(&|v| tick_label(*v))
+                .draw()
+                .map_err(|e| format!("{e:?}"))?;
             Ok::<(), String>(())
         }};
     }
@@ -836,17 +913,17 @@ where
 {
     root.fill(&WHITE).map_err(|e| format!("{e:?}"))?;
     let (_, h) = root.dim_in_pixel();
-    let (body, foot) = root.split_vertically(h - 40);
+    let (body, foot) = root.split_vertically(h - foot_height(figure));
     let columns = figure.columns.max(1);
     let rows = figure.panels.len().max(1).div_ceil(columns);
     let panels = body.split_evenly((rows, columns));
     for (area, chart) in panels.iter().zip(&figure.panels) {
         draw_chart(area, chart, &figure.name)?;
     }
-    if !figure.note.is_empty() {
+    for (i, line) in note_lines(figure).into_iter().enumerate() {
         foot.draw(&Text::new(
-            figure.note.clone(),
-            (12, 8),
+            line,
+            (12, 8 + 20 * i as i32),
             ("sans-serif", 16).into_font().color(&RGBColor(90, 90, 90)),
         ))
         .map_err(|e| format!("{e:?}"))?;
@@ -921,7 +998,10 @@ mod tests {
             }
             length += ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt();
         }
-        assert!((length / (2.0 * std::f64::consts::PI) - 1.0).abs() < 0.01, "{length}");
+        assert!(
+            (length / (2.0 * std::f64::consts::PI) - 1.0).abs() < 0.01,
+            "{length}"
+        );
         assert!(contour_segments(&nodes, &nodes, &z, 100.0, false, false).is_empty());
     }
 

@@ -6,11 +6,13 @@
 //! kpc km/s, times Gyr).
 
 use super::ReportError;
+use super::figures::Curve;
 use super::run::{run_scenario, setup};
 use crate::montecarlo::ensemble;
 use crate::scenario::Scenario;
 use crate::units;
 use serde::Serialize;
+use std::f64::consts::PI;
 
 /// The histogram of the per-star kick sums X = Delta I at `time_gyr` (free diffusion: the
 /// pendulum plays no part in the sum of kicks), in units of their sample standard deviation
@@ -34,6 +36,10 @@ pub struct KickDistribution {
     pub density: Vec<f64>,
     /// Fraction of stars with |X| > k sigma for k = 3, 5, 10, and the Gaussian's.
     pub tail_fractions: Vec<TailFraction>,
+    /// The unit Gaussian density over the bins' range (400 points).
+    pub gaussian: Curve,
+    /// The Gaussian of variance 2 D_II t in units of the sample sigma.
+    pub gaussian_analytic: Curve,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -95,11 +101,27 @@ pub fn kick_distribution(
         })
         .collect();
     let t = units::from_gyr(time_gyr);
+    let sigma_analytic = (2.0 * out.summary.d_analytic * t).sqrt();
+    let xs: Vec<f64> = (0..=400)
+        .map(|i| -reach + 2.0 * reach * i as f64 / 400.0)
+        .collect();
+    let normal = |x: f64, s: f64| (-0.5 * (x / s).powi(2)).exp() / (s * (2.0 * PI).sqrt());
+    let q = sigma_analytic / sigma;
     Ok(KickDistribution {
+        gaussian: Curve {
+            label: "unit Gaussian".into(),
+            x: xs.clone(),
+            y: xs.iter().map(|&x| normal(x, 1.0)).collect(),
+        },
+        gaussian_analytic: Curve {
+            label: "Gaussian of variance 2 D_II t".into(),
+            y: xs.iter().map(|&x| normal(x, q)).collect(),
+            x: xs,
+        },
         time_gyr,
         stars: rows.len() as u64,
         sigma_kpc_km_s: sigma,
-        sigma_analytic_kpc_km_s: (2.0 * out.summary.d_analytic * t).sqrt(),
+        sigma_analytic_kpc_km_s: sigma_analytic,
         excess_kurtosis: m4 / (m2 * m2) - 3.0,
         edges,
         counts,
@@ -233,7 +255,8 @@ mod tests {
             assert!(
                 s.theta_rad
                     .iter()
-                    .all(|t| *t > -std::f64::consts::PI - 1e-12 && *t <= std::f64::consts::PI + 1e-12)
+                    .all(|t| *t > -std::f64::consts::PI - 1e-12
+                        && *t <= std::f64::consts::PI + 1e-12)
             );
         }
     }

@@ -73,7 +73,7 @@ pub fn variants(
 }
 
 /// `fig:separatrix`: contours of H = |alpha| x^2/2 - epsilon cos(theta) in (theta, x), x in
-/// units of Delta I_half: the separatrix x = +-2 cos(theta/2), librating contours
+/// units of Delta I_half = sqrt(4 epsilon/|alpha|): the separatrix x = +-cos(theta/2), librating contours
 /// (H = -epsilon + f 2 epsilon, f < 1) and circulating ones (H > epsilon).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SeparatrixFigure {
@@ -393,11 +393,14 @@ fn mass_text(m: Option<f64>) -> String {
 
 /// The rows of `validation/REPORT.md` computed from analytic reports of `base` and its variants
 /// (Table 1, the erasure-mass headline, the density scalings, the 1e7 M_sun insensitivity, WDM,
-/// Hernquist) and, if given, the Monte Carlo runs of `mc_runs` (the diffusion approximation's
-/// verdict). The paper's values come from `report::paper`.
+/// Hernquist, B_P and B_H, what the calibrated kicks change), if given the flyby grid of
+/// `report::flyby_grid` (Table 2's R^2 at the paper's reference delay, 0.025 Gyr) and the Monte
+/// Carlo runs of `mc_runs` (the diffusion approximation's verdict at the last output time). The
+/// paper's values come from `report::paper`.
 pub fn validation_rows(
     base: &Scenario,
     mc: Option<&[McRun]>,
+    grid: Option<&super::flyby::FlybyGridReport>,
 ) -> Result<Vec<ValidationRow>, FigureDataError> {
     use super::paper;
     let mut rows = Vec::new();
@@ -544,6 +547,183 @@ pub fn validation_rows(
             },
         });
     }
+    // B_P and B_H: the b_max >> r_s limit of B(M) + ln M at 1e8 M_sun, with the scenario's b_max
+    // and r_s(M) (Plummer, r_8 = 1.62 kpc) and with r_8 = 1.05 kpc (the paper's Appendix A);
+    // printed to two decimals.
+    let b_max = base.population().max_impact_parameter;
+    let b_of = |s: &Scenario, exact: bool| {
+        let p = s.population().profile;
+        1e8f64.ln()
+            + if exact {
+                p.impact_integral(1e8, b_max)
+            } else {
+                p.impact_integral_large_b_max_limit(1e8, b_max)
+            }
+    };
+    let r105 = base.with_override(
+        "subhaloes.scale_radius_at_1e8_kpc",
+        toml::Value::Float(1.05),
+    )?;
+    let hernquist =
+        base.with_override("subhaloes.profile", toml::Value::String("hernquist".into()))?;
+    for (quantity, s, exact, printed) in [
+        (
+            "B_P = ln(b_max^2/kappa) - 1, Plummer r_s(M)",
+            base,
+            false,
+            paper::B_PLUMMER,
+        ),
+        (
+            "B_H: the same with r_s = 1.05 kpc (M/1e8)^1/2 (Appendix A)",
+            &r105,
+            false,
+            paper::B_HERNQUIST,
+        ),
+        (
+            "B(1e8 M_sun) + ln 1e8, full Plummer integral at finite b_max",
+            base,
+            true,
+            paper::B_PLUMMER,
+        ),
+        (
+            "B(1e8 M_sun) + ln 1e8, exact Hernquist impulse, r_s = 1.05 kpc (M/1e8)^1/2",
+            &hernquist,
+            true,
+            paper::B_HERNQUIST,
+        ),
+    ] {
+        let ours = b_of(s, exact);
+        let ok = (ours - printed).abs() <= 0.005 + 1e-9;
+        rows.push(ValidationRow {
+            quantity: quantity.into(),
+            source: "sec:many_subhaloes, Appendix A".into(),
+            paper: format!("{printed:.2}"),
+            ours: format!("{ours:.3}"),
+            ratio: Some(ours / printed),
+            verdict: if ok {
+                "reproduced (to the printed digits)".into()
+            } else if exact && s.population().profile.kind == crate::subhalo::ProfileKind::Hernquist {
+                format!(
+                    "differs: the paper's B_H keeps the Plummer kick and only changes r_s; the exact Hernquist impulse gives {:.1}% {}",
+                    100.0 * (ours / printed - 1.0).abs(),
+                    if ours < printed { "less" } else { "more" }
+                )
+            } else {
+                format!(
+                    "differs by {:.3} (finite b_max: ln(1 + r_s^2/b_max^2) + r_s^2/(b_max^2 + r_s^2) - 1 instead of the limit)",
+                    ours - printed
+                )
+            },
+        });
+    }
+    // What the calibrated kicks change: D_II(<M_max), t_diff and the erasure mass with each
+    // encounter's mean-square kick scaled by the response measured from orbits (the shipped
+    // table), against the impulse (the paper); the calibrated model needs the exact sampler.
+    let calibrated: [(&str, toml::Value); 2] = [
+        ("ensemble.sampler", toml::Value::String("exact".into())),
+        (
+            "subhaloes.response",
+            toml::Value::String("calibrated".into()),
+        ),
+    ];
+    for (label, extra) in [("ours", None), ("bar as printed", Some(&printed_bar))] {
+        let mut sets: Vec<(&str, toml::Value)> = extra.map_or(Vec::new(), |p| p.to_vec());
+        let imp = with(&sets)?;
+        sets.extend(calibrated.iter().cloned());
+        let cal = with(&sets)?;
+        let (Some(a), Some(b)) = (imp.cumulative.last(), cal.cumulative.last()) else {
+            continue;
+        };
+        let q = b.d_ii_kpc2_km2_s2_per_gyr / a.d_ii_kpc2_km2_s2_per_gyr;
+        let t = |p: &super::analytic::CumulativePoint| {
+            p.t_diff_gyr
+                .map_or("infinite".into(), |t| format!("{t:.3} Gyr"))
+        };
+        rows.push(ValidationRow {
+            quantity: format!(
+                "calibrated kicks: D_II(<{:.0e} M_sun) calibrated / impulse, {label}",
+                a.mass_max_msun
+            ),
+            source: "sec:comparison_results (impulse approximation), DESIGN.md 2.7".into(),
+            paper: format!(
+                "impulse (R = 1): D_II = {:.1} kpc^2 (km/s)^2/Gyr",
+                a.d_ii_kpc2_km2_s2_per_gyr
+            ),
+            ours: format!(
+                "{q:.3} (D_II = {:.1} kpc^2 (km/s)^2/Gyr; t_diff {} -> {})",
+                b.d_ii_kpc2_km2_s2_per_gyr,
+                t(a),
+                t(b)
+            ),
+            ratio: Some(q),
+            verdict: format!(
+                "the impulse {} D_II by a factor {:.2}: t_diff x {:.2}",
+                if q < 1.0 {
+                    "overestimates"
+                } else {
+                    "underestimates"
+                },
+                if q < 1.0 { 1.0 / q } else { q },
+                1.0 / q
+            ),
+        });
+        rows.push(ValidationRow {
+            quantity: format!(
+                "calibrated kicks: erasure mass (t_diff(<M) = {} Gyr), {label}",
+                cal.bar_age_gyr
+            ),
+            source: "sec:conclusions with the calibrated response".into(),
+            paper: "~1e8 M_sun (impulse)".into(),
+            ours: format!(
+                "{} (impulse: {})",
+                mass_text(cal.erasure_mass_msun),
+                mass_text(imp.erasure_mass_msun)
+            ),
+            ratio: cal.erasure_mass_msun.map(|m| m / 1e8),
+            verdict: match (cal.erasure_mass_msun, imp.erasure_mass_msun) {
+                (Some(c), Some(i)) => format!(
+                    "calibrated kicks move the erasure mass by a factor {:.2}",
+                    c / i
+                ),
+                (None, None) => "no erasure mass with either kick".into(),
+                (None, Some(_)) => "calibrated kicks remove the erasure".into(),
+                (Some(_), None) => "calibrated kicks create an erasure mass".into(),
+            },
+        });
+    }
+    // Table 2: R^2 at the paper's reference delay, per mass decade and over all masses; R^2 is
+    // sensitive to the few largest kicks, so "reproduced" is |ours - paper| <= 0.1.
+    if let Some(g) = grid.filter(|g| paper::is_table2_layout(&g.masses_msun, &g.delays_gyr)) {
+        let d = nearest(&g.delays_gyr, 0.025);
+        for row in 0..paper::TABLE2_R2.len() {
+            let (ours, name) = if row < g.r2_per_mass.len() {
+                (
+                    g.r2_per_mass[row][d],
+                    format!("M = {:.0e} M_sun", paper::TABLE2_MASSES_MSUN[row]),
+                )
+            } else {
+                (g.r2_all_masses[d], "all masses".to_string())
+            };
+            let printed = paper::TABLE2_R2[row][d];
+            rows.push(ValidationRow {
+                quantity: format!(
+                    "R^2(Delta L_z^sim, impulse) at dt = {} Gyr, {name} ({} grid: {} b x {} |w| x {} slow angles)",
+                    g.delays_gyr[d], g.geometry, g.impact_parameters, g.subhalo_speeds, g.slow_angles
+                ),
+                source: "tab:r2_scores".into(),
+                paper: format!("{printed:.2}"),
+                ours: format!("{ours:.3}"),
+                ratio: Some(ours / printed),
+                verdict: if (ours - printed).abs() <= 0.1 {
+                    "reproduced (within 0.1)".into()
+                } else if ours.signum() == printed.signum() {
+                    format!("differs by {:.2} (same sign)", ours - printed)
+                } else {
+                    format!("differs by {:.2} (sign differs)", ours - printed)
+                },
+            });
+        }
+    }
     // The Monte Carlo's verdict on the diffusion approximation at the last output time.
     for run in mc.unwrap_or(&[]) {
         let s = &run.summary;
@@ -615,4 +795,229 @@ pub fn validation_markdown(rows: &[ValidationRow]) -> String {
         ));
     }
     out
+}
+
+/// `fig:comparison_slow`: per mass of a flyby grid, the normalised difference between the
+/// impulse prediction and the simulated change of L_z at one delay,
+/// (|Delta L_z^imp| - |Delta L_z^sim|) / (|Delta L_z^imp| + |Delta L_z^sim|), in [-1, 1]:
+/// positive (red in the paper) where the toy model overestimates the kick, negative (blue) where
+/// it underestimates it; None where both vanish (b = 0). Means over the slow angles, as in the
+/// grid's R^2.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ComparisonFigure {
+    pub geometry: &'static str,
+    pub delay_gyr: f64,
+    pub masses_msun: Vec<f64>,
+    pub impact_parameters_kpc: Vec<f64>,
+    pub subhalo_speeds_km_s: Vec<f64>,
+    /// |u| per speed at the first mass and impact parameter (km/s): for vertical encounters
+    /// sqrt(|w|^2 + v_*^2).
+    pub relative_speeds_km_s: Vec<f64>,
+    /// `difference[mass][b][w]`.
+    pub difference: Vec<Vec<Vec<Option<f64>>>>,
+    /// The grid's R^2 per mass at this delay.
+    pub r2_per_mass: Vec<f64>,
+    pub slow_angles: usize,
+}
+
+/// The comparison maps of a flyby grid at the delay nearest `delay_gyr`.
+pub fn comparison_maps(g: &super::flyby::FlybyGridReport, delay_gyr: f64) -> ComparisonFigure {
+    let d = nearest(&g.delays_gyr, delay_gyr);
+    let (nb, nw) = (g.impact_parameters_kpc.len(), g.subhalo_speeds_km_s.len());
+    let difference = (0..g.masses_msun.len())
+        .map(|m| {
+            (0..nb)
+                .map(|b| {
+                    (0..nw)
+                        .map(|w| {
+                            let p = &g.points[(m * nb + b) * nw + w];
+                            let (imp, sim) = (p.delta_lz_impulse.abs(), p.delta_lz_sim[d].abs());
+                            let sum = imp + sim;
+                            (sum > 0.0 && sum.is_finite()).then(|| (imp - sim) / sum)
+                        })
+                        .collect()
+                })
+                .collect()
+        })
+        .collect();
+    ComparisonFigure {
+        geometry: g.geometry,
+        delay_gyr: g.delays_gyr[d],
+        masses_msun: g.masses_msun.clone(),
+        impact_parameters_kpc: g.impact_parameters_kpc.clone(),
+        subhalo_speeds_km_s: g.subhalo_speeds_km_s.clone(),
+        relative_speeds_km_s: (0..nw).map(|w| g.points[w].relative_speed).collect(),
+        difference,
+        r2_per_mass: g.r2_per_mass.iter().map(|r| r[d]).collect(),
+        slow_angles: g.slow_angles,
+    }
+}
+
+/// Index of the value of `xs` nearest `x`.
+fn nearest(xs: &[f64], x: f64) -> usize {
+    (0..xs.len())
+        .min_by(|&a, &b| (xs[a] - x).abs().total_cmp(&(xs[b] - x).abs()))
+        .unwrap_or(0)
+}
+
+/// Table `tab:r2_scores`, ours beside the paper's, as Markdown (rows: mass decades and all
+/// masses; columns: delays), or None if the grid does not have the table's layout.
+pub fn table2_markdown(g: &super::flyby::FlybyGridReport) -> Option<String> {
+    use super::paper;
+    if !paper::is_table2_layout(&g.masses_msun, &g.delays_gyr) {
+        return None;
+    }
+    let mut out = String::from("| M [M_sun] |");
+    for d in &g.delays_gyr {
+        out.push_str(&format!(" dt = {d} Gyr: paper / ours |"));
+    }
+    out.push_str("\n|---|");
+    out.push_str(&"---|".repeat(g.delays_gyr.len()));
+    out.push('\n');
+    for (row, printed) in paper::TABLE2_R2.iter().enumerate() {
+        let ours = if row < g.r2_per_mass.len() {
+            &g.r2_per_mass[row]
+        } else {
+            &g.r2_all_masses
+        };
+        let name = paper::TABLE2_MASSES_MSUN
+            .get(row)
+            .map_or("all".to_string(), |m| format!("{m:.0e}"));
+        out.push_str(&format!("| {name} |"));
+        for (p, o) in printed.iter().zip(ours) {
+            out.push_str(&format!(" {p:.2} / {o:.2} |"));
+        }
+        out.push('\n');
+    }
+    Some(out)
+}
+
+/// The Monte Carlo's verdict on the diffusion approximation at one output time of one run: the
+/// measured escaped fraction with its Clopper-Pearson 68% interval against the J Fokker-Planck
+/// and free-series predictions.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct McVerdict {
+    pub run: String,
+    pub time_gyr: f64,
+    pub stars: u64,
+    pub escaped: f64,
+    pub ci68: (f64, f64),
+    pub j_fp: Option<f64>,
+    pub free_series: Option<f64>,
+}
+
+impl McVerdict {
+    fn verdict(&self, p: Option<f64>) -> &'static str {
+        match p {
+            None => "no prediction",
+            Some(p) if p >= self.ci68.0 && p <= self.ci68.1 => "agrees",
+            Some(p) if p > self.ci68.1 => "overpredicts",
+            Some(_) => "underpredicts",
+        }
+    }
+    pub fn j_fp_verdict(&self) -> &'static str {
+        self.verdict(self.j_fp)
+    }
+    pub fn free_series_verdict(&self) -> &'static str {
+        self.verdict(self.free_series)
+    }
+}
+
+/// The verdicts of each run at the output times nearest `times_gyr` (each time once).
+pub fn mc_verdicts(runs: &[McRun], times_gyr: &[f64]) -> Vec<McVerdict> {
+    let mut out = Vec::new();
+    for run in runs {
+        let s = &run.summary;
+        let t: Vec<f64> = s.series.iter().map(|p| units::to_gyr(p.time)).collect();
+        let mut done = Vec::new();
+        for &want in times_gyr {
+            let k = nearest(&t, want);
+            if t.is_empty() || done.contains(&k) || (t[k] - want).abs() > 0.5 * want {
+                continue;
+            }
+            done.push(k);
+            let p = &s.series[k];
+            let Some(ci) = p.escaped_ci68 else { continue };
+            out.push(McVerdict {
+                run: run.label.clone(),
+                time_gyr: t[k],
+                stars: s.stars,
+                escaped: p.escaped.value,
+                ci68: (ci.lo, ci.hi),
+                j_fp: s.predicted_escaped_libration.as_ref().map(|j| j[k]),
+                free_series: s
+                    .predicted_escaped_free
+                    .get(k)
+                    .copied()
+                    .filter(|v| v.is_finite()),
+            });
+        }
+    }
+    out
+}
+
+/// The verdicts as a Markdown table.
+pub fn mc_verdict_markdown(v: &[McVerdict]) -> String {
+    let mut out = String::from(
+        "| run | t [Gyr] | escaped (68% CI) | J-FP | verdict | free series | verdict |\n|---|---|---|---|---|---|---|\n",
+    );
+    let f = |p: Option<f64>| p.map_or("".into(), |p| format!("{p:.4}"));
+    for r in v {
+        out.push_str(&format!(
+            "| {} | {:.2} | {:.4} [{:.4}, {:.4}] | {} | {} | {} | {} |\n",
+            r.run,
+            r.time_gyr,
+            r.escaped,
+            r.ci68.0,
+            r.ci68.1,
+            f(r.j_fp),
+            r.j_fp_verdict(),
+            f(r.free_series),
+            r.free_series_verdict()
+        ));
+    }
+    out
+}
+
+/// Where each prediction agrees with the measurement and where it fails, in words, from the
+/// verdicts: per prediction, the (run, time) points it agrees at and those it over- or
+/// underpredicts.
+pub fn mc_verdict_summary(v: &[McVerdict]) -> Vec<String> {
+    let mut lines = Vec::new();
+    for (name, pick) in [
+        (
+            "J Fokker-Planck",
+            (&|r: &McVerdict| r.j_fp_verdict()) as &dyn Fn(&McVerdict) -> &'static str,
+        ),
+        ("free series", &|r: &McVerdict| r.free_series_verdict()),
+    ] {
+        let group = |want: &str| -> Vec<String> {
+            v.iter()
+                .filter(|r| pick(r) == want)
+                .map(|r| format!("{} at {:.1} Gyr", r.run, r.time_gyr))
+                .collect()
+        };
+        let (agree, over, under) = (
+            group("agrees"),
+            group("overpredicts"),
+            group("underpredicts"),
+        );
+        let n = agree.len() + over.len() + under.len();
+        let list = |l: &[String]| {
+            if l.is_empty() {
+                "none".to_string()
+            } else {
+                l.join("; ")
+            }
+        };
+        lines.push(format!(
+            "{name}: agrees within the 68% interval at {} of {n} points ({}); overpredicts at {}; \
+             underpredicts at {}.",
+            agree.len(),
+            list(&agree),
+            list(&over),
+            list(&under)
+        ));
+    }
+    lines
 }

@@ -33,6 +33,8 @@ pub struct SampledOrbit {
     pub z_kpc: Vec<f64>,
     pub lz_kpc_km_s: Vec<f64>,
     pub jacobi_km2_s2: Vec<f64>,
+    /// E_J(t) - E_J(0), (km/s)^2.
+    pub jacobi_change_km2_s2: Vec<f64>,
 }
 
 /// The potential of the host in the plane z = 0 at t = 0 (then the bar frame is the inertial
@@ -85,9 +87,10 @@ pub struct FlybyOrbit {
     pub half_width_kpc_km_s: f64,
     pub perturbed: SampledOrbit,
     pub unperturbed: SampledOrbit,
-    /// The subhalo's track in the bar frame over t_enc +- 0.1 Gyr, kpc.
-    pub subhalo_x_bar_kpc: Vec<f64>,
-    pub subhalo_y_bar_kpc: Vec<f64>,
+    /// The subhalo's position at closest approach in the bar frame, kpc.
+    pub subhalo_at_encounter_bar_kpc: (f64, f64, f64),
+    /// The bar in words (`report::flyby::bar_description`).
+    pub bar: String,
 }
 
 /// Output times: every `coarse` over [0, duration] and every coarse/20 within `fine` of
@@ -118,7 +121,14 @@ fn sample(setup: &FlybySetup, times: &[f64], states: &[[f64; 6]]) -> SampledOrbi
         z_kpc: Vec::with_capacity(times.len()),
         lz_kpc_km_s: Vec::with_capacity(times.len()),
         jacobi_km2_s2: Vec::with_capacity(times.len()),
+        jacobi_change_km2_s2: Vec::with_capacity(times.len()),
     };
+    let y0 = setup.initial_state();
+    let e0 = setup.host.jacobi(
+        &Vector3::new(y0[0], y0[1], y0[2]),
+        &Vector3::new(y0[3], y0[4], y0[5]),
+        0.0,
+    );
     for (&t, y) in times.iter().zip(states) {
         let x = Vector3::new(y[0], y[1], y[2]);
         let v = Vector3::new(y[3], y[4], y[5]);
@@ -128,7 +138,9 @@ fn sample(setup: &FlybySetup, times: &[f64], states: &[[f64; 6]]) -> SampledOrbi
         o.y_bar_kpc.push(xb.y);
         o.z_kpc.push(x.z);
         o.lz_kpc_km_s.push(x.x * v.y - x.y * v.x);
-        o.jacobi_km2_s2.push(setup.host.jacobi(&x, &v, t));
+        let e = setup.host.jacobi(&x, &v, t);
+        o.jacobi_km2_s2.push(e);
+        o.jacobi_change_km2_s2.push(e - e0);
     }
     o
 }
@@ -165,18 +177,13 @@ fn plane_potential(setup: &FlybySetup, half: f64, n: usize, levels: usize) -> Pl
                 .collect()
         })
         .collect();
-    let mut lo = f64::INFINITY;
-    let mut hi = f64::NEG_INFINITY;
-    for (j, row) in phi.iter().enumerate() {
-        for (i, &p) in row.iter().enumerate() {
-            if nodes[i].hypot(nodes[j]) <= half {
-                lo = lo.min(p);
-                hi = hi.max(p);
-            }
-        }
-    }
+    // levels through evenly spaced radii on the bar's major axis: the halo's logarithmic
+    // potential would crowd levels evenly spaced in Phi into the centre
     let levels_km2_s2 = (1..=levels)
-        .map(|k| lo + (hi - lo) * k as f64 / (levels + 1) as f64)
+        .map(|k| {
+            let r = half * k as f64 / (levels + 1) as f64;
+            setup.host.potential(&Vector3::new(r, 0.0, 0.0), 0.0)
+        })
         .collect();
     PlanePotential {
         x_kpc: nodes.clone(),
@@ -188,7 +195,7 @@ fn plane_potential(setup: &FlybySetup, half: f64, n: usize, levels: usize) -> Pl
 
 /// `fig:resonance` for the scenario's `[bar]`: the flyby star (speed offset `[flyby]
 /// speed_offset_km_s`, the paper's 10 km/s) over `[flyby] duration_gyr` in the bar frame, sampled
-/// every 2 Myr, over 14 equipotentials of the host in the plane.
+/// every 2 Myr, over 11 equipotentials of the host in the plane.
 pub fn resonance_orbit(s: &Scenario) -> Result<ResonancePanel, ReportError> {
     let setup = flyby_setup(s)?;
     let times = output_times(setup.duration, units::from_gyr(0.002), None);
@@ -200,7 +207,7 @@ pub fn resonance_orbit(s: &Scenario) -> Result<ResonancePanel, ReportError> {
         speed_offset_km_s: s.flyby.speed_offset,
         libration_period_gyr: units::to_gyr(setup.resonance.libration_period()),
         orbit: sample(&setup, &times, &states),
-        potential: plane_potential(&setup, 1.5 * r, 121, 14),
+        potential: plane_potential(&setup, 1.5 * r, 121, 11),
     })
 }
 
@@ -244,18 +251,9 @@ pub fn flyby_orbit(s: &Scenario, case: &OrbitCase) -> Result<FlybyOrbit, ReportE
         max_step: 0.1 * crossing,
     };
     let near = units::from_gyr(0.1);
-    let times = output_times(
-        setup.duration,
-        units::from_gyr(0.005),
-        Some((t_enc, near)),
-    );
+    let times = output_times(setup.duration, units::from_gyr(0.005), Some((t_enc, near)));
     let perturbed = match setup.frame {
-        Frame::Inertial => integrate(
-            &setup,
-            &Sum(setup.host.clone(), subhalo),
-            &[window],
-            &times,
-        )?,
+        Frame::Inertial => integrate(&setup, &Sum(setup.host.clone(), subhalo), &[window], &times)?,
         Frame::GalacticCentre => integrate(
             &setup,
             &Sum(setup.host.clone(), CentreFrame(subhalo)),
@@ -265,12 +263,7 @@ pub fn flyby_orbit(s: &Scenario, case: &OrbitCase) -> Result<FlybyOrbit, ReportE
     };
     let unperturbed = integrate(&setup, &setup.host, &[], &times)?;
     let omega = setup.host.bar.pattern_speed();
-    let track: Vec<Vector3<f64>> = (0..=200)
-        .map(|i| {
-            let t = t_enc - near + 2.0 * near * i as f64 / 200.0;
-            to_bar_frame(&subhalo.position(t), omega * t)
-        })
-        .collect();
+    let at = to_bar_frame(&subhalo.position(t_enc), omega * t_enc);
     let n_phi = ResonanceOrder::COROTATION.n_phi as f64;
     let half_width = setup.resonance.half_width();
     Ok(FlybyOrbit {
@@ -286,8 +279,8 @@ pub fn flyby_orbit(s: &Scenario, case: &OrbitCase) -> Result<FlybyOrbit, ReportE
         half_width_kpc_km_s: half_width,
         perturbed: sample(&setup, &times, &perturbed),
         unperturbed: sample(&setup, &times, &unperturbed),
-        subhalo_x_bar_kpc: track.iter().map(|p| p.x).collect(),
-        subhalo_y_bar_kpc: track.iter().map(|p| p.y).collect(),
+        subhalo_at_encounter_bar_kpc: (at.x, at.y, at.z),
+        bar: super::flyby::bar_description(s),
     })
 }
 
@@ -309,7 +302,11 @@ mod tests {
             geometry: Geometry::Vertical,
         };
         let o = flyby_orbit(&s, &case).unwrap();
-        assert!(o.delta_i_over_width.abs() < 1e-9, "{}", o.delta_i_over_width);
+        assert!(
+            o.delta_i_over_width.abs() < 1e-9,
+            "{}",
+            o.delta_i_over_width
+        );
         let dx = o
             .perturbed
             .x_bar_kpc
@@ -319,7 +316,10 @@ mod tests {
             .fold(0.0, f64::max);
         assert!(dx < 1e-6, "{dx}");
         let e = &o.unperturbed.jacobi_km2_s2;
-        let drift = e.iter().map(|v| ((v - e[0]) / e[0]).abs()).fold(0.0, f64::max);
+        let drift = e
+            .iter()
+            .map(|v| ((v - e[0]) / e[0]).abs())
+            .fold(0.0, f64::max);
         assert!(drift < 1e-7, "{drift}");
         // a 1e9 M_sun subhalo at b = r_s does change L_z at the reference delay
         let big = flyby_orbit(
@@ -330,6 +330,10 @@ mod tests {
             },
         )
         .unwrap();
-        assert!(big.delta_i_over_width.abs() > 1e-3, "{}", big.delta_i_over_width);
+        assert!(
+            big.delta_i_over_width.abs() > 1e-3,
+            "{}",
+            big.delta_i_over_width
+        );
     }
 }

@@ -9,6 +9,12 @@ use crate::resonance::ResonanceOrder;
 /// Sanders et al. 2024); also the time of the paper's Delta I_rms(t) panel.
 pub const BAR_AGE_GYR: f64 = 8.0;
 
+/// B_P = ln(b_max^2 / kappa) - 1 with kappa = 1.62^2 1e-8 kpc^2 (Plummer, `sec:many_subhaloes`,
+/// after eq. `eq:diffusion`: "= 27.15"), and the Appendix A value with kappa = 1.05^2 1e-8
+/// ("B_0 = 28.02", the Hernquist r_s(M) inside the Plummer kick).
+pub const B_PLUMMER: f64 = 27.15;
+pub const B_HERNQUIST: f64 = 28.02;
+
 /// The resonances of Table `tab:resonances` (n_phi = 2), in the table's order: co-rotation,
 /// outer Lindblad, 1:1 and 3:2.
 pub const TABLE1_RESONANCES: [(&str, ResonanceOrder); 4] = [

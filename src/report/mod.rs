@@ -13,15 +13,19 @@
 //! - [`run`]: the Monte Carlo's setup and ensemble (its summary is `montecarlo::summary`);
 //! - [`scan`]: a product of overrides, one run per point, a summary row per point;
 //! - [`rare`]: the rare-event conditioning of a run (`[rare_events]`);
+//! - [`orbits`]: sampled flyby orbits and the resonant orbit for the orbit figures;
+//! - [`ensemble_views`]: per-star views of ensembles (kick-sum distribution, (theta, x) snapshots);
 //! - [`paper`]: the paper's tables and constants with their sources.
 //!
 //! [`Scenario`]: crate::scenario::Scenario
 
 pub mod analytic;
+pub mod ensemble_views;
 pub mod ferrers_fit;
 pub mod figures;
 pub mod flyby;
 pub mod kick_response;
+pub mod orbits;
 pub mod paper;
 pub mod rare;
 pub mod run;

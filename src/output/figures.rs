@@ -824,12 +824,23 @@ pub fn all_figures(
         )?);
     }
     let e = &base.ensemble;
+    let sampler = match e.sampler {
+        crate::montecarlo::hybrid::SamplerChoice::Exact => "exact".to_string(),
+        crate::montecarlo::hybrid::SamplerChoice::Hybrid { weak_kick_limit } => {
+            format!("hybrid (weak_kick_limit {weak_kick_limit})")
+        }
+    };
+    let initial = match e.initial {
+        crate::montecarlo::star::Initial::Centre => "centre".to_string(),
+        crate::montecarlo::star::Initial::Island => "island".to_string(),
+        crate::montecarlo::star::Initial::Orbit { amplitude } => {
+            format!("orbit (amplitude {amplitude})")
+        }
+    };
     let size = format!(
-        "{} stars per run, {} Gyr, {:?} sampler, initial {:?}",
+        "{} stars per run, {} Gyr, {sampler} sampler, initial {initial}",
         sizes.mc_stars,
         units::to_gyr(e.duration),
-        e.sampler,
-        e.initial
     );
     let note = if sizes.quick {
         format!("quick: reduced runs ({size}). ")

@@ -337,6 +337,22 @@ fn sizes_beyond_the_bounds_are_refused_with_the_figures() {
 }
 
 #[test]
+fn the_hybrid_is_bounded_by_its_own_work_not_the_exact_process() {
+    // 1e6 fiducial stars over 8 Gyr: 1.5e13 exact encounters (refused with the exact sampler),
+    // but the hybrid draws ~500 strong encounters and ~14000 weak sums per star (allowed).
+    assert!(parse("[ensemble]\nstars = 1000000\n", FILE).is_ok());
+    assert_names(
+        "[ensemble]\nstars = 1000000\nsampler = \"exact\"\n",
+        &["ensemble.stars", "1e13", "encounters"],
+    );
+    // and the hybrid's own count still bounds it
+    assert_names(
+        "[ensemble]\nstars = 10000000000\n",
+        &["ensemble.stars", "1e13", "strong encounters"],
+    );
+}
+
+#[test]
 fn a_short_run_needs_no_output_interval() {
     // The default interval follows the duration (min(250 Myr, duration)); the resolved
     // scenario records the value used.

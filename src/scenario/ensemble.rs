@@ -4,6 +4,9 @@ use super::error::{KeyError, positive};
 use crate::units;
 use serde::{Deserialize, Serialize};
 
+/// The default `steps_per_libration`: pendulum steps per libration period.
+pub const DEFAULT_STEPS_PER_LIBRATION: u64 = 256;
+
 /// The largest `steps_per_libration` (see `resolve`).
 pub const MAX_STEPS_PER_LIBRATION: u64 = 1 << 20;
 
@@ -79,7 +82,10 @@ impl RawEnsemble {
                 self.output_interval_myr
                     .unwrap_or_else(|| default_interval_myr(self.duration_gyr.unwrap_or(8.0))),
             ),
-            steps_per_libration: Some(self.steps_per_libration.unwrap_or(256)),
+            steps_per_libration: Some(
+                self.steps_per_libration
+                    .unwrap_or(DEFAULT_STEPS_PER_LIBRATION),
+            ),
             sampler: Some(self.sampler.clone().unwrap_or_else(|| "hybrid".into())),
             // the kurtosis and overshoot this gives: `montecarlo::hybrid` docs, README
             weak_kick_limit: Some(

@@ -33,9 +33,10 @@ pub const MAX_SPEED_PANELS: f64 = 1e5;
 
 /// At most this many expected encounters plus pendulum steps in one `erasure run`: about
 /// 6 days of one core at the exact sampler's measured 1.9e7 encounters per second (README).
-/// The encounters counted are the exact process's, also for the hybrid sampler, which draws
-/// only a small fraction of them (0.06 of 1833 per star per Myr for the fiducial run), so
-/// the limit refuses hybrid runs (e.g. 1e6 fiducial stars over 8 Gyr) that would take hours.
+/// The encounters counted are the exact process's; for the hybrid sampler, when that count is
+/// over the limit, its strong encounters (0.06 of 1833 per star per Myr in the fiducial run)
+/// plus one weak draw per step and mass decade (`check_size`), so that 1e6 fiducial hybrid
+/// stars over 8 Gyr (about half an hour on 2 cores) are allowed.
 pub const MAX_RUN_WORK: f64 = 1e13;
 
 /// At most this many perturbed orbits in one `flyby-grid` or `flyby-map`: about 3.5 days of
@@ -286,11 +287,38 @@ pub fn check_size(s: &Scenario) -> Result<(), KeyError> {
         .resonance()
         .map_err(|err| KeyError::new("resonance.n_r", s.resonance.n_r, err.to_string()))?;
     let pop = s.population();
-    let encounters = pop.encounter_rate(res.radius) * e.duration;
-    let steps = e.duration / res.libration_period() * e.steps_per_libration as f64;
-    let work = stars * (encounters + steps);
+    let mut encounters = pop.encounter_rate(res.radius) * e.duration;
+    let mut steps = e.duration / res.libration_period() * e.steps_per_libration as f64;
+    let mut work = stars * (encounters + steps);
+    let mut counted = "encounters";
+    // The exact process's count overstates the hybrid's work, which draws only the strong
+    // encounters and, per pendulum step, one Gaussian per mass decade. Building the hybrid
+    // costs a fraction of a second, so it is built only for a run the exact count refuses.
+    if let (crate::montecarlo::hybrid::SamplerChoice::Hybrid { weak_kick_limit }, true) =
+        (e.sampler, work.is_finite() && work > MAX_RUN_WORK)
+    {
+        use crate::montecarlo::encounter::EncounterSampler;
+        let step = res.libration_period() / e.steps_per_libration as f64;
+        let hybrid = crate::montecarlo::hybrid::HybridSampler::new(
+            &res,
+            &pop,
+            s.subhaloes.kick,
+            weak_kick_limit,
+            step,
+        );
+        let decades = hybrid.mass_bin_edges().len().saturating_sub(1) as f64;
+        encounters = hybrid.rate() * e.duration;
+        steps *= 1.0 + decades;
+        work = stars * (encounters + steps);
+        counted = "strong encounters";
+    }
     if work.is_nan() || work > MAX_RUN_WORK {
-        let (key, value) = if stars * steps > stars * encounters {
+        // Name steps_per_libration only when it was raised and the run at the default would pass.
+        let default = super::ensemble::DEFAULT_STEPS_PER_LIBRATION;
+        let at_default = steps * default as f64 / e.steps_per_libration as f64;
+        let (key, value) = if e.steps_per_libration > default
+            && stars * (encounters + at_default) <= MAX_RUN_WORK
+        {
             (
                 "ensemble.steps_per_libration",
                 e.steps_per_libration.to_string(),
@@ -304,7 +332,7 @@ pub fn check_size(s: &Scenario) -> Result<(), KeyError> {
             format!(
                 "a run of at most {MAX_RUN_WORK:e} encounters plus pendulum steps (about 6 days \
                  of one core); this one expects {work:.2e}: {} stars x ({encounters:.2e} \
-                 encounters + {steps:.2e} steps) per star over duration_gyr = {} (encounter \
+                 {counted} + {steps:.2e} steps) per star over duration_gyr = {} (encounter \
                  rate {:.3e} per star per Myr, tau_lib = {:.3} Gyr)",
                 e.stars,
                 units::to_gyr(e.duration),

@@ -282,8 +282,15 @@ pub fn write_checkpoint(
         for (name, value) in &content.f64_attrs {
             file.new_attr::<f64>().create(*name)?.write_scalar(value)?;
         }
+        // every dataset carries `units` and `description` (the HDF5 layout convention); these
+        // attributes describe the datasets and are not part of the CRC'd content
         let columns = |ds: &hdf5::Dataset, names: &[&str], units: &str| {
             write_text_attr(ds, "columns", &names.join(" "))?;
+            write_text_attr(
+                ds,
+                "description",
+                "one row per star of the run's state, columns as named by `columns`",
+            )?;
             write_text_attr(ds, "units", units)
         };
         let ds = file
@@ -308,11 +315,21 @@ pub fn write_checkpoint(
             .create("star_bin_sums")?;
         ds.write_raw(&content.bin_sums)?;
         write_text_attr(&ds, "units", "kpc km/s")?;
+        write_text_attr(
+            &ds,
+            "description",
+            "per star, its kick sums per mass bin so far",
+        )?;
         let ds = file
             .new_dataset::<VarLenUnicode>()
             .shape(())
             .create("accumulator_json")?;
         ds.write_scalar(&text(&content.accumulator_json))?;
+        write_text_attr(
+            &ds,
+            "description",
+            "the ensemble accumulator of the output times recorded so far, as JSON",
+        )?;
         write_text_attr(
             &ds,
             "units",

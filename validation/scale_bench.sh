@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Scale benchmark (issue 9, benchmarks): wall time and peak memory of the fiducial CDM ensemble
-# (8 Gyr, hybrid sampler, the default) at 1e4, 1e5, 5e5 and 1e6 stars on 2 cores (1e6 is refused
-# today by the scenario's work limit, which counts the exact process's 1.47e7 encounters per star
-# even for the hybrid; the script prints the refusal and goes on), and the peak memory
+# (8 Gyr, hybrid sampler, the default) at 1e4, 1e5, 5e5 and 1e6 stars on 2 cores (a size the
+# scenario's work limit refuses is printed as refused and the script goes on; the hybrid is counted
+# by its own strong encounters and weak draws, so 1e6 fiducial stars are allowed), and the peak memory
 # of the 1e4-star run at two durations (8 and 32 Gyr), to show that memory is flat in stars and in
 # duration (the streaming reduction of src/montecarlo/accumulate.rs). The default output interval
 # (250 Myr) gives 32 output times at 8 Gyr and 128 at 32 Gyr, and the accumulators grow with the

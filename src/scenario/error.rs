@@ -21,23 +21,27 @@ impl KeyError {
         value: impl fmt::Display,
         allowed: impl Into<String>,
     ) -> Self {
-        let mut value = value.to_string();
-        // A float shown the shorter way: `1e-9` rather than `0.000000001`, `1e300` rather than
-        // 301 digits (integers of up to 20 digits, as u64 and i64 are, stay as written).
-        if (value.contains(['.', 'e']) || value.len() > 20)
-            && let Ok(x) = value.parse::<f64>()
-        {
-            let exponent = format!("{x:e}");
-            if exponent.len() < value.len() {
-                value = exponent;
-            }
-        }
         Self {
             key: key.into(),
-            value: shortened(&value),
+            value: echoed(&value.to_string()),
             allowed: allowed.into(),
         }
     }
+}
+
+/// A value as echoed in messages: a float the shorter way (`1e-9` rather than `0.000000001`,
+/// `1e300` rather than 301 digits; integers of up to 20 digits, as u64 and i64 are, stay as
+/// written), then [`shortened`].
+pub fn echoed(value: &str) -> String {
+    if (value.contains(['.', 'e']) || value.len() > 20)
+        && let Ok(x) = value.parse::<f64>()
+    {
+        let exponent = format!("{x:e}");
+        if exponent.len() < value.len() {
+            return shortened(&exponent);
+        }
+    }
+    shortened(value)
 }
 
 /// Echo at most this many characters of a value in a message.

@@ -8,6 +8,7 @@
 //! `"ferrers"`, `[0.0, 0.025]`, `true`). A value that is not valid TOML is taken as a string, so
 //! `--set bar.model=ferrers` works without shell-quoted double quotes.
 
+use super::error::echoed;
 use super::{Scenario, ScenarioError, parse};
 
 /// One override: a dotted key and its new value.
@@ -23,6 +24,18 @@ pub fn parse_assignment(text: &str) -> Result<Override, String> {
         return Err(format!("`{text}`: the key before `=` is empty"));
     }
     let value = value.trim();
+    // An integer TOML cannot hold would otherwise become the string "18446744073709551615".
+    let digits = value.strip_prefix(['-', '+']).unwrap_or(value);
+    if !digits.is_empty()
+        && digits.bytes().all(|c| c.is_ascii_digit())
+        && value.parse::<i64>().is_err()
+    {
+        return Err(format!(
+            "`{text}`: {} is out of range: integers are 64-bit, at most {} in magnitude",
+            super::error::shortened(value),
+            i64::MAX
+        ));
+    }
     let parsed = format!("value = {value}")
         .parse::<toml::Table>()
         .ok()
@@ -47,7 +60,7 @@ impl Scenario {
         }
         let shown: Vec<String> = overrides
             .iter()
-            .map(|(k, v)| format!("{k} = {v}"))
+            .map(|(k, v)| format!("{k} = {}", echoed(&v.to_string())))
             .collect();
         let label = format!("{} with {}", self.source, shown.join(", "));
         let bad = |message: String| ScenarioError::Parse {
@@ -124,7 +137,25 @@ mod tests {
         let (_, v) = parse_assignment("flyby.delays_gyr=[0.0, 0.025]").unwrap();
         assert_eq!(v.as_array().map(Vec::len), Some(2));
         assert!(parse_assignment("no_equals_sign").is_err());
+        let too_big = parse_assignment("ensemble.steps_per_libration=18446744073709551615");
+        assert!(too_big.unwrap_err().contains("out of range"));
+        let (_, v) = parse_assignment("seed=9223372036854775807").unwrap();
+        assert_eq!(v, toml::Value::Integer(i64::MAX));
         assert!(parse_assignment("=3").is_err());
+    }
+
+    #[test]
+    fn the_overrides_named_in_a_message_are_echoed_short() {
+        let base = parse(super::super::file::FIDUCIAL_TOML, "fiducial").unwrap();
+        let message = base
+            .with_override("subhaloes.mass_max_msun", toml::Value::Float(1e300))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.contains("subhaloes.mass_max_msun = 1e300"),
+            "{message}"
+        );
+        assert!(!message.contains("000000000000000000000"), "{message}");
     }
 
     #[test]

@@ -11,25 +11,19 @@
 //! machine allows mounting one) to stop the run by name and leave no partial file. One scenario of 12000 stars over 2 Gyr (16 output times; about 1 s of CPU a run), so the
 //! file runs in about 10 s on 2 cores.
 
-use hdf5::types::{TypeDescriptor, VarLenUnicode};
+use hdf5::types::VarLenUnicode;
 use std::io::{BufRead, BufReader};
 use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
-use std::sync::{OnceLock, RwLock, RwLockReadGuard, RwLockWriteGuard};
+use std::process::{Child, Command, Stdio};
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
-/// HDF5 opens files without close-on-exec and flocks them: a child spawned while this process
-/// holds an HDF5 file open would inherit the lock (see tests/job_arrays.rs). Spawning (shared)
-/// and opening a file in this process (exclusive) never overlap.
-static FORK_GUARD: RwLock<()> = RwLock::new(());
+mod common;
+use common::{contents, erasure, json_without_command, opening_in_process, refused, spawning};
 
-fn spawning() -> RwLockReadGuard<'static, ()> {
-    FORK_GUARD.read().unwrap_or_else(|e| e.into_inner())
-}
-
-fn opening_in_process() -> RwLockWriteGuard<'static, ()> {
-    FORK_GUARD.write().unwrap_or_else(|e| e.into_inner())
+fn tmpdir(name: &str) -> PathBuf {
+    common::tmpdir("ckpt", name, SCENARIO)
 }
 
 const SCENARIO: &str = r#"
@@ -42,23 +36,6 @@ output_interval_myr = 125
 
 /// The output times of SCENARIO.
 const TIMES: usize = 16;
-
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("erasure-ckpt-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    std::fs::write(d.join("s.toml"), SCENARIO).unwrap();
-    d
-}
-
-fn erasure(dir: &Path, args: &[&str]) -> Output {
-    let _guard = spawning();
-    Command::new(env!("CARGO_BIN_EXE_erasure"))
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .expect("the erasure binary runs")
-}
 
 fn spawn(dir: &Path, args: &[&str]) -> Child {
     let _guard = spawning();
@@ -79,13 +56,6 @@ fn ok(dir: &Path, args: &[&str]) -> (String, String) {
     (String::from_utf8(out.stdout).unwrap(), stderr)
 }
 
-/// The stderr of a command that must fail.
-fn refused(dir: &Path, args: &[&str]) -> String {
-    let out = erasure(dir, args);
-    assert!(!out.status.success(), "erasure {args:?} should have failed");
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
 fn wait_for(path: &Path, child: &mut Child) {
     let start = Instant::now();
     while !path.exists() {
@@ -102,60 +72,6 @@ fn wait_for(path: &Path, child: &mut Child) {
         );
         std::thread::sleep(Duration::from_millis(5));
     }
-}
-
-/// Every dataset (as exact bits) and root attribute of an HDF5 file, `command` left out, in a
-/// sorted, printable form (as in tests/job_arrays.rs).
-fn contents(path: &Path) -> Vec<(String, String)> {
-    let _guard = opening_in_process();
-    let file = hdf5::File::open(path).unwrap();
-    let mut out = Vec::new();
-    for name in file.attr_names().unwrap() {
-        if name == "command" {
-            continue;
-        }
-        let attr = file.attr(&name).unwrap();
-        let value = match attr.dtype().unwrap().to_descriptor().unwrap() {
-            TypeDescriptor::Unsigned(_) => attr.read_scalar::<u64>().unwrap().to_string(),
-            _ => attr.read_scalar::<VarLenUnicode>().unwrap().to_string(),
-        };
-        out.push((format!("@{name}"), value));
-    }
-    for group in file.groups().unwrap() {
-        for ds in group.datasets().unwrap() {
-            let value = match ds.dtype().unwrap().to_descriptor().unwrap() {
-                TypeDescriptor::Float(_) => format!(
-                    "{:?} {:x?}",
-                    ds.shape(),
-                    ds.read_raw::<f64>()
-                        .unwrap()
-                        .iter()
-                        .map(|x| x.to_bits())
-                        .collect::<Vec<_>>()
-                ),
-                TypeDescriptor::Unsigned(_) => {
-                    format!("{:?} {:?}", ds.shape(), ds.read_raw::<u64>().unwrap())
-                }
-                TypeDescriptor::Integer(_) => {
-                    format!("{:?} {:?}", ds.shape(), ds.read_raw::<i64>().unwrap())
-                }
-                other => panic!("{}: unexpected type {other:?}", ds.name()),
-            };
-            out.push((ds.name(), value));
-        }
-    }
-    out.sort();
-    out
-}
-
-/// The JSON without provenance's command line.
-fn json_without_command(text: &str) -> serde_json::Value {
-    let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
-    let provenance = v["provenance"]
-        .as_object_mut()
-        .expect("a provenance object");
-    assert!(provenance.remove("command").is_some());
-    v
 }
 
 /// The uninterrupted run (star-major, no checkpoint): its JSON and its file's contents.

@@ -5,24 +5,14 @@
 //! message checked to name the file. Tiny scenarios (7 stars, the default hybrid sampler): the
 //! whole file runs in a few seconds.
 
-use hdf5::types::{TypeDescriptor, VarLenUnicode};
+use hdf5::types::VarLenUnicode;
 use std::path::{Path, PathBuf};
-use std::process::Output;
-use std::sync::{RwLock, RwLockReadGuard, RwLockWriteGuard};
 
-/// HDF5 opens files without close-on-exec and locks them with `flock`. A child `erasure`
-/// spawned by another test thread while this process holds a part open read-write inherits the
-/// descriptor, and with it the lock, for its whole life: the merge that then opens the forged
-/// part fails with "unable to lock file" (seen once in CI). So spawning a child (shared) and
-/// opening a file in this process (exclusive) never overlap.
-static FORK_GUARD: RwLock<()> = RwLock::new(());
+mod common;
+use common::{contents, json_without_command, ok, opening_in_process, refused};
 
-fn spawning() -> RwLockReadGuard<'static, ()> {
-    FORK_GUARD.read().unwrap_or_else(|e| e.into_inner())
-}
-
-fn opening_in_process() -> RwLockWriteGuard<'static, ()> {
-    FORK_GUARD.write().unwrap_or_else(|e| e.into_inner())
+fn tmpdir(name: &str) -> PathBuf {
+    common::tmpdir("jobs", name, SCENARIO)
 }
 
 const SCENARIO: &str = r#"
@@ -35,40 +25,6 @@ duration_gyr = 0.3
 output_interval_myr = 100
 "#;
 
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("erasure-jobs-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    std::fs::write(d.join("s.toml"), SCENARIO).unwrap();
-    d
-}
-
-fn erasure(dir: &Path, args: &[&str]) -> Output {
-    let _guard = spawning();
-    std::process::Command::new(env!("CARGO_BIN_EXE_erasure"))
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .expect("the erasure binary runs")
-}
-
-fn ok(dir: &Path, args: &[&str]) -> String {
-    let out = erasure(dir, args);
-    assert!(
-        out.status.success(),
-        "erasure {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
-
-/// The stderr of a command that must fail.
-fn refused(dir: &Path, args: &[&str]) -> String {
-    let out = erasure(dir, args);
-    assert!(!out.status.success(), "erasure {args:?} should have failed");
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
 fn part(dir: &Path, range: &str, name: &str, extra: &[&str]) {
     let mut args = vec!["run", "s.toml", "--star-range", range, "--partial", name];
     if !extra.contains(&"--threads") {
@@ -77,61 +33,6 @@ fn part(dir: &Path, range: &str, name: &str, extra: &[&str]) {
     args.extend_from_slice(extra);
     let text = ok(dir, &args);
     assert!(text.starts_with("part written: stars "), "{text}");
-}
-
-/// Every dataset (as exact bits) and root attribute of an HDF5 file, `command` left out, in a
-/// sorted, printable form: two files give equal lists iff their contents agree bit for bit.
-fn contents(path: &Path) -> Vec<(String, String)> {
-    let _guard = opening_in_process();
-    let file = hdf5::File::open(path).unwrap();
-    let mut out = Vec::new();
-    for name in file.attr_names().unwrap() {
-        if name == "command" {
-            continue;
-        }
-        let attr = file.attr(&name).unwrap();
-        let value = match attr.dtype().unwrap().to_descriptor().unwrap() {
-            TypeDescriptor::Unsigned(_) => attr.read_scalar::<u64>().unwrap().to_string(),
-            _ => attr.read_scalar::<VarLenUnicode>().unwrap().to_string(),
-        };
-        out.push((format!("@{name}"), value));
-    }
-    for group in file.groups().unwrap() {
-        for ds in group.datasets().unwrap() {
-            let value = match ds.dtype().unwrap().to_descriptor().unwrap() {
-                TypeDescriptor::Float(_) => format!(
-                    "{:?} {:x?}",
-                    ds.shape(),
-                    ds.read_raw::<f64>()
-                        .unwrap()
-                        .iter()
-                        .map(|x| x.to_bits())
-                        .collect::<Vec<_>>()
-                ),
-                TypeDescriptor::Unsigned(_) => {
-                    format!("{:?} {:?}", ds.shape(), ds.read_raw::<u64>().unwrap())
-                }
-                TypeDescriptor::Integer(_) => {
-                    format!("{:?} {:?}", ds.shape(), ds.read_raw::<i64>().unwrap())
-                }
-                other => panic!("{}: unexpected type {other:?}", ds.name()),
-            };
-            let units: VarLenUnicode = ds.attr("units").unwrap().read_scalar().unwrap();
-            out.push((ds.name(), format!("{value} [{units}]")));
-        }
-    }
-    out.sort();
-    out
-}
-
-/// The JSON without provenance's command line (the one line a merge may differ in).
-fn json_without_command(text: &str) -> serde_json::Value {
-    let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
-    let provenance = v["provenance"]
-        .as_object_mut()
-        .expect("a provenance object");
-    assert!(provenance.remove("command").is_some());
-    v
 }
 
 #[test]

@@ -5,23 +5,15 @@
 //! runs; an existing output file is never replaced. Tiny scenarios (5-9 stars, 0.3 Gyr): each
 //! test takes a few seconds.
 
-use hdf5::types::{TypeDescriptor, VarLenUnicode};
+use hdf5::types::VarLenUnicode;
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::Output;
-use std::sync::{RwLock, RwLockReadGuard, RwLockWriteGuard};
+use std::path::PathBuf;
 
-/// HDF5 opens files without close-on-exec and flocks them: a child spawned while this process
-/// holds a file open inherits the lock (`tests/job_arrays.rs`). Spawning (shared) and opening
-/// in process (exclusive) never overlap.
-static FORK_GUARD: RwLock<()> = RwLock::new(());
+mod common;
+use common::{dataset_bits, ok, opening_in_process, refused, text_attr};
 
-fn spawning() -> RwLockReadGuard<'static, ()> {
-    FORK_GUARD.read().unwrap_or_else(|e| e.into_inner())
-}
-
-fn opening_in_process() -> RwLockWriteGuard<'static, ()> {
-    FORK_GUARD.write().unwrap_or_else(|e| e.into_inner())
+fn tmpdir(name: &str) -> PathBuf {
+    common::tmpdir("scan", name, SCENARIO)
 }
 
 const SCENARIO: &str = r#"
@@ -33,45 +25,6 @@ stars = 7
 duration_gyr = 0.3
 output_interval_myr = 100
 "#;
-
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("erasure-scan-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    std::fs::write(d.join("s.toml"), SCENARIO).unwrap();
-    d
-}
-
-fn erasure(dir: &Path, args: &[&str]) -> Output {
-    let _guard = spawning();
-    std::process::Command::new(env!("CARGO_BIN_EXE_erasure"))
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .expect("the erasure binary runs")
-}
-
-fn ok(dir: &Path, args: &[&str]) -> String {
-    let out = erasure(dir, args);
-    assert!(
-        out.status.success(),
-        "erasure {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
-
-/// The stderr of a command that must fail.
-fn refused(dir: &Path, args: &[&str]) -> String {
-    let out = erasure(dir, args);
-    assert!(!out.status.success(), "erasure {args:?} should have failed");
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-fn text_attr(location: &hdf5::Location, name: &str) -> String {
-    let a: VarLenUnicode = location.attr(name).unwrap().read_scalar().unwrap();
-    a.to_string()
-}
 
 /// A run's contents under `group` (a run file's root or a scan's point group): the attributes
 /// `seed`, `scenario`, `mode`, `kick` and every dataset of its subgroups as exact bits with
@@ -94,24 +47,8 @@ fn run_contents(group: &hdf5::Group) -> Vec<(String, String)> {
     for sub in group.groups().unwrap() {
         let prefix = sub.name().rsplit('/').next().unwrap().to_string();
         for ds in sub.datasets().unwrap() {
-            let value = match ds.dtype().unwrap().to_descriptor().unwrap() {
-                TypeDescriptor::Float(_) => format!(
-                    "{:?} {:x?}",
-                    ds.shape(),
-                    ds.read_raw::<f64>()
-                        .unwrap()
-                        .iter()
-                        .map(|x| x.to_bits())
-                        .collect::<Vec<_>>()
-                ),
-                TypeDescriptor::Unsigned(_) => {
-                    format!("{:?} {:?}", ds.shape(), ds.read_raw::<u64>().unwrap())
-                }
-                other => panic!("{}: unexpected type {other:?}", ds.name()),
-            };
-            let units = text_attr(&ds, "units");
             let name = ds.name().rsplit('/').next().unwrap().to_string();
-            out.push((format!("{prefix}/{name}"), format!("{value} [{units}]")));
+            out.push((format!("{prefix}/{name}"), dataset_bits(&ds)));
         }
     }
     out.sort();

@@ -41,6 +41,7 @@ use crate::montecarlo::accumulate::EnsembleAccumulator;
 use crate::montecarlo::checkpoint::{Flight, RunState};
 use crate::montecarlo::encounter::Encounter;
 use crate::montecarlo::star::StarState;
+use crate::output::h5file;
 use crate::output::h5file::{
     Hdf5WriteError, text, write_atomically, write_provenance_record, write_text_attr,
 };
@@ -345,28 +346,10 @@ pub fn read_checkpoint(path: &Path) -> Result<Checkpoint, CheckpointError> {
         path: path.display().to_string(),
         reason,
     };
-    let file = hdf5::File::open(path).map_err(|e| {
-        fail(format!(
-            "HDF5 cannot open it (truncated, or not HDF5?): {e}"
-        ))
-    })?;
-    let text_attr = |name: &str| -> Result<String, CheckpointError> {
-        let value: VarLenUnicode = file
-            .attr(name)
-            .and_then(|a| a.read_scalar())
-            .map_err(|_| fail(format!("no text attribute `{name}`")))?;
-        Ok(value.as_str().to_string())
-    };
-    let u64_attr = |name: &str| -> Result<u64, CheckpointError> {
-        file.attr(name)
-            .and_then(|a| a.read_scalar::<u64>())
-            .map_err(|_| fail(format!("no integer attribute `{name}`")))
-    };
-    let f64_attr = |name: &str| -> Result<f64, CheckpointError> {
-        file.attr(name)
-            .and_then(|a| a.read_scalar::<f64>())
-            .map_err(|_| fail(format!("no floating-point attribute `{name}`")))
-    };
+    let file = h5file::open_to_read(path).map_err(fail)?;
+    let text_attr = |name: &str| h5file::read_text_attr(&file, name).map_err(fail);
+    let u64_attr = |name: &str| h5file::read_u64_attr(&file, name).map_err(fail);
+    let f64_attr = |name: &str| h5file::read_f64_attr(&file, name).map_err(fail);
     let kind = text_attr("kind").map_err(|_| {
         fail(format!(
             "it has no `kind` = \"{CHECKPOINT_KIND}\" attribute (another erasure output, or \

@@ -87,6 +87,35 @@ pub fn write_text_attr(location: &hdf5::Location, name: &str, value: &str) -> hd
         .write_scalar(&text(value))
 }
 
+/// Open an HDF5 file this program wrote, for reading back (a job-array part, a checkpoint);
+/// the reason in words when it cannot be opened.
+pub fn open_to_read(path: &Path) -> Result<hdf5::File, String> {
+    hdf5::File::open(path)
+        .map_err(|e| format!("HDF5 cannot open it (truncated, or not HDF5?): {e}"))
+}
+
+/// A text attribute of `file`'s root; the reason in words when it is missing.
+pub fn read_text_attr(file: &hdf5::File, name: &str) -> Result<String, String> {
+    file.attr(name)
+        .and_then(|a| a.read_scalar::<VarLenUnicode>())
+        .map(|v| v.as_str().to_string())
+        .map_err(|_| format!("no text attribute `{name}`"))
+}
+
+/// An unsigned integer attribute of `file`'s root; the reason in words when it is missing.
+pub fn read_u64_attr(file: &hdf5::File, name: &str) -> Result<u64, String> {
+    file.attr(name)
+        .and_then(|a| a.read_scalar::<u64>())
+        .map_err(|_| format!("no integer attribute `{name}`"))
+}
+
+/// A floating-point attribute of `file`'s root; the reason in words when it is missing.
+pub fn read_f64_attr(file: &hdf5::File, name: &str) -> Result<f64, String> {
+    file.attr(name)
+        .and_then(|a| a.read_scalar::<f64>())
+        .map_err(|_| format!("no floating-point attribute `{name}`"))
+}
+
 /// A dataset of `shape` (row-major `data`; an empty `shape` is a scalar holding `data[0]`) with
 /// its `units` and `description` attributes: the layout convention of every HDF5 file erasure
 /// writes (run files, flyby and kick-response files, job-array parts), all written through here.

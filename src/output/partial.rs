@@ -26,6 +26,7 @@
 //! are inconsistent (`EnsembleAccumulator::validate`: a forged part is refused, not merged).
 
 use crate::montecarlo::accumulate::EnsembleAccumulator;
+use crate::output::h5file;
 use crate::output::h5file::{
     Hdf5WriteError, write_atomically, write_provenance_record, write_text_attr,
 };
@@ -128,23 +129,9 @@ pub fn read_part(path: &Path) -> Result<Part, PartError> {
         path: path.display().to_string(),
         reason,
     };
-    let file = hdf5::File::open(path).map_err(|e| {
-        fail(format!(
-            "HDF5 cannot open it (truncated, or not HDF5?): {e}"
-        ))
-    })?;
-    let text_attr = |name: &str| -> Result<String, PartError> {
-        let value: VarLenUnicode = file
-            .attr(name)
-            .and_then(|a| a.read_scalar())
-            .map_err(|_| fail(format!("no text attribute `{name}`")))?;
-        Ok(value.as_str().to_string())
-    };
-    let u64_attr = |name: &str| -> Result<u64, PartError> {
-        file.attr(name)
-            .and_then(|a| a.read_scalar::<u64>())
-            .map_err(|_| fail(format!("no integer attribute `{name}`")))
-    };
+    let file = h5file::open_to_read(path).map_err(fail)?;
+    let text_attr = |name: &str| h5file::read_text_attr(&file, name).map_err(fail);
+    let u64_attr = |name: &str| h5file::read_u64_attr(&file, name).map_err(fail);
     let kind = text_attr("kind").map_err(|_| {
         fail(format!(
             "it has no `kind` = \"{PART_KIND}\" attribute (an `erasure run --out` file, or another \

@@ -1,8 +1,9 @@
-//! MPI ensembles (issue 12 item 1), built only with `--features mpi`: `mpirun -n K erasure run
-//! ...` splits the stars 0..N of the run into K contiguous ranges, rank r running the stars
-//! [floor(r N / K), floor((r + 1) N / K)) (each star's random stream is the one it has in one
-//! process: `rng` draws it from (seed, star index) alone), and rank 0 merges the K accumulators
-//! in rank order, which is star order, into the accumulator of the whole run.
+//! MPI ensembles (issue 12 item 1) and scans (item 3: "Scans" below), built only with
+//! `--features mpi`: `mpirun -n K erasure run ...` splits the stars 0..N of the run into K
+//! contiguous ranges, rank r running the stars [floor(r N / K), floor((r + 1) N / K)) (each
+//! star's random stream is the one it has in one process: `rng` draws it from (seed, star
+//! index) alone), and rank 0 merges the K accumulators in rank order, which is star order, into
+//! the accumulator of the whole run.
 //!
 //! Bit-identity. The accumulators hold exact sums and integer counts
 //! (`montecarlo::accumulate`), so the merge of the K adjacent ranges is, bit for bit, the
@@ -28,12 +29,13 @@
 //! a refused flag: usually every rank, identically) does not print at once: `main` first asks
 //! [`report_error`], which agrees with the other ranks through two all-reductions (the lowest
 //! failed rank, the number failed); the ranks that did not fail take part in the same two at
-//! the start of the work ([`Ranks::run_scenario`]), learn that one failed, and stop with
-//! [`Quiet`]. Only the lowest failed rank prints its error, after a notice saying how many of
-//! the K ranks failed; every other rank waits for it in a barrier before it finalises and exits
-//! (`mpirun` ends the job when one rank exits non-zero, which could cut the message short). A failure inside the work (any rank) is
-//! sent to rank 0 in place of the share, and rank 0 receives every rank's message before it
-//! reports the first failure as "MPI rank r of K: ...", so every rank reaches `MPI_Finalize`.
+//! the start of the work ([`Ranks::run_scenario`], [`Ranks::run_scan`]), learn that one
+//! failed, and stop with [`Quiet`]. Only the lowest failed rank prints its error, after a
+//! notice saying how many of the K ranks failed; every other rank waits for it in a barrier
+//! before it finalises and exits (`mpirun` ends the job when one rank exits non-zero, which
+//! could cut the message short). A failure inside the work (any rank) is sent to rank 0 in
+//! place of the share, and rank 0 receives every rank's message before it reports the first
+//! failure as "MPI rank r of K: ...", so every rank reaches `MPI_Finalize`.
 //! A panic on any rank (a bug) ends the whole job with `MPI_Abort` after its message, since the
 //! other ranks may be waiting for this one.
 //!
@@ -47,16 +49,43 @@
 //! job-array part (`--star-range`, `--partial`) is a one-process thing: refused under K > 1
 //! ranks, where the ranks split the stars themselves.
 //!
-//! For other commands (`erasure scan`'s points, say): [`Ranks::start`], [`Ranks::share`] of the
-//! items and [`Ranks::gather`] of any serde value give the same pattern. Under K > 1 ranks every
-//! path out of a command that started the ranks goes through [`Ranks::gather`] (as
-//! [`Ranks::run_scenario`] does) or fails: a [`Ranks`] dropped before it is taken for a failure
+//! Scans (`mpirun -n K erasure scan ...`, issue 12 item 3, [`Ranks::run_scan`]). Every rank
+//! plans the whole scan (every point validated, as in one process: a bad value fails on every
+//! rank before the work, as above), then runs the points whose index i has i mod K = r
+//! ([`Ranks::points_of`]), one after another, each whole on its `--threads` (a point is never
+//! split over ranks). Round-robin rather than contiguous blocks: the points are in row-major
+//! order, the last axis fastest (`report::scan`), so a block of consecutive points shares the
+//! values of the slow axes, and a costly value of the slowest axis (more stars, a longer
+//! duration, a denser population) would load one rank with all its points; dealt round-robin,
+//! every axis's values spread over the ranks. The dealing cannot change a bit: rank 0 puts every
+//! result back at its index (stars, whose accumulators merge in star order, need contiguous
+//! ranges; points do not).
+//!
+//! What crosses ranks for a scan: each rank r > 0 sends rank 0 one message (the transport
+//! above), its points' `report::scan::PointShare`s in point order: the index, the analytic
+//! erasure mass and the point's ensemble accumulator (exact sums and counts, of a size set by
+//! the output times and mass bins, not by the stars). Rank 0 rebuilds each point's summary from
+//! its accumulator (`ScanPlan::point_result`: the predictions and the sampler's diagnostics
+//! computed again from the point's setup, which every rank has, as `erasure merge` does), the
+//! bits it would have computed running the point itself; so the table, the JSON and the HDF5
+//! file are the one-process scan's, provenance's command line aside. Rank 0 runs its own points
+//! as the one-process scan does (a notice as each ends); the other ranks' hybrid-sampler
+//! warnings are said by rank 0 as their points arrive. A failed point ends its rank's share
+//! (its later points are not run) and its error, with its causes, travels in place of the
+//! share; rank 0 hears from every rank, then reports the first failure in rank order ("MPI
+//! rank r of K: scan point ..."), writes no file and exits non-zero, as do the job's `mpirun`.
+//!
+//! For other commands: [`Ranks::start`], [`Ranks::share`] of the items and [`Ranks::gather`] of
+//! any serde value give the same pattern. Under K > 1 ranks every path out of a command that
+//! started the ranks goes through [`Ranks::gather`] (as [`Ranks::run_scenario`] and
+//! [`Ranks::run_scan`] do) or fails: a [`Ranks`] dropped before it is taken for a failure
 //! before the work (its universe kept for [`report_error`]), so a new early `Ok` return under
 //! MPI (a resumed checkpoint, say) must gather first.
 
 use crate::montecarlo::ensemble::StarRow;
 use crate::montecarlo::summary::{self, Predictions, RunSetup};
 use crate::report::run::RunOutput;
+use crate::report::scan::{PointResult, PointShare, ScanError, ScanPlan};
 use mpi::environment::Universe;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
@@ -170,15 +199,21 @@ impl Ranks {
         Ok(ranks)
     }
 
-    // rank/size: for commands that share other items (`erasure scan`'s points), module docs.
-    #[allow(dead_code)]
-    pub fn rank(&self) -> usize {
-        self.rank
+    /// [`Ranks::start`] for `erasure scan`: the per-rank default of `--threads`, as for `erasure
+    /// run` (module docs). Nothing of a scan is refused under MPI: it has no one-process flag
+    /// (no job-array part, no checkpoint).
+    pub fn start_scan(args: &mut super::scan::Args) -> anyhow::Result<Self> {
+        let ranks = Self::start()?;
+        if ranks.size > 1 && args.threads.is_none() {
+            args.threads = Some((rayon::current_num_threads() / ranks.local).max(1) as u64);
+        }
+        Ok(ranks)
     }
 
-    #[allow(dead_code)]
-    pub fn size(&self) -> usize {
-        self.size
+    /// The points of an `n`-point scan that `rank` of `size` runs: round-robin, the points i
+    /// with i mod K = r, in increasing order (module docs say why not contiguous blocks).
+    pub fn points_of(rank: usize, size: usize, n: usize) -> Vec<usize> {
+        (rank..n).step_by(size).collect()
     }
 
     /// The contiguous share of `n` items (stars, scan points) that `rank` runs: [r n / K,
@@ -258,7 +293,9 @@ impl Ranks {
         per_star: bool,
         progress: &(dyn Fn() + Sync),
     ) -> anyhow::Result<Option<RunOutput>> {
-        self.agree_all_started(scenario, per_star)?;
+        let mut fingerprint = scenario.resolved_toml().into_bytes();
+        fingerprint.push(u8::from(per_star));
+        self.agree_all_started(&fingerprint, "runs (resolved scenario or --per-star)")?;
         if self.size == 1 {
             // One rank (no mpirun, or `mpirun -n 1`): the one-process run itself.
             let output =
@@ -320,17 +357,88 @@ impl Ranks {
         }))
     }
 
+    /// The scan `plan` over the ranks (module docs): every rank runs its points (round-robin,
+    /// [`Ranks::points_of`]) on `threads` threads, rank 0 with `run_own` (whole results), the
+    /// others with `run_shares` (what crosses ranks); rank 0 rebuilds the other ranks' points
+    /// (`ScanPlan::point_result`) as their messages arrive. `Some(results in point order)` on
+    /// rank 0, as the one-process scan has them; `None` on the other ranks, which then stop
+    /// quietly. A failed point ends that rank's share; its error reaches rank 0, which reports
+    /// the first one after it has heard from every rank.
+    pub fn run_scan(
+        &mut self,
+        plan: &ScanPlan,
+        threads: usize,
+        run_own: impl FnOnce(&[usize]) -> Result<Vec<PointResult>, ScanError>,
+        run_shares: impl FnOnce(&[usize]) -> Result<Vec<PointShare>, ScanError>,
+    ) -> anyhow::Result<Option<Vec<PointResult>>> {
+        let mut fingerprint = Vec::new();
+        for point in &plan.points {
+            fingerprint.extend(point.scenario.resolved_toml().into_bytes());
+            fingerprint.push(0); // no TOML holds a NUL: the points stay apart
+        }
+        self.agree_all_started(&fingerprint, "scans (the points' resolved scenarios)")?;
+        let n = plan.len();
+        if self.size == 1 {
+            // One rank (no mpirun, or `mpirun -n 1`): the one-process scan itself.
+            return Ok(Some(run_own(&(0..n).collect::<Vec<_>>())?));
+        }
+        let mine = Self::points_of(self.rank, self.size, n);
+        // The error text with its causes, as `main` prints them, for the message to rank 0.
+        let text = |e: ScanError| format!("{:#}", anyhow::Error::from(e));
+        if self.rank > 0 {
+            let local = run_shares(&mine).map_err(text);
+            self.gather(local, |_, _: Vec<PointShare>| Ok(()))?;
+            return Ok(None);
+        }
+        crate::output::stdout::notice(&format!(
+            "MPI: {} ranks ({} on this node; --threads {threads} on rank 0); {n} points dealt \
+             round-robin (the point of index i on rank i mod {}; {} on rank 0), gathered in \
+             point order: the output is the one-process scan's",
+            self.size,
+            self.local,
+            self.size,
+            mine.len()
+        ));
+        let mut slots: Vec<Option<PointResult>> = (0..n).map(|_| None).collect();
+        let local = run_own(&mine).map(|results| {
+            for (i, result) in mine.iter().zip(results) {
+                slots[*i] = Some(result);
+            }
+            Vec::<PointShare>::new()
+        });
+        let size = self.size;
+        self.gather(local.map_err(text), |r, shares| {
+            let expected = Self::points_of(r, size, n);
+            let got: Vec<usize> = shares.iter().map(|s| s.index).collect();
+            if r > 0 {
+                anyhow::ensure!(
+                    got == expected,
+                    "it sent the points {got:?}, not its share {expected:?}"
+                );
+            }
+            for share in shares {
+                let i = share.index;
+                let result = plan.point_result(share).map_err(anyhow::Error::msg)?;
+                // Said here for the points of other ranks (silenced), as rank 0 says its own.
+                super::run::hybrid_warning(&result.summary);
+                slots[i] = Some(result);
+            }
+            Ok(())
+        })?;
+        let results: Option<Vec<PointResult>> = slots.into_iter().collect();
+        results
+            .map(Some)
+            .ok_or_else(|| anyhow::anyhow!("the ranks' points do not cover the scan's {n} points"))
+    }
+
     /// Did every rank reach the work, with the same run? First the counterpart of the two
     /// all-reductions in [`report_error`] (module docs; this rank contributes "not failed"),
-    /// then the least and greatest CRC-32 of the resolved scenario and `--per-star` over the
-    /// ranks (ranks given different scenarios, as an MPMD `mpirun ... : ...` can, would merge
-    /// into no run). Either way every rank learns the same and stops: [`Quiet`], or on rank 0
-    /// the error, said once.
-    fn agree_all_started(
-        &mut self,
-        scenario: &crate::scenario::Scenario,
-        per_star: bool,
-    ) -> anyhow::Result<()> {
+    /// then the least and greatest CRC-32 of `fingerprint` (for a run, its resolved scenario and
+    /// `--per-star`; for a scan, every point's resolved scenario) over the ranks (ranks given
+    /// different runs, as an MPMD `mpirun ... : ...` can, would merge into no run; `what` names
+    /// them in the error). Either way every rank learns the same and stops: [`Quiet`], or on
+    /// rank 0 the error, said once.
+    fn agree_all_started(&mut self, fingerprint: &[u8], what: &str) -> anyhow::Result<()> {
         if self.size == 1 {
             return Ok(());
         }
@@ -340,10 +448,7 @@ impl Ranks {
             self.finish();
             return Err(Quiet.into());
         }
-        let mut hasher = crc32fast::Hasher::new();
-        hasher.update(scenario.resolved_toml().as_bytes());
-        hasher.update(&[u8::from(per_star)]);
-        let crc = i64::from(hasher.finalize());
+        let crc = i64::from(crc32fast::hash(fingerprint));
         let (mut least, mut greatest) = (0i64, 0i64);
         let op = mpi::collective::SystemOperation::min();
         self.world.all_reduce_into(&crc, &mut least, op);
@@ -357,8 +462,7 @@ impl Ranks {
             }
             self.ending = Ending::PrintThenFinalize;
             anyhow::bail!(
-                "the {} MPI ranks were given different runs (resolved scenario or --per-star): \
-                 give every rank the same arguments",
+                "the {} MPI ranks were given different {what}: give every rank the same arguments",
                 self.size
             );
         }

@@ -12,11 +12,19 @@
 //! on the thread count), with a progress bar on stderr when it is a terminal and a notice per
 //! finished point; print the table or the JSON; write the file. A point that fails stops the
 //! scan before any file is written.
+//!
+//! Under MPI (`--features mpi`, `mpirun -n K erasure scan ...`): every rank does the same up to
+//! the points, which the ranks deal among themselves round-robin (the point of index i on rank
+//! i mod K), each point whole on its rank's `--threads`; rank 0 gathers them in point order and
+//! goes on alone (prints, writes), with the bits of the one-process scan (`commands::mpi`,
+//! "Scans", says why round-robin and what crosses ranks). A point that fails on any rank ends
+//! the scan with its error, said by rank 0, and no file.
 
 use crate::output::stdout::{emit, notice};
 use crate::provenance::{Provenance, json_with_provenance};
 use crate::report::scan::{
-    MAX_POINTS_UNCONFIRMED, MAX_WORK_UNCONFIRMED, ScanAxis, ScanDefinition, overrides_text,
+    MAX_POINTS_UNCONFIRMED, MAX_WORK_UNCONFIRMED, PointResult, ScanAxis, ScanDefinition, ScanError,
+    ScanPlan, overrides_text,
 };
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -43,7 +51,8 @@ pub struct Args {
     #[arg(long)]
     pub json: bool,
     /// Worker threads of every point's run (never changes a number in the results); at most
-    /// the machine's cores.
+    /// the machine's cores. Under MPI (`--features mpi`), per rank; default there: this rank's
+    /// cores divided by the ranks on its node (at least 1).
     #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(1..))]
     pub threads: Option<u64>,
     /// Run a scan of more than 100 points, or of more expected work than one `erasure run` may
@@ -146,7 +155,58 @@ fn progress_bar(point: usize, count: usize, stars: u64) -> Option<indicatif::Pro
     Some(bar)
 }
 
-pub fn execute(args: Args) -> anyhow::Result<()> {
+/// Run the points `indices` of `plan` one after another, each on `threads` threads (the bits do
+/// not depend on the thread count), with a progress bar per point on a terminal, its hybrid
+/// sampler warning and a notice when it ends; the results in the order of `indices`. The
+/// one-process scan runs all the points so; under MPI rank 0 runs its own share so.
+fn run_points(
+    plan: &ScanPlan,
+    indices: &[usize],
+    threads: usize,
+) -> Result<Vec<PointResult>, ScanError> {
+    let started = Instant::now();
+    let mut results = Vec::with_capacity(indices.len());
+    for (k, &i) in indices.iter().enumerate() {
+        let point = &plan.points[i];
+        let point_started = Instant::now();
+        let bar = progress_bar(i, plan.len(), point.setup.spec.stars);
+        let progress = || {
+            if let Some(b) = &bar {
+                b.inc(1);
+            }
+        };
+        let result = plan.run_point(i, Some(threads), &progress)?;
+        if let Some(b) = &bar {
+            b.finish_and_clear();
+        }
+        crate::commands::run::hybrid_warning(&result.summary);
+        // The mean time per point so far: the expected work is a poor clock for the hybrid
+        // sampler, whose cost is mostly pendulum steps and the few strong encounters.
+        let elapsed = started.elapsed().as_secs_f64();
+        let left = if k + 1 < indices.len() {
+            format!(
+                "; about {:.0} s left at the mean time per point so far",
+                elapsed / (k + 1) as f64 * (indices.len() - k - 1) as f64
+            )
+        } else {
+            String::new()
+        };
+        notice(&format!(
+            "scan point {} of {} done in {:.1} s ({}){left}",
+            i + 1,
+            plan.len(),
+            point_started.elapsed().as_secs_f64(),
+            overrides_text(&point.overrides)
+        ));
+        results.push(result);
+    }
+    Ok(results)
+}
+
+pub fn execute(#[allow(unused_mut)] mut args: Args) -> anyhow::Result<()> {
+    // Under MPI: which rank this is, ranks > 0 silenced, --threads per rank (`commands::mpi`).
+    #[cfg(feature = "mpi")]
+    let mut ranks = super::mpi::Ranks::start_scan(&mut args)?;
     let base = args.scenario.load(&[])?;
     if let Some(axis) = args
         .vary
@@ -205,41 +265,24 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
     )?;
 
     let threads = super::run::capped_threads(args.threads);
-    let started = Instant::now();
-    let mut results = Vec::with_capacity(plan.len());
-    for (i, point) in plan.points.iter().enumerate() {
-        let point_started = Instant::now();
-        let bar = progress_bar(i, plan.len(), point.setup.spec.stars);
-        let progress = || {
-            if let Some(b) = &bar {
-                b.inc(1);
-            }
-        };
-        let result = plan.run_point(i, Some(threads), &progress)?;
-        if let Some(b) = &bar {
-            b.finish_and_clear();
-        }
-        crate::commands::run::hybrid_warning(&result.summary);
-        // The mean time per point so far: the expected work is a poor clock for the hybrid
-        // sampler, whose cost is mostly pendulum steps and the few strong encounters.
-        let elapsed = started.elapsed().as_secs_f64();
-        let left = if i + 1 < plan.len() {
-            format!(
-                "; about {:.0} s left at the mean time per point so far",
-                elapsed / (i + 1) as f64 * (plan.len() - i - 1) as f64
-            )
-        } else {
-            String::new()
-        };
-        notice(&format!(
-            "scan point {} of {} done in {:.1} s ({}){left}",
-            i + 1,
-            plan.len(),
-            point_started.elapsed().as_secs_f64(),
-            overrides_text(&point.overrides)
-        ));
-        results.push(result);
-    }
+    #[cfg(not(feature = "mpi"))]
+    let results = run_points(&plan, &(0..plan.len()).collect::<Vec<_>>(), threads)?;
+    // Under MPI the ranks deal the points among themselves and rank 0 goes on with all of them
+    // in point order (`commands::mpi`); the other ranks stop here.
+    #[cfg(feature = "mpi")]
+    let Some(results) = ranks.run_scan(
+        &plan,
+        threads,
+        |mine| run_points(&plan, mine, threads),
+        |mine| {
+            mine.iter()
+                .map(|&i| plan.run_point_share(i, Some(threads), &|| ()))
+                .collect()
+        },
+    )?
+    else {
+        return Ok(());
+    };
     let (report, summaries) = crate::report::scan::assemble(&plan, results);
     let provenance = Provenance::of(&base);
 

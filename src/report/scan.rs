@@ -27,24 +27,27 @@
 //! overrides), so a point's run is the run `erasure run --set ... --set k_1=v_1 ...` would
 //! make, bit for bit (`tests/scan.rs`).
 //!
-//! # Distributing points (the MPI hook)
+//! # Distributing points (MPI)
 //! Points are independent: [`ScanPlan::run_point`] runs point `i` alone (all threads, the
 //! same bits for any thread count, as `erasure run`) and returns its typed [`PointResult`];
-//! [`assemble`] puts the results, in point order, into the [`ScanResult`]. A distributed scan
-//! needs nothing else: rank r runs the points i with i mod K = r, say, and rank 0 gathers and
-//! assembles. What crosses ranks would be the point's accumulator
-//! (`montecarlo::accumulate::EnsembleAccumulator`, serialisable, as the job-array parts are)
-//! and rank 0 would rebuild the summary with [`super::run::summarise_accumulator`], which
-//! gives the bits of [`super::run::run_scenario`]'s. Not built yet: today points run one after
-//! another in this process.
+//! [`assemble`] puts the results, in point order, into the [`ScanResult`]. Under MPI
+//! (`commands::mpi`) a rank other than the one that assembles runs its points with
+//! [`ScanPlan::run_point_share`], which gives what crosses ranks, a [`PointShare`] (the point's
+//! erasure mass and its ensemble accumulator, `montecarlo::accumulate::EnsembleAccumulator`,
+//! plain serialisable data), and the assembling rank turns it into the point's
+//! [`PointResult`] with [`ScanPlan::point_result`], which rebuilds the run summary with
+//! [`super::run::summarise_accumulator`] (the predictions and the sampler's diagnostics computed
+//! again from the point's setup: the bits of [`super::run::run_scenario`]'s summary, as for
+//! `erasure merge`).
 
 use super::ReportError;
 use super::finite;
-use super::run::{RunOutput, run_scenario, setup};
+use super::run::{RunOutput, run_scenario, setup, summarise_accumulator};
+use crate::montecarlo::accumulate::EnsembleAccumulator;
 use crate::montecarlo::summary::{RunSetup, RunSummary};
 use crate::scenario::{Override, Scenario, ScenarioError};
 use crate::units;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A scan of more points than this needs the user's confirmation (`erasure scan --yes`): a
 /// product typed by mistake (`--vary a=1,...,50 --vary b=1,...,50`) is 2500 runs.
@@ -315,24 +318,94 @@ impl ScanPlan {
 
     /// Run point `index` alone: its analytic report (for the erasure mass), then its ensemble
     /// on `threads` threads (None: rayon's default; the bits do not depend on it), `progress`
-    /// called once per finished star. The hook a distributed scan calls (module docs).
+    /// called once per finished star.
     pub fn run_point(
         &self,
         index: usize,
         threads: Option<usize>,
         progress: &(dyn Fn() + Sync),
     ) -> Result<PointResult, ScanError> {
+        let (erasure_mass_msun, RunOutput { summary, .. }) =
+            self.run_whole(index, threads, progress)?;
+        Ok(self.point_summary(index, erasure_mass_msun, summary))
+    }
+
+    /// Run point `index` as [`ScanPlan::run_point`] does, but keep what another process needs
+    /// to rebuild its result ([`ScanPlan::point_result`]): the erasure mass and the ensemble's
+    /// accumulator. For a distributed scan (module docs).
+    pub fn run_point_share(
+        &self,
+        index: usize,
+        threads: Option<usize>,
+        progress: &(dyn Fn() + Sync),
+    ) -> Result<PointShare, ScanError> {
+        let (erasure_mass_msun, RunOutput { accumulator, .. }) =
+            self.run_whole(index, threads, progress)?;
+        Ok(PointShare {
+            index,
+            erasure_mass_msun,
+            accumulator,
+        })
+    }
+
+    /// Point `index`'s analytic erasure mass and its whole run, failures naming the point.
+    fn run_whole(
+        &self,
+        index: usize,
+        threads: Option<usize>,
+        progress: &(dyn Fn() + Sync),
+    ) -> Result<(Option<f64>, RunOutput), ScanError> {
         let p = &self.points[index];
-        let failed = |stage, source| ScanError::PointFailed {
+        let analytic =
+            super::analytic(&p.scenario).map_err(|e| self.failed(index, "analytic model", e))?;
+        let output = run_scenario(&p.setup, threads, false, progress)
+            .map_err(|e| self.failed(index, "its run failed", e))?;
+        Ok((analytic.erasure_mass_msun, output))
+    }
+
+    /// The [`PointResult`] of a [`PointShare`] of this plan: the run summary rebuilt from the
+    /// accumulator ([`super::run::summarise_accumulator`], the bits of the summary
+    /// [`ScanPlan::run_point`] makes). Refused if the share is not of a point of this plan or
+    /// does not cover all its stars.
+    pub fn point_result(&self, share: PointShare) -> Result<PointResult, String> {
+        let Some(p) = self.points.get(share.index) else {
+            return Err(format!(
+                "a share of point index {} of a scan of {} points",
+                share.index,
+                self.len()
+            ));
+        };
+        let stars = p.setup.spec.stars;
+        if share.accumulator.stars != (0..stars) {
+            return Err(format!(
+                "the share of scan point {} covers the stars {:?}, not 0..{stars}",
+                share.index + 1,
+                share.accumulator.stars
+            ));
+        }
+        let summary = summarise_accumulator(&p.setup, &share.accumulator);
+        Ok(self.point_summary(share.index, share.erasure_mass_msun, summary))
+    }
+
+    fn failed(&self, index: usize, stage: &'static str, source: ReportError) -> ScanError {
+        ScanError::PointFailed {
             index,
             count: self.len(),
-            overrides: overrides_text(&p.overrides),
+            overrides: overrides_text(&self.points[index].overrides),
             stage,
             source: Box::new(source),
-        };
-        let analytic = super::analytic(&p.scenario).map_err(|e| failed("analytic model", e))?;
-        let RunOutput { summary, .. } = run_scenario(&p.setup, threads, false, progress)
-            .map_err(|e| failed("its run failed", e))?;
+        }
+    }
+
+    /// Point `index`'s summary row from its run summary and erasure mass (copied, none
+    /// recomputed: module docs).
+    fn point_summary(
+        &self,
+        index: usize,
+        erasure_mass_msun: Option<f64>,
+        summary: RunSummary,
+    ) -> PointResult {
+        let p = &self.points[index];
         let per_gyr = units::per_time_unit_to_per_gyr;
         let pair = |i: Option<crate::montecarlo::statistics::Interval>, factor: f64| {
             i.map(|i| [i.lo * factor, i.hi * factor])
@@ -356,7 +429,7 @@ impl ScanPlan {
             },
             d_ii_analytic_kpc2_km2_s2_per_gyr: per_gyr(summary.d_analytic),
             t_diff_gyr: finite(units::to_gyr(summary.diffusion_time)),
-            erasure_mass_msun: analytic.erasure_mass_msun,
+            erasure_mass_msun,
             last_time_gyr: last.map_or(0.0, |s| units::to_gyr(s.time)),
             escaped_fraction: last.map_or(0.0, |s| s.escaped.value),
             escaped_fraction_ci68: last.and_then(|s| pair(s.escaped_ci68, 1.0)),
@@ -365,8 +438,21 @@ impl ScanPlan {
             d_ii_measured_ci68_kpc2_km2_s2_per_gyr: last
                 .and_then(|s| pair(s.diffusion_ci68, per_gyr(1.0))),
         };
-        Ok(PointResult { point, summary })
+        PointResult { point, summary }
     }
+}
+
+/// What a rank sends for one point of a distributed scan ([`ScanPlan::run_point_share`]):
+/// exact data (floats as their bits in a binary encoding), from which
+/// [`ScanPlan::point_result`] rebuilds the point's result.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PointShare {
+    /// The point's index in the plan.
+    pub index: usize,
+    /// The analytic report's erasure mass, M_sun ([`ScanPoint::erasure_mass_msun`]).
+    pub erasure_mass_msun: Option<f64>,
+    /// The accumulator of all the point's stars.
+    pub accumulator: EnsembleAccumulator,
 }
 
 /// The scan's report: its definition and one summary per point (the `erasure scan --json`

@@ -1,11 +1,15 @@
 //! MPI ensembles (issue 12 item 1), only with `--features mpi` (`cargo test --features mpi
 //! --test mpi`; needs Open MPI's `mpirun`, installed by `.ci/install-deps`): `mpirun -n K
 //! erasure run` must give, for K = 1, 2, 3, the bits of the one-process run: every HDF5
-//! dataset and root attribute (provenance's `command` aside, which is the same argv here
+//! dataset and attribute (provenance's `command` aside, which is the same argv here
 //! anyway), the JSON, the table, and with `--per-star` the `/stars/` group; the ranks > 0 print
 //! nothing (stdout is exactly one run's). K = 3 over 2 stars leaves rank 0 with no star. A bad
 //! scenario fails on every rank and is said once, with no rank left waiting; ranks given
-//! different runs are refused. Tiny scenarios (7 and 2 stars): a few seconds in all.
+//! different runs are refused. `mpirun -n K erasure scan` (issue 12 item 3) must give, for K =
+//! 1, 2, 3 over 4 points and K = 3 over 2 points (rank 2 idle), the one-process scan's bits:
+//! every point's group, the summary table, the root attributes, the JSON and the table; a point
+//! that fails on rank 1 is said once by rank 0, naming the rank and the point, with a non-zero
+//! exit and no file. Tiny scenarios (2 to 7 stars, 0.3 Gyr): about a minute in all.
 #![cfg(feature = "mpi")]
 
 use hdf5::types::{IntSize, TypeDescriptor, VarLenUnicode};
@@ -87,51 +91,70 @@ fn ok(dir: &Path, ranks: Option<usize>, args: &[&str]) -> (String, String) {
     )
 }
 
-/// Every dataset (as exact bits, in every group) and root attribute of an HDF5 file, `command`
-/// left out, in a sorted, printable form: two files give equal lists iff their contents agree
-/// bit for bit.
+/// An HDF5 dataset's or attribute's value as exact bits, with its shape (and for integers and
+/// strings, their type): two equal texts iff equal values.
+fn value_text(c: &hdf5::Container) -> String {
+    let shape = c.shape();
+    match c.dtype().unwrap().to_descriptor().unwrap() {
+        TypeDescriptor::Float(_) => format!(
+            "{shape:?} {:x?}",
+            c.read_raw::<f64>()
+                .unwrap()
+                .iter()
+                .map(|x| x.to_bits())
+                .collect::<Vec<_>>()
+        ),
+        TypeDescriptor::Unsigned(IntSize::U1) => {
+            format!("{shape:?} u8 {:?}", c.read_raw::<u8>().unwrap())
+        }
+        TypeDescriptor::Unsigned(_) => format!("{shape:?} u {:?}", c.read_raw::<u64>().unwrap()),
+        TypeDescriptor::Integer(_) => format!("{shape:?} i {:?}", c.read_raw::<i64>().unwrap()),
+        TypeDescriptor::VarLenUnicode => format!(
+            "{shape:?} s {:?}",
+            c.read_raw::<VarLenUnicode>()
+                .unwrap()
+                .iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+        ),
+        other => panic!("unexpected type {other:?}"),
+    }
+}
+
+/// Every attribute of `location` as (`path@name`, value), `command` left out.
+fn attributes(location: &hdf5::Location, path: &str, out: &mut Vec<(String, String)>) {
+    for name in location.attr_names().unwrap() {
+        if name == "command" {
+            continue;
+        }
+        out.push((
+            format!("{path}@{name}"),
+            value_text(&location.attr(&name).unwrap()),
+        ));
+    }
+}
+
+/// `group`'s attributes, datasets (with theirs) and subgroups, recursively.
+fn walk(group: &hdf5::Group, out: &mut Vec<(String, String)>) {
+    attributes(group, &group.name(), out);
+    for ds in group.datasets().unwrap() {
+        attributes(&ds, &ds.name(), out);
+        out.push((ds.name(), value_text(&ds)));
+    }
+    for sub in group.groups().unwrap() {
+        walk(&sub, out);
+    }
+}
+
+/// Every attribute and dataset of an HDF5 file (as exact bits, in every group; the root's
+/// `command` left out), in a sorted, printable form: two files give equal lists iff their
+/// contents agree bit for bit. A run file and a scan file (a group per point, each with its
+/// run's groups) alike.
 fn contents(path: &Path) -> Vec<(String, String)> {
     let _guard = opening_in_process();
     let file = hdf5::File::open(path).unwrap();
     let mut out = Vec::new();
-    for name in file.attr_names().unwrap() {
-        if name == "command" {
-            continue;
-        }
-        let attr = file.attr(&name).unwrap();
-        let value = match attr.dtype().unwrap().to_descriptor().unwrap() {
-            TypeDescriptor::Unsigned(_) => attr.read_scalar::<u64>().unwrap().to_string(),
-            _ => attr.read_scalar::<VarLenUnicode>().unwrap().to_string(),
-        };
-        out.push((format!("@{name}"), value));
-    }
-    for group in file.groups().unwrap() {
-        for ds in group.datasets().unwrap() {
-            let value = match ds.dtype().unwrap().to_descriptor().unwrap() {
-                TypeDescriptor::Float(_) => format!(
-                    "{:?} {:x?}",
-                    ds.shape(),
-                    ds.read_raw::<f64>()
-                        .unwrap()
-                        .iter()
-                        .map(|x| x.to_bits())
-                        .collect::<Vec<_>>()
-                ),
-                TypeDescriptor::Unsigned(IntSize::U1) => {
-                    format!("{:?} u8 {:?}", ds.shape(), ds.read_raw::<u8>().unwrap())
-                }
-                TypeDescriptor::Unsigned(_) => {
-                    format!("{:?} {:?}", ds.shape(), ds.read_raw::<u64>().unwrap())
-                }
-                TypeDescriptor::Integer(_) => {
-                    format!("{:?} {:?}", ds.shape(), ds.read_raw::<i64>().unwrap())
-                }
-                other => panic!("{}: unexpected type {other:?}", ds.name()),
-            };
-            let units: VarLenUnicode = ds.attr("units").unwrap().read_scalar().unwrap();
-            out.push((ds.name(), format!("{value} [{units}]")));
-        }
-    }
+    walk(&file, &mut out);
     out.sort();
     out
 }
@@ -160,12 +183,19 @@ fn strs(v: &[String]) -> Vec<&str> {
     v.iter().map(String::as_str).collect()
 }
 
-/// `erasure run s.toml --threads 1 EXTRA --out FILE` (table) and `... --json --out FILE.json.h5`
-/// under `ranks`, against the one-process run: JSON, table and both files bit for bit, nothing
-/// printed twice, the ranks named on stderr.
-fn same_as_one_process(dir: &Path, extra: &[&str], ranks: &[usize]) {
-    let with = |out: &str, json: bool| {
-        let mut a = vec!["run", "s.toml", "--threads", "1"];
+/// `erasure ARGS --out FILE` (table) and `erasure ARGS --json --out FILE` under each of
+/// `ranks`, against one process: JSON, table and both files bit for bit, nothing printed twice,
+/// the ranks named on stderr once; and a control, `ARGS CONTROL` under 2 ranks, whose file
+/// must differ. The one process's file contents and, per rank count, the stderr of its table
+/// run, for the caller's own checks.
+fn same_as_one_process(
+    dir: &Path,
+    args: &[&str],
+    control: &[&str],
+    ranks: &[usize],
+) -> (Vec<(String, String)>, Vec<String>) {
+    let with = |extra: &[&str], out: &str, json: bool| {
+        let mut a = args.to_vec();
         a.extend_from_slice(extra);
         if json {
             a.push("--json");
@@ -173,27 +203,20 @@ fn same_as_one_process(dir: &Path, extra: &[&str], ranks: &[usize]) {
         a.extend_from_slice(&["--out", out]);
         a.into_iter().map(String::from).collect::<Vec<_>>()
     };
-    let (one_table, _) = ok(dir, None, &strs(&with("one.h5", false)));
-    let (one_json, _) = ok(dir, None, &strs(&with("one-json.h5", true)));
+    let (one_table, _) = ok(dir, None, &strs(&with(&[], "one.h5", false)));
+    let (one_json, _) = ok(dir, None, &strs(&with(&[], "one-json.h5", true)));
     let one = contents(&dir.join("one.h5"));
     assert!(one.len() > 20, "the comparison sees the datasets: {one:?}");
     assert_eq!(contents(&dir.join("one-json.h5")), one);
-    if extra.contains(&"--per-star") {
-        assert!(
-            one.iter().any(|(name, _)| name == "/stars/x_kpc_km_s"),
-            "the per-star rows are compared: {one:?}"
-        );
-    }
 
-    // Control: the comparison can fail (another seed changes datasets, JSON and the attribute).
-    let mut seed7 = with("seed7.h5", false);
-    seed7.extend(["--seed".to_string(), "7".to_string()]);
-    ok(dir, Some(2), &strs(&seed7));
-    assert_ne!(contents(&dir.join("seed7.h5")), one);
+    // Control: the comparison can fail.
+    ok(dir, Some(2), &strs(&with(control, "control.h5", false)));
+    assert_ne!(contents(&dir.join("control.h5")), one, "{control:?}");
 
+    let mut stderrs = Vec::new();
     for &k in ranks {
         let out = format!("k{k}.h5");
-        let (table, stderr) = ok(dir, Some(k), &strs(&with(&out, false)));
+        let (table, stderr) = ok(dir, Some(k), &strs(&with(&[], &out, false)));
         assert_eq!(
             table_without_written(&table),
             table_without_written(&one_table),
@@ -201,7 +224,7 @@ fn same_as_one_process(dir: &Path, extra: &[&str], ranks: &[usize]) {
         );
         assert_eq!(contents(&dir.join(&out)), one, "{k} ranks: {out}");
         let out = format!("k{k}-json.h5");
-        let (json, _) = ok(dir, Some(k), &strs(&with(&out, true)));
+        let (json, _) = ok(dir, Some(k), &strs(&with(&[], &out, true)));
         // The whole stdout is one JSON object: the ranks > 0 printed nothing.
         assert_eq!(
             json_without_command(&json),
@@ -216,26 +239,42 @@ fn same_as_one_process(dir: &Path, extra: &[&str], ranks: &[usize]) {
         } else {
             assert_eq!(notices, 0, "one rank is the one-process run: {stderr}");
         }
+        stderrs.push(stderr);
+    }
+    (one, stderrs)
+}
+
+/// `erasure run s.toml --threads 1 EXTRA` under `ranks` against one process
+/// ([`same_as_one_process`]; the control: another seed).
+fn run_same_as_one_process(dir: &Path, extra: &[&str], ranks: &[usize]) {
+    let mut args = vec!["run", "s.toml", "--threads", "1"];
+    args.extend_from_slice(extra);
+    let (one, _) = same_as_one_process(dir, &args, &["--seed", "7"], ranks);
+    if extra.contains(&"--per-star") {
+        assert!(
+            one.iter().any(|(name, _)| name == "/stars/x_kpc_km_s"),
+            "the per-star rows are compared: {one:?}"
+        );
     }
 }
 
 #[test]
 fn one_two_and_three_ranks_equal_one_process_bit_for_bit() {
     let dir = tmpdir("equal");
-    same_as_one_process(&dir, &[], &[1, 2, 3]);
+    run_same_as_one_process(&dir, &[], &[1, 2, 3]);
 }
 
 #[test]
 fn per_star_rows_over_ranks_equal_one_process_bit_for_bit() {
     let dir = tmpdir("per-star");
-    same_as_one_process(&dir, &["--per-star"], &[2, 3]);
+    run_same_as_one_process(&dir, &["--per-star"], &[2, 3]);
 }
 
 #[test]
 fn more_ranks_than_stars_leaves_a_rank_empty_and_changes_no_bit() {
     // 3 ranks over 2 stars: rank 0 runs [0, 0), rank 1 [0, 1), rank 2 [1, 2).
     let dir = tmpdir("empty");
-    same_as_one_process(&dir, &["--stars", "2", "--per-star"], &[3]);
+    run_same_as_one_process(&dir, &["--stars", "2", "--per-star"], &[3]);
 }
 
 #[test]
@@ -326,4 +365,133 @@ fn a_failure_on_one_rank_or_different_runs_end_every_rank() {
     assert_eq!(stderr.matches("erasure: error:").count(), 1, "{stderr}");
     assert!(stderr.contains("were given different runs"), "{stderr}");
     assert!(out.stdout.is_empty());
+}
+
+/// `erasure scan s.toml --threads 1 --vary VARY...` of `points` points under `ranks` against
+/// one process ([`same_as_one_process`]: every point's group, the summary table and the root
+/// attributes bit for bit; the control: a higher mass_min_msun, which changes every point);
+/// rank 0 reports its own points, the other ranks none.
+fn scan_same_as_one_process(dir: &Path, vary: &[&str], points: usize, ranks: &[usize]) {
+    let mut args = vec!["scan", "s.toml", "--threads", "1"];
+    for v in vary {
+        args.extend(["--vary", v]);
+    }
+    let control = ["--set", "subhaloes.mass_min_msun=2e8"];
+    let (one, stderrs) = same_as_one_process(dir, &args, &control, ranks);
+    for i in 0..points {
+        let group = format!("/point_{i:03}/time_series/");
+        assert!(
+            one.iter()
+                .filter(|(name, _)| name.starts_with(&group))
+                .count()
+                > 10,
+            "{group} is compared: {one:?}"
+        );
+    }
+    assert!(
+        !one.iter()
+            .any(|(name, _)| name.starts_with(&format!("/point_{points:03}"))),
+        "{points} points only: {one:?}"
+    );
+    assert!(
+        one.iter()
+            .any(|(name, _)| name == "/summary/escaped_fraction"),
+        "{one:?}"
+    );
+    for (k, stderr) in ranks.iter().zip(&stderrs) {
+        assert_eq!(
+            stderr.matches("done in").count(),
+            points.div_ceil(*k),
+            "{k} ranks: {stderr}"
+        );
+        if *k > 1 {
+            assert!(
+                stderr.contains(&format!("{points} points dealt round-robin")),
+                "{stderr}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_scan_over_one_two_and_three_ranks_equals_one_process_bit_for_bit() {
+    // 4 points: under 3 ranks, rank 0 runs points 0 and 3, ranks 1 and 2 one each.
+    let dir = tmpdir("scan");
+    scan_same_as_one_process(
+        &dir,
+        &["subhaloes.wdm_mass_kev=3,30", "ensemble.stars=2,4"],
+        4,
+        &[1, 2, 3],
+    );
+}
+
+#[test]
+fn a_scan_of_fewer_points_than_ranks_leaves_a_rank_idle_and_changes_no_bit() {
+    // 3 ranks over 2 points: rank 2 runs none and sends an empty share.
+    let dir = tmpdir("scan-idle");
+    scan_same_as_one_process(&dir, &["seed=1,2"], 2, &[3]);
+}
+
+#[test]
+fn a_scan_point_failing_on_another_rank_is_said_by_rank_0_with_a_non_zero_exit() {
+    let dir = tmpdir("scan-fails");
+    // An OLR scan whose second point (r_core = 10 kpc) has no co-rotation radius at 35
+    // km/s/kpc: its run sets up (the OLR exists), but its analytic report (which places
+    // co-rotation too) fails as the point runs.
+    let scan = |vary: &str, out: &str| {
+        vec![
+            "scan".to_string(),
+            "s.toml".into(),
+            "--set".into(),
+            "resonance.n_r=1".into(),
+            "--vary".into(),
+            vary.into(),
+            "--threads".into(),
+            "1".into(),
+            "--out".into(),
+            out.into(),
+        ]
+    };
+    let says = "scan point 2 of ";
+    let why = "(index 1: galaxy.core_radius_kpc = 10): analytic model";
+    // In one process: the point's own failure.
+    let out = erasure(
+        &dir,
+        None,
+        &strs(&scan("galaxy.core_radius_kpc=0.1,10", "one.h5")),
+    );
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains(says) && stderr.contains(why), "{stderr}");
+    assert!(!dir.join("one.h5").exists());
+    // The control: the first point alone runs.
+    ok(
+        &dir,
+        Some(2),
+        &strs(&scan("galaxy.core_radius_kpc=0.1,0.2", "good.h5")),
+    );
+    assert!(dir.join("good.h5").exists());
+
+    // Point 1 on rank 1 of 2; on rank 1 of 3, with rank 2's good point received after it.
+    for (k, values) in [(2, "0.1,10"), (3, "0.1,10,0.2")] {
+        let out_file = format!("k{k}.h5");
+        let vary = format!("galaxy.core_radius_kpc={values}");
+        let out = erasure(&dir, Some(k), &strs(&scan(&vary, &out_file)));
+        assert!(!out.status.success(), "{k} ranks: a non-zero exit");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(
+            stderr.matches("erasure: error:").count(),
+            1,
+            "{k} ranks: the error once: {stderr}"
+        );
+        assert!(
+            stderr.contains(&format!("MPI rank 1 of {k}"))
+                && stderr.contains(says)
+                && stderr.contains(why)
+                && stderr.contains("does not exist"),
+            "{k} ranks: rank 0 names the rank, the point and the cause: {stderr}"
+        );
+        assert!(out.stdout.is_empty(), "no results: {:?}", out.stdout);
+        assert!(!dir.join(&out_file).exists(), "{k} ranks: no file");
+    }
 }

@@ -474,15 +474,13 @@ fn calibrated_sampler_scales_each_kick_by_the_root_of_the_response() {
     }
 }
 
-/// The hybrid sampler's weak sums are integrals of the plain impulse: `response = "calibrated"`
-/// with `sampler = "hybrid"` is refused, naming the key; with the exact sampler it loads.
+/// `response = "calibrated"` loads with the default hybrid sampler (fixed-centre kicks: its
+/// calibrated split, `montecarlo::hybrid` "Calibrated response") and with the exact one; the
+/// pairs the hybrid still refuses are in `tests/scenario_errors.rs`.
 #[test]
-fn calibrated_response_needs_the_exact_sampler() {
+fn calibrated_response_loads_with_either_sampler() {
     let text = "[subhaloes]\nresponse = \"calibrated\"\n";
-    let err = erasure::scenario::parse(text, "calibrated.toml")
-        .unwrap_err()
-        .to_string();
-    assert!(err.contains("ensemble.sampler"), "{err}");
-    let ok = format!("{text}[ensemble]\nsampler = \"exact\"\n");
-    assert!(erasure::scenario::parse(&ok, "calibrated.toml").is_ok());
+    assert!(erasure::scenario::parse(text, "calibrated.toml").is_ok());
+    let exact = format!("{text}[ensemble]\nsampler = \"exact\"\n");
+    assert!(erasure::scenario::parse(&exact, "calibrated.toml").is_ok());
 }

@@ -12,6 +12,12 @@
 //!    modes, fixed-centre and tidal kicks; and a deliberately bad setting (a limit of 1e3
 //!    Delta I_half, which turns the whole heavy-tailed process into one Gaussian) is rejected by
 //!    the same comparison, so the test can fail.
+//! 4. The calibrated response (`[subhaloes] response = "calibrated"`, fixed-centre kicks): the
+//!    calibrated weak set is bounded by L (with controls), b* stays monotone, the calibrated
+//!    D_weak matches a Monte Carlo of the calibrated weak encounters, the strong sampler draws
+//!    the calibrated exact sampler's strong encounters, and whole ensembles agree as in 3 (two
+//!    limits and the bad setting in each mode; the impulse's hybrid against the calibrated
+//!    exact run is rejected too).
 //!
 //! The reduced ensemble scenario: the fiducial resonance (the corotation bar, Delta I_half = 151
 //! kpc km/s, tau_lib = 0.88 Gyr) and population restricted to M in [1e9, 1e10] M_sun (88% of the
@@ -23,10 +29,12 @@
 //! left out here, only add weak variance, whose value is checked by quadrature in test 1 (and
 //! they are in the strong-sampler tests).
 
+use erasure::diffusion::calibrated::{ResponseTable, calibrated_diffusion_coefficient};
 use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler, KickModel};
 use erasure::montecarlo::hybrid::{HybridSampler, RunSampler, WeakBoundary};
 use erasure::montecarlo::star::{Initial, Mode, StarDynamics, StarState, single_kick_threshold};
 use erasure::montecarlo::{ensemble, ensemble::EnsembleSpec};
+use erasure::orbit::flyby::Frame;
 use erasure::resonance::Resonance;
 use erasure::rng::star_stream;
 use erasure::subhalo::{SubhaloPopulation, SubhaloProfile};
@@ -180,31 +188,37 @@ fn no_weak_encounter_exceeds_the_kick_limit() {
     }
 }
 
+/// b*(M, u) non-decreasing in M and non-increasing in u on a grid (M 1e5..1e10 M_sun, 20 per
+/// decade; u 0.5..1000.5 km/s by 5).
+fn assert_monotone(name: &str, b: &WeakBoundary) {
+    let masses: Vec<f64> = (0..=100)
+        .map(|k| 1e5 * 10f64.powf(k as f64 / 20.0))
+        .collect();
+    let speeds: Vec<f64> = (0..=200).map(|k| 0.5 + 5.0 * k as f64).collect();
+    for &u in &speeds {
+        for w in masses.windows(2) {
+            assert!(
+                b.radius(w[1], u) >= b.radius(w[0], u),
+                "{name}: b* falls with M at {:e}, u {u}",
+                w[0]
+            );
+        }
+    }
+    for &m in &masses {
+        for w in speeds.windows(2) {
+            assert!(
+                b.radius(m, w[1]) <= b.radius(m, w[0]),
+                "{name}: b* grows with u at M {m:e}, u {}",
+                w[0]
+            );
+        }
+    }
+}
+
 #[test]
 fn weak_boundary_is_monotone_in_mass_and_speed() {
     for (name, _, b, _) in boundaries() {
-        let masses: Vec<f64> = (0..=100)
-            .map(|k| 1e5 * 10f64.powf(k as f64 / 20.0))
-            .collect();
-        let speeds: Vec<f64> = (0..=200).map(|k| 0.5 + 5.0 * k as f64).collect();
-        for &u in &speeds {
-            for w in masses.windows(2) {
-                assert!(
-                    b.radius(w[1], u) >= b.radius(w[0], u),
-                    "{name}: b* falls with M at {:e}, u {u}",
-                    w[0]
-                );
-            }
-        }
-        for &m in &masses {
-            for w in speeds.windows(2) {
-                assert!(
-                    b.radius(m, w[1]) <= b.radius(m, w[0]),
-                    "{name}: b* grows with u at M {m:e}, u {}",
-                    w[0]
-                );
-            }
-        }
+        assert_monotone(&name, &b);
     }
 }
 
@@ -403,62 +417,67 @@ fn strong_sampler_draws_the_exact_strong_encounters() {
         let limit = 0.05;
         let exact = ExactSampler::new(&res, &pop, kick);
         let hybrid = HybridSampler::new(&res, &pop, kick, limit, res.libration_period() / 256.0);
-        let b = hybrid.boundary();
-        let mut rng = star_stream(11, 0);
-        let n_exact = 1_500_000;
-        let mut strong = Vec::new();
-        for _ in 0..n_exact {
-            let e = exact.sample(&mut rng);
-            if e.impact_parameter <= b.radius(e.mass, e.speed) {
-                strong.push(e);
-            }
-        }
-        let mut rng = star_stream(12, 0);
-        let (mut accepted, mut proposals) = (Vec::new(), 0u64);
-        while accepted.len() < 40_000 {
-            proposals += 1;
-            if let Some(e) = hybrid.next_event(&mut rng) {
-                accepted.push(e);
-            }
-        }
         let name = format!("{:?} {kick:?} (case {case})", profile.kind);
-        let pick = |v: &[erasure::montecarlo::Encounter],
-                    f: fn(&erasure::montecarlo::Encounter) -> f64| {
-            v.iter().map(f).collect::<Vec<f64>>()
-        };
-        for (what, f) in [
-            (
-                "mass",
-                (|e: &erasure::montecarlo::Encounter| e.mass) as fn(&_) -> f64,
-            ),
-            ("speed", |e| e.speed),
-            ("impact parameter", |e| e.impact_parameter),
-            ("kick", |e| e.delta_i),
-        ] {
-            let p = ks_two_sample_p(&pick(&strong, f), &pick(&accepted, f));
-            assert!(p > P_MIN, "{name}: strong {what} KS p = {p:e}");
-        }
-        let gamma = exact.rate();
-        let f_exact = strong.len() as f64 / n_exact as f64;
-        let rate_exact = gamma * f_exact;
-        let se_exact = gamma * (f_exact * (1.0 - f_exact) / n_exact as f64).sqrt();
-        let acc = accepted.len() as f64 / proposals as f64;
-        let rate_thin = hybrid.rate() * acc;
-        let se_thin = hybrid.rate() * (acc * (1.0 - acc) / proposals as f64).sqrt();
-        let z = (rate_exact - rate_thin) / (se_exact * se_exact + se_thin * se_thin).sqrt();
-        assert!(
-            z.abs() < K_SIGMA,
-            "{name}: strong rate {rate_exact} vs {rate_thin} (z {z})"
-        );
-        let quad = erasure::units::per_gyr_to_per_time_unit(
-            hybrid.diagnostics().strong_rate_per_myr * 1e3,
-        );
-        let zq = (rate_exact - quad) / se_exact;
-        assert!(
-            zq.abs() < K_SIGMA,
-            "{name}: strong rate {rate_exact} vs quadrature {quad}"
-        );
+        check_strong_sampler(&name, &exact, &hybrid);
     }
+}
+
+/// The strong sampler of `hybrid` against the draws of `exact` restricted to b <= b*(M, u)
+/// (`strong_sampler_draws_the_exact_strong_encounters`).
+fn check_strong_sampler(name: &str, exact: &ExactSampler, hybrid: &HybridSampler) {
+    let b = hybrid.boundary();
+    let mut rng = star_stream(11, 0);
+    let n_exact = 1_500_000;
+    let mut strong = Vec::new();
+    for _ in 0..n_exact {
+        let e = exact.sample(&mut rng);
+        if e.impact_parameter <= b.radius(e.mass, e.speed) {
+            strong.push(e);
+        }
+    }
+    let mut rng = star_stream(12, 0);
+    let (mut accepted, mut proposals) = (Vec::new(), 0u64);
+    while accepted.len() < 40_000 {
+        proposals += 1;
+        if let Some(e) = hybrid.next_event(&mut rng) {
+            accepted.push(e);
+        }
+    }
+    let pick = |v: &[erasure::montecarlo::Encounter],
+                f: fn(&erasure::montecarlo::Encounter) -> f64| {
+        v.iter().map(f).collect::<Vec<f64>>()
+    };
+    for (what, f) in [
+        (
+            "mass",
+            (|e: &erasure::montecarlo::Encounter| e.mass) as fn(&_) -> f64,
+        ),
+        ("speed", |e| e.speed),
+        ("impact parameter", |e| e.impact_parameter),
+        ("kick", |e| e.delta_i),
+    ] {
+        let p = ks_two_sample_p(&pick(&strong, f), &pick(&accepted, f));
+        assert!(p > P_MIN, "{name}: strong {what} KS p = {p:e}");
+    }
+    let gamma = exact.rate();
+    let f_exact = strong.len() as f64 / n_exact as f64;
+    let rate_exact = gamma * f_exact;
+    let se_exact = gamma * (f_exact * (1.0 - f_exact) / n_exact as f64).sqrt();
+    let acc = accepted.len() as f64 / proposals as f64;
+    let rate_thin = hybrid.rate() * acc;
+    let se_thin = hybrid.rate() * (acc * (1.0 - acc) / proposals as f64).sqrt();
+    let z = (rate_exact - rate_thin) / (se_exact * se_exact + se_thin * se_thin).sqrt();
+    assert!(
+        z.abs() < K_SIGMA,
+        "{name}: strong rate {rate_exact} vs {rate_thin} (z {z})"
+    );
+    let quad =
+        erasure::units::per_gyr_to_per_time_unit(hybrid.diagnostics().strong_rate_per_myr * 1e3);
+    let zq = (rate_exact - quad) / se_exact;
+    assert!(
+        zq.abs() < K_SIGMA,
+        "{name}: strong rate {rate_exact} vs quadrature {quad}"
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -601,13 +620,29 @@ fn ensemble_case_with_stars(
         ),
     };
     let exact = ExactSampler::new(&res, &pop, kick);
-    let a = run(&exact, &dyn_, seed, stars, duration);
+    let hybrid = |limit| HybridSampler::new(&res, &pop, kick, limit, dyn_.max_step);
+    compare_runs(&exact, &hybrid, &dyn_, d, duration, seed, limits, stars)
+}
+
+/// The exact run of `exact` and the runs of `hybrid(limit)` at `limits` (seeds `seed` and
+/// `seed` + 1000), compared.
+#[allow(clippy::too_many_arguments)]
+fn compare_runs(
+    exact: &ExactSampler,
+    hybrid: &dyn Fn(f64) -> HybridSampler,
+    dyn_: &StarDynamics,
+    d: f64,
+    duration: f64,
+    seed: u64,
+    limits: &[f64],
+    stars: u64,
+) -> Vec<(f64, (f64, f64, String))> {
+    let a = run(exact, dyn_, seed, stars, duration);
     limits
         .iter()
         .map(|&limit| {
-            let h = HybridSampler::new(&res, &pop, kick, limit, dyn_.max_step);
-            let b = run(&h, &dyn_, seed + 1000, stars, duration);
-            (limit, compare(&a, &b, d, mode == Mode::Pendulum))
+            let b = run(&hybrid(limit), dyn_, seed + 1000, stars, duration);
+            (limit, compare(&a, &b, d, dyn_.mode == Mode::Pendulum))
         })
         .collect()
 }
@@ -730,4 +765,268 @@ fn hybrid_runs_are_bit_identical_across_thread_counts() {
     let one = ensemble::run(&spec, &dyn_, &sampler, Some(1), &|| {}).expect("threads");
     let two = ensemble::run(&spec, &dyn_, &sampler, Some(2), &|| {}).expect("threads");
     assert_eq!(one, two);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 4. the calibrated response (`[subhaloes] response = "calibrated"`, fixed-centre kicks)
+
+fn shipped_table() -> ResponseTable {
+    ResponseTable::shipped().expect("the shipped response table")
+}
+
+/// The calibrated exact sampler and split of the fiducial population at L = 0.05 Delta I_half,
+/// Plummer and Hernquist, and the uncalibrated split of the same kicks (the control).
+fn calibrated_boundaries() -> Vec<(String, ExactSampler, WeakBoundary, WeakBoundary, f64)> {
+    let table = shipped_table();
+    let envelope = table.envelope(Frame::Inertial);
+    boundaries()
+        .into_iter()
+        .filter(|(_, exact, _, _)| exact.kick == KickModel::FixedCentre)
+        .map(|(name, exact, impulse, limit)| {
+            let calibrated = impulse.clone().with_response_envelope(envelope.clone());
+            let exact = exact.with_response(table.clone());
+            (
+                format!("{name} calibrated"),
+                exact,
+                calibrated,
+                impulse,
+                limit,
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn calibrated_weak_encounters_are_bounded_by_the_kick_limit() {
+    // The calibrated kicks sqrt(R) Delta I, drawn by the exact sampler's own code, against the
+    // split with the response envelope (`largest_weak_kick`: 3.2e5 random encounters per
+    // profile): none beyond L; the controls (the same split 20% too small, and the impulse's
+    // split, which ignores R up to 68 at M = 1e10 M_sun, b = 1 kpc) let kicks above L through.
+    for (name, exact, calibrated, impulse, limit) in calibrated_boundaries() {
+        let worst = largest_weak_kick(&exact, &calibrated, limit, 1.0);
+        let shrunk = largest_weak_kick(&exact, &calibrated, limit, 0.8);
+        let uncalibrated = largest_weak_kick(&exact, &impulse, limit, 1.0);
+        eprintln!(
+            "{name}: largest weak kick {worst:.4} L; controls: split x 0.8 {shrunk:.3} L, \
+             impulse split {uncalibrated:.3} L"
+        );
+        assert!(worst <= 1.0 + 1e-9, "{name}: a weak kick of {worst} L");
+        // the envelope bounds R over all speeds and lighter masses, yet random geometries still
+        // come within 11% of L (measured 0.894 L Plummer, 0.898 L Hernquist): not vacuous
+        assert!(worst > 0.8, "{name}: largest weak kick only {worst} L");
+        assert!(
+            shrunk > 1.0,
+            "{name}: control (x 0.8) not detected ({shrunk} L)"
+        );
+        assert!(
+            uncalibrated > 1.0,
+            "{name}: control (impulse split) not detected ({uncalibrated} L)"
+        );
+    }
+}
+
+#[test]
+fn calibrated_weak_boundary_is_monotone_in_mass_and_speed() {
+    // the strong sampler's table needs it with the envelope too; the grid straddles the table's
+    // mass nodes (1e8, 1e9, 1e10 M_sun)
+    for (name, _, b, _, _) in calibrated_boundaries() {
+        assert_monotone(&name, &b);
+    }
+}
+
+#[test]
+fn calibrated_weak_diffusion_matches_a_monte_carlo_of_the_weak_encounters() {
+    // As `weak_diffusion_matches_a_monte_carlo_of_the_weak_encounters`, with the calibrated
+    // kicks: D_weak of a decade = (Gamma_decade / 2) E[R Delta I^2 ; weak] from exact draws of
+    // the decade alone, against the calibrated quadrature (`per_mass_calibrated`: R and R^2
+    // against the speed hats), for the two top decades (inside the table's mass range, where R
+    // differs most from 1) at two limits. N = 2e6 per decade (8 streams of 2.5e5, summed in
+    // order): the weak kicks are bounded by L, so the sample variance gives the error (0.8-2.3%
+    // here); at 4e5 the lower decade at limit 0.25 fell 2.8 sigma low, the heavy tail's skew
+    // (3.2e7 draws: 0.4 sigma). The impulse's D_weak of the same decade is rejected (the test
+    // can fail).
+    let (res, fid) = fiducial();
+    let table = shipped_table();
+    let kick = KickModel::FixedCentre;
+    for limit in [0.05, 0.25] {
+        let step = res.libration_period() / 256.0;
+        let hybrid = HybridSampler::with_response(&res, &fid, kick, limit, step, Some(&table));
+        let impulse = HybridSampler::new(&res, &fid, kick, limit, step);
+        let weak = hybrid.weak_diffusion();
+        let weak_impulse = impulse.weak_diffusion();
+        let edges = hybrid.mass_bin_edges().to_vec();
+        for i in [3usize, 4] {
+            let mut pop = fid;
+            pop.mass_function.mass_min = edges[i];
+            pop.mass_function.mass_max = edges[i + 1];
+            let exact = ExactSampler::new(&res, &pop, kick).with_response(table.clone());
+            let b = hybrid.boundary();
+            let (streams, per_stream) = (8u64, 250_000u64);
+            let n = streams * per_stream;
+            let sums: Vec<(f64, f64)> = (0..streams)
+                .into_par_iter()
+                .map(|c| {
+                    let mut rng = star_stream(23, 8 * i as u64 + c);
+                    let (mut s2, mut s4) = (0.0, 0.0);
+                    for _ in 0..per_stream {
+                        let e = exact.sample(&mut rng);
+                        if e.impact_parameter > b.radius(e.mass, e.speed) {
+                            let q = e.delta_i * e.delta_i;
+                            s2 += q;
+                            s4 += q * q;
+                        }
+                    }
+                    (s2, s4)
+                })
+                .collect();
+            let s2: f64 = sums.iter().map(|s| s.0).sum();
+            let s4: f64 = sums.iter().map(|s| s.1).sum();
+            let (m2, m4) = (s2 / n as f64, s4 / n as f64);
+            let d_mc = 0.5 * exact.rate() * m2;
+            let se = 0.5 * exact.rate() * ((m4 - m2 * m2) / n as f64).sqrt();
+            eprintln!(
+                "limit {limit}, decade {:e}: D_weak calibrated quadrature {:.4e}, Monte Carlo \
+                 {:.4e} +- {:.1e} ({:.1}%); impulse quadrature {:.4e}",
+                edges[i],
+                weak[i],
+                d_mc,
+                se,
+                100.0 * se / d_mc,
+                weak_impulse[i]
+            );
+            assert!(
+                (d_mc - weak[i]).abs() < K_SIGMA * se,
+                "limit {limit}, decade {:e}: quadrature {} vs Monte Carlo {d_mc} +- {se}",
+                edges[i],
+                weak[i]
+            );
+            assert!(
+                (d_mc - weak_impulse[i]).abs() > K_SIGMA * se,
+                "limit {limit}, decade {:e}: the impulse's D_weak {} is not rejected",
+                edges[i],
+                weak_impulse[i]
+            );
+        }
+        // the decades' totals are the calibrated D_II
+        let total = erasure::units::per_gyr_to_per_time_unit(
+            hybrid.diagnostics().d_total_kpc2_km2_s2_per_gyr,
+        );
+        let d_cal = calibrated_diffusion_coefficient(&res, &fid, &table, Frame::Inertial);
+        assert!(
+            (total / d_cal - 1.0).abs() < 1e-5,
+            "limit {limit}: total {total} vs calibrated D {d_cal}"
+        );
+    }
+}
+
+#[test]
+fn calibrated_strong_sampler_draws_the_exact_strong_encounters() {
+    // As `strong_sampler_draws_the_exact_strong_encounters` with the calibrated kicks (the
+    // strong encounters must be the calibrated exact sampler's, sqrt(R) included): KS on M, u, b
+    // and Delta I, and the strong rate against the exact strong fraction and the quadrature.
+    let (res, fid) = fiducial();
+    let table = shipped_table();
+    let mut pop = fid;
+    pop.mass_function.mass_min = 1e8;
+    let kick = KickModel::FixedCentre;
+    let exact = ExactSampler::new(&res, &pop, kick).with_response(table.clone());
+    let step = res.libration_period() / 256.0;
+    let hybrid = HybridSampler::with_response(&res, &pop, kick, 0.05, step, Some(&table));
+    check_strong_sampler("calibrated Plummer FixedCentre", &exact, &hybrid);
+    // control: the impulse's strong sampler on the same split draws other kicks
+    let mut rng = star_stream(12, 0);
+    let impulse = ExactSampler::new(&res, &pop, kick);
+    let b = hybrid.boundary();
+    let (mut cal, mut imp) = (Vec::new(), Vec::new());
+    while cal.len() < 40_000 {
+        if let Some(e) = hybrid.next_event(&mut rng) {
+            cal.push(e.delta_i);
+        }
+    }
+    let mut rng = star_stream(13, 0);
+    while imp.len() < 40_000 {
+        let e = impulse.sample(&mut rng);
+        if e.impact_parameter <= b.radius(e.mass, e.speed) {
+            imp.push(e.delta_i);
+        }
+    }
+    let p = ks_two_sample_p(&cal, &imp);
+    eprintln!("control: impulse strong kicks against the calibrated, KS p = {p:.2e}");
+    assert!(
+        p < P_MIN,
+        "control: the impulse's strong kicks pass (KS p = {p:e})"
+    );
+}
+
+/// The calibrated reduced ensemble scenario: as [`reduced`] for fixed-centre kicks, with the bar
+/// weaker by 200 (not 25) in epsilon, so that the calibrated D (0.112 of the impulse's for this
+/// population) gives about the same D t / Delta I_half^2 in 1 Gyr (0.112 x 200/25 = 0.90 times
+/// the impulse case's): escapes stay common, and the bad setting is rejected at |z| ~ 12.
+fn reduced_calibrated() -> (Resonance, SubhaloPopulation, f64) {
+    let (mut res, mut pop) = fiducial();
+    res.epsilon /= 200.0;
+    pop.mass_function.mass_min = 1e8;
+    (res, pop, erasure::units::from_gyr(1.0))
+}
+
+/// [`compare_runs`] of the calibrated reduced scenario in `mode`: the calibrated exact sampler
+/// against the calibrated hybrid at `limits`, and, if `control`, the impulse's hybrid at the
+/// first limit (returned last, with the limit negated).
+fn calibrated_case(
+    mode: Mode,
+    seed: u64,
+    limits: &[f64],
+    control: bool,
+) -> Vec<(f64, (f64, f64, String))> {
+    let (res, pop, duration) = reduced_calibrated();
+    let table = shipped_table();
+    let dyn_ = dynamics(&res, mode);
+    let d = calibrated_diffusion_coefficient(&res, &pop, &table, Frame::Inertial);
+    let kick = KickModel::FixedCentre;
+    let exact = ExactSampler::new(&res, &pop, kick).with_response(table.clone());
+    let hybrid = |limit: f64| {
+        if limit < 0.0 {
+            HybridSampler::new(&res, &pop, kick, -limit, dyn_.max_step)
+        } else {
+            HybridSampler::with_response(&res, &pop, kick, limit, dyn_.max_step, Some(&table))
+        }
+    };
+    let mut all = limits.to_vec();
+    if control {
+        all.push(-limits[0]);
+    }
+    compare_runs(&exact, &hybrid, &dyn_, d, duration, seed, &all, STARS)
+}
+
+/// [`check`] with the impulse's hybrid (a negative limit) as a second bad setting.
+fn check_calibrated(cases: &[(f64, (f64, f64, String))], what: &str) {
+    for (limit, c) in cases {
+        if *limit < 0.0 {
+            eprintln!("{what}, impulse hybrid at limit {}: {}", -limit, c.2);
+            assert!(
+                !agrees(c),
+                "{what}: the impulse's hybrid (limit {}) was not detected: {}",
+                -limit,
+                c.2
+            );
+        }
+    }
+    let calibrated: Vec<_> = cases.iter().filter(|c| c.0 > 0.0).cloned().collect();
+    check(&calibrated, what);
+}
+
+#[test]
+fn calibrated_hybrid_equals_exact_pendulum() {
+    check_calibrated(
+        &calibrated_case(Mode::Pendulum, 41, &[0.05, 0.25, 1e3], true),
+        "calibrated, pendulum, seed 41",
+    );
+}
+
+#[test]
+fn calibrated_hybrid_equals_exact_free() {
+    check_calibrated(
+        &calibrated_case(Mode::Free, 42, &[0.1, 0.25, 1e3], false),
+        "calibrated, free, seed 42",
+    );
 }

@@ -353,6 +353,55 @@ fn the_hybrid_is_bounded_by_its_own_work_not_the_exact_process() {
 }
 
 #[test]
+fn the_hybrid_takes_the_calibrated_response_with_fixed_centre_kicks_only() {
+    use erasure::montecarlo::hybrid::SamplerChoice;
+    use erasure::scenario::ResponseModel;
+    let calibrated = "[subhaloes]\nresponse = \"calibrated\"\n";
+    // accepted: the default hybrid with fixed-centre kicks (`montecarlo::hybrid`, "Calibrated
+    // response"), also at 1e6 stars, which the size check counts with the calibrated split
+    let s = parse(calibrated, FILE).expect("calibrated fixed-centre hybrid");
+    assert_eq!(s.subhaloes.response, ResponseModel::Calibrated);
+    assert!(matches!(s.ensemble.sampler, SamplerChoice::Hybrid { .. }));
+    assert!(parse(&format!("{calibrated}[ensemble]\nstars = 1000000\n"), FILE).is_ok());
+    // refused: tidal kicks (the hybrid's calibrated weak sums are fixed-centre ones) ...
+    let tidal = "[subhaloes]\nresponse = \"calibrated\"\nkick = \"tidal\"\n";
+    assert_names(
+        tidal,
+        &[
+            "ensemble.sampler",
+            "\"hybrid\"",
+            "\"exact\"",
+            "subhaloes.kick = \"tidal\"",
+        ],
+    );
+    // ... and [rare_events] (its strong-set check knows only the impulse's split; the limit and
+    // the class are ones the impulse's hybrid holds)
+    let rare = format!(
+        "{calibrated}[ensemble]\nweak_kick_limit = 0.01\n[rare_events]\nmass_min_msun = 3e9\n\
+         impact_parameter_max_kpc = 5.0\n"
+    );
+    assert_names(
+        &rare,
+        &[
+            "ensemble.sampler",
+            "\"hybrid\"",
+            "\"exact\"",
+            "[rare_events]",
+        ],
+    );
+    // both load with the exact sampler, and without the calibrated response
+    let impulse = |text: &str| text.replace("response = \"calibrated\"", "response = \"impulse\"");
+    for text in [
+        format!("{tidal}[ensemble]\nsampler = \"exact\"\n"),
+        impulse(tidal),
+        rare.replace("weak_kick_limit = 0.01", "sampler = \"exact\""),
+        impulse(&rare),
+    ] {
+        assert!(parse(&text, FILE).is_ok(), "{text}");
+    }
+}
+
+#[test]
 fn a_short_run_needs_no_output_interval() {
     // The default interval follows the duration (min(250 Myr, duration)); the resolved
     // scenario records the value used.

@@ -70,6 +70,20 @@ pub enum TableError {
     Shape(String),
 }
 
+/// The weight of node k in the linear interpolation on `nodes` at `x` (held at the ends).
+fn hat(nodes: &[f64], k: usize, x: f64) -> f64 {
+    let (i, j, w) = bracket(nodes, x);
+    if i == k && j == k {
+        1.0
+    } else if i == k {
+        1.0 - w
+    } else if j == k {
+        w
+    } else {
+        0.0
+    }
+}
+
 /// Linear interpolation weights on increasing `nodes` at `x`, held at the ends: (i, j, w) with
 /// value = (1 - w) v_i + w v_j.
 fn bracket(nodes: &[f64], x: f64) -> (usize, usize, f64) {
@@ -183,6 +197,121 @@ impl ResponseTable {
     }
 }
 
+impl ResponseTable {
+    /// R_k(M, b), k = 0..n_u: the response at each speed node, interpolated in (ln M, ln b) as
+    /// [`Self::response`] does (held at the edges; 1 below the smallest b), so that
+    /// R(M, b, u) = sum_k phi_k(u) R_k(M, b) with the hats of [`Self::speed_hat`].
+    pub fn speed_node_responses(&self, frame: Frame, mass: f64, b: f64) -> Vec<f64> {
+        if b < self.impact_parameters_kpc[0] {
+            return vec![1.0; self.speeds_km_s.len()];
+        }
+        (0..self.speeds_km_s.len())
+            .map(|k| self.at_speed_node(frame, mass, b, k))
+            .collect()
+    }
+
+    /// phi_k(u): the weight of speed node k in [`Self::response`]'s linear interpolation in u
+    /// (the first and last held at 1 beyond their node); sum_k phi_k = 1.
+    pub fn speed_hat(&self, k: usize, u: f64) -> f64 {
+        hat(&self.speeds_km_s, k, u)
+    }
+
+    /// An upper bound of R(M', b', u) over M' <= M, b' >= b and every u, in `frame`
+    /// ([`ResponseEnvelope`]).
+    pub fn envelope(&self, frame: Frame) -> ResponseEnvelope {
+        let (nm, nb, nu) = (
+            self.masses_msun.len(),
+            self.impact_parameters_kpc.len(),
+            self.speeds_km_s.len(),
+        );
+        let mut env = vec![0.0f64; nm * nb];
+        for i in 0..nm {
+            for j in (0..nb).rev() {
+                let mut m = (0..nu).map(|k| self.at(frame, i, j, k)).fold(0.0, f64::max);
+                if j + 1 < nb {
+                    m = m.max(env[i * nb + j + 1]);
+                }
+                if i > 0 {
+                    m = m.max(env[(i - 1) * nb + j]);
+                }
+                env[i * nb + j] = m;
+            }
+        }
+        let below = (0..nm).map(|i| env[i * nb].max(1.0)).collect();
+        ResponseEnvelope {
+            masses: self.masses_msun.clone(),
+            ln_masses: self.masses_msun.iter().map(|m| m.ln()).collect(),
+            impact_parameters: self.impact_parameters_kpc.clone(),
+            ln_impact_parameters: self.impact_parameters_kpc.iter().map(|b| b.ln()).collect(),
+            env,
+            below,
+        }
+    }
+}
+
+/// An upper bound E(M, b) >= R(M', b', u) for every M' <= M, b' >= b and u, non-decreasing in M
+/// and non-increasing in b (the hybrid sampler's weak/strong split, `montecarlo::hybrid`).
+///
+/// Why it bounds: [`ResponseTable::response`] at (M', b', u) is a convex combination (weights
+/// non-negative, summing to 1) of node values R_ijk whose mass index i is at most
+/// I(M') = min(#{mass nodes < M'}, n_M - 1), whose b index j is at least J(b') = the lower
+/// bracket index of ln b' (0 at or below the first node), and any speed index; or it is 1
+/// (b' < b_min). I is non-decreasing in M', J in b'. So R <= E(M, b) = max(max over i <= I(M),
+/// j >= J(b), all k of R_ijk, and 1 if b < b_min), times 1 + 1e-12 for the interpolation's
+/// rounding.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResponseEnvelope {
+    masses: Vec<f64>,
+    ln_masses: Vec<f64>,
+    impact_parameters: Vec<f64>,
+    ln_impact_parameters: Vec<f64>,
+    /// env[i n_b + j]: max of R over mass nodes <= i, b nodes >= j, all speed nodes.
+    env: Vec<f64>,
+    /// per mass index: max(1, env[i n_b]) (b below the smallest node, where R = 1).
+    below: Vec<f64>,
+}
+
+impl ResponseEnvelope {
+    /// I(M): the largest mass-node index an interpolation at M' <= M can weigh.
+    #[inline]
+    pub fn mass_index(&self, mass: f64) -> usize {
+        let (i, j, w) = bracket(&self.ln_masses, mass.ln());
+        if w > 0.0 { j } else { i }
+    }
+
+    /// E at mass index `i` (from [`Self::mass_index`]) and impact parameter b (kpc).
+    #[inline]
+    pub fn bound_at(&self, i: usize, b: f64) -> f64 {
+        let v = if b < self.impact_parameters[0] {
+            self.below[i]
+        } else {
+            let (j, _, _) = bracket(&self.ln_impact_parameters, b.ln());
+            self.env[i * self.impact_parameters.len() + j]
+        };
+        v * (1.0 + 1e-12)
+    }
+
+    /// E(M, b).
+    pub fn bound(&self, mass: f64, b: f64) -> f64 {
+        self.bound_at(self.mass_index(mass), b)
+    }
+
+    /// The table's impact-parameter nodes (kpc), where E may jump.
+    pub fn impact_parameters(&self) -> &[f64] {
+        &self.impact_parameters
+    }
+
+    /// The table's mass nodes (M_sun), where E may jump.
+    pub fn masses(&self) -> &[f64] {
+        &self.masses
+    }
+
+    /// The largest value of E (its value below the smallest b at the largest mass).
+    pub fn max(&self) -> f64 {
+        self.below.iter().copied().fold(0.0, f64::max) * (1.0 + 1e-12)
+    }
+}
+
 /// W_k = integral lambda(xi(u)) f(u)/u phi_k(u) du, s/km: the speed weight of each speed node's
 /// hat function phi_k (the first and last held at 1 beyond their node), on the panel rule of
 /// `velocity_integral` (20 nodes per sigma/2 over [0, v_* + 14 sigma]).
@@ -194,16 +323,7 @@ fn speed_node_weights(population: &SubhaloPopulation, speeds: &[f64]) -> Vec<f64
         .map(|k| {
             gauss_legendre(
                 |u| {
-                    let (i, j, w) = bracket(speeds, u);
-                    let hat = if i == k && j == k {
-                        1.0
-                    } else if i == k {
-                        1.0 - w
-                    } else if j == k {
-                        w
-                    } else {
-                        0.0
-                    };
+                    let hat = hat(speeds, k, u);
                     if hat == 0.0 || u <= 0.0 {
                         return 0.0;
                     }
@@ -417,6 +537,83 @@ mod tests {
         assert!((f(10.0, 200.0) - (0.5 + 0.2)).abs() < 1e-14);
         assert!((f(1000.0, 50.0) - (1.0 + 0.1)).abs() < 1e-14);
         assert_eq!(f(0.5, 200.0), 1.0);
+    }
+
+    #[test]
+    fn speed_nodes_reassemble_the_response() {
+        // R(M, b, u) = sum_k phi_k(u) R_k(M, b), the decomposition the hybrid's weak moments
+        // use, on and off the nodes, inside and outside every range
+        let t = ResponseTable::shipped().unwrap();
+        for &m in &[3e7, 1e8, 4e8, 1e9, 7e9, 1e10, 3e10] {
+            for &b in &[0.5, 1.0, 1.4, 3.2813211073591826, 50.0, 210.0, 400.0] {
+                let rk = t.speed_node_responses(Frame::Inertial, m, b);
+                for &u in &[
+                    10.0,
+                    206.85909053773892,
+                    300.0,
+                    440.0,
+                    700.0,
+                    720.0136051215649,
+                    900.0,
+                ] {
+                    let hats: f64 = (0..rk.len()).map(|k| t.speed_hat(k, u)).sum();
+                    assert!((hats - 1.0).abs() < 1e-15, "sum of hats {hats} at u {u}");
+                    let sum: f64 = (0..rk.len()).map(|k| t.speed_hat(k, u) * rk[k]).sum();
+                    let r = t.response(Frame::Inertial, m, b, u);
+                    assert!(
+                        (sum - r).abs() <= 1e-14 * r.max(1.0),
+                        "{m:e} {b} {u}: {sum} vs {r}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_envelope_bounds_the_response_and_is_attained() {
+        // E(M, b) >= R(M', b', u) for random M' <= M, b' >= b, u (log-uniform M over 1e6-1e11,
+        // b over 0.1-400 kpc, u uniform over 0-1000 km/s: every range and beyond); E is
+        // non-decreasing in M and non-increasing in b; and E is not loose by more than the
+        // table's own spread: at every node (M_i, b_j), E = max(R over nodes i' <= i, j' >= j,
+        // every speed node), attained there.
+        use rand::RngExt;
+        let t = ResponseTable::shipped().unwrap();
+        let env = t.envelope(Frame::Inertial);
+        let mut rng = crate::rng::star_stream(3, 0);
+        let log_uniform = |x: f64, lo: f64, hi: f64| lo * (hi / lo).powf(x);
+        for _ in 0..20_000 {
+            let m = log_uniform(rng.random(), 1e6, 1e11);
+            let b = log_uniform(rng.random(), 0.1, 400.0);
+            let m2 = log_uniform(rng.random(), 1e6, m);
+            let b2 = log_uniform(rng.random(), b, 400.0);
+            let u = 1000.0 * rng.random::<f64>();
+            let r = t.response(Frame::Inertial, m2, b2, u);
+            assert!(
+                r <= env.bound(m, b),
+                "R({m2:e}, {b2}, {u}) = {r} > E({m:e}, {b})"
+            );
+            assert!(env.bound(m, b) <= env.bound(2.0 * m, b));
+            assert!(env.bound(m, b) >= env.bound(m, 1.5 * b));
+        }
+        let (nm, nb, nu) = (
+            t.masses_msun.len(),
+            t.impact_parameters_kpc.len(),
+            t.speeds_km_s.len(),
+        );
+        for i in 0..nm {
+            for j in 0..nb {
+                let want = (0..=i)
+                    .flat_map(|ii| (j..nb).flat_map(move |jj| (0..nu).map(move |k| (ii, jj, k))))
+                    .map(|(ii, jj, k)| t.at(Frame::Inertial, ii, jj, k))
+                    .fold(0.0, f64::max);
+                let e = env.bound(t.masses_msun[i], t.impact_parameters_kpc[j]);
+                assert!(
+                    (e / want - 1.0).abs() < 1e-11,
+                    "node ({i}, {j}): E {e} vs {want}"
+                );
+            }
+        }
+        assert!(env.max() >= 1.0);
     }
 
     #[test]

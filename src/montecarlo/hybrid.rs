@@ -119,12 +119,58 @@
 //!
 //! First passage of the weak part (see `star.rs`): the endpoint is tested, and a continuous
 //! crossing inside the interval by the Brownian-bridge probability (Broadie, Glasserman & Kou 1997).
+//!
+//! # Calibrated response
+//! With `[subhaloes] response = "calibrated"` every kick is sqrt(R(M, b, u)) Delta I, R the
+//! measured response table in the inertial frame (`diffusion::calibrated`), as the exact sampler
+//! draws it ([`ExactSampler::with_response`]); [`HybridSampler::with_response`] builds the split
+//! for it, fixed-centre kicks only (the scenario refuses tidal kicks with it, and
+//! `[rare_events]`, whose check `rare::strong_set_radius` knows only the impulse's split).
+//!
+//! - The split. R exceeds 1 (up to 68 in the shipped table, at M = 1e10 M_sun, b = 1 kpc), so
+//!   the impulse's b* would let weak kicks above L through. The envelope E(M, b) >= R(M', b', u)
+//!   for every M' <= M, b' >= b and u ([`ResponseEnvelope`]: piecewise constant between the
+//!   table's nodes, non-decreasing in M, non-increasing in b) gives
+//!   |sqrt(R) Delta I| <= (K M/u) h(b) sqrt(E(M, b)), non-increasing in b beyond B0 = b_pk. So
+//!   b*(M, u) is the smallest b >= B0 where that bound is <= L (searched upwards segment by
+//!   segment between the table's b nodes, E constant on each: the closed form or bisection of the
+//!   impulse against c / sqrt(E)), u0(M) = K M h_max sqrt(E(M, 0)) / L, and
+//!   u*(M, rho) = K M h(rho) sqrt(E(M, rho)) / L for rho >= B0. E grows with M and falls with b,
+//!   so b* keeps the monotonicity the strong table needs. E bounds R over all speeds and lighter
+//!   masses, so the strong set is larger than the least possible one; where E < 1 (large b) it
+//!   is smaller than the impulse's.
+//! - The strong set: accepted proposals are kicked by the calibrated exact sampler's
+//!   [`ExactSampler::kick_on_disc`], sqrt(R) included, so they are the exact sampler's strong
+//!   encounters.
+//! - The weak moments. R = sum_k phi_k(u) R_k(M, b), phi_k the hats of the table's linear
+//!   interpolation in u and R_k its interpolation in (ln M, ln b) at speed node k
+//!   ([`ResponseTable::speed_node_responses`], [`ResponseTable::speed_hat`]). So the u-tail of D
+//!   becomes sum_k R_k V_k(u_min), V_k the tail of lambda f/u phi_k, and that of the fourth
+//!   moment (R^2) sum_kl R_k R_l V4_kl(u_min), V4_kl the tail of (3/8)<(1 - mu^2)^2> f/u^3
+//!   phi_k phi_l (phi_k phi_l = 0 for |k - l| > 1). The speed grid holds the table's speed nodes
+//!   (the hats' kinks), the rho panels are split at its b nodes (kinks of R, jumps of E) and the
+//!   mass panels at its mass nodes; below its smallest b, R = 1 and the impulse's tails and
+//!   closed-form B are used. A decade's total D is `calibrated_diffusion_coefficient` of the
+//!   decade.
+//! - R depends on (M, |b|, u) only, which the symmetry of the mean paragraph keeps: the weak kicks
+//!   still have zero mean; and |sqrt(R) Delta I| <= L on the weak set, so the kurtosis bound and
+//!   the overshoot scale above hold as they are.
+//!
+//! Accuracy, measured in `tests/montecarlo_hybrid.rs`: D_weak of the two top decades against a
+//! Monte Carlo of the calibrated weak encounters (2e6 draws per decade, errors 0.8-2.3%) within
+//! 1.5 sigma at L = 0.05 and 0.25 Delta I_half; the decades' totals reproduce the calibrated
+//! D_II of the whole population to 1.2e-6. Building the calibrated split of the fiducial
+//! population takes 1.4-1.8 s (the impulse's 0.1 s).
 
 use super::encounter::{
     Encounter, EncounterSampler, ExactSampler, KickModel, MassSampler, decade_edges,
     perpendicular_basis,
 };
 use crate::diffusion;
+use crate::diffusion::calibrated::{
+    ResponseEnvelope, ResponseTable, calibrated_diffusion_coefficient,
+};
+use crate::orbit::flyby::Frame;
 use crate::resonance::Resonance;
 use crate::subhalo::velocity::{fisher_cosine_density, lambda};
 use crate::subhalo::{ProfileKind, SubhaloPopulation, SubhaloProfile};
@@ -165,8 +211,20 @@ fn log_nodes(n: usize, efolds: f64, lo: f64, hi: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// [`log_nodes`] on [lo, hi] split at every point of `breaks` inside it (the response table's
+/// b nodes, where R has a kink and E a jump), so that no panel straddles one.
+fn split_log_nodes(n: usize, efolds: f64, lo: f64, hi: f64, breaks: &[f64]) -> Vec<(f64, f64)> {
+    let mut edges = vec![lo];
+    edges.extend(breaks.iter().copied().filter(|&b| b > lo && b < hi));
+    edges.push(hi);
+    edges
+        .windows(2)
+        .flat_map(|w| log_nodes(n, efolds, w[0], w[1]))
+        .collect()
+}
+
 /// The weak/strong boundary b*(M, u) and its inverse u*(M, rho) (module docs).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct WeakBoundary {
     pub kick: KickModel,
     pub profile: SubhaloProfile,
@@ -182,6 +240,9 @@ pub struct WeakBoundary {
     peak_x: f64,
     /// H_max: h_max = H_max / r_s (raised by 1e-9 relative).
     peak_shape: f64,
+    /// With a calibrated response: the envelope E(M, b) >= R, the kicks' bound multiplied by
+    /// sqrt(E) (module docs, "Calibrated response").
+    response: Option<std::sync::Arc<ResponseEnvelope>>,
 }
 
 impl WeakBoundary {
@@ -223,7 +284,20 @@ impl WeakBoundary {
             max_impact_parameter,
             peak_x,
             peak_shape,
+            response: None,
         }
+    }
+
+    /// The same split for kicks scaled by sqrt(R) with R <= `envelope` (module docs,
+    /// "Calibrated response"): |sqrt(R) Delta I| <= L on the weak set.
+    pub fn with_response_envelope(mut self, envelope: ResponseEnvelope) -> Self {
+        self.response = Some(std::sync::Arc::new(envelope));
+        self
+    }
+
+    /// The response envelope, if the kicks are calibrated.
+    pub fn response_envelope(&self) -> Option<&ResponseEnvelope> {
+        self.response.as_deref()
     }
 
     fn shape(&self, b: f64, r_s: f64) -> f64 {
@@ -276,7 +350,12 @@ impl WeakBoundary {
             KickModel::FixedCentre => 1.0,
             KickModel::Tidal => 2.0,
         };
-        self.kick_scale * mass * factor * h_max / self.limit
+        match &self.response {
+            None => self.kick_scale * mass * factor * h_max / self.limit,
+            Some(env) => {
+                self.kick_scale * mass * factor * h_max * env.bound(mass, 0.0).sqrt() / self.limit
+            }
+        }
     }
 
     /// b*(M, u), kpc (module docs): encounters with |b| > b* have |Delta I| <= L.
@@ -291,18 +370,67 @@ impl WeakBoundary {
             return b_max;
         }
         let c = self.limit * u / (self.kick_scale * mass);
+        if let Some(env) = &self.response {
+            return self.calibrated_radius(env, mass, r_s, b0, c);
+        }
         if self.shape_bound(b0, r_s) <= c {
             return b0;
         }
         if self.shape_bound(b_max, r_s) > c {
             return b_max;
         }
+        self.root_between(b0, b_max, r_s, c)
+    }
+
+    /// b*(M, u) with the response envelope E (module docs, "Calibrated response"): the
+    /// smallest b >= B0 beyond which (K M/u) T(b) sqrt(E(M, b)) <= L. E is constant between
+    /// its b nodes and T decreasing, so the segments between nodes are searched upwards and
+    /// the root found in the first segment that holds one (closed form or bisection on T as
+    /// without a response, against c / sqrt(E)). For u < u0 and B0 < b_max, with r_s(M), B0
+    /// and c = L u/(K M) from [`Self::radius`].
+    fn calibrated_radius(
+        &self,
+        env: &ResponseEnvelope,
+        mass: f64,
+        r_s: f64,
+        b0: f64,
+        c: f64,
+    ) -> f64 {
+        let b_max = self.max_impact_parameter;
+        let i = env.mass_index(mass);
+        let nodes = env.impact_parameters();
+        let mut s = b0;
+        loop {
+            let e = nodes
+                .iter()
+                .copied()
+                .find(|&b| b > s)
+                .unwrap_or(b_max)
+                .min(b_max);
+            let c_seg = c / env.bound_at(i, s).sqrt();
+            if self.shape_bound(s, r_s) <= c_seg {
+                return s;
+            }
+            if self.shape_bound(e, r_s) > c_seg {
+                if e >= b_max {
+                    return b_max;
+                }
+                s = e;
+                continue;
+            }
+            return self.root_between(s, e, r_s, c_seg);
+        }
+    }
+
+    /// The b in (lo, hi] where T falls to c (T(lo) > c >= T(hi), T decreasing), rounded up:
+    /// Plummer fixed centre in closed form, else bisection keeping the upper end.
+    fn root_between(&self, lo: f64, hi: f64, r_s: f64, c: f64) -> f64 {
         if self.kick == KickModel::FixedCentre && self.profile.kind == ProfileKind::Plummer {
             // b^2 c - b + r_s^2 c = 0, larger root; 1e-12 up against rounding
             let disc = (1.0 - 4.0 * r_s * r_s * c * c).max(0.0);
-            return ((1.0 + disc.sqrt()) / (2.0 * c) * (1.0 + 1e-12)).clamp(b0, b_max);
+            return ((1.0 + disc.sqrt()) / (2.0 * c) * (1.0 + 1e-12)).clamp(lo, hi);
         }
-        let (mut lo, mut hi) = (b0, b_max);
+        let (mut lo, mut hi) = (lo, hi);
         for _ in 0..64 {
             let mid = 0.5 * (lo + hi);
             if self.shape_bound(mid, r_s) > c {
@@ -324,7 +452,11 @@ impl WeakBoundary {
             return u0;
         }
         let r_s = self.profile.scale_radius(mass);
-        (self.kick_scale * mass * self.shape_bound(rho, r_s) / self.limit).min(u0)
+        let envelope = self
+            .response
+            .as_ref()
+            .map_or(1.0, |env| env.bound(mass, rho).sqrt());
+        (self.kick_scale * mass * self.shape_bound(rho, r_s) * envelope / self.limit).min(u0)
     }
 }
 
@@ -521,9 +653,30 @@ impl HybridSampler {
         weak_kick_limit: f64,
         step: f64,
     ) -> Self {
-        let exact = ExactSampler::new(resonance, population, kick);
+        Self::with_response(resonance, population, kick, weak_kick_limit, step, None)
+    }
+
+    /// [`Self::new`] with every kick scaled by sqrt(R(M, b, u)) of `response` (`[subhaloes]
+    /// response = "calibrated"`; module docs, "Calibrated response"): the strong encounters are
+    /// the calibrated [`ExactSampler`]'s kicks, the split bounds the scaled kicks, the weak
+    /// moments hold R. None: [`Self::new`].
+    ///
+    /// Fixed-centre kicks only: panics for tidal kicks with a table (the scenario refuses them).
+    pub fn with_response(
+        resonance: &Resonance,
+        population: &SubhaloPopulation,
+        kick: KickModel,
+        weak_kick_limit: f64,
+        step: f64,
+        response: Option<&ResponseTable>,
+    ) -> Self {
+        assert!(
+            response.is_none() || kick == KickModel::FixedCentre,
+            "the hybrid sampler's calibrated response is for fixed-centre kicks only"
+        );
+        let mut exact = ExactSampler::new(resonance, population, kick);
         let limit = weak_kick_limit * resonance.half_width();
-        let boundary = WeakBoundary::new(
+        let mut boundary = WeakBoundary::new(
             kick,
             population.profile,
             exact.kick_scale(),
@@ -531,6 +684,10 @@ impl HybridSampler {
             resonance.radius,
             population.max_impact_parameter,
         );
+        if let Some(table) = response {
+            exact = exact.with_response(table.clone());
+            boundary = boundary.with_response_envelope(table.envelope(Frame::Inertial));
+        }
         let v = population.velocities;
         let mf = &population.mass_function;
         let edges = decade_edges(mf.mass_min, mf.mass_max);
@@ -602,7 +759,7 @@ impl HybridSampler {
             .collect();
         let proposal_rate = local * PI * total;
 
-        let weak = WeakQuadrature::new(resonance, population, &boundary);
+        let weak = WeakQuadrature::new(resonance, population, &boundary, response);
         let per_decade: Vec<DecadeMoments> =
             edges.windows(2).map(|w| weak.decade(w[0], w[1])).collect();
         let weak_scale: Vec<f64> = per_decade
@@ -896,6 +1053,20 @@ struct WeakQuadrature<'a> {
     mu_nodes: Vec<(f64, f64)>,
     w2: Vec<TailTable>,
     w4: Vec<TailTable>,
+    /// fixed centre with a response table (module docs, "Calibrated response")
+    calibrated: Option<CalibratedTails<'a>>,
+}
+
+/// The u-tails of the calibrated fixed-centre quadrature: R(M, b, u) = sum_k phi_k(u) R_k(M, b),
+/// so the u-integral of lambda f/u R above u_min is sum_k R_k V_k(u_min) and that of
+/// (3/8)<(1-mu^2)^2> f/u^3 R^2 is sum_kl R_k R_l V4_kl(u_min) (phi_k phi_l = 0 for |k - l| > 1).
+struct CalibratedTails<'a> {
+    table: &'a ResponseTable,
+    /// V_k: lambda f/u phi_k
+    v2: Vec<TailTable>,
+    /// V4_kk and V4_k,k+1: (3/8)<(1-mu^2)^2> f/u^3 phi_k phi_l
+    v4_diagonal: Vec<TailTable>,
+    v4_adjacent: Vec<TailTable>,
 }
 
 impl<'a> WeakQuadrature<'a> {
@@ -903,9 +1074,23 @@ impl<'a> WeakQuadrature<'a> {
         resonance: &'a Resonance,
         population: &'a SubhaloPopulation,
         boundary: &'a WeakBoundary,
+        response: Option<&'a ResponseTable>,
     ) -> Self {
         let v = population.velocities;
-        let grid = speed_grid(v.speed_cut());
+        let mut grid = speed_grid(v.speed_cut());
+        if let Some(table) = response {
+            // the hats' kinks on grid points, so that every tail panel is smooth
+            let (first, top) = (grid[0], v.speed_cut());
+            grid.extend(
+                table
+                    .speeds_km_s
+                    .iter()
+                    .copied()
+                    .filter(|&u| u > first && u < top),
+            );
+            grid.sort_by(f64::total_cmp);
+            grid.dedup();
+        }
         let f_over_u = move |u: f64| if u > 0.0 { v.speed_density(u) / u } else { 0.0 };
         let (v2, v4, mu_nodes, w2, w4) = match boundary.kick {
             KickModel::FixedCentre => (
@@ -942,6 +1127,36 @@ impl<'a> WeakQuadrature<'a> {
                 (empty.clone(), empty, mu_nodes, w2, w4)
             }
         };
+        let calibrated = response.map(|table| {
+            let n = table.speeds_km_s.len();
+            let hat = move |k: usize, u: f64| table.speed_hat(k, u);
+            let v2 = (0..n)
+                .into_par_iter()
+                .map(|k| {
+                    TailTable::new(&grid, &|u| {
+                        hat(k, u) * lambda(v.concentration(u)) * f_over_u(u)
+                    })
+                })
+                .collect();
+            let fourth = move |k: usize, l: usize, u: f64| {
+                hat(k, u) * hat(l, u) * fourth_direction_factor(v.concentration(u)) * f_over_u(u)
+                    / (u * u)
+            };
+            let v4_diagonal = (0..n)
+                .into_par_iter()
+                .map(|k| TailTable::new(&grid, &|u| fourth(k, k, u)))
+                .collect();
+            let v4_adjacent = (0..n.saturating_sub(1))
+                .into_par_iter()
+                .map(|k| TailTable::new(&grid, &|u| fourth(k, k + 1, u)))
+                .collect();
+            CalibratedTails {
+                table,
+                v2,
+                v4_diagonal,
+                v4_adjacent,
+            }
+        });
         Self {
             resonance,
             population,
@@ -951,7 +1166,34 @@ impl<'a> WeakQuadrature<'a> {
             mu_nodes,
             w2,
             w4,
+            calibrated,
         }
+    }
+
+    /// sum_k R_k V_k(u_min) and sum_kl R_k R_l V4_kl(u_min) for the responses `r` at the speed
+    /// nodes (calibrated fixed centre).
+    fn calibrated_tails(&self, r: &[f64], u_min: f64) -> (f64, f64) {
+        let c = self.calibrated.as_ref().expect("a response table");
+        let v = self.population.velocities;
+        let f_over_u = |u: f64| if u > 0.0 { v.speed_density(u) / u } else { 0.0 };
+        let hat = |k: usize, u: f64| c.table.speed_hat(k, u);
+        let fourth = |k: usize, l: usize, u: f64| {
+            hat(k, u) * hat(l, u) * fourth_direction_factor(v.concentration(u)) * f_over_u(u)
+                / (u * u)
+        };
+        let mut d = 0.0;
+        let mut f4 = 0.0;
+        for (k, &rk) in r.iter().enumerate() {
+            d += rk
+                * c.v2[k].above(u_min, &|u| {
+                    hat(k, u) * lambda(v.concentration(u)) * f_over_u(u)
+                });
+            f4 += rk * rk * c.v4_diagonal[k].above(u_min, &|u| fourth(k, k, u));
+            if k + 1 < r.len() {
+                f4 += 2.0 * rk * r[k + 1] * c.v4_adjacent[k].above(u_min, &|u| fourth(k, k + 1, u));
+            }
+        }
+        (d, f4)
     }
 
     fn v2_above(&self, u_min: f64) -> f64 {
@@ -984,8 +1226,31 @@ impl<'a> WeakQuadrature<'a> {
     /// mass nodes in parallel, summed in node order.
     fn decade(&self, lo: f64, hi: f64) -> DecadeMoments {
         let mf = &self.population.mass_function;
-        let panels = ((hi / lo).log10() * 2.0).ceil().max(1.0) as usize;
-        let nodes = gl_nodes(8, panels, lo.ln(), hi.ln());
+        let nodes = match &self.calibrated {
+            None => {
+                let panels = ((hi / lo).log10() * 2.0).ceil().max(1.0) as usize;
+                gl_nodes(8, panels, lo.ln(), hi.ln())
+            }
+            Some(c) => {
+                // split at the table's mass nodes (kinks of R, jumps of E) inside the decade
+                let mut edges = vec![lo];
+                edges.extend(
+                    c.table
+                        .masses_msun
+                        .iter()
+                        .copied()
+                        .filter(|&m| m > lo && m < hi),
+                );
+                edges.push(hi);
+                edges
+                    .windows(2)
+                    .flat_map(|w| {
+                        let panels = ((w[1] / w[0]).log10() * 2.0).ceil().max(1.0) as usize;
+                        gl_nodes(8, panels, w[0].ln(), w[1].ln())
+                    })
+                    .collect()
+            }
+        };
         let values: Vec<DecadeMoments> = nodes
             .par_iter()
             .map(|&(t, w)| {
@@ -1010,7 +1275,14 @@ impl<'a> WeakQuadrature<'a> {
         let local =
             self.population.radial.density(self.resonance.radius) * self.population.density_scale;
         let k = self.boundary.kick_scale;
-        if self.boundary.kick == KickModel::FixedCentre {
+        if let Some(c) = &self.calibrated {
+            // the calibrated decade D (`diffusion::calibrated`, its own quadrature)
+            let mut decade = *self.population;
+            decade.mass_function.mass_min = lo;
+            decade.mass_function.mass_max = hi;
+            out.d_total =
+                calibrated_diffusion_coefficient(self.resonance, &decade, c.table, Frame::Inertial);
+        } else if self.boundary.kick == KickModel::FixedCentre {
             // the closed-form decade D (eq. `eq:diffusion` restricted to the decade)
             out.d_total =
                 diffusion::diffusion_coefficient_between(self.resonance, self.population, lo, hi);
@@ -1027,21 +1299,30 @@ impl<'a> WeakQuadrature<'a> {
         out
     }
 
+    /// The strong rate per unit n(M) dM over P s <u>: pi B0^2 CDF(u0) + integral 2 pi rho
+    /// CDF(u*(M, rho)) drho on the rho nodes `outer` of [B0, b_max].
+    fn strong_per_mass(&self, mass: f64, b0: f64, u0: f64, outer: &[(f64, f64)]) -> f64 {
+        let v = self.population.velocities;
+        let cdf = |u: f64| v.flux_weighted_speed_cdf(u);
+        let mut strong = PI * b0 * b0 * cdf(u0);
+        for &(rho, w) in outer {
+            strong += w * 2.0 * PI * rho * cdf(self.boundary.weak_speed(mass, rho));
+        }
+        strong
+    }
+
     /// Per unit n(M) dM: D parts (without prefactors), the fourth moment and the strong rate.
     fn per_mass(&self, mass: f64) -> DecadeMoments {
         let b = self.boundary;
-        let v = self.population.velocities;
         let b_max = b.max_impact_parameter;
         let r_s = self.population.profile.scale_radius(mass);
         let b0 = b.inner_radius(mass).min(b_max);
         let u0 = b.all_weak_speed(mass);
-        let outer = log_nodes(8, 0.5, b0, b_max);
-        let cdf = |u: f64| v.flux_weighted_speed_cdf(u);
-        // strong rate / (P s <u>): pi b0^2 CDF(u0) + integral 2 pi rho CDF(u*) drho
-        let mut strong = PI * b0 * b0 * cdf(u0);
-        for &(rho, w) in &outer {
-            strong += w * 2.0 * PI * rho * cdf(b.weak_speed(mass, rho));
+        if self.calibrated.is_some() {
+            return self.per_mass_calibrated(mass, r_s, b0, u0);
         }
+        let outer = log_nodes(8, 0.5, b0, b_max);
+        let strong = self.strong_per_mass(mass, b0, u0, &outer);
         let profile = &self.population.profile;
         match b.kick {
             KickModel::FixedCentre => {
@@ -1106,6 +1387,57 @@ impl<'a> WeakQuadrature<'a> {
                     strong_rate: strong,
                 }
             }
+        }
+    }
+}
+
+impl WeakQuadrature<'_> {
+    /// [`WeakQuadrature::per_mass`] for fixed-centre kicks scaled by sqrt(R) (module docs,
+    /// "Calibrated response"): the same (M, rho) order, R = 1 below the table's smallest b (the
+    /// closed-form B there), the rho panels split at the table's b nodes. r_s, B0 (capped at
+    /// b_max) and u0 of `mass` as [`WeakQuadrature::per_mass`] has them.
+    fn per_mass_calibrated(&self, mass: f64, r_s: f64, b0: f64, u0: f64) -> DecadeMoments {
+        let c = self.calibrated.as_ref().expect("a response table");
+        let table = c.table;
+        let nodes = &table.impact_parameters_kpc;
+        let b_min = nodes[0];
+        let b = self.boundary;
+        let b_max = b.max_impact_parameter;
+        let outer = split_log_nodes(8, 0.5, b0, b_max, nodes);
+        let strong = self.strong_per_mass(mass, b0, u0, &outer);
+        let profile = &self.population.profile;
+        let responses = |rho: f64| table.speed_node_responses(Frame::Inertial, mass, rho);
+        // inner disc rho < B0, weak for u > u0: R = 1 below b_min, the hats above
+        let split = b0.min(b_min);
+        let mut d = self.v2_above(u0) * profile.impact_integral(mass, split);
+        let inner4 = log_nodes(8, 1.0, 1e-6 * r_s, split)
+            .iter()
+            .map(|&(rho, w)| w * 2.0 * PI * rho * profile.impulse_shape(rho, r_s).powi(4))
+            .sum::<f64>();
+        let mut f4 = self.v4_above(u0) * inner4;
+        for &(rho, w) in &split_log_nodes(8, 0.5, split, b0, nodes) {
+            let h = profile.impulse_shape(rho, r_s);
+            let (t2, t4) = self.calibrated_tails(&responses(rho), u0);
+            d += w * 2.0 * rho * h * h * t2;
+            f4 += w * 2.0 * PI * rho * h.powi(4) * t4;
+        }
+        // the annulus B0 < rho < b_max, weak for u > u*(M, rho)
+        for &(rho, w) in &outer {
+            let h = profile.impulse_shape(rho, r_s);
+            let us = b.weak_speed(mass, rho);
+            let (t2, t4) = if rho < b_min {
+                (self.v2_above(us), self.v4_above(us))
+            } else {
+                self.calibrated_tails(&responses(rho), us)
+            };
+            d += w * 2.0 * rho * h * h * t2;
+            f4 += w * 2.0 * PI * rho * h.powi(4) * t4;
+        }
+        DecadeMoments {
+            d_weak: mass * mass * d,
+            d_total: 0.0,
+            fourth: mass.powi(4) * f4,
+            strong_rate: strong,
         }
     }
 }

@@ -38,8 +38,9 @@ pub struct RunSetup {
     pub steps_per_libration: u64,
     /// `[ensemble] sampler` and `weak_kick_limit`.
     pub sampler: SamplerChoice,
-    /// `[subhaloes] response = "calibrated"`: the measured kick-response table (exact sampler
-    /// only; the scenario refuses it with the hybrid); None: the impulse.
+    /// `[subhaloes] response = "calibrated"`: the measured kick-response table (the hybrid
+    /// sampler takes it for fixed-centre kicks only; the scenario refuses it otherwise); None:
+    /// the impulse.
     pub response: Option<ResponseTable>,
 }
 
@@ -51,12 +52,13 @@ impl RunSetup {
         match self.sampler {
             SamplerChoice::Exact => RunSampler::Exact(self.exact_sampler()),
             SamplerChoice::Hybrid { weak_kick_limit } => {
-                RunSampler::Hybrid(Box::new(HybridSampler::new(
+                RunSampler::Hybrid(Box::new(HybridSampler::with_response(
                     &self.resonance,
                     &self.population,
                     self.kick,
                     weak_kick_limit,
                     self.dynamics().max_step,
+                    self.response.as_ref(),
                 )))
             }
         }

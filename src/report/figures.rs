@@ -618,14 +618,11 @@ pub fn validation_rows(
     }
     // What the calibrated kicks change: D_II(<M_max), t_diff and the erasure mass with each
     // encounter's mean-square kick scaled by the response measured from orbits (the shipped
-    // table), against the impulse (the paper); the calibrated model needs the exact sampler.
-    let calibrated: [(&str, toml::Value); 2] = [
-        ("ensemble.sampler", toml::Value::String("exact".into())),
-        (
-            "subhaloes.response",
-            toml::Value::String("calibrated".into()),
-        ),
-    ];
+    // table), against the impulse (the paper).
+    let calibrated: [(&str, toml::Value); 1] = [(
+        "subhaloes.response",
+        toml::Value::String("calibrated".into()),
+    )];
     for (label, extra) in [("ours", None), ("bar as printed", Some(&printed_bar))] {
         let mut sets: Vec<(&str, toml::Value)> = extra.map_or(Vec::new(), |p| p.to_vec());
         let imp = with(&sets)?;

@@ -351,17 +351,30 @@ impl RawScenario {
                 ),
             ));
         }
-        // The hybrid sampler's weak sums are integrals of the impulse; the calibrated response
-        // scales each kick, which only the exact sampler does.
+        // The hybrid sampler's calibrated split (`montecarlo::hybrid`, "Calibrated response")
+        // is built for fixed-centre kicks only; and a [rare_events] class is checked against
+        // the uncalibrated split (`rare_events::check_sampler`), so that pair is refused too.
         if scenario.subhaloes.response == super::ResponseModel::Calibrated
             && matches!(scenario.ensemble.sampler, super::SamplerKind::Hybrid { .. })
         {
-            return Err(KeyError::new(
-                "ensemble.sampler",
-                "\"hybrid\"",
-                "\"exact\" with subhaloes.response = \"calibrated\" (the hybrid's weak Gaussian \
-                 sums are integrals of the uncalibrated impulse)",
-            ));
+            if scenario.subhaloes.kick == crate::montecarlo::KickModel::Tidal {
+                return Err(KeyError::new(
+                    "ensemble.sampler",
+                    "\"hybrid\"",
+                    "\"exact\" with subhaloes.response = \"calibrated\" and subhaloes.kick = \
+                     \"tidal\" (the hybrid's calibrated weak sums are computed for \
+                     subhaloes.kick = \"fixed_centre\" only)",
+                ));
+            }
+            if scenario.rare_events.is_some() {
+                return Err(KeyError::new(
+                    "ensemble.sampler",
+                    "\"hybrid\"",
+                    "\"exact\" with subhaloes.response = \"calibrated\" and [rare_events] (the \
+                     check that the rare class lies in the hybrid's strong set knows only the \
+                     impulse's split)",
+                ));
+            }
         }
         // Quantities derived from several keys, and the work and memory asked for (issue 8).
         super::limits::check_derived(&scenario)?;

@@ -299,12 +299,23 @@ pub fn check_size(s: &Scenario) -> Result<(), KeyError> {
     {
         use crate::montecarlo::encounter::EncounterSampler;
         let step = res.libration_period() / e.steps_per_libration as f64;
-        let hybrid = crate::montecarlo::hybrid::HybridSampler::new(
+        // the calibrated response changes the split (`montecarlo::hybrid`, "Calibrated
+        // response"), so the count is that of the split the run builds
+        let table = match s.subhaloes.response {
+            super::ResponseModel::Impulse => None,
+            super::ResponseModel::Calibrated => Some(
+                crate::diffusion::calibrated::ResponseTable::shipped().map_err(|err| {
+                    KeyError::new("subhaloes.response", "\"calibrated\"", err.to_string())
+                })?,
+            ),
+        };
+        let hybrid = crate::montecarlo::hybrid::HybridSampler::with_response(
             &res,
             &pop,
             s.subhaloes.kick,
             weak_kick_limit,
             step,
+            table.as_ref(),
         );
         let decades = hybrid.mass_bin_edges().len().saturating_sub(1) as f64;
         encounters = hybrid.rate() * e.duration;

@@ -121,7 +121,9 @@ fn quick_figures_are_written_with_their_names_content_and_note() {
 
     for name in NAMES {
         let file = std::fs::File::open(dir.path().join(format!("{name}.png"))).unwrap();
-        let mut reader = png::Decoder::new(file).read_info().unwrap();
+        let mut decoder = png::Decoder::new(file);
+        decoder.set_transformations(png::Transformations::EXPAND);
+        let mut reader = decoder.read_info().unwrap();
         let mut buf = vec![0; reader.output_buffer_size()];
         let info = reader.next_frame(&mut buf).unwrap();
         let channels = info.color_type.samples();

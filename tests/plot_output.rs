@@ -65,7 +65,10 @@ fn png_and_svg_are_written_decodable_and_not_blank() {
         "no stray temp files"
     );
 
-    let decoder = png::Decoder::new(std::fs::File::open(dir.path().join("fig_test.png")).unwrap());
+    let mut decoder =
+        png::Decoder::new(std::fs::File::open(dir.path().join("fig_test.png")).unwrap());
+    // indexed PNGs expanded to RGB
+    decoder.set_transformations(png::Transformations::EXPAND);
     let mut reader = decoder.read_info().unwrap();
     let mut buf = vec![0; reader.output_buffer_size()];
     let info = reader.next_frame(&mut buf).unwrap();

@@ -36,7 +36,8 @@ pub enum Command {
     FerrersFit(commands::flyby::FerrersFitArgs),
     /// The impulse calibrated from flybys: response R(M, b, u) in both frames.
     KickResponse(commands::kick_response::Args),
-    /// The paper's figures (PNG and SVG) from the analytic reports.
+    /// PNG and SVG figures: the paper's (analytic reports, flyby grid and map, orbits) and the
+    /// Monte Carlo ones (escaped fractions, kicks, kick response, phase space, rare events).
     Figures(commands::figures::Args),
 }
 

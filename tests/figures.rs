@@ -7,7 +7,7 @@
 use erasure::output::figures::{FigureSizes, all_figures};
 use erasure::output::plot::write;
 
-const NAMES: [&str; 20] = [
+const NAMES: [&str; 21] = [
     "fig_separatrix",
     "fig_dm_properties",
     "fig_potential_vcirc",
@@ -28,10 +28,11 @@ const NAMES: [&str; 20] = [
     "fig_mc_kick_frame",
     "fig_mc_kick_distribution",
     "fig_mc_phase_space",
+    "fig_mc_rare_events",
 ];
 
 /// The figures drawn from reduced runs at these sizes.
-const REDUCED: [&str; 8] = [
+const REDUCED: [&str; 9] = [
     "fig_DeltaI_grid",
     "fig_comparison_slow",
     "fig_mc_escaped",
@@ -40,6 +41,7 @@ const REDUCED: [&str; 8] = [
     "fig_mc_kick_frame",
     "fig_mc_kick_distribution",
     "fig_mc_phase_space",
+    "fig_mc_rare_events",
 ];
 
 fn tiny() -> FigureSizes {
@@ -48,6 +50,7 @@ fn tiny() -> FigureSizes {
         mc_stars: 100,
         distribution_stars: 400,
         phase_space_stars: 100,
+        rare_event_stars: 60,
         flyby_grid: Some((3, 3, 1)),
         flyby_map: Some((5, 5, 1)),
     }
@@ -73,17 +76,36 @@ fn quick_figures_are_written_with_their_names_content_and_note() {
     })
     .unwrap();
     let (figures, runs) = (&all.figures, &all.runs);
-    // eight Monte Carlo runs of the requested size, then five more stages, each announced
+    // eight Monte Carlo runs of the requested size, then six more stages, each announced
     // once, in order
     assert_eq!(runs.len(), 8);
     assert!(runs.iter().all(|r| r.summary.stars == 100));
     let calls = calls.into_inner().unwrap();
-    assert_eq!(calls.len(), 13);
+    assert_eq!(calls.len(), 14);
     assert!(
         calls
             .iter()
             .enumerate()
-            .all(|(k, (_, i, n))| *i == k && *n == 13)
+            .all(|(k, (_, i, n))| *i == k && *n == 14)
+    );
+    // the rare-event run: the class and sampler of scenarios/rare_events.toml on the base, one
+    // ensemble of the requested size per k = 0..8, over the base's 2 Gyr
+    let rare = &all.rare_events.report;
+    assert_eq!(rare.stars_per_ensemble, 60);
+    assert_eq!(
+        rare.ensembles.iter().map(|e| e.k).collect::<Vec<_>>(),
+        (0..=8).collect::<Vec<u64>>()
+    );
+    assert_eq!(
+        (rare.mass_min_msun, rare.impact_parameter_max_kpc),
+        (1e9, 5.0)
+    );
+    assert_eq!(rare.duration_gyr, 2.0);
+    assert!(
+        all.rare_events
+            .overrides
+            .iter()
+            .any(|(k, v)| k == "ensemble.weak_kick_limit" && v == "0.005")
     );
     assert_eq!(
         (
@@ -148,7 +170,8 @@ fn quick_figures_are_written_with_their_names_content_and_note() {
             assert!(
                 has("quick: reduced runs (100 stars per run, 2 Gyr")
                     || has("quick: reduced runs (400 stars")
-                    || has("quick: reduced runs (100 stars per ensemble"),
+                    || has("quick: reduced runs (100 stars per ensemble")
+                    || has("quick: reduced runs (60 stars per ensemble, one ensemble per k"),
                 "{name}: the note states the run size"
             );
         }
@@ -195,6 +218,15 @@ fn quick_figures_are_written_with_their_names_content_and_note() {
                 "probability density",
             ],
             "fig_mc_phase_space" => &["separatrix", "escaped", "Ferrers bar", "t = 8.0 Gyr"],
+            "fig_mc_rare_events" => &[
+                "P(escape | k class encounters)",
+                "t = 2.0 Gyr (68% CI)",
+                "unconditioned run",
+                "Pois(k; lambda T)",
+                "truncation bound",
+                "recombined sum_k Pois(k; lambda T) P(escape | k)",
+                "scenarios/rare_events.toml",
+            ],
             _ => &[],
         };
         for want in wanted {

@@ -6,8 +6,8 @@
 
 use erasure::output::figures::{FigureSizes, all_figures};
 use erasure::report::figures::{
-    mc_verdict_markdown, mc_verdict_summary, mc_verdicts, table2_markdown, validation_markdown,
-    validation_rows,
+    mc_verdict_markdown, mc_verdict_summary, mc_verdicts, rare_event_markdown, table2_markdown,
+    validation_markdown, validation_rows,
 };
 use std::fmt::Write as _;
 use std::path::Path;
@@ -107,6 +107,23 @@ fn main() -> anyhow::Result<()> {
             r.wall_seconds
         )?;
     }
+    writeln!(
+        md,
+        "\n## Rare events: P(escape | k) (fig_mc_rare_events)\n\n\
+         The rare-event run of `erasure run` with a `[rare_events]` section (the class and \
+         `weak_kick_limit` of `scenarios/rare_events.toml` on the fiducial scenario: {}){}; \
+         computed by `report::rare::rare_events`, tabulated by `report::figures::rare_event_markdown`; \
+         {:.0} s wall.\n",
+        all.rare_events
+            .overrides
+            .iter()
+            .map(|(k, v)| format!("`{k} = {v}`"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        if quick { " (quick: reduced runs)" } else { "" },
+        all.rare_events.wall_seconds
+    )?;
+    md.push_str(&rare_event_markdown(&all.rare_events.report));
     writeln!(md, "\n## Figures\n")?;
     for f in figures {
         writeln!(

@@ -1,8 +1,8 @@
 //! `erasure figures [SCENARIO] [--set KEY=VALUE] [--out DIR] [--quick]`: the paper's figures and
 //! the Monte Carlo figures as PNG and SVG, drawn from the same typed reports the JSON outputs
 //! carry (`output::figures`). Load, compute (the analytic reports of the scenario's variants,
-//! eight Monte Carlo runs, a flyby grid and map, sampled orbits, a kick-sum distribution and
-//! phase-space snapshots), draw, list what was written.
+//! eight Monte Carlo runs, a flyby grid and map, sampled orbits, a kick-sum distribution,
+//! phase-space snapshots and a rare-event run), draw, list what was written.
 
 use crate::output::stdout::emit;
 use std::io::IsTerminal;
@@ -16,8 +16,9 @@ pub struct Args {
     /// are replaced, nothing else is touched).
     #[arg(long, default_value = "figures")]
     pub out: PathBuf,
-    /// Reduced runs (2000 stars per Monte Carlo run instead of 100000, a 20 x 20 flyby grid
-    /// instead of 40 x 40; about two minutes on 2 cores); each reduced figure says so.
+    /// Reduced runs (2000 stars per Monte Carlo run instead of 100000 and per rare-event
+    /// ensemble instead of 20000, a 20 x 20 flyby grid instead of 40 x 40; about two minutes on
+    /// 2 cores); each reduced figure says so.
     #[arg(long)]
     pub quick: bool,
 }

@@ -704,6 +704,9 @@ pub struct FigureSizes {
     pub distribution_stars: u64,
     /// Stars per ensemble of the (theta, x) snapshots.
     pub phase_space_stars: u64,
+    /// Stars per conditioned ensemble (one per k) and in the unconditioned run of the rare-event
+    /// figure.
+    pub rare_event_stars: u64,
     /// (impact parameters, speeds, slow angles) of the `fig:comparison_slow` grid.
     pub flyby_grid: Option<(usize, usize, usize)>,
     /// (masses, scale radii, slow angles) of the `fig:DeltaI_grid` map.
@@ -712,27 +715,32 @@ pub struct FigureSizes {
 
 impl FigureSizes {
     /// `erasure figures --quick` (about two minutes on 2 cores): 2000 stars per run, 2e4 stars
-    /// for the kick distribution, 2000 per phase-space ensemble, the flyby grid at 20 x 20 x 2
-    /// (the paper's 40 x 40, 4 slow angles: 8 times the orbits), the map as the scenario's.
+    /// for the kick distribution, 2000 per phase-space ensemble and per rare-event ensemble, the
+    /// flyby grid at 20 x 20 x 2 (the paper's 40 x 40, 4 slow angles: 8 times the orbits), the
+    /// map as the scenario's.
     pub fn quick() -> Self {
         Self {
             quick: true,
             mc_stars: mc_stars(true),
             distribution_stars: 20_000,
             phase_space_stars: 2_000,
+            rare_event_stars: 2_000,
             flyby_grid: Some((20, 20, 2)),
             flyby_map: None,
         }
     }
 
     /// Full size: 1e5 stars per run, 1e6 for the kick distribution, 5000 per phase-space
-    /// ensemble (more would only hide each other), the scenario's flyby grid and map.
+    /// ensemble (more would only hide each other), 2e4 per rare-event ensemble (nine of them, k =
+    /// 0..8, each about as costly as a run of the lowered weak_kick_limit), the scenario's flyby
+    /// grid and map.
     pub fn full() -> Self {
         Self {
             quick: false,
             mc_stars: mc_stars(false),
             distribution_stars: 1_000_000,
             phase_space_stars: 5_000,
+            rare_event_stars: 20_000,
             flyby_grid: None,
             flyby_map: None,
         }
@@ -748,6 +756,7 @@ pub struct AllFigures {
     pub figures: Vec<Figure>,
     pub runs: Vec<McRun>,
     pub flyby_grid: crate::report::flyby::FlybyGridReport,
+    pub rare_events: crate::report::figures::RareEventRun,
 }
 
 /// The stages of [`all_figures`] after the analytic figures, as announced to `progress`.
@@ -763,6 +772,7 @@ pub fn stage_labels() -> Vec<String> {
             "orbits (fig_resonance, fig_orbits, fig_orbits_more)",
             "kick-sum distribution at 1 Gyr",
             "(theta, x) snapshots",
+            "rare events: P(escape | k) (fig_mc_rare_events)",
         ]
         .map(String::from),
     );
@@ -946,10 +956,40 @@ pub fn all_figures(
         &separatrix(base)?,
         &reduced(" per ensemble", sizes.phase_space_stars),
     ));
+    next();
+    let rare = crate::report::figures::rare_event_run(base, sizes.rare_event_stars, threads)?;
+    let changed = if rare.overrides.is_empty() {
+        "the scenario's [rare_events] section".to_string()
+    } else {
+        // numbers as on the axes (1e9, 0.005), not as TOML writes them (1000000000.0)
+        let value = |v: &str| {
+            v.parse::<f64>()
+                .map_or(v.to_string(), super::plot::tick_label)
+        };
+        format!(
+            "{} from scenarios/rare_events.toml",
+            rare.overrides
+                .iter()
+                .map(|(k, v)| format!("{k} = {}", value(v)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
+    figures.push(fig_mc_rare_events(
+        &rare.report,
+        &reduced(
+            &format!(
+                " per ensemble, one ensemble per k and the unconditioned run, {} Gyr; {changed}",
+                rare.report.duration_gyr
+            ),
+            sizes.rare_event_stars,
+        ),
+    ));
     Ok(AllFigures {
         figures,
         runs,
         flyby_grid: grid,
+        rare_events: rare,
     })
 }
 
@@ -1544,5 +1584,162 @@ pub fn fig_mc_phase_space(
         columns: ensembles.len().max(1),
         row_height: 400,
         panels,
+    }
+}
+
+// ---- The rare-event figure (issue 11 item 3), from `report::rare::RareEventsReport`.
+
+/// The indices of the output times nearest half and three quarters of the last one, and of the
+/// last one, each once, in order.
+fn rare_event_times(times: &[f64]) -> Vec<usize> {
+    let Some(&end) = times.last() else {
+        return Vec::new();
+    };
+    let mut picked: Vec<usize> = [0.5, 0.75, 1.0]
+        .iter()
+        .filter_map(|&f| {
+            (0..times.len()).min_by(|&a, &b| {
+                (times[a] - f * end)
+                    .abs()
+                    .total_cmp(&(times[b] - f * end).abs())
+            })
+        })
+        .collect();
+    picked.dedup();
+    picked
+}
+
+/// `fig_mc_rare_events`: from the rare-event report of one run (`erasure run` with a
+/// `[rare_events]` section): P(escape | k) against k at a few output times with its
+/// Clopper-Pearson 68% bands; the Poisson weights Pois(k; lambda T) of the counts run, with the
+/// truncation bound; and the recombination sum_k Pois(k; lambda T) P(escape | k) against time
+/// beside the unconditioned run's escaped fraction, each +-1 standard error.
+pub fn fig_mc_rare_events(r: &crate::report::rare::RareEventsReport, note: &str) -> Figure {
+    let class = format!(
+        "{:.0e} <= M <= {:.0e} M_sun, {} <= b < {} kpc",
+        r.mass_min_msun, r.mass_max_msun, r.impact_parameter_min_kpc, r.impact_parameter_max_kpc
+    );
+    let mut conditioned = Chart::new(
+        &format!("P(escape | k class encounters): {class}"),
+        Axis::linear("k, class encounters forced on each star"),
+        Axis::linear("P(escape by t | k)"),
+    )
+    .with_legend(Legend::UpperRight);
+    let times = rare_event_times(&r.times_gyr);
+    // room above the points for the legend: the axis to 1.6 times the highest interval
+    let top = times
+        .iter()
+        .flat_map(|&t| r.ensembles.iter().map(move |e| (e, t)))
+        .filter_map(|(e, t)| e.escaped_fraction_ci68[t].map(|[_, hi]| hi))
+        .fold(0.0, f64::max);
+    if top > 0.0 {
+        conditioned.y = conditioned.y.with_range(0.0, 1.6 * top);
+    }
+    for (c, &t) in times.iter().enumerate() {
+        let points = r
+            .ensembles
+            .iter()
+            .map(|e| (e.k as f64, e.escaped_fraction[t]))
+            .collect();
+        let band = r
+            .ensembles
+            .iter()
+            .filter_map(|e| e.escaped_fraction_ci68[t].map(|[lo, hi]| (e.k as f64, lo, hi)))
+            .collect();
+        conditioned = conditioned.with(
+            Series::points(
+                &format!("t = {:.1} Gyr (68% CI)", r.times_gyr[t]),
+                c % 6,
+                points,
+            )
+            .with_band(band),
+        );
+    }
+    if let (Some(&t), Some(&u)) = (times.last(), r.unconditioned_escaped_fraction.last()) {
+        conditioned = conditioned.with_horizontal_in(
+            u,
+            &format!("unconditioned run, t = {:.1} Gyr: {u:.4}", r.times_gyr[t]),
+            (times.len() - 1) % 6,
+        );
+    }
+    let weights = Chart::new(
+        &format!(
+            "Poisson weights: lambda = {:.4} per star per Gyr, lambda T = {:.3} over {} Gyr",
+            r.class_rate_per_gyr, r.expected_class_encounters, r.duration_gyr
+        ),
+        Axis::linear("k, class encounters"),
+        Axis::log("Pois(k; lambda T)"),
+    )
+    .with_legend(Legend::UpperRight)
+    .with(Series::points(
+        "Pois(k; lambda T) of the counts run",
+        5,
+        r.ensembles
+            .iter()
+            .map(|e| (e.k as f64, e.poisson_weight))
+            .collect(),
+    ))
+    .with_horizontal(
+        r.truncation_bound,
+        &format!(
+            "truncation bound (Poisson mass of the k not run): {:.1e}",
+            r.truncation_bound
+        ),
+    );
+    // a line against t with its +-1 standard error band
+    let with_errors = |series: Series, e: &[f64]| {
+        let band = series
+            .points
+            .iter()
+            .zip(e)
+            .map(|(&(t, v), &e)| (t, v - e, v + e))
+            .collect();
+        series.with_band(band)
+    };
+    let against_t = |v: &[f64]| -> Vec<(f64, f64)> {
+        r.times_gyr.iter().copied().zip(v.iter().copied()).collect()
+    };
+    let z_last = r
+        .recombined_minus_unconditioned_over_stderr
+        .last()
+        .copied()
+        .unwrap_or(f64::NAN);
+    let recombined = Chart::new(
+        &format!(
+            "Recombined against unconditioned escaped fraction: (rec. - unc.)/sigma = {z_last:.2} at {:.1} Gyr",
+            r.times_gyr.last().copied().unwrap_or(f64::NAN)
+        ),
+        Axis::linear("t [Gyr]"),
+        Axis::linear("escaped fraction"),
+    )
+    .with_legend(Legend::UpperLeft)
+    .with(with_errors(
+        Series::line(
+            "recombined sum_k Pois(k; lambda T) P(escape | k) (+-1 s.e.)",
+            4,
+            against_t(&r.recombined_escaped_fraction),
+        ),
+        &r.recombined_escaped_fraction_stderr,
+    ))
+    .with(with_errors(
+        Series::dashed(
+            "unconditioned run (+-1 s.e.)",
+            5,
+            against_t(&r.unconditioned_escaped_fraction),
+        ),
+        &r.unconditioned_escaped_fraction_stderr,
+    ));
+    Figure {
+        name: "fig_mc_rare_events".into(),
+        note: format!(
+            "{note}Each k: {} stars meeting exactly k class encounters on top of the ordinary process with the class removed; bands: Clopper-Pearson 68% intervals (top), +-1 standard error (bottom){}.",
+            r.stars_per_ensemble,
+            r.strong_set_radius_kpc.map_or(String::new(), |b| format!(
+                "; hybrid sampler, the class inside its strong set (b* = {b:.2} kpc)"
+            ))
+        ),
+        columns: 1,
+        row_height: ROW_HEIGHT,
+        panels: vec![conditioned, weights, recombined],
     }
 }

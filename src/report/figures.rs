@@ -1021,3 +1021,143 @@ pub fn mc_verdict_summary(v: &[McVerdict]) -> Vec<String> {
     }
     lines
 }
+
+/// The rare-event scenario shipped with the program (`scenarios/rare_events.toml`): the class
+/// (M >= 1e9 M_sun within 5 kpc) and the hybrid's `weak_kick_limit` that holds it.
+pub const RARE_EVENTS_TOML: &str = include_str!("../../scenarios/rare_events.toml");
+
+/// The rare-event run behind `fig_mc_rare_events`: the overrides that made it from the base
+/// scenario (besides `ensemble.stars`), and the [`RareEventsReport`](super::rare::RareEventsReport) `erasure run` prints
+/// for it (the same function), with the wall time of the ordinary and the conditioned runs.
+#[derive(Clone, Debug)]
+pub struct RareEventRun {
+    pub overrides: Vec<(String, String)>,
+    pub report: super::rare::RareEventsReport,
+    pub wall_seconds: f64,
+}
+
+/// The overrides that give `base` the `[rare_events]` section and the `[ensemble]
+/// weak_kick_limit` of [`RARE_EVENTS_TOML`]; none when `base` has its own section (its class and
+/// sampler are then used as they are).
+pub fn rare_event_overrides(
+    base: &Scenario,
+) -> Result<Vec<(String, toml::Value)>, FigureDataError> {
+    if base.rare_events.is_some() {
+        return Ok(Vec::new());
+    }
+    let bad = |message: String| {
+        FigureDataError::Scenario(ScenarioError::Parse {
+            file: "scenarios/rare_events.toml (embedded)".into(),
+            message,
+        })
+    };
+    let table: toml::Table = RARE_EVENTS_TOML
+        .parse()
+        .map_err(|e: toml::de::Error| bad(e.to_string()))?;
+    let section = |name: &str| {
+        table
+            .get(name)
+            .and_then(toml::Value::as_table)
+            .ok_or_else(|| bad(format!("no [{name}] section")))
+    };
+    let mut out = Vec::new();
+    // the file's limit where it is lower than the base's hybrid one (nothing with the exact
+    // sampler, which draws every encounter one by one)
+    if let (Some(limit), crate::montecarlo::hybrid::SamplerChoice::Hybrid { weak_kick_limit }) = (
+        section("ensemble")?
+            .get("weak_kick_limit")
+            .and_then(toml::Value::as_float),
+        base.ensemble.sampler,
+    ) && limit < weak_kick_limit
+    {
+        out.push((
+            "ensemble.weak_kick_limit".to_string(),
+            toml::Value::Float(limit),
+        ));
+    }
+    for (key, value) in section("rare_events")? {
+        out.push((format!("rare_events.{key}"), value.clone()));
+    }
+    Ok(out)
+}
+
+/// The rare-event run of `base` (with [`rare_event_overrides`]) at `stars` stars per conditioned
+/// ensemble and in the unconditioned run: `report::run::run_scenario`, then
+/// `report::rare::rare_events`, as `erasure run` does.
+pub fn rare_event_run(
+    base: &Scenario,
+    stars: u64,
+    threads: Option<usize>,
+) -> Result<RareEventRun, FigureDataError> {
+    let overrides = rare_event_overrides(base)?;
+    let mut all = overrides.clone();
+    all.push((
+        "ensemble.stars".to_string(),
+        toml::Value::Integer(stars as i64),
+    ));
+    let s = base.with_overrides(&all)?;
+    let Some(config) = &s.rare_events else {
+        return Err(FigureDataError::Report(ReportError::Invalid(
+            "the rare-event run has no [rare_events] section".into(),
+        )));
+    };
+    let started = std::time::Instant::now();
+    let setup = super::run::setup(&s)?;
+    let out = super::run::run_scenario(&setup, threads, false, &|| {})?;
+    let report = super::rare::rare_events(&setup, config, &out.summary, threads, &|| {})?;
+    Ok(RareEventRun {
+        overrides: overrides
+            .iter()
+            .map(|(k, v)| (k.clone(), v.to_string()))
+            .collect(),
+        report,
+        wall_seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// The rare-event run as Markdown: the class, lambda T and the truncation bound, then per k the
+/// Poisson weight and P(escape | k) at the last output time with its 68% interval, then the
+/// recombination beside the unconditioned run at that time.
+pub fn rare_event_markdown(r: &super::rare::RareEventsReport) -> String {
+    let last = r.times_gyr.len().saturating_sub(1);
+    let t = r.times_gyr.get(last).copied().unwrap_or(f64::NAN);
+    let mut out = format!(
+        "Class {:e} <= M <= {:e} M_sun, {} <= b < {} kpc: lambda = {:.4} per star per Gyr, \
+         lambda T = {:.3} over {} Gyr, truncation bound {:.1e}; {} stars per k.\n\n\
+         | k | Pois(k; lambda T) | P(escape by {t:.1} Gyr \\| k) [68% CI] |\n|---|---|---|\n",
+        r.mass_min_msun,
+        r.mass_max_msun,
+        r.impact_parameter_min_kpc,
+        r.impact_parameter_max_kpc,
+        r.class_rate_per_gyr,
+        r.expected_class_encounters,
+        r.duration_gyr,
+        r.truncation_bound,
+        r.stars_per_ensemble
+    );
+    for e in &r.ensembles {
+        let (Some(p), Some(ci)) = (
+            e.escaped_fraction.get(last),
+            e.escaped_fraction_ci68.get(last),
+        ) else {
+            continue;
+        };
+        out.push_str(&format!(
+            "| {} | {:.3e} | {p:.4} {} |\n",
+            e.k,
+            e.poisson_weight,
+            ci.map_or(String::new(), |[lo, hi]| format!("[{lo:.4}, {hi:.4}]"))
+        ));
+    }
+    let at = |v: &[f64]| v.get(last).copied().unwrap_or(f64::NAN);
+    out.push_str(&format!(
+        "\nAt {t:.1} Gyr the recombination sum_k Pois(k; lambda T) P(escape | k) is {:.4} +- {:.4} \
+         against the unconditioned run's {:.4} +- {:.4} (difference {:.2} combined standard errors).\n",
+        at(&r.recombined_escaped_fraction),
+        at(&r.recombined_escaped_fraction_stderr),
+        at(&r.unconditioned_escaped_fraction),
+        at(&r.unconditioned_escaped_fraction_stderr),
+        at(&r.recombined_minus_unconditioned_over_stderr)
+    ));
+    out
+}

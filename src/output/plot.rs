@@ -980,8 +980,8 @@ pub const PNG_TOLERANCES: [u8; 4] = [0, 4, 8, 12];
 /// palette index; None if no such palette is found. The colours are taken by decreasing pixel
 /// count, each one joining the palette unless a colour already in it lies within the tolerance:
 /// the colours of lines, marks, fills and text are the most frequent and stay exact, and what
-/// moves are the rare blends at anti-aliased edges and under translucent bands. Each colour maps
-/// to its nearest palette colour (squared distance).
+/// moves are the blends at anti-aliased edges and under translucent bands. Each colour maps to
+/// the palette colour nearest in its largest channel difference, then in squared distance.
 pub fn palette_within(rgb: &[u8], tolerance: u8) -> Option<(Vec<[u8; 3]>, Vec<u8>)> {
     let mut counts: std::collections::HashMap<[u8; 3], u64> = std::collections::HashMap::new();
     for c in rgb.chunks_exact(3) {
@@ -1000,10 +1000,13 @@ pub fn palette_within(rgb: &[u8], tolerance: u8) -> Option<(Vec<[u8; 3]>, Vec<u8
             palette.push(*c);
         }
     }
-    let distance = |a: &[u8; 3], b: &[u8; 3]| -> u32 {
-        (0..3)
-            .map(|k| (a[k] as i32 - b[k] as i32).pow(2) as u32)
-            .sum()
+    // the largest channel difference first (so that it stays within the tolerance), then the
+    // squared distance
+    let distance = |a: &[u8; 3], b: &[u8; 3]| -> (u8, u32) {
+        (
+            (0..3).map(|k| a[k].abs_diff(b[k])).max().unwrap_or(0),
+            (0..3).map(|k| (a[k].abs_diff(b[k]) as u32).pow(2)).sum(),
+        )
     };
     let index: std::collections::HashMap<[u8; 3], u8> = colours
         .iter()
@@ -1024,7 +1027,7 @@ pub fn palette_within(rgb: &[u8], tolerance: u8) -> Option<(Vec<[u8; 3]>, Vec<u8
 /// Encode an RGB image (8 bits per channel, rows top to bottom) as PNG with best zlib
 /// compression: indexed (8 bits per pixel) with the palette of [`palette_within`] at the first
 /// of [`PNG_TOLERANCES`] that fits 256 colours (exact when the image has at most 256; at most
-/// 12/255 off in a channel otherwise, on the rare blended pixels only), else RGB with the filter
+/// 12/255 off in a channel otherwise, on blended pixels only), else RGB with the filter
 /// chosen per row. The bitmap backend's own encoder (RGB, fast compression) wrote the figures
 /// of `validation/figures` 3 to 8 times larger.
 pub fn encode_png<W: std::io::Write>(

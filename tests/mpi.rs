@@ -12,23 +12,11 @@
 //! exit and no file. Tiny scenarios (2 to 7 stars, 0.3 Gyr): about a minute in all.
 #![cfg(feature = "mpi")]
 
-use hdf5::types::{IntSize, TypeDescriptor, VarLenUnicode};
+mod common;
+
+use common::{contents, json_without_command, spawning};
 use std::path::{Path, PathBuf};
 use std::process::Output;
-use std::sync::{RwLock, RwLockReadGuard, RwLockWriteGuard};
-
-/// As in tests/job_arrays.rs: HDF5 opens files without close-on-exec and flocks them, so a child
-/// (`mpirun` and its ranks) spawned while this process holds a file open would inherit the
-/// lock. Spawning (shared) and opening a file here (exclusive) never overlap.
-static FORK_GUARD: RwLock<()> = RwLock::new(());
-
-fn spawning() -> RwLockReadGuard<'static, ()> {
-    FORK_GUARD.read().unwrap_or_else(|e| e.into_inner())
-}
-
-fn opening_in_process() -> RwLockWriteGuard<'static, ()> {
-    FORK_GUARD.write().unwrap_or_else(|e| e.into_inner())
-}
 
 const SCENARIO: &str = r#"
 seed = 4242
@@ -41,11 +29,7 @@ output_interval_myr = 100
 "#;
 
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("erasure-mpi-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    std::fs::write(d.join("s.toml"), SCENARIO).unwrap();
-    d
+    common::tmpdir("mpi", name, SCENARIO)
 }
 
 /// `erasure ARGS` in `dir`, under `mpirun -n K` if `ranks` is given (as root it needs
@@ -89,84 +73,6 @@ fn ok(dir: &Path, ranks: Option<usize>, args: &[&str]) -> (String, String) {
         String::from_utf8(out.stdout).unwrap(),
         String::from_utf8(out.stderr).unwrap(),
     )
-}
-
-/// An HDF5 dataset's or attribute's value as exact bits, with its shape (and for integers and
-/// strings, their type): two equal texts iff equal values.
-fn value_text(c: &hdf5::Container) -> String {
-    let shape = c.shape();
-    match c.dtype().unwrap().to_descriptor().unwrap() {
-        TypeDescriptor::Float(_) => format!(
-            "{shape:?} {:x?}",
-            c.read_raw::<f64>()
-                .unwrap()
-                .iter()
-                .map(|x| x.to_bits())
-                .collect::<Vec<_>>()
-        ),
-        TypeDescriptor::Unsigned(IntSize::U1) => {
-            format!("{shape:?} u8 {:?}", c.read_raw::<u8>().unwrap())
-        }
-        TypeDescriptor::Unsigned(_) => format!("{shape:?} u {:?}", c.read_raw::<u64>().unwrap()),
-        TypeDescriptor::Integer(_) => format!("{shape:?} i {:?}", c.read_raw::<i64>().unwrap()),
-        TypeDescriptor::VarLenUnicode => format!(
-            "{shape:?} s {:?}",
-            c.read_raw::<VarLenUnicode>()
-                .unwrap()
-                .iter()
-                .map(ToString::to_string)
-                .collect::<Vec<_>>()
-        ),
-        other => panic!("unexpected type {other:?}"),
-    }
-}
-
-/// Every attribute of `location` as (`path@name`, value), `command` left out.
-fn attributes(location: &hdf5::Location, path: &str, out: &mut Vec<(String, String)>) {
-    for name in location.attr_names().unwrap() {
-        if name == "command" {
-            continue;
-        }
-        out.push((
-            format!("{path}@{name}"),
-            value_text(&location.attr(&name).unwrap()),
-        ));
-    }
-}
-
-/// `group`'s attributes, datasets (with theirs) and subgroups, recursively.
-fn walk(group: &hdf5::Group, out: &mut Vec<(String, String)>) {
-    attributes(group, &group.name(), out);
-    for ds in group.datasets().unwrap() {
-        attributes(&ds, &ds.name(), out);
-        out.push((ds.name(), value_text(&ds)));
-    }
-    for sub in group.groups().unwrap() {
-        walk(&sub, out);
-    }
-}
-
-/// Every attribute and dataset of an HDF5 file (as exact bits, in every group; the root's
-/// `command` left out), in a sorted, printable form: two files give equal lists iff their
-/// contents agree bit for bit. A run file and a scan file (a group per point, each with its
-/// run's groups) alike.
-fn contents(path: &Path) -> Vec<(String, String)> {
-    let _guard = opening_in_process();
-    let file = hdf5::File::open(path).unwrap();
-    let mut out = Vec::new();
-    walk(&file, &mut out);
-    out.sort();
-    out
-}
-
-/// The JSON without provenance's command line.
-fn json_without_command(text: &str) -> serde_json::Value {
-    let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
-    let provenance = v["provenance"]
-        .as_object_mut()
-        .expect("a provenance object");
-    assert!(provenance.remove("command").is_some());
-    v
 }
 
 /// The table without its last line (`written: FILE`, which names the file).

@@ -74,56 +74,76 @@ pub fn text_attr(location: &hdf5::Location, name: &str) -> String {
 /// A dataset as its shape and exact bits, with its units where it has them: equal strings iff
 /// equal contents.
 pub fn dataset_bits(ds: &hdf5::Dataset) -> String {
-    let value = match ds.dtype().unwrap().to_descriptor().unwrap() {
-        TypeDescriptor::Float(_) => format!(
-            "{:?} {:x?}",
-            ds.shape(),
-            ds.read_raw::<f64>()
-                .unwrap()
-                .iter()
-                .map(|x| x.to_bits())
-                .collect::<Vec<_>>()
-        ),
-        TypeDescriptor::Unsigned(IntSize::U1) => {
-            format!("{:?} u8 {:?}", ds.shape(), ds.read_raw::<u8>().unwrap())
-        }
-        TypeDescriptor::Unsigned(_) => {
-            format!("{:?} {:?}", ds.shape(), ds.read_raw::<u64>().unwrap())
-        }
-        TypeDescriptor::Integer(_) => {
-            format!("{:?} {:?}", ds.shape(), ds.read_raw::<i64>().unwrap())
-        }
-        other => panic!("{}: unexpected type {other:?}", ds.name()),
-    };
+    let value = value_text(ds);
     match ds.attr("units") {
         Ok(a) => format!("{value} [{}]", a.read_scalar::<VarLenUnicode>().unwrap()),
         Err(_) => value,
     }
 }
 
-/// Every dataset of the groups under the root (as [`dataset_bits`]) and every root attribute of
-/// an HDF5 file, `command` left out, sorted: two files give equal lists iff their contents agree
-/// bit for bit.
+/// An HDF5 dataset's or attribute's value as exact bits, with its shape (and for integers and
+/// strings, their type): two equal texts iff equal values.
+fn value_text(c: &hdf5::Container) -> String {
+    let shape = c.shape();
+    match c.dtype().unwrap().to_descriptor().unwrap() {
+        TypeDescriptor::Float(_) => format!(
+            "{shape:?} {:x?}",
+            c.read_raw::<f64>()
+                .unwrap()
+                .iter()
+                .map(|x| x.to_bits())
+                .collect::<Vec<_>>()
+        ),
+        TypeDescriptor::Unsigned(IntSize::U1) => {
+            format!("{shape:?} u8 {:?}", c.read_raw::<u8>().unwrap())
+        }
+        TypeDescriptor::Unsigned(_) => format!("{shape:?} u {:?}", c.read_raw::<u64>().unwrap()),
+        TypeDescriptor::Integer(_) => format!("{shape:?} i {:?}", c.read_raw::<i64>().unwrap()),
+        TypeDescriptor::VarLenUnicode => format!(
+            "{shape:?} s {:?}",
+            c.read_raw::<VarLenUnicode>()
+                .unwrap()
+                .iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+        ),
+        other => panic!("unexpected type {other:?}"),
+    }
+}
+
+/// Every attribute of `location` as (`path@name`, value), a `command` attribute left out.
+fn attributes(location: &hdf5::Location, path: &str, out: &mut Vec<(String, String)>) {
+    for name in location.attr_names().unwrap() {
+        if name == "command" {
+            continue;
+        }
+        out.push((
+            format!("{path}@{name}"),
+            value_text(&location.attr(&name).unwrap()),
+        ));
+    }
+}
+
+/// `group`'s attributes, datasets (with theirs) and subgroups, recursively.
+fn walk(group: &hdf5::Group, out: &mut Vec<(String, String)>) {
+    attributes(group, &group.name(), out);
+    for ds in group.datasets().unwrap() {
+        attributes(&ds, &ds.name(), out);
+        out.push((ds.name(), value_text(&ds)));
+    }
+    for sub in group.groups().unwrap() {
+        walk(&sub, out);
+    }
+}
+
+/// Every attribute and dataset of an HDF5 file, in every group, as exact bits (`command`
+/// attributes left out), sorted: two files give equal lists iff their contents agree bit for
+/// bit. A run file, a merged part, a resumed run and a scan file (a group per point) alike.
 pub fn contents(path: &Path) -> Vec<(String, String)> {
     let _guard = opening_in_process();
     let file = hdf5::File::open(path).unwrap();
     let mut out = Vec::new();
-    for name in file.attr_names().unwrap() {
-        if name == "command" {
-            continue;
-        }
-        let attr = file.attr(&name).unwrap();
-        let value = match attr.dtype().unwrap().to_descriptor().unwrap() {
-            TypeDescriptor::Unsigned(_) => attr.read_scalar::<u64>().unwrap().to_string(),
-            _ => attr.read_scalar::<VarLenUnicode>().unwrap().to_string(),
-        };
-        out.push((format!("@{name}"), value));
-    }
-    for group in file.groups().unwrap() {
-        for ds in group.datasets().unwrap() {
-            out.push((ds.name(), dataset_bits(&ds)));
-        }
-    }
+    walk(&file, &mut out);
     out.sort();
     out
 }

@@ -14,6 +14,7 @@ stars=${1:-100000}
 mpi=${2:-}
 half=$((stars / 2))
 if [ "$mpi" = "--mpi" ]; then
+    bash .ci/install-deps --mpi
     cargo build --release --quiet --features mpi
     mpirun=(mpirun)
     if [ "$(id -u)" = 0 ]; then mpirun+=(--allow-run-as-root); fi

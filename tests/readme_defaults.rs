@@ -1,6 +1,6 @@
-//! README.md's scenario key tables state the defaults the program uses (issue 7 item 2:
-//! defaults from one source). The source is `RawScenario::with_defaults` (an empty file); the
-//! README and `scenarios/fiducial.toml` (checked in `tests/scenario_files.rs`) must say the same.
+//! The scenario key tables of `docs/scenario_keys.md` state the defaults the program uses
+//! (defaults from one source). The source is `RawScenario::with_defaults` (an empty file); the
+//! key tables and `scenarios/fiducial.toml` (checked in `tests/scenario_files.rs`) must say the same.
 //! Every row of every key table is checked: a default written as a number, a `10^x` or `a/b`, a
 //! quoted string or a list must equal the resolved value; "absent ..." must be a key without a
 //! value; the two defaults that follow other keys are named here and checked by what they say.
@@ -10,15 +10,18 @@ use erasure::scenario::parse;
 /// `(section, key, default cell)` of every key-table row, sections from the `[section]` lines
 /// above the tables (`None` before the first: the top level).
 fn readme_rows() -> Vec<(Option<String>, String, String)> {
-    let readme =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let readme = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/docs/scenario_keys.md"
+    ))
+    .unwrap();
     let start = readme
-        .find("## Scenario keys")
-        .expect("README has a Scenario keys section");
+        .find("# Scenario keys")
+        .expect("docs/scenario_keys.md has its title");
     let mut section = None;
     let mut rows = Vec::new();
     for line in readme[start..].lines().skip(1) {
-        if line.starts_with("## ") {
+        if line.starts_with('#') {
             break;
         }
         if let Some(rest) = line.strip_prefix("`[")
@@ -57,7 +60,7 @@ fn readme_key_tables_state_the_programs_defaults() {
     let rows = readme_rows();
     assert!(
         rows.len() >= 60,
-        "only {} key rows found in README.md",
+        "only {} key rows found in docs/scenario_keys.md",
         rows.len()
     );
     let mut checked = 0;
@@ -67,7 +70,7 @@ fn readme_key_tables_state_the_programs_defaults() {
             Some(s) => &defaults[s.as_str()][key.as_str()],
         };
         let place = format!(
-            "{}.{key} (README: {cell})",
+            "{}.{key} (docs/scenario_keys.md: {cell})",
             section.as_deref().unwrap_or("")
         );
         assert!(
@@ -136,19 +139,19 @@ fn readme_key_tables_state_the_programs_defaults() {
         checked += 1;
     }
     assert_eq!(checked, rows.len());
-    // And every key the program has is in the README.
+    // And every key the program has is in docs/scenario_keys.md.
     for (section, keys) in defaults.as_object().unwrap() {
         let listed = |key: &str, in_section: Option<&str>| {
             rows.iter()
                 .any(|(s, k, _)| k == key && s.as_deref() == in_section)
         };
         match keys.as_object() {
-            None => assert!(listed(section, None), "`{section}` missing from README"),
+            None => assert!(listed(section, None), "`{section}` missing from docs/scenario_keys.md"),
             Some(keys) => {
                 for key in keys.keys() {
                     assert!(
                         listed(key, Some(section)),
-                        "`[{section}] {key}` missing from README's key tables"
+                        "`[{section}] {key}` missing from the key tables of docs/scenario_keys.md"
                     );
                 }
             }

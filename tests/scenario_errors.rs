@@ -467,3 +467,28 @@ fn a_scenario_file_is_read_up_to_4_mib() {
         other => panic!("expected an I/O error, got {other:?}"),
     }
 }
+
+#[test]
+fn a_date_or_time_is_reported_as_what_it_is() {
+    assert_names(
+        "[bar]\nstrength = 1979-05-27T07:32:00Z\n",
+        &[
+            "bar.strength",
+            "found a date-time `1979-05-27T07:32:00Z`; expected a number",
+        ],
+    );
+    assert_names(
+        "[flyby]\ndelays_gyr = [0.0, 07:32:00]\n",
+        &["flyby.delays_gyr", "found a time `07:32:00`"],
+    );
+    assert!(!message("[bar]\nstrength = 1979-05-27\n").contains("map"));
+}
+
+#[test]
+fn hidden_characters_of_a_file_are_escaped_in_the_message() {
+    let m = message("[bar]\nstrength = \"x\u{202e}y\"\n");
+    assert!(m.contains("\\u{202e}") && !m.contains('\u{202e}'), "{m}");
+    // A raw NUL is a TOML syntax error, whose message quotes the line.
+    let m = message("[bar]\nmodel = \"a\0b\"\n");
+    assert!(m.contains("\\0") && !m.contains('\0'), "{m}");
+}

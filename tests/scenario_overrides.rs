@@ -239,3 +239,190 @@ fn overrides_re_derive_the_defaults_that_follow_them() {
     assert_eq!((seeded.seed, seeded.ensemble.stars), (9, 5));
     assert_eq!(seeded.source, fiducial.source);
 }
+
+/// The message of a `--set` that must be refused.
+fn refused(base: &Scenario, key: &str, value: toml::Value) -> String {
+    match base.with_override(key, value) {
+        Ok(_) => panic!("--set {key}=... was accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+/// stderr of an `erasure` command that must fail, after checking that it failed with nothing
+/// on stdout.
+fn failure(args: &[&str]) -> String {
+    let out = erasure(args);
+    assert!(!out.status.success(), "erasure {args:?} succeeded");
+    assert!(out.stdout.is_empty(), "erasure {args:?} printed results");
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+#[test]
+fn a_whole_section_cannot_be_set_so_the_files_other_keys_stay() {
+    let dir = tmpdir("section");
+    let file = dir.join("bar.toml");
+    std::fs::write(&file, "[bar]\nscale_length_kpc = 2.0\n").unwrap();
+    let base = load(Some(&file)).unwrap();
+    let table: toml::Value = "strength = 0.03".parse::<toml::Table>().unwrap().into();
+    let m = refused(&base, "bar", table);
+    for part in [
+        "key `bar`",
+        "strength = 0.03",
+        "section",
+        "`bar.KEY=VALUE`",
+        "`seed`",
+    ] {
+        assert!(m.contains(part), "`{part}` missing from: {m}");
+    }
+    // Any value, not only a table: a section is not a key.
+    refused(&base, "bar", toml::Value::Float(0.03));
+    // Control: the key itself keeps the file's other keys.
+    let set = base
+        .with_override("bar.strength", toml::Value::Float(0.03))
+        .unwrap();
+    assert_eq!((set.bar.strength, set.bar.scale_length), (0.03, 2.0));
+    // Through the command line.
+    let err = failure(&["analytic", path_str(&file), "--set", "bar={strength=0.03}"]);
+    assert!(err.contains("bar.KEY=VALUE"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_newline_or_control_character_in_set_is_refused() {
+    let parse = erasure::scenario::parse_assignment;
+    let m = parse("bar.strength=0.03\n[galaxy]\ncircular_velocity_km_s=1").unwrap_err();
+    for part in ["VALUE", "`\\n`", "one TOML value on one line"] {
+        assert!(m.contains(part), "`{part}` missing from: {m}");
+    }
+    assert!(!m.contains('\n'), "{m}");
+    let m = parse("bar.str\0ength=0.03").unwrap_err();
+    assert!(m.contains("KEY") && m.contains("`\\0`"), "{m}");
+    assert!(!m.contains('\0'), "{m}");
+    assert!(parse("bar.model=fer\u{202e}rers").is_err());
+    assert!(parse("bar.strength=\t0.03").is_err());
+    // Control: spaces around either side are fine.
+    assert_eq!(
+        parse(" bar.strength = 0.03 ").unwrap(),
+        ("bar.strength".to_string(), toml::Value::Float(0.03))
+    );
+    // The command line neither runs nor echoes the text after the newline raw.
+    let err = failure(&[
+        "analytic",
+        "--set",
+        "bar.strength=0.03\n[galaxy]\ncircular_velocity_km_s=1",
+    ]);
+    assert!(
+        err.contains("control or invisible character") && !err.contains("\n[galaxy]"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_refused_value_is_named_first_and_a_shorthand_only_when_it_is_its_own() {
+    let err = failure(&["run", "--seed", "5", "--set", "subhaloes.density_scale=-1"]);
+    let first = err.lines().next().unwrap();
+    assert!(first.contains("subhaloes.density_scale"), "{err}");
+    assert!(!err.contains("shorthand"), "{err}");
+    // The shorthand's own value refused: then the flag is named.
+    let err = failure(&["run", "--stars", "1000000000000000000"]);
+    let first = err.lines().next().unwrap();
+    assert!(
+        first.contains("--stars 1000000000000000000 (shorthand for --set ensemble.stars="),
+        "{err}"
+    );
+    assert!(err.contains("ensemble.stars"), "{err}");
+    let err = failure(&["flyby-grid", "--geometry", "diagonal"]);
+    assert!(
+        err.lines().next().unwrap().contains("--geometry diagonal"),
+        "{err}"
+    );
+    let err = failure(&[
+        "flyby-grid",
+        "--geometry",
+        "vertical",
+        "--set",
+        "flyby.grid_masses=0",
+    ]);
+    assert!(!err.contains("--geometry"), "{err}");
+}
+
+#[test]
+fn an_unknown_section_or_key_through_set_is_named_with_those_allowed() {
+    let fiducial = load(None).unwrap();
+    let m = refused(&fiducial, "nosuch.key", toml::Value::Integer(1));
+    for part in [
+        "nosuch.key",
+        "no section `nosuch`",
+        "`galaxy`",
+        "`kick_response`",
+    ] {
+        assert!(m.contains(part), "`{part}` missing from: {m}");
+    }
+    // No line of a merged text the user never wrote.
+    assert!(!m.contains("line ") && !m.contains("[nosuch]"), "{m}");
+    let m = refused(&fiducial, "colour", toml::Value::Integer(1));
+    assert!(m.contains("`colour`") && m.contains("`subhaloes`"), "{m}");
+    let m = refused(&fiducial, "seed.x", toml::Value::Integer(1));
+    assert!(m.contains("`seed` is a key, not a section"), "{m}");
+    // An unknown key of a known section lists that section's keys.
+    let m = refused(&fiducial, "bar.strenght", toml::Value::Float(0.1));
+    assert!(
+        m.contains("bar.strenght") && m.contains("`strength`"),
+        "{m}"
+    );
+    assert!(!m.contains("line "), "{m}");
+}
+
+#[test]
+fn every_echo_of_set_input_is_short() {
+    let fiducial = load(None).unwrap();
+    let long = "k".repeat(100_000);
+    let m = refused(
+        &fiducial,
+        &format!("subhaloes.{long}"),
+        toml::Value::Integer(1),
+    );
+    assert!(m.len() < 2_000, "{} bytes", m.len());
+    assert!(m.contains("(100010 bytes)"), "{}", &m[..400]);
+    // 1e300 written out in full is echoed in its shortest form.
+    let digits = format!("1{}", "0".repeat(300));
+    let (key, value) =
+        erasure::scenario::parse_assignment(&format!("subhaloes.mass_max_msun={digits}.0"))
+            .unwrap();
+    let m = refused(&fiducial, &key, value);
+    assert!(m.contains("subhaloes.mass_max_msun = 1e300"), "{m}");
+    assert!(!m.contains("0000000000"), "{m}");
+    // A `--set` the command line refuses is not echoed whole by clap either.
+    let err = failure(&["analytic", "--set", &long]);
+    assert!(
+        err.len() < 2_000 && err.contains("KEY=VALUE"),
+        "{}",
+        err.len()
+    );
+    let err = failure(&["scan", "--vary", &long, "--out", "x.h5"]);
+    assert!(err.len() < 2_000, "{}", err.len());
+}
+
+#[test]
+fn a_date_is_reported_as_a_date() {
+    let fiducial = load(None).unwrap();
+    let (key, value) = erasure::scenario::parse_assignment("bar.strength=1979-05-27").unwrap();
+    let m = refused(&fiducial, &key, value);
+    assert!(
+        m.contains("found a date `1979-05-27`; expected a number"),
+        "{m}"
+    );
+    assert!(!m.contains("map"), "{m}");
+}
+
+#[test]
+fn hidden_characters_are_escaped_in_every_echo() {
+    let fiducial = load(None).unwrap();
+    let m = refused(
+        &fiducial,
+        "bar.model",
+        toml::Value::String("fer\u{202e}rers\u{0}".into()),
+    );
+    assert!(m.contains("\\u{202e}") && m.contains("\\0"), "{m}");
+    assert!(!m.contains('\u{202e}') && !m.contains('\0'), "{m}");
+}

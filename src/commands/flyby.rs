@@ -108,10 +108,11 @@ pub fn execute_flyby(args: FlybyArgs) -> anyhow::Result<()> {
 
 pub fn execute_grid(args: GridArgs) -> anyhow::Result<()> {
     // `--geometry` is a shorthand for `--set flyby.geometry=...` (checked as the file's key is).
-    let geometry = args
-        .geometry
-        .iter()
-        .map(|g| ("flyby.geometry".to_string(), toml::Value::String(g.clone())));
+    let geometry = args.geometry.iter().map(|g| super::Shorthand {
+        flag: "--geometry",
+        key: "flyby.geometry",
+        value: toml::Value::String(g.clone()),
+    });
     let s = args.scenario.load(&geometry.collect::<Vec<_>>())?;
     let g = &s.flyby.grid;
     // Refuse a bad output path (or the scenario file itself) before the orbits, not after them.

@@ -11,7 +11,8 @@ pub mod resume;
 pub mod run;
 pub mod scan;
 
-use crate::scenario::{Override, Scenario, parse_assignment};
+use crate::scenario::error::{echoed, shortened};
+use crate::scenario::{Override, Scenario, ScenarioError, parse_assignment};
 use std::path::PathBuf;
 
 /// The scenario of every command: a file (or the embedded fiducial one) and `--set` overrides.
@@ -22,16 +23,98 @@ pub struct ScenarioArgs {
     /// Override one scenario key, e.g. `--set subhaloes.wdm_mass_kev=3 --set ensemble.stars=100`
     /// (repeatable; the value is TOML, or a bare word taken as a string; recorded in every
     /// output's resolved scenario).
-    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_assignment)]
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Unechoed(parse_assignment))]
     pub set: Vec<Override>,
 }
 
+/// A command's flag that is a shorthand for one `--set` (`--seed N` for `--set seed=N`).
+#[derive(Clone, Debug)]
+pub struct Shorthand {
+    /// The flag, e.g. `--seed`.
+    pub flag: &'static str,
+    /// The scenario key it sets, e.g. `seed`.
+    pub key: &'static str,
+    pub value: toml::Value,
+}
+
+impl Shorthand {
+    /// `--seed 5 (shorthand for --set seed=5)`.
+    fn described(&self) -> String {
+        let given = match &self.value {
+            toml::Value::String(text) => shortened(text),
+            other => echoed(&other.to_string()),
+        };
+        format!(
+            "{} {given} (shorthand for --set {}={})",
+            self.flag,
+            self.key,
+            echoed(&self.value.to_string())
+        )
+    }
+}
+
 impl ScenarioArgs {
-    /// The scenario with the `--set` overrides and then `extra` (a command's shorthand flags)
-    /// applied, validated as a file is.
-    pub fn load(&self, extra: &[Override]) -> anyhow::Result<Scenario> {
+    /// The scenario with the `--set` overrides and then `shorthands` (a command's shorthand
+    /// flags) applied, validated as a file is. The error names a shorthand flag only when the
+    /// value refused is that flag's own; otherwise it is the scenario's error naming the key.
+    pub fn load(&self, shorthands: &[Shorthand]) -> anyhow::Result<Scenario> {
         let scenario = crate::scenario::load(self.scenario.as_deref())?;
-        let overrides: Vec<Override> = self.set.iter().chain(extra).cloned().collect();
-        Ok(scenario.with_overrides(&overrides)?)
+        let overrides: Vec<Override> = self
+            .set
+            .iter()
+            .cloned()
+            .chain(
+                shorthands
+                    .iter()
+                    .map(|s| (s.key.to_string(), s.value.clone())),
+            )
+            .collect();
+        scenario.with_overrides(&overrides).map_err(|error| {
+            // The shorthands are applied last, so a refused value of their key is theirs.
+            let blamed = match &error {
+                ScenarioError::Invalid { error, .. } => {
+                    shorthands.iter().find(|s| s.key == error.key)
+                }
+                _ => None,
+            };
+            match blamed {
+                Some(shorthand) => anyhow::Error::new(error).context(shorthand.described()),
+                None => error.into(),
+            }
+        })
+    }
+}
+
+/// A clap value parser from a `fn(&str) -> Result<T, String>` whose error is printed as the
+/// function words it: clap's own wording would echo the whole argument, unshortened and
+/// unescaped (a 100 kB value, a newline, a bidirectional override), before the function's
+/// message, which already quotes it short.
+#[derive(Clone, Copy)]
+pub struct Unechoed<T>(pub fn(&str) -> Result<T, String>);
+
+impl<T: Clone + Send + Sync + 'static> clap::builder::TypedValueParser for Unechoed<T> {
+    type Value = T;
+
+    fn parse_ref(
+        &self,
+        cmd: &clap::Command,
+        arg: Option<&clap::Arg>,
+        value: &std::ffi::OsStr,
+    ) -> Result<T, clap::Error> {
+        let flag = arg.map_or_else(|| "the argument".to_string(), |a| a.to_string());
+        let text = value.to_str().ok_or_else(|| {
+            clap::Error::raw(
+                clap::error::ErrorKind::InvalidUtf8,
+                format!("{flag}: the value is not UTF-8 text\n"),
+            )
+            .with_cmd(cmd)
+        })?;
+        (self.0)(text).map_err(|message| {
+            clap::Error::raw(
+                clap::error::ErrorKind::ValueValidation,
+                format!("{flag}: {message}\n"),
+            )
+            .with_cmd(cmd)
+        })
     }
 }

@@ -102,29 +102,20 @@ pub fn execute(#[allow(unused_mut)] mut args: Args) -> anyhow::Result<()> {
     };
     let mut shorthands = Vec::new();
     if let Some(seed) = args.seed {
-        shorthands.push(("seed".to_string(), integer("--seed", seed)?));
+        shorthands.push(super::Shorthand {
+            flag: "--seed",
+            key: "seed",
+            value: integer("--seed", seed)?,
+        });
     }
     if let Some(stars) = args.stars {
-        shorthands.push(("ensemble.stars".to_string(), integer("--stars", stars)?));
+        shorthands.push(super::Shorthand {
+            flag: "--stars",
+            key: "ensemble.stars",
+            value: integer("--stars", stars)?,
+        });
     }
-    let scenario = args.scenario.load(&shorthands).map_err(|error| {
-        if shorthands.is_empty() {
-            return error;
-        }
-        let flags: Vec<String> = [("--seed", args.seed), ("--stars", args.stars)]
-            .iter()
-            .filter_map(|(flag, v)| v.map(|v| format!("{flag} {v}")))
-            .collect();
-        error.context(format!(
-            "{} (shorthand for --set {})",
-            flags.join(", "),
-            shorthands
-                .iter()
-                .map(|(k, v)| format!("{k}={v}"))
-                .collect::<Vec<_>>()
-                .join(" --set ")
-        ))
-    })?;
+    let scenario = args.scenario.load(&shorthands)?;
     let threads = capped_threads(args.threads);
     let setup = setup(&scenario)?;
     if let (Some(range), Some(partial)) = (&args.star_range, &args.partial) {

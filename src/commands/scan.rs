@@ -42,7 +42,7 @@ pub struct Args {
     /// strings may contain them: `--vary 'flyby.delays_gyr=[0.0, 0.1],[0.2]'`. Put the whole
     /// argument in single quotes when a value has double quotes, brackets or spaces, so that the
     /// shell passes them on.
-    #[arg(long = "vary", value_name = "KEY=V1,V2,...", value_parser = parse_vary, required = true)]
+    #[arg(long = "vary", value_name = "KEY=V1,V2,...", value_parser = super::Unechoed(parse_vary), required = true)]
     pub vary: Vec<ScanAxis>,
     /// The HDF5 file of the scan (a group per point and the summary table); must not exist.
     #[arg(long, value_name = "FILE.h5")]
@@ -65,19 +65,21 @@ pub struct Args {
 /// braces and quotes (see `--vary`'s help), each value parsed as `--set` parses one
 /// (`scenario::parse_assignment`: TOML, or else a bare string).
 pub fn parse_vary(text: &str) -> Result<ScanAxis, String> {
+    let shown = crate::scenario::error::shortened(text);
     let (key, values) = text.split_once('=').ok_or_else(|| {
-        format!("`{text}`: expected KEY=V1,V2,..., e.g. subhaloes.wdm_mass_kev=3,6,12")
+        format!("`{shown}`: expected KEY=V1,V2,..., e.g. subhaloes.wdm_mass_kev=3,6,12")
     })?;
     let key = key.trim();
     if key.is_empty() {
-        return Err(format!("`{text}`: the key before `=` is empty"));
+        return Err(format!("`{shown}`: the key before `=` is empty"));
     }
-    let pieces = split_top_level(values).map_err(|why| format!("`{text}`: {why}"))?;
+    let pieces = split_top_level(values).map_err(|why| format!("`{shown}`: {why}"))?;
     let mut parsed = Vec::with_capacity(pieces.len());
     for (k, piece) in pieces.iter().enumerate() {
         if piece.trim().is_empty() {
+            let key = crate::scenario::error::shortened(key);
             return Err(format!(
-                "`{text}`: value {} of {key} is empty (expected {key}=V1,V2,... with no empty value)",
+                "`{shown}`: value {} of {key} is empty (expected {key}=V1,V2,... with no empty value)",
                 k + 1
             ));
         }

@@ -807,6 +807,7 @@ fn describe_toml_error(error: &toml::de::Error, text: &str) -> String {
     let start = span.start.min(text.len());
     let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
     let line_end = text[start..].find('\n').map_or(text.len(), |i| start + i);
+    let message = with_dates_named(message, &text[line_start..line_end]);
     let line = super::error::shortened(text[line_start..line_end].trim());
     let line = line.as_str();
     let line_number = text[..line_start].matches('\n').count() + 1;
@@ -841,6 +842,31 @@ fn describe_toml_error(error: &toml::de::Error, text: &str) -> String {
             )
         }
         _ => format!("line {line_number} (`{line}`): {message}"),
+    }
+}
+
+/// toml hands a date or time to serde as a map (its internal form), so a date where a number
+/// belongs reads "invalid type: map": say instead that `raw_line`'s value is a date (or time,
+/// or date-time), as written.
+fn with_dates_named(message: String, raw_line: &str) -> String {
+    const MAP: &str = "invalid type: map, ";
+    let Some((_, value)) = raw_line.split_once('=').filter(|_| message.contains(MAP)) else {
+        return message;
+    };
+    let found = std::iter::once(value)
+        .chain(value.split([',', '[', ']', '{', '}', '#']))
+        .find_map(|v| v.trim().parse::<toml::value::Datetime>().ok());
+    match found {
+        None => message,
+        Some(datetime) => {
+            let kind = match (datetime.date, datetime.time) {
+                (Some(_), Some(_)) => "a date-time",
+                (Some(_), None) => "a date",
+                _ => "a time",
+            };
+            let shown = super::error::shortened(&datetime.to_string());
+            message.replacen(MAP, &format!("found {kind} `{shown}`; "), 1)
+        }
     }
 }
 

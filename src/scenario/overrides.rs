@@ -8,20 +8,41 @@
 //! `"ferrers"`, `[0.0, 0.025]`, `true`). A value that is not valid TOML is taken as a string, so
 //! `--set bar.model=ferrers` works without shell-quoted double quotes.
 
-use super::error::echoed;
-use super::{Scenario, ScenarioError, parse};
+use super::error::{echoed, is_hidden, shortened};
+use super::{RawScenario, Scenario, ScenarioError, parse};
 
 /// One override: a dotted key and its new value.
 pub type Override = (String, toml::Value);
 
 /// `KEY=VALUE` as an [`Override`] (split at the first `=`); an error says what is expected.
+/// A KEY or VALUE holding a newline or another control or invisible character is refused:
+/// TOML would read the text after a newline as more keys (`bar.strength=0.03\n[galaxy]...`),
+/// so an override could set, or silently drop, keys its KEY does not name.
 pub fn parse_assignment(text: &str) -> Result<Override, String> {
     let (key, value) = text.split_once('=').ok_or_else(|| {
-        format!("`{text}`: expected KEY=VALUE, e.g. subhaloes.wdm_mass_kev=3 or ensemble.stars=100")
+        format!(
+            "`{}`: expected KEY=VALUE, e.g. subhaloes.wdm_mass_kev=3 or ensemble.stars=100",
+            shortened(text)
+        )
     })?;
+    refuse_hidden(
+        text,
+        "KEY",
+        key,
+        "`seed` or `section.key`, as named in a scenario file",
+    )?;
+    refuse_hidden(
+        text,
+        "VALUE",
+        value,
+        "one TOML value on one line (`3`, `1e8`, `\"ferrers\"`, `[0.0, 0.025]`, `true`)",
+    )?;
     let key = key.trim();
     if key.is_empty() {
-        return Err(format!("`{text}`: the key before `=` is empty"));
+        return Err(format!(
+            "`{}`: the key before `=` is empty",
+            shortened(text)
+        ));
     }
     let value = value.trim();
     // An integer TOML cannot hold would otherwise become the string "18446744073709551615".
@@ -31,8 +52,9 @@ pub fn parse_assignment(text: &str) -> Result<Override, String> {
         && value.parse::<i64>().is_err()
     {
         return Err(format!(
-            "`{text}`: {} is out of range: integers are 64-bit, at most {} in magnitude",
-            super::error::shortened(value),
+            "`{}`: {} is out of range: integers are 64-bit, at most {} in magnitude",
+            shortened(text),
+            shortened(value),
             i64::MAX
         ));
     }
@@ -42,6 +64,21 @@ pub fn parse_assignment(text: &str) -> Result<Override, String> {
         .and_then(|mut t| t.remove("value"))
         .unwrap_or_else(|| toml::Value::String(value.to_string()));
     Ok((key.to_string(), parsed))
+}
+
+/// An error naming the first control or invisible character of `part` (the KEY or VALUE of
+/// `text`), if it has one, and what `part` may be.
+fn refuse_hidden(text: &str, which: &str, part: &str, allowed: &str) -> Result<(), String> {
+    match part.chars().enumerate().find(|(_, c)| is_hidden(*c)) {
+        None => Ok(()),
+        Some((at, c)) => Err(format!(
+            "`{}`: the {which} holds `{}` (character {} of the {which}), a control or \
+             invisible character: allowed: {allowed}, with no control or invisible character",
+            shortened(text),
+            shortened(&c.to_string()),
+            at + 1
+        )),
+    }
 }
 
 impl Scenario {
@@ -60,7 +97,7 @@ impl Scenario {
         }
         let shown: Vec<String> = overrides
             .iter()
-            .map(|(k, v)| format!("{k} = {}", echoed(&v.to_string())))
+            .map(|(k, v)| format!("{} = {}", shortened(k), echoed(&v.to_string())))
             .collect();
         let label = format!("{} with {}", self.source, shown.join(", "));
         let bad = |message: String| ScenarioError::Parse {
@@ -69,23 +106,22 @@ impl Scenario {
         };
         let mut table = toml::Table::try_from(&self.given)
             .map_err(|e| bad(format!("the scenario as given does not serialise: {e}")))?;
+        let layout = Layout::of_scenarios();
         for (key, value) in overrides {
-            let (section, name) = match key.split_once('.') {
-                None => (None, key.as_str()),
-                Some((section, name)) => (Some(section), name),
-            };
-            if name.is_empty() || name.contains('.') || section.is_some_and(str::is_empty) {
-                return Err(bad(format!(
-                    "key `{key}`: expected `seed` or `section.key` (e.g. `subhaloes.wdm_mass_kev`)"
-                )));
-            }
+            let (section, name) = layout.target(key, value).map_err(bad)?;
             let target = match section {
                 None => &mut table,
                 Some(section) => table
                     .entry(section)
                     .or_insert_with(|| toml::Value::Table(toml::Table::new()))
                     .as_table_mut()
-                    .ok_or_else(|| bad(format!("key `{key}`: `{section}` is not a section")))?,
+                    .ok_or_else(|| {
+                        bad(format!(
+                            "key `{}`: `{}` is not a section",
+                            shortened(key),
+                            shortened(section)
+                        ))
+                    })?,
             };
             target.insert(name.to_string(), value.clone());
         }
@@ -104,15 +140,130 @@ impl Scenario {
     }
 }
 
-/// `... (line 34: `x = 3`): ...` without the `line 34: ` part.
+/// The top level of a scenario file: its keys (`seed`) and its sections (`[bar]`, ...), read
+/// from [`RawScenario`] itself so that a new section needs no second list here.
+struct Layout {
+    keys: Vec<&'static str>,
+    sections: Vec<&'static str>,
+}
+
+impl Layout {
+    fn of_scenarios() -> Layout {
+        // A top-level field whose default is not a table is a key; the rest (including
+        // `rare_events`, which has no default) are sections.
+        let defaults =
+            toml::Table::try_from(RawScenario::default().with_defaults()).unwrap_or_default();
+        let (keys, sections) = field_names::<RawScenario>()
+            .iter()
+            .partition(|f| defaults.get(**f).is_some_and(|v| !v.is_table()));
+        Layout { keys, sections }
+    }
+
+    fn listed(names: &[&str]) -> String {
+        names
+            .iter()
+            .map(|n| format!("`{n}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// Where override `key` = `value` goes: (section, key in it), or why it cannot be set. A
+    /// KEY naming a whole section is refused, whatever its value: a table there would replace
+    /// every key of the section the file gives, not only the ones it names.
+    fn target<'k>(
+        &self,
+        key: &'k str,
+        value: &toml::Value,
+    ) -> Result<(Option<&'k str>, &'k str), String> {
+        let sections = Self::listed(&self.sections);
+        let keys = Self::listed(&self.keys);
+        let given = shortened(key);
+        match key.split_once('.') {
+            None if self.keys.contains(&key) => Ok((None, key)),
+            None if self.sections.contains(&key) => Err(format!(
+                "key `{given}` = {}: `{given}` is the section `[{given}]`, not one key; a value \
+                 for it would replace the whole section, dropping the keys the file gives: \
+                 allowed: {keys} or `section.key`; set the section's keys one at a time, as \
+                 `{given}.KEY=VALUE`",
+                echoed(&value.to_string())
+            )),
+            None => Err(format!(
+                "key `{given}`: no such key: allowed: {keys} or `section.key` with the section \
+                 one of {sections}"
+            )),
+            Some((section, name)) => {
+                if name.is_empty() || name.contains('.') || section.is_empty() {
+                    Err(format!(
+                        "key `{given}`: expected `seed` or `section.key` (e.g. \
+                         `subhaloes.wdm_mass_kev`)"
+                    ))
+                } else if self.keys.contains(&section) {
+                    Err(format!(
+                        "key `{given}`: `{section}` is a key, not a section: write \
+                         `{section}=VALUE`"
+                    ))
+                } else if !self.sections.contains(&section) {
+                    Err(format!(
+                        "key `{given}`: there is no section `{}`: allowed: a section among \
+                         {sections}, or the key {keys}",
+                        shortened(section)
+                    ))
+                } else {
+                    Ok((Some(section), name))
+                }
+            }
+        }
+    }
+}
+
+/// The field names serde's derive passes to the deserializer of `T` (with
+/// `deny_unknown_fields`, the only ones it accepts), read by handing it a deserializer that
+/// records them and stops.
+fn field_names<T: serde::de::DeserializeOwned>() -> &'static [&'static str] {
+    struct Recorder<'a>(&'a mut &'static [&'static str]);
+    impl<'de> serde::Deserializer<'de> for Recorder<'_> {
+        type Error = serde::de::value::Error;
+        fn deserialize_any<V: serde::de::Visitor<'de>>(
+            self,
+            _: V,
+        ) -> Result<V::Value, Self::Error> {
+            Err(serde::de::Error::custom("not a struct"))
+        }
+        fn deserialize_struct<V: serde::de::Visitor<'de>>(
+            self,
+            _: &'static str,
+            fields: &'static [&'static str],
+            _: V,
+        ) -> Result<V::Value, Self::Error> {
+            *self.0 = fields;
+            Err(serde::de::Error::custom("field names recorded"))
+        }
+        serde::forward_to_deserialize_any! {
+            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes byte_buf
+            option unit unit_struct newtype_struct seq tuple tuple_struct map enum identifier
+            ignored_any
+        }
+    }
+    let mut fields: &'static [&'static str] = &[];
+    let _ = T::deserialize(Recorder(&mut fields));
+    fields
+}
+
+/// `... (line 34: `x = 3`): ...` without the `line 34: ` part, and `line 18 (`[x]`): ...`
+/// without the `line 18 ` part.
 fn without_line_number(message: &str) -> String {
-    let Some(start) = message.find("(line ") else {
+    let Some(start) = message.find("line ") else {
         return message.to_string();
     };
-    let rest = &message[start + "(line ".len()..];
+    let rest = &message[start + "line ".len()..];
     let digits = rest.chars().take_while(char::is_ascii_digit).count();
-    match rest[digits..].strip_prefix(": ") {
-        Some(tail) if digits > 0 => format!("{}({tail}", &message[..start]),
+    if digits == 0 {
+        return message.to_string();
+    }
+    let head = &message[..start];
+    match &rest[digits..] {
+        tail if head.ends_with('(') && tail.starts_with(": ") => format!("{head}{}", &tail[2..]),
+        tail if head.is_empty() && tail.starts_with(" (") => tail[1..].to_string(),
         _ => message.to_string(),
     }
 }

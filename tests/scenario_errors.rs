@@ -492,3 +492,22 @@ fn hidden_characters_of_a_file_are_escaped_in_the_message() {
     let m = message("[bar]\nmodel = \"a\0b\"\n");
     assert!(m.contains("\\0") && !m.contains('\0'), "{m}");
 }
+
+#[test]
+fn a_reference_delay_outside_the_delays_is_refused() {
+    assert_names(
+        "[flyby]\ndelays_gyr = [0.0, 0.1]\n",
+        &[
+            "flyby.reference_delay_gyr",
+            "0.025",
+            "one of flyby.delays_gyr = [0.0, 0.1] Gyr",
+        ],
+    );
+    assert!(
+        parse(
+            "[flyby]\ndelays_gyr = [0.0, 0.1]\nreference_delay_gyr = 0.1\n",
+            FILE
+        )
+        .is_ok()
+    );
+}

@@ -426,3 +426,33 @@ fn hidden_characters_are_escaped_in_every_echo() {
     assert!(m.contains("\\u{202e}") && m.contains("\\0"), "{m}");
     assert!(!m.contains('\u{202e}') && !m.contains('\0'), "{m}");
 }
+
+#[test]
+fn a_reference_delay_must_be_one_of_the_delays() {
+    let fiducial = load(None).unwrap();
+    for value in [1e300, 0.03] {
+        let m = refused(
+            &fiducial,
+            "flyby.reference_delay_gyr",
+            toml::Value::Float(value),
+        );
+        assert!(
+            m.contains("key `flyby.reference_delay_gyr`")
+                && m.contains("one of flyby.delays_gyr = [0.0, 0.01, 0.025, 0.05, 0.1, 0.2] Gyr"),
+            "{m}"
+        );
+    }
+    assert!(
+        refused(
+            &fiducial,
+            "flyby.reference_delay_gyr",
+            toml::Value::Float(1e300)
+        )
+        .contains("= 1e300:")
+    );
+    // Control: a delay of the list is taken, and reported, as given.
+    let s = fiducial
+        .with_override("flyby.reference_delay_gyr", toml::Value::Float(0.1))
+        .unwrap();
+    assert!((erasure::units::to_gyr(s.flyby.reference_delay) - 0.1).abs() < 1e-15);
+}

@@ -128,15 +128,18 @@ fn check_span(setup: &FlybySetup, orbit: &UnperturbedOrbit) -> Result<(), Report
     Ok(())
 }
 
-/// Index of the delay nearest the reference delay.
-fn reference_index(delays: &[f64], reference: f64) -> usize {
-    (0..delays.len())
-        .min_by(|&a, &b| {
-            (delays[a] - reference)
-                .abs()
-                .total_cmp(&(delays[b] - reference).abs())
-        })
-        .unwrap_or(0)
+/// Index of the reference delay among the delays. The scenario refuses a reference delay that
+/// is not one of its delays (`scenario::flyby`), so this fails only for a configuration built
+/// by hand; it never falls back to the nearest delay, which would report Delta I at a delay
+/// nobody asked for.
+fn reference_index(delays: &[f64], reference: f64) -> Result<usize, ReportError> {
+    delays.iter().position(|&d| d == reference).ok_or_else(|| {
+        ReportError::Invalid(format!(
+            "flyby.reference_delay_gyr = {} is not one of flyby.delays_gyr = {:?} Gyr",
+            units::to_gyr(reference),
+            delays.iter().map(|&d| units::to_gyr(d)).collect::<Vec<_>>()
+        ))
+    })
 }
 
 /// The flyby star's co-rotation resonance.
@@ -263,7 +266,7 @@ pub fn flyby(s: &Scenario) -> Result<FlybyReport, ReportError> {
         .map(|k| setup.perturbed(&encounter, &orbit, k, setup.duration))
         .collect::<Result<_, _>>()?;
     let seconds_per_orbit = started.elapsed().as_secs_f64() / outcomes.len() as f64;
-    let iref = reference_index(&f.delays, f.reference_delay);
+    let iref = reference_index(&f.delays, f.reference_delay)?;
     let n_phi = ResonanceOrder::COROTATION.n_phi as f64;
     let width = 2.0 * setup.resonance.half_width();
     let delays_gyr: Vec<f64> = f.delays.iter().map(|&d| units::to_gyr(d)).collect();

@@ -3,7 +3,7 @@
 //!
 //! The subhalo profile and its r_s(M) relation come from `[subhaloes]`; the bar from `[bar]`.
 
-use super::error::{KeyError, finite, non_negative, positive};
+use super::error::{KeyError, finite, non_negative, positive, shortened};
 use crate::orbit::flyby::{Frame, Geometry};
 use crate::units;
 use serde::{Deserialize, Serialize};
@@ -215,6 +215,23 @@ impl RawFlyby {
                 format!("a list of 1 to {MAX_DELAYS} finite times >= 0"),
             ));
         }
+        // `erasure flyby` reports Delta I / (2 Delta I_half) at the reference delay among the
+        // delays it measures, and flyby-map draws its map there: a reference delay that is not
+        // measured would be replaced by the nearest measured one without a word.
+        let reference_delay =
+            non_negative("flyby.reference_delay_gyr", get(d.reference_delay_gyr))?;
+        if !delays.contains(&reference_delay) {
+            return Err(KeyError::new(
+                "flyby.reference_delay_gyr",
+                reference_delay,
+                format!(
+                    "one of flyby.delays_gyr = {} Gyr (the delays at which Delta L_z is \
+                     measured; Delta I / (2 Delta I_half) is reported at one of them): add it \
+                     to flyby.delays_gyr or choose one of them",
+                    shortened(&format!("{delays:?}"))
+                ),
+            ));
+        }
         let tolerance = get(d.tolerance);
         if !(tolerance.is_finite() && (1e-15..=1e-3).contains(&tolerance)) {
             return Err(KeyError::new(
@@ -264,10 +281,7 @@ impl RawFlyby {
             delays: delays.iter().map(|&t| units::from_gyr(t)).collect(),
             duration: units::from_gyr(duration),
             tolerance,
-            reference_delay: units::from_gyr(non_negative(
-                "flyby.reference_delay_gyr",
-                get(d.reference_delay_gyr),
-            )?),
+            reference_delay: units::from_gyr(reference_delay),
             grid: FlybyGridConfig {
                 masses: count("flyby.grid_masses", d.grid_masses.unwrap_or_default(), 1)?,
                 mass_min: gm_lo,

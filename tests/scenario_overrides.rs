@@ -456,3 +456,105 @@ fn a_reference_delay_must_be_one_of_the_delays() {
         .unwrap();
     assert!((erasure::units::to_gyr(s.flyby.reference_delay) - 0.1).abs() < 1e-15);
 }
+
+#[test]
+fn a_failed_flyby_orbit_names_its_encounter_and_the_keys_that_help() {
+    // A 1e25 M_sun subhalo of r_s = 0.01 kpc: the integrator cannot follow the star. Set past
+    // the validator, so that a future bound on the map's masses does not hide the failure.
+    let mut s = load(None)
+        .unwrap()
+        .with_overrides(&[
+            ("flyby.map_masses".into(), toml::Value::Integer(1)),
+            ("flyby.map_scale_radii".into(), toml::Value::Integer(1)),
+            ("flyby.grid_slow_angles".into(), toml::Value::Integer(1)),
+        ])
+        .unwrap();
+    s.flyby.map.mass_min = 1e25;
+    s.flyby.map.mass_max = 1e25;
+    let m = erasure::report::flyby_map(&s, &|| {})
+        .unwrap_err()
+        .to_string();
+    for part in [
+        "M = 1e25 M_sun",
+        "r_s = 1e-2 kpc",
+        "|w| = 200.00 km/s",
+        "slow angle",
+        "Gyr",
+        "flyby.map_mass_max_msun",
+        "flyby.map_scale_radius_min_kpc",
+        "flyby.tolerance",
+    ] {
+        assert!(m.contains(part), "`{part}` missing from: {m}");
+    }
+}
+
+#[test]
+fn a_failed_kick_response_orbit_names_its_cell_and_the_keys_that_help() {
+    // b = 1e-13 kpc and r_s ~ 1e-10 kpc: the encounter lasts less than the step the time
+    // resolves (1e-14 t). Set past the validator, as above.
+    let mut s = load(None)
+        .unwrap()
+        .with_overrides(&[
+            ("kick_response.masses".into(), toml::Value::Integer(1)),
+            (
+                "kick_response.impact_parameters".into(),
+                toml::Value::Integer(1),
+            ),
+            ("kick_response.speeds".into(), toml::Value::Integer(1)),
+            ("kick_response.samples".into(), toml::Value::Integer(2)),
+        ])
+        .unwrap();
+    s.kick_response.impact_parameter_min = 1e-13;
+    s.subhaloes.scale_radius_factor = 1e-10;
+    let m = erasure::report::kick_response::kick_response(&s, &|| {})
+        .unwrap_err()
+        .to_string();
+    for part in [
+        "M = 1e8 M_sun",
+        "b = 1e-13 kpc",
+        "u = ",
+        "slow angle",
+        "kick_response.impact_parameter_min_kpc",
+        "subhaloes.scale_radius_factor",
+        "kick_response.tolerance",
+    ] {
+        assert!(m.contains(part), "`{part}` missing from: {m}");
+    }
+}
+
+#[test]
+fn a_fit_without_degrees_of_freedom_has_no_chi2_per_dof() {
+    let one_cell = [
+        "kick-response",
+        "--set",
+        "kick_response.masses=1",
+        "--set",
+        "kick_response.impact_parameters=1",
+        "--set",
+        "kick_response.speeds=1",
+        "--set",
+        "kick_response.samples=2",
+    ];
+    let v = json(&[&one_cell[..], &["--json"]].concat());
+    for frame in ["inertial", "galactic_centre"] {
+        for fit in v[frame]["adiabatic_fits"].as_array().unwrap() {
+            assert!(fit["chi2_per_dof"].is_null(), "{fit}");
+            assert_eq!(fit["degrees_of_freedom"], 0, "{fit}");
+            let note = fit["chi2_per_dof_note"].as_str().unwrap();
+            assert!(note.contains("0 degrees of freedom"), "{note}");
+        }
+    }
+    let out = erasure(&one_cell);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("chi^2/dof = n/a (0 degrees of freedom)"),
+        "{text}"
+    );
+    // Control: two cells, one degree of freedom, a number.
+    let mut two_cells = one_cell.to_vec();
+    two_cells[4] = "kick_response.impact_parameters=2";
+    let v = json(&[&two_cells[..], &["--json"]].concat());
+    let fit = &v["inertial"]["adiabatic_fits"][0];
+    assert!(fit["chi2_per_dof"].as_f64().is_some(), "{fit}");
+    assert_eq!(fit["degrees_of_freedom"], 1, "{fit}");
+}

@@ -27,6 +27,7 @@
 //! line in the rigid-pair limit of `montecarlo::encounter` (both see the relative velocity u).
 
 use super::dop853::{Dop853, IntegrationError, StepWindow};
+use super::failure::EncounterFailure;
 use super::potential::{
     CentreFrame, HostGalaxy, MovingSubhalo, Potential, Sum, equations_of_motion,
 };
@@ -315,6 +316,27 @@ impl FlybySetup {
             encounter_time: t_enc,
         };
         (subhalo, b_vec, u)
+    }
+
+    /// `error`, met integrating `encounter` at slow angle `k` of `orbit`, with that encounter.
+    pub fn encounter_failure(
+        &self,
+        encounter: &Encounter,
+        orbit: &UnperturbedOrbit,
+        k: usize,
+        error: IntegrationError,
+    ) -> EncounterFailure {
+        let t_enc = orbit.encounter_times[k];
+        EncounterFailure {
+            encounter: *encounter,
+            slow_angle: slow_angle(
+                &orbit.encounter_states[k],
+                self.host.bar.pattern_speed(),
+                t_enc,
+            ),
+            encounter_time: t_enc,
+            error,
+        }
     }
 
     /// Integrate the perturbed orbit of the encounter at slow angle `k` of `orbit` from t = 0 to

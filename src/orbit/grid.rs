@@ -8,7 +8,7 @@
 //! Points are computed independently and collected by index, so results do not depend on the
 //! thread count.
 
-use super::dop853::IntegrationError;
+use super::failure::EncounterFailure;
 use super::flyby::{Encounter, FlybySetup, Geometry, UnperturbedOrbit, r2_score};
 use crate::subhalo::SubhaloProfile;
 use rayon::prelude::*;
@@ -71,19 +71,22 @@ pub struct GridResult {
     pub r2_all: Vec<f64>,
 }
 
-/// Mean over the slow angles of `orbit` of one encounter's outcome.
+/// Mean over the slow angles of `orbit` of one encounter's outcome; a failed orbit is
+/// reported with its encounter and slow angle.
 pub fn averaged_encounter(
     setup: &FlybySetup,
     orbit: &UnperturbedOrbit,
     encounter: &Encounter,
-) -> Result<GridPoint, IntegrationError> {
+) -> Result<GridPoint, EncounterFailure> {
     let n = orbit.encounter_times.len();
     let max_delay = orbit.delays.iter().cloned().fold(0.0, f64::max);
     let mut sim = vec![0.0; orbit.delays.len()];
     let (mut imp, mut speed, mut evals) = (0.0, 0.0, 0);
     for k in 0..n {
         let t_end = (orbit.encounter_times[k] + max_delay).min(setup.duration);
-        let out = setup.perturbed(encounter, orbit, k, t_end)?;
+        let out = setup
+            .perturbed(encounter, orbit, k, t_end)
+            .map_err(|e| setup.encounter_failure(encounter, orbit, k, e))?;
         for (s, d) in sim.iter_mut().zip(&out.delta_lz_sim) {
             *s += d / n as f64;
         }
@@ -112,7 +115,7 @@ pub fn run_grid(
     axes: &GridAxes,
     geometry: Geometry,
     tick: &(dyn Fn() + Sync),
-) -> Result<GridResult, IntegrationError> {
+) -> Result<GridResult, EncounterFailure> {
     let (nb, nw) = (axes.impact_parameters.len(), axes.speeds.len());
     let n = axes.masses.len() * nb * nw;
     let points: Vec<GridPoint> = (0..n)
@@ -175,7 +178,7 @@ pub fn run_map(
     orbit: &UnperturbedOrbit,
     axes: &MapAxes,
     tick: &(dyn Fn() + Sync),
-) -> Result<Vec<GridPoint>, IntegrationError> {
+) -> Result<Vec<GridPoint>, EncounterFailure> {
     let nr = axes.scale_radii.len();
     (0..axes.masses.len() * nr)
         .into_par_iter()

@@ -113,7 +113,9 @@
 //! physics the response measures, not a bias. The host is rigid and the subhalo on a
 //! straight line at constant w.
 
+pub use super::adiabatic_fit::{AdiabaticFit, adiabatic_fit};
 use super::dop853::{Dop853, IntegrationError, StepWindow};
+use super::failure::{CellFailure, ResponseFailure};
 use super::flyby::{Encounter, Frame, Geometry, impulse, libration, slow_angle, tidal_impulse};
 use super::potential::{
     CentreFrame, HostGalaxy, MovingSubhalo, Potential, Sum, equations_of_motion,
@@ -210,23 +212,6 @@ pub struct CellResponse {
     pub impulse_angle_share: f64,
     /// sqrt(mean impulse^2), kpc km/s.
     pub rms_impulse_kpc_km_s: f64,
-}
-
-/// A fit of R = (1 + (omega tau)^2)^(-gamma), tau = b/u, to the cells: the adiabatic
-/// correction of Gnedin & Ostriker (1999, ApJ 513, 626), who take gamma = 3/2, after Weinberg
-/// (1994, AJ 108, 1398), who showed that the suppression of slow perturbations is a power law in
-/// omega tau rather than exponential. Weighted least squares of ln R on -ln(1 + (omega tau)^2)
-/// with weights (R/sigma_R)^2.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct AdiabaticFit {
-    /// "orbital" (Omega = v_c/r) or "epicyclic" (kappa).
-    pub frequency: String,
-    pub omega_km_s_kpc: f64,
-    pub gamma: f64,
-    pub gamma_error: f64,
-    /// chi^2 per degree of freedom: ~1 if the law fits within the cells' errors.
-    pub chi2_per_dof: f64,
-    pub cells_used: usize,
 }
 
 /// All cells of one frame, row-major (M, b, u).
@@ -405,6 +390,50 @@ impl ResponseSpec {
             .collect()
     }
 
+    /// (t_start, tau) of one encounter (module docs): the subhalo acts from
+    /// t_start = U tau_lib for 2 K tau, tau = sqrt(b^2 + r_s^2)/u, closest at t_start + K tau.
+    fn timing(&self, mass: f64, b: f64, u: f64, draw: &Draw, libration_period: f64) -> (f64, f64) {
+        let r_s = self.profile.scale_radius(mass);
+        let tau = (b * b + r_s * r_s).sqrt() / u;
+        (draw.phase * libration_period, tau)
+    }
+
+    /// `error`, met measuring sample `sample` of cell (M, b, u) in `frame`, with that flyby.
+    fn cell_failure(
+        &self,
+        frame: Frame,
+        (mass, b, u): (f64, f64, f64),
+        sample: usize,
+        draw: &Draw,
+        libration_period: f64,
+        error: IntegrationError,
+    ) -> CellFailure {
+        let (t_start, tau) = self.timing(mass, b, u, draw, libration_period);
+        let t_enc = t_start + self.crossing_times * tau;
+        let unperturbed = self.integrator().integrate(
+            equations_of_motion(&self.host),
+            0.0,
+            self.initial_state(),
+            t_enc,
+            &[],
+            &[],
+        );
+        CellFailure {
+            frame,
+            mass,
+            scale_radius: self.profile.scale_radius(mass),
+            impact_parameter: b,
+            speed: u,
+            sample,
+            samples: self.samples,
+            encounter_time: t_enc,
+            slow_angle: unperturbed
+                .ok()
+                .map(|sol| slow_angle(&sol.y, self.host.bar.pattern_speed(), t_enc)),
+            error,
+        }
+    }
+
     /// Fly one subhalo (M, b, u, draw) past the star in `frame` and measure (module docs).
     /// `libration_period` is the tau_lib of the back-propagation.
     pub fn measure(
@@ -417,9 +446,8 @@ impl ResponseSpec {
         libration_period: f64,
     ) -> Result<Sample, IntegrationError> {
         let r_s = self.profile.scale_radius(mass);
-        let tau = (b * b + r_s * r_s).sqrt() / u;
+        let (t_start, tau) = self.timing(mass, b, u, draw, libration_period);
         let span = self.crossing_times * tau;
-        let t_start = draw.phase * libration_period;
         let t_enc = t_start + span;
         let t_read = t_enc + span;
         let p_r = self.radial_period();
@@ -611,41 +639,14 @@ pub fn cell_statistics(samples: &[Sample]) -> CellStatistics {
     }
 }
 
-/// Fit R = (1 + (omega b/u)^2)^(-gamma) to `cells` (see [`AdiabaticFit`]).
-pub fn adiabatic_fit(cells: &[CellResponse], frequency: &str, omega: f64) -> AdiabaticFit {
-    let points: Vec<(f64, f64, f64)> = cells
-        .iter()
-        .filter(|c| c.response > 0.0 && c.response_error > 0.0)
-        .map(|c| {
-            let tau = c.impact_parameter_kpc / c.speed_km_s;
-            let x = (omega * tau).powi(2).ln_1p();
-            let w = (c.response / c.response_error).powi(2);
-            (x, c.response.ln(), w)
-        })
-        .collect();
-    let sxx: f64 = points.iter().map(|(x, _, w)| w * x * x).sum();
-    let sxy: f64 = points.iter().map(|(x, y, w)| w * x * y).sum();
-    let gamma = -sxy / sxx;
-    let chi2: f64 = points
-        .iter()
-        .map(|(x, y, w)| w * (y + gamma * x).powi(2))
-        .sum();
-    AdiabaticFit {
-        frequency: frequency.to_string(),
-        omega_km_s_kpc: omega,
-        gamma,
-        gamma_error: 1.0 / sxx.sqrt(),
-        chi2_per_dof: chi2 / (points.len().max(2) - 1) as f64,
-        cells_used: points.len(),
-    }
-}
-
 /// Run every cell in both frames; `tick` is called once per finished flyby (from worker threads).
 pub fn measure_response(
     spec: &ResponseSpec,
     tick: &(dyn Fn() + Sync),
-) -> Result<KickResponse, IntegrationError> {
-    let (tau_lib, measured) = spec.libration_period()?;
+) -> Result<KickResponse, ResponseFailure> {
+    let (tau_lib, measured) = spec
+        .libration_period()
+        .map_err(ResponseFailure::Libration)?;
     let (nm, nb, nu) = (
         spec.masses.len(),
         spec.impact_parameters.len(),
@@ -669,11 +670,15 @@ pub fn measure_response(
         .map(|t| {
             let (f, c, s) = (t / (cells.len() * ns), (t / ns) % cells.len(), t % ns);
             let (m, b, u) = cells[c];
-            let out = spec.measure(frames[f], m, b, u, &draws[c][s], tau_lib);
+            let draw = &draws[c][s];
+            let out = spec
+                .measure(frames[f], m, b, u, draw, tau_lib)
+                .map_err(|e| spec.cell_failure(frames[f], (m, b, u), s, draw, tau_lib, e));
             tick();
             out
         })
-        .collect::<Result<_, _>>()?;
+        .collect::<Result<_, _>>()
+        .map_err(ResponseFailure::Cell)?;
     let omega_orbital = spec.host.halo.angular_frequency(spec.star_radius);
     let kappa = spec.host.halo.epicyclic_frequency(spec.star_radius);
     let frame_response = |f: usize| {

@@ -685,9 +685,13 @@ fn frame_table(fr: &FrameResponse, title: &str) -> String {
     }
     let mut out = t.to_string();
     for f in &fr.adiabatic_fits {
+        let chi2 = f.chi2_per_dof.map_or_else(
+            || format!("n/a ({} degrees of freedom)", f.degrees_of_freedom),
+            |x| format!("{x:.3}"),
+        );
         out.push_str(&format!(
-            "  (1 + (omega b/u)^2)^(-gamma), omega = {} = {:.2} km/s/kpc: gamma = {:.3} +- {:.3}, chi^2/dof = {:.3} over {} cells\n",
-            f.frequency, f.omega_km_s_kpc, f.gamma, f.gamma_error, f.chi2_per_dof, f.cells_used
+            "  (1 + (omega b/u)^2)^(-gamma), omega = {} = {:.2} km/s/kpc: gamma = {:.3} +- {:.3}, chi^2/dof = {chi2} over {} cells\n",
+            f.frequency, f.omega_km_s_kpc, f.gamma, f.gamma_error, f.cells_used
         ));
     }
     out

@@ -10,6 +10,7 @@
 use super::ReportError;
 use crate::galaxy::BarNormalisation;
 use crate::orbit::HostGalaxy;
+use crate::orbit::failure::EncounterFailure;
 use crate::orbit::flyby::{Encounter, FlybyOutcome, FlybySetup, Geometry, UnperturbedOrbit};
 use crate::orbit::grid::{
     GridAxes, GridPoint, MapAxes, linear_spaced, log_spaced, run_grid, run_map,
@@ -105,6 +106,20 @@ pub fn flyby_setup(s: &Scenario) -> Result<FlybySetup, ReportError> {
         tolerance: s.flyby.tolerance,
         frame: s.flyby.frame,
     })
+}
+
+/// `failure` with the scenario keys that would let its orbit be integrated: `geometry` names
+/// the keys that make the command's subhaloes pass farther or less concentrated (a close,
+/// compact subhalo's force is steep and its pulse short), then the tolerance.
+fn encounter_error(s: &Scenario, failure: EncounterFailure, geometry: &str) -> ReportError {
+    ReportError::Encounter {
+        failure: Box::new(failure),
+        help: format!(
+            "the subhalo passes too close or is too compact for the integrator: try {geometry}, \
+             or a looser flyby.tolerance (now {:e})",
+            s.flyby.tolerance
+        ),
+    }
 }
 
 /// Check the encounters and their delays fit in the run.
@@ -263,7 +278,19 @@ pub fn flyby(s: &Scenario) -> Result<FlybyReport, ReportError> {
     check_span(&setup, &orbit)?;
     let started = std::time::Instant::now();
     let outcomes: Vec<FlybyOutcome> = (0..orbit.encounter_times.len())
-        .map(|k| setup.perturbed(&encounter, &orbit, k, setup.duration))
+        .map(|k| {
+            setup
+                .perturbed(&encounter, &orbit, k, setup.duration)
+                .map_err(|e| {
+                    let failure = setup.encounter_failure(&encounter, &orbit, k, e);
+                    encounter_error(
+                        s,
+                        failure,
+                        "a larger flyby.impact_parameter_kpc or subhaloes.scale_radius_factor, \
+                         a smaller flyby.subhalo_mass_msun",
+                    )
+                })
+        })
         .collect::<Result<_, _>>()?;
     let seconds_per_orbit = started.elapsed().as_secs_f64() / outcomes.len() as f64;
     let iref = reference_index(&f.delays, f.reference_delay)?;
@@ -377,7 +404,14 @@ pub fn flyby_grid(
     let profile = s.population().profile;
     let n = axes.masses.len() * axes.impact_parameters.len() * axes.speeds.len();
     let started = std::time::Instant::now();
-    let grid = run_grid(&setup, &orbit, &profile, &axes, f.geometry, progress)?;
+    let grid = run_grid(&setup, &orbit, &profile, &axes, f.geometry, progress).map_err(|e| {
+        encounter_error(
+            s,
+            e,
+            "a larger subhaloes.scale_radius_factor (the grid's r_s(M)), a smaller \
+             flyby.grid_mass_max_msun",
+        )
+    })?;
     let wall_seconds = started.elapsed().as_secs_f64();
     Ok(FlybyGridReport {
         command: "flyby-grid",
@@ -456,7 +490,14 @@ pub fn flyby_map(
         speed: f.subhalo_speed,
         geometry: f.geometry,
     };
-    let points = run_map(&setup, &orbit, &map_axes, progress)?;
+    let points = run_map(&setup, &orbit, &map_axes, progress).map_err(|e| {
+        encounter_error(
+            s,
+            e,
+            "a larger flyby.map_scale_radius_min_kpc or \
+             flyby.map_impact_parameter_over_scale_radius, a smaller flyby.map_mass_max_msun",
+        )
+    })?;
     let width = 2.0 * setup.resonance.half_width();
     let n_phi = ResonanceOrder::COROTATION.n_phi as f64;
     let nr = radii.len().max(1);

@@ -4,6 +4,7 @@
 
 use super::ReportError;
 use super::flyby::flyby_host;
+use crate::orbit::failure::ResponseFailure;
 use crate::orbit::grid::log_spaced;
 use crate::orbit::kick_response::{
     KickResponse, ResponseSpec, flux_weighted_speed_quantile, measure_response, speed_quantiles,
@@ -47,7 +48,27 @@ pub fn spec(s: &Scenario) -> Result<ResponseSpec, ReportError> {
     })
 }
 
-/// The response of scenario `s` (pure; `tick` once per flyby, for a progress bar).
+/// The response of scenario `s` (pure; `tick` once per flyby, for a progress bar). A failed
+/// orbit is reported with its cell and the keys that would let it be integrated.
 pub fn kick_response(s: &Scenario, tick: &(dyn Fn() + Sync)) -> Result<KickResponse, ReportError> {
-    Ok(measure_response(&spec(s)?, tick)?)
+    measure_response(&spec(s)?, tick).map_err(|failure| {
+        let tolerance = format!(
+            "a looser kick_response.tolerance (now {:e})",
+            s.kick_response.tolerance
+        );
+        let help = match failure {
+            ResponseFailure::Libration(_) => format!("try {tolerance}"),
+            // A close, compact subhalo: its pulse is short (the step is capped at a tenth of
+            // tau = sqrt(b^2 + r_s^2)/u) and its force steep.
+            ResponseFailure::Cell(_) => format!(
+                "the subhalo passes too close or is too compact for the integrator: try a \
+                 larger kick_response.impact_parameter_min_kpc or subhaloes.scale_radius_factor, \
+                 a smaller kick_response.mass_max_msun, or {tolerance}"
+            ),
+        };
+        ReportError::KickResponse {
+            failure: Box::new(failure),
+            help,
+        }
+    })
 }

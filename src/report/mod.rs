@@ -44,6 +44,18 @@ pub enum ReportError {
     Ferrers(#[from] crate::orbit::FerrersError),
     #[error("an orbit integration failed")]
     Integration(#[from] crate::orbit::dop853::IntegrationError),
+    /// A flyby's orbit failed: which encounter, and the scenario keys that would help.
+    #[error("{failure}; {help}")]
+    Encounter {
+        failure: Box<crate::orbit::failure::EncounterFailure>,
+        help: String,
+    },
+    /// A kick-response flyby (or the star's libration) failed: which, and the keys that help.
+    #[error("{failure}; {help}")]
+    KickResponse {
+        failure: Box<crate::orbit::failure::ResponseFailure>,
+        help: String,
+    },
     #[error("{0}")]
     FlybySpan(String),
     #[error("{0}")]

@@ -42,9 +42,14 @@ impl std::fmt::Display for EncounterFailure {
     }
 }
 
+impl std::error::Error for EncounterFailure {}
+
 /// `x` to five significant digits in exponent form without trailing zeros (`1e8`,
 /// `1.4678e6`): enough to tell the cells of a grid apart in a message.
 pub fn significant(x: f64) -> String {
+    if x == 0.0 {
+        return "0".to_string();
+    }
     let text = format!("{x:.4e}");
     match text.split_once('e') {
         Some((mantissa, exponent)) if mantissa.contains('.') => {
@@ -55,8 +60,6 @@ pub fn significant(x: f64) -> String {
     }
 }
 
-impl std::error::Error for EncounterFailure {}
-
 /// `error` in words with its times in Gyr (the integrator knows only the internal unit).
 pub fn integration_failure_in_gyr(error: &IntegrationError) -> String {
     let gyr = units::to_gyr;
@@ -65,7 +68,7 @@ pub fn integration_failure_in_gyr(error: &IntegrationError) -> String {
             "DOP853 took more than {max_steps} steps and stopped at t = {} Gyr",
             significant(gyr(t))
         ),
-        IntegrationError::StepTooSmall { t, h } if h == 0.0 => format!(
+        IntegrationError::StepTooSmall { t, h: 0.0 } => format!(
             "DOP853's step shrank to zero at t = {} Gyr: the forces are too steep or singular \
              there",
             significant(gyr(t))

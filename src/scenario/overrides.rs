@@ -250,20 +250,22 @@ fn field_names<T: serde::de::DeserializeOwned>() -> &'static [&'static str] {
 }
 
 /// `... (line 34: `x = 3`): ...` without the `line 34: ` part, and `line 18 (`[x]`): ...`
-/// without the `line 18 ` part.
+/// (a line that holds no key) without the `line 18 ` part.
 fn without_line_number(message: &str) -> String {
-    let Some(start) = message.find("line ") else {
+    let digits = |text: &str| text.chars().take_while(char::is_ascii_digit).count();
+    if let Some(rest) = message.strip_prefix("line ") {
+        let n = digits(rest);
+        if n > 0 && rest[n..].starts_with(" (") {
+            return rest[n + 1..].to_string();
+        }
+    }
+    let Some(start) = message.find("(line ") else {
         return message.to_string();
     };
-    let rest = &message[start + "line ".len()..];
-    let digits = rest.chars().take_while(char::is_ascii_digit).count();
-    if digits == 0 {
-        return message.to_string();
-    }
-    let head = &message[..start];
-    match &rest[digits..] {
-        tail if head.ends_with('(') && tail.starts_with(": ") => format!("{head}{}", &tail[2..]),
-        tail if head.is_empty() && tail.starts_with(" (") => tail[1..].to_string(),
+    let rest = &message[start + "(line ".len()..];
+    let n = digits(rest);
+    match rest[n..].strip_prefix(": ") {
+        Some(tail) if n > 0 => format!("{}({tail}", &message[..start]),
         _ => message.to_string(),
     }
 }
@@ -314,6 +316,10 @@ mod tests {
         assert_eq!(
             without_line_number("key `a.b` (line 34: `b = 3`): unknown field `b`"),
             "key `a.b` (`b = 3`): unknown field `b`"
+        );
+        assert_eq!(
+            without_line_number("line 18 (`[x]`): unknown field `x`"),
+            "(`[x]`): unknown field `x`"
         );
         assert_eq!(without_line_number("no line here"), "no line here");
     }

@@ -10,7 +10,8 @@
 use super::ReportError;
 use crate::galaxy::BarNormalisation;
 use crate::orbit::HostGalaxy;
-use crate::orbit::failure::EncounterFailure;
+use crate::orbit::IntegrationError;
+use crate::orbit::failure::{EncounterFailure, integration_failure_in_gyr};
 use crate::orbit::flyby::{Encounter, FlybyOutcome, FlybySetup, Geometry, UnperturbedOrbit};
 use crate::orbit::grid::{
     GridAxes, GridPoint, MapAxes, linear_spaced, log_spaced, run_grid, run_map,
@@ -120,6 +121,17 @@ fn encounter_error(s: &Scenario, failure: EncounterFailure, geometry: &str) -> R
             s.flyby.tolerance
         ),
     }
+}
+
+/// `error`, met integrating the star without a subhalo (its libration and its states at the
+/// encounters), with the keys that set that orbit's integration.
+fn unperturbed_error(s: &Scenario, error: IntegrationError) -> ReportError {
+    ReportError::Invalid(format!(
+        "the star's unperturbed orbit (no subhalo) could not be integrated: {}; try a looser \
+         flyby.tolerance (now {:e}) or a shorter flyby.duration_gyr",
+        integration_failure_in_gyr(&error),
+        s.flyby.tolerance
+    ))
 }
 
 /// Check the encounters and their delays fit in the run.
@@ -274,7 +286,9 @@ pub fn flyby(s: &Scenario) -> Result<FlybyReport, ReportError> {
         speed: f.subhalo_speed,
         geometry: f.geometry,
     };
-    let orbit = setup.unperturbed(f.encounter_time, f.slow_angles, &f.delays)?;
+    let orbit = setup
+        .unperturbed(f.encounter_time, f.slow_angles, &f.delays)
+        .map_err(|e| unperturbed_error(s, e))?;
     check_span(&setup, &orbit)?;
     let started = std::time::Instant::now();
     let outcomes: Vec<FlybyOutcome> = (0..orbit.encounter_times.len())
@@ -399,7 +413,9 @@ pub fn flyby_grid(
         impact_parameters: linear_spaced(0.0, g.impact_parameter_max, g.impact_parameters),
         speeds: linear_spaced(0.0, g.speed_max, g.speeds),
     };
-    let orbit = setup.unperturbed(f.encounter_time, g.slow_angles, &f.delays)?;
+    let orbit = setup
+        .unperturbed(f.encounter_time, g.slow_angles, &f.delays)
+        .map_err(|e| unperturbed_error(s, e))?;
     check_span(&setup, &orbit)?;
     let profile = s.population().profile;
     let n = axes.masses.len() * axes.impact_parameters.len() * axes.speeds.len();
@@ -479,7 +495,9 @@ pub fn flyby_map(
     let m = &f.map;
     let masses = log_spaced(m.mass_min, m.mass_max, m.masses);
     let radii = log_spaced(m.scale_radius_min, m.scale_radius_max, m.scale_radii);
-    let orbit = setup.unperturbed(f.encounter_time, f.grid.slow_angles, &[f.reference_delay])?;
+    let orbit = setup
+        .unperturbed(f.encounter_time, f.grid.slow_angles, &[f.reference_delay])
+        .map_err(|e| unperturbed_error(s, e))?;
     check_span(&setup, &orbit)?;
     let profile = s.population().profile;
     let map_axes = MapAxes {

@@ -10,6 +10,7 @@ use crate::orbit::kick_response::{
     KickResponse, ResponseSpec, flux_weighted_speed_quantile, measure_response, speed_quantiles,
 };
 use crate::scenario::Scenario;
+use crate::scenario::error::echoed;
 
 /// The measurement set-up of `s`: the flyby star and host of DESIGN.md 2.6 (with
 /// `[kick_response] speed_offset_km_s`), the population's profile and speed law, the grid.
@@ -26,8 +27,9 @@ pub fn spec(s: &Scenario) -> Result<ResponseSpec, ReportError> {
     let b_max = population.max_impact_parameter;
     if k.impact_parameter_min > b_max {
         return Err(ReportError::Invalid(format!(
-            "kick_response.impact_parameter_min_kpc = {} is above subhaloes.max_impact_parameter_kpc = {b_max}",
-            k.impact_parameter_min
+            "kick_response.impact_parameter_min_kpc = {} is above subhaloes.max_impact_parameter_kpc = {}",
+            echoed(&k.impact_parameter_min.to_string()),
+            echoed(&b_max.to_string())
         )));
     }
     Ok(ResponseSpec {

@@ -459,32 +459,68 @@ fn a_reference_delay_must_be_one_of_the_delays() {
 
 #[test]
 fn a_failed_flyby_orbit_names_its_encounter_and_the_keys_that_help() {
-    // A 1e25 M_sun subhalo of r_s = 0.01 kpc: the integrator cannot follow the star. Set past
-    // the validator, so that a future bound on the map's masses does not hide the failure.
+    // A 1e300 M_sun subhalo of r_s = 0.01 kpc: the integrator's first step at t = 0 already
+    // fails. Set past the validator, so that a bound on these masses does not hide the failure.
     let mut s = load(None)
         .unwrap()
         .with_overrides(&[
+            ("flyby.slow_angles".into(), toml::Value::Integer(1)),
+            ("flyby.duration_gyr".into(), toml::Value::Float(2.5)),
             ("flyby.map_masses".into(), toml::Value::Integer(1)),
             ("flyby.map_scale_radii".into(), toml::Value::Integer(1)),
+            ("flyby.grid_masses".into(), toml::Value::Integer(1)),
+            (
+                "flyby.grid_impact_parameters".into(),
+                toml::Value::Integer(1),
+            ),
+            ("flyby.grid_speeds".into(), toml::Value::Integer(1)),
             ("flyby.grid_slow_angles".into(), toml::Value::Integer(1)),
         ])
         .unwrap();
-    s.flyby.map.mass_min = 1e25;
-    s.flyby.map.mass_max = 1e25;
-    let m = erasure::report::flyby_map(&s, &|| {})
-        .unwrap_err()
-        .to_string();
-    for part in [
-        "M = 1e25 M_sun",
-        "r_s = 1e-2 kpc",
-        "|w| = 200.00 km/s",
-        "slow angle",
-        "Gyr",
-        "flyby.map_mass_max_msun",
-        "flyby.map_scale_radius_min_kpc",
-        "flyby.tolerance",
-    ] {
-        assert!(m.contains(part), "`{part}` missing from: {m}");
+    let mass = 1e300;
+    s.flyby.map.mass_min = mass;
+    s.flyby.map.mass_max = mass;
+    s.flyby.grid.mass_min = mass;
+    s.flyby.grid.mass_max = mass;
+    s.flyby.subhalo_mass = mass;
+    s.flyby.impact_parameter = 0.01;
+    // r_s(M) = r_8 (M/1e8)^(1/2) f_s = 0.01 kpc at M = 1e300 M_sun for the flyby and the grid.
+    s.subhaloes.scale_radius_factor = 0.01 / (s.subhaloes.scale_radius_at_1e8 * 1e146);
+    let messages = [
+        (
+            erasure::report::flyby(&s).unwrap_err().to_string(),
+            "flyby.subhalo_mass_msun",
+        ),
+        (
+            erasure::report::flyby_grid(&s, &|| {})
+                .unwrap_err()
+                .to_string(),
+            "flyby.grid_mass_max_msun",
+        ),
+        (
+            erasure::report::flyby_map(&s, &|| {})
+                .unwrap_err()
+                .to_string(),
+            "flyby.map_mass_max_msun",
+        ),
+    ];
+    for (m, key) in messages {
+        for part in [
+            "M = 1e300 M_sun",
+            "r_s = 1e-2 kpc",
+            "slow angle",
+            "Gyr",
+            key,
+            "subhaloes.scale_radius_factor",
+            "flyby.tolerance",
+        ] {
+            let part = if part == "subhaloes.scale_radius_factor" && key.contains("map") {
+                "flyby.map_scale_radius_min_kpc"
+            } else {
+                part
+            };
+            assert!(m.contains(part), "`{part}` missing from: {m}");
+        }
     }
 }
 

@@ -10,6 +10,8 @@
 use super::ReportError;
 use crate::galaxy::BarNormalisation;
 use crate::orbit::HostGalaxy;
+use crate::orbit::IntegrationError;
+use crate::orbit::failure::{EncounterFailure, integration_failure_in_gyr};
 use crate::orbit::flyby::{Encounter, FlybyOutcome, FlybySetup, Geometry, UnperturbedOrbit};
 use crate::orbit::grid::{
     GridAxes, GridPoint, MapAxes, linear_spaced, log_spaced, run_grid, run_map,
@@ -107,6 +109,31 @@ pub fn flyby_setup(s: &Scenario) -> Result<FlybySetup, ReportError> {
     })
 }
 
+/// `failure` with the scenario keys that would let its orbit be integrated: `geometry` names
+/// the keys that make the command's subhaloes pass farther or less concentrated (a close,
+/// compact subhalo's force is steep and its pulse short), then the tolerance.
+fn encounter_error(s: &Scenario, failure: EncounterFailure, geometry: &str) -> ReportError {
+    ReportError::Encounter {
+        failure: Box::new(failure),
+        help: format!(
+            "the subhalo passes too close or is too compact for the integrator: try {geometry}, \
+             or a looser flyby.tolerance (now {:e})",
+            s.flyby.tolerance
+        ),
+    }
+}
+
+/// `error`, met integrating the star without a subhalo (its libration and its states at the
+/// encounters), with the keys that set that orbit's integration.
+fn unperturbed_error(s: &Scenario, error: IntegrationError) -> ReportError {
+    ReportError::Invalid(format!(
+        "the star's unperturbed orbit (no subhalo) could not be integrated: {}; try a looser \
+         flyby.tolerance (now {:e}) or a shorter flyby.duration_gyr",
+        integration_failure_in_gyr(&error),
+        s.flyby.tolerance
+    ))
+}
+
 /// Check the encounters and their delays fit in the run.
 fn check_span(setup: &FlybySetup, orbit: &UnperturbedOrbit) -> Result<(), ReportError> {
     let last = orbit.encounter_times.last().copied().unwrap_or(0.0)
@@ -128,15 +155,18 @@ fn check_span(setup: &FlybySetup, orbit: &UnperturbedOrbit) -> Result<(), Report
     Ok(())
 }
 
-/// Index of the delay nearest the reference delay.
-fn reference_index(delays: &[f64], reference: f64) -> usize {
-    (0..delays.len())
-        .min_by(|&a, &b| {
-            (delays[a] - reference)
-                .abs()
-                .total_cmp(&(delays[b] - reference).abs())
-        })
-        .unwrap_or(0)
+/// Index of the reference delay among the delays. The scenario refuses a reference delay that
+/// is not one of its delays (`scenario::flyby`), so this fails only for a configuration built
+/// by hand; it never falls back to the nearest delay, which would report Delta I at a delay
+/// nobody asked for.
+fn reference_index(delays: &[f64], reference: f64) -> Result<usize, ReportError> {
+    delays.iter().position(|&d| d == reference).ok_or_else(|| {
+        ReportError::Invalid(format!(
+            "flyby.reference_delay_gyr = {} is not one of flyby.delays_gyr = {:?} Gyr",
+            units::to_gyr(reference),
+            delays.iter().map(|&d| units::to_gyr(d)).collect::<Vec<_>>()
+        ))
+    })
 }
 
 /// The flyby star's co-rotation resonance.
@@ -256,14 +286,28 @@ pub fn flyby(s: &Scenario) -> Result<FlybyReport, ReportError> {
         speed: f.subhalo_speed,
         geometry: f.geometry,
     };
-    let orbit = setup.unperturbed(f.encounter_time, f.slow_angles, &f.delays)?;
+    let orbit = setup
+        .unperturbed(f.encounter_time, f.slow_angles, &f.delays)
+        .map_err(|e| unperturbed_error(s, e))?;
     check_span(&setup, &orbit)?;
     let started = std::time::Instant::now();
     let outcomes: Vec<FlybyOutcome> = (0..orbit.encounter_times.len())
-        .map(|k| setup.perturbed(&encounter, &orbit, k, setup.duration))
+        .map(|k| {
+            setup
+                .perturbed(&encounter, &orbit, k, setup.duration)
+                .map_err(|e| {
+                    let failure = setup.encounter_failure(&encounter, &orbit, k, e);
+                    encounter_error(
+                        s,
+                        failure,
+                        "a larger flyby.impact_parameter_kpc or subhaloes.scale_radius_factor, \
+                         a smaller flyby.subhalo_mass_msun",
+                    )
+                })
+        })
         .collect::<Result<_, _>>()?;
     let seconds_per_orbit = started.elapsed().as_secs_f64() / outcomes.len() as f64;
-    let iref = reference_index(&f.delays, f.reference_delay);
+    let iref = reference_index(&f.delays, f.reference_delay)?;
     let n_phi = ResonanceOrder::COROTATION.n_phi as f64;
     let width = 2.0 * setup.resonance.half_width();
     let delays_gyr: Vec<f64> = f.delays.iter().map(|&d| units::to_gyr(d)).collect();
@@ -369,12 +413,21 @@ pub fn flyby_grid(
         impact_parameters: linear_spaced(0.0, g.impact_parameter_max, g.impact_parameters),
         speeds: linear_spaced(0.0, g.speed_max, g.speeds),
     };
-    let orbit = setup.unperturbed(f.encounter_time, g.slow_angles, &f.delays)?;
+    let orbit = setup
+        .unperturbed(f.encounter_time, g.slow_angles, &f.delays)
+        .map_err(|e| unperturbed_error(s, e))?;
     check_span(&setup, &orbit)?;
     let profile = s.population().profile;
     let n = axes.masses.len() * axes.impact_parameters.len() * axes.speeds.len();
     let started = std::time::Instant::now();
-    let grid = run_grid(&setup, &orbit, &profile, &axes, f.geometry, progress)?;
+    let grid = run_grid(&setup, &orbit, &profile, &axes, f.geometry, progress).map_err(|e| {
+        encounter_error(
+            s,
+            e,
+            "a larger subhaloes.scale_radius_factor (the grid's r_s(M)), a smaller \
+             flyby.grid_mass_max_msun",
+        )
+    })?;
     let wall_seconds = started.elapsed().as_secs_f64();
     Ok(FlybyGridReport {
         command: "flyby-grid",
@@ -442,7 +495,9 @@ pub fn flyby_map(
     let m = &f.map;
     let masses = log_spaced(m.mass_min, m.mass_max, m.masses);
     let radii = log_spaced(m.scale_radius_min, m.scale_radius_max, m.scale_radii);
-    let orbit = setup.unperturbed(f.encounter_time, f.grid.slow_angles, &[f.reference_delay])?;
+    let orbit = setup
+        .unperturbed(f.encounter_time, f.grid.slow_angles, &[f.reference_delay])
+        .map_err(|e| unperturbed_error(s, e))?;
     check_span(&setup, &orbit)?;
     let profile = s.population().profile;
     let map_axes = MapAxes {
@@ -453,7 +508,14 @@ pub fn flyby_map(
         speed: f.subhalo_speed,
         geometry: f.geometry,
     };
-    let points = run_map(&setup, &orbit, &map_axes, progress)?;
+    let points = run_map(&setup, &orbit, &map_axes, progress).map_err(|e| {
+        encounter_error(
+            s,
+            e,
+            "a larger flyby.map_scale_radius_min_kpc or \
+             flyby.map_impact_parameter_over_scale_radius, a smaller flyby.map_mass_max_msun",
+        )
+    })?;
     let width = 2.0 * setup.resonance.half_width();
     let n_phi = ResonanceOrder::COROTATION.n_phi as f64;
     let nr = radii.len().max(1);

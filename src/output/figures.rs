@@ -11,6 +11,7 @@ use crate::report::figures::{
     Curve, FigureDataError, PopulationFigure, RotationCurveFigure, SeparatrixFigure, Variant,
     population, rotation_curves, separatrix, variants,
 };
+use crate::report::variants::{AnalyticVariantSets, VariantSets};
 use crate::scenario::Scenario;
 use toml::Value;
 
@@ -262,94 +263,21 @@ fn s(v: &str) -> Value {
     Value::String(v.into())
 }
 
+/// The borrowed form `report::figures::variants` and `population` take.
+fn as_slices<'a>(sets: &'a VariantSets) -> Vec<(&'a str, &'a [(&'a str, Value)])> {
+    sets.iter().map(|(l, o)| (*l, o.as_slice())).collect()
+}
+
 /// Every analytic figure of the paper for the base scenario (normally the embedded fiducial
 /// one). `note` is drawn on each (e.g. "quick: reduced runs").
 pub fn analytic_figures(base: &Scenario, note: &str) -> Result<Vec<Figure>, FigureDataError> {
-    let cdm: &[(&str, Value)] = &[];
-    let wdm5: &[(&str, Value)] = &[("subhaloes.wdm_mass_kev", Value::Float(5.0))];
-    let wdm3: &[(&str, Value)] = &[("subhaloes.wdm_mass_kev", Value::Float(3.0))];
-    let printed: &[(&str, Value)] = &[("bar.normalisation", s("as_printed"))];
-    let printed5: &[(&str, Value)] = &[
-        ("bar.normalisation", s("as_printed")),
-        ("subhaloes.wdm_mass_kev", Value::Float(5.0)),
-    ];
-    let printed3: &[(&str, Value)] = &[
-        ("bar.normalisation", s("as_printed")),
-        ("subhaloes.wdm_mass_kev", Value::Float(3.0)),
-    ];
-    let models = variants(
-        base,
-        &[("CDM", cdm), ("WDM 5 keV", wdm5), ("WDM 3 keV", wdm3)],
-    )?;
-    let timescales = variants(
-        base,
-        &[
-            ("CDM (bar normalised at co-rotation: ours)", cdm),
-            ("WDM 5 keV", wdm5),
-            ("WDM 3 keV", wdm3),
-            ("CDM, bar as printed (paper)", printed),
-            ("WDM 5 keV, bar as printed", printed5),
-            ("WDM 3 keV, bar as printed", printed3),
-        ],
-    )?;
-    let bars = variants(
-        base,
-        &[
-            ("Omega_p = 35, A = 0.02, r_b = 1.6 (ours)", cdm),
-            (
-                "Omega_p = 40 km/s/kpc",
-                &[("bar.pattern_speed_km_s_kpc", Value::Float(40.0))],
-            ),
-            ("A = 0.01", &[("bar.strength", Value::Float(0.01))]),
-            ("bar as printed", printed),
-        ],
-    )?;
-    let third: &[(&str, Value)] = &[("subhaloes.density_scale", Value::Float(1.0 / 3.0))];
-    let sixth: &[(&str, Value)] = &[("subhaloes.density_scale", Value::Float(1.0 / 6.0))];
-    let third_p: &[(&str, Value)] = &[
-        ("subhaloes.density_scale", Value::Float(1.0 / 3.0)),
-        ("bar.normalisation", s("as_printed")),
-    ];
-    let sixth_p: &[(&str, Value)] = &[
-        ("subhaloes.density_scale", Value::Float(1.0 / 6.0)),
-        ("bar.normalisation", s("as_printed")),
-    ];
-    let constraints = variants(
-        base,
-        &[
-            ("CDM (ours)", cdm),
-            ("CDM x 1/3 (ours)", third),
-            ("CDM x 1/6 (ours)", sixth),
-            ("CDM, bar as printed (paper)", printed),
-            ("CDM x 1/3, bar as printed", third_p),
-            ("CDM x 1/6, bar as printed", sixth_p),
-        ],
-    )?;
-    let profiles = variants(
-        base,
-        &[
-            ("Plummer, r_s = 1.62 kpc (M/1e8)^1/2", cdm),
-            (
-                "exact Hernquist impulse, r_s = 1.05 kpc (M/1e8)^1/2",
-                &[("subhaloes.profile", s("hernquist"))],
-            ),
-            (
-                "paper's Appendix A: Plummer kick, r_s = 1.05 kpc (M/1e8)^1/2",
-                &[("subhaloes.scale_radius_at_1e8_kpc", Value::Float(1.05))],
-            ),
-        ],
-    )?;
-    let pivot_printed: &[(&str, Value)] =
-        &[("subhaloes.mass_function_pivot_msun", Value::Float(2.25e7))];
-    let population_data = population(
-        base,
-        &[
-            ("CDM, m0 = 2.52e7 M_sun (ours, Aquarius)", cdm),
-            ("WDM 5 keV", wdm5),
-            ("WDM 3 keV", wdm3),
-            ("CDM, m0 = 2.25e7 M_sun (as printed)", pivot_printed),
-        ],
-    )?;
+    let sets = AnalyticVariantSets::new();
+    let models = variants(base, &as_slices(&sets.models))?;
+    let timescales = variants(base, &as_slices(&sets.timescales))?;
+    let bars = variants(base, &as_slices(&sets.bars))?;
+    let constraints = variants(base, &as_slices(&sets.constraints))?;
+    let profiles = variants(base, &as_slices(&sets.profiles))?;
+    let population_data = population(base, &as_slices(&sets.population))?;
     let bar_age = models.first().map_or(8.0, |v| v.report.bar_age_gyr);
     Ok(vec![
         fig_separatrix(&separatrix(base)?, note),

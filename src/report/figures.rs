@@ -49,6 +49,18 @@ pub struct Variant {
     pub report: AnalyticReport,
 }
 
+/// `base` with `overrides` applied in order.
+fn with_overrides(
+    base: &Scenario,
+    overrides: &[(&str, toml::Value)],
+) -> Result<Scenario, ScenarioError> {
+    let mut s = base.clone();
+    for (key, value) in overrides {
+        s = s.with_override(key, value.clone())?;
+    }
+    Ok(s)
+}
+
 /// The analytic reports of `base` with each set of overrides (label, [(key, TOML value)]).
 pub fn variants(
     base: &Scenario,
@@ -403,12 +415,14 @@ pub fn validation_rows(
     grid: Option<&super::flyby::FlybyGridReport>,
 ) -> Result<Vec<ValidationRow>, FigureDataError> {
     use super::paper;
+    use super::variants::*;
+    let with = |sets: &[(&str, toml::Value)]| -> Result<AnalyticReport, FigureDataError> {
+        Ok(analytic(&with_overrides(base, sets)?)?)
+    };
     let mut rows = Vec::new();
     // Table 1: printed to two decimals, so "reproduced" within half the last digit.
     for (omega, printed) in paper::TABLE1_HALF_WIDTH_RATIOS {
-        let r = analytic(
-            &base.with_override("bar.pattern_speed_km_s_kpc", toml::Value::Float(omega))?,
-        )?;
+        let r = with(&pattern_speed_overrides(omega))?;
         for (k, (name, _)) in paper::TABLE1_RESONANCES.iter().enumerate() {
             let Some(ours) = r.half_width_ratios.iter().find(|h| h.resonance == *name) else {
                 continue;
@@ -430,19 +444,8 @@ pub fn validation_rows(
             });
         }
     }
-    let printed_bar = [(
-        "bar.normalisation",
-        toml::Value::String("as_printed".into()),
-    )];
-    let with = |sets: &[(&str, toml::Value)]| -> Result<AnalyticReport, FigureDataError> {
-        let mut s = base.clone();
-        for (k, v) in sets {
-            s = s.with_override(k, v.clone())?;
-        }
-        Ok(analytic(&s)?)
-    };
     let ours = analytic(base)?;
-    let printed = with(&printed_bar)?;
+    let printed = with(&printed_bar_overrides())?;
     // The headline: erased by the population above ~1e8 M_sun (sec:conclusions, fig:timescale).
     for (label, r, why) in [
         (
@@ -489,13 +492,9 @@ pub fn validation_rows(
     }
     // Density scalings 1/3 and 1/6 (fig:constraints): t_diff stays above the bar age up to 1e8
     // and 1e9 M_sun respectively, i.e. the erasure mass is at least that.
-    for (scale, limit, name) in [(1.0 / 3.0, 1e8, "1/3"), (1.0 / 6.0, 1e9, "1/6")] {
-        for (label, extra) in [("ours", None), ("bar as printed", Some(&printed_bar))] {
-            let mut sets = vec![("subhaloes.density_scale", toml::Value::Float(scale))];
-            if let Some(p) = extra {
-                sets.extend(p.iter().cloned());
-            }
-            let r = with(&sets)?;
+    for (scale, limit, name) in DENSITY_SCALINGS {
+        for (label, printed) in [("ours", false), ("bar as printed", true)] {
+            let r = with(&with_printed_bar(density_overrides(scale), printed))?;
             let m = r.erasure_mass_msun;
             rows.push(ValidationRow {
                 quantity: format!("erasure mass with the density x {name}, {label}"),
@@ -512,8 +511,8 @@ pub fn validation_rows(
         }
     }
     // WDM reduces D_II below ~1e8 M_sun (sec:conclusions).
-    for kev in [5.0, 3.0] {
-        let r = with(&[("subhaloes.wdm_mass_kev", toml::Value::Float(kev))])?;
+    for kev in VALIDATION_WDM_KEV {
+        let r = with(&wdm_overrides(kev))?;
         if let (Some(w), Some(c)) = (cumulative_at(&r, 1e8), cumulative_at(&ours, 1e8)) {
             let q = w.d_ii_kpc2_km2_s2_per_gyr / c.d_ii_kpc2_km2_s2_per_gyr;
             rows.push(ValidationRow {
@@ -531,7 +530,7 @@ pub fn validation_rows(
         }
     }
     // Hernquist against Plummer: "minimal difference" (app. A, fig:subhalo_type_compare).
-    let h = with(&[("subhaloes.profile", toml::Value::String("hernquist".into()))])?;
+    let h = with(&hernquist_overrides())?;
     if let (Some(a), Some(b)) = (h.cumulative.last(), ours.cumulative.last()) {
         let q = a.d_ii_kpc2_km2_s2_per_gyr / b.d_ii_kpc2_km2_s2_per_gyr;
         rows.push(ValidationRow {
@@ -560,12 +559,8 @@ pub fn validation_rows(
                 p.impact_integral_large_b_max_limit(1e8, b_max)
             }
     };
-    let r105 = base.with_override(
-        "subhaloes.scale_radius_at_1e8_kpc",
-        toml::Value::Float(1.05),
-    )?;
-    let hernquist =
-        base.with_override("subhaloes.profile", toml::Value::String("hernquist".into()))?;
+    let r105 = with_overrides(base, &appendix_a_overrides())?;
+    let hernquist = with_overrides(base, &hernquist_overrides())?;
     for (quantity, s, exact, printed) in [
         (
             "B_P = ln(b_max^2/kappa) - 1, Plummer r_s(M)",
@@ -619,15 +614,9 @@ pub fn validation_rows(
     // What the calibrated kicks change: D_II(<M_max), t_diff and the erasure mass with each
     // encounter's mean-square kick scaled by the response measured from orbits (the shipped
     // table), against the impulse (the paper).
-    let calibrated: [(&str, toml::Value); 1] = [(
-        "subhaloes.response",
-        toml::Value::String("calibrated".into()),
-    )];
-    for (label, extra) in [("ours", None), ("bar as printed", Some(&printed_bar))] {
-        let mut sets: Vec<(&str, toml::Value)> = extra.map_or(Vec::new(), |p| p.to_vec());
-        let imp = with(&sets)?;
-        sets.extend(calibrated.iter().cloned());
-        let cal = with(&sets)?;
+    for (label, printed) in [("ours", false), ("bar as printed", true)] {
+        let imp = with(&with_printed_bar(Vec::new(), printed))?;
+        let cal = with(&with_printed_bar(calibrated_overrides(), printed))?;
         let (Some(a), Some(b)) = (imp.cumulative.last(), cal.cumulative.last()) else {
             continue;
         };

@@ -30,6 +30,7 @@ pub mod paper;
 pub mod rare;
 pub mod run;
 pub mod scan;
+pub mod variants;
 
 pub use analytic::analytic;
 pub use ferrers_fit::ferrers_fit;

@@ -50,7 +50,11 @@ fn measured_d(kick: KickModel, stars: u64, duration_gyr: f64, seed: u64) -> (f64
     let series = time_series(&records, &spec.output_times());
     let last = series.last().unwrap();
     let encounters = records.iter().map(|r| r.last.encounters).sum();
-    (last.diffusion.value, last.diffusion.stderr, encounters)
+    (
+        last.diffusion.value,
+        last.diffusion.stderr.unwrap(),
+        encounters,
+    )
 }
 
 #[test]

@@ -55,7 +55,9 @@ fn free_mode_survival_matches_the_series() {
     }
     // and the measured D is the sampler's
     let last = series.last().unwrap();
-    assert!((last.diffusion.value - kicks.diffusion()).abs() < 5.0 * last.diffusion.stderr);
+    assert!(
+        (last.diffusion.value - kicks.diffusion()).abs() < 5.0 * last.diffusion.stderr.unwrap()
+    );
     // the late-time escaped fraction is substantial, so the test has power
     assert!(last.escaped.value > 0.5);
 }

@@ -17,7 +17,8 @@
 use erasure::montecarlo::accumulate::{EnsembleAccumulator, MergeError};
 use erasure::montecarlo::ensemble;
 use erasure::montecarlo::statistics::{
-    ONE_SIGMA_TAIL, PowerSums, clopper_pearson_ci68, excess_kurtosis, mean_square, mean_square_ci68,
+    Counted, ONE_SIGMA_TAIL, PowerSums, clopper_pearson_ci68, excess_kurtosis, mean_square,
+    mean_square_ci68,
 };
 use erasure::montecarlo::summary::{self, Predictions, RunSetup, summarise};
 use erasure::report::run::setup;
@@ -192,7 +193,7 @@ fn clopper_pearson_covers_at_least_68_percent_for_every_p_and_wald_does_not() {
     for n in [1u64, 2, 5, 24, 100, 1000] {
         let cp: Vec<(f64, f64)> = (0..=n)
             .map(|k| {
-                let i = clopper_pearson_ci68(k, n).unwrap();
+                let i = clopper_pearson_ci68(k, n, Counted::Stars).unwrap();
                 assert!(i.hi > i.lo, "empty at {k}/{n}");
                 (i.lo, i.hi)
             })
@@ -244,7 +245,7 @@ fn g2_is_unbiased_for_gaussian_samples_with_the_quoted_spread() {
         let mut p = PowerSums::new();
         x.iter().for_each(|&v| p.add(v));
         let g = excess_kurtosis(&p).unwrap();
-        quoted = g.stderr;
+        quoted = g.stderr.unwrap();
         g2.push(g.value);
         let m = x.iter().sum::<f64>() / n as f64;
         let m2 = x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / n as f64;
@@ -310,11 +311,12 @@ fn miss_rates(n: usize, trials: usize, seed: u64, law: Law, truth: f64) -> [(f64
             p.add(law(&mut rng));
         }
         let ci = mean_square_ci68(&p).unwrap();
-        let e = mean_square(&p);
+        let e = mean_square(&p).unwrap();
+        let se = e.stderr.unwrap();
         counts[0][0] += (truth < ci.lo) as u32;
         counts[0][1] += (truth > ci.hi) as u32;
-        counts[1][0] += (truth < e.value - e.stderr) as u32;
-        counts[1][1] += (truth > e.value + e.stderr) as u32;
+        counts[1][0] += (truth < e.value - se) as u32;
+        counts[1][1] += (truth > e.value + se) as u32;
     }
     let f = |k: u32| k as f64 / trials as f64;
     [
@@ -399,7 +401,7 @@ fn g2_is_only_a_diagnostic_for_heavy_tails_biased_low_with_a_larger_spread() {
                     p.add(law(&mut rng));
                 }
                 let g = excess_kurtosis(&p).unwrap();
-                quoted = g.stderr;
+                quoted = g.stderr.unwrap();
                 g2.push(g.value);
             }
             let mean = g2.iter().sum::<f64>() / trials as f64;

@@ -98,30 +98,31 @@ fn recombination_equals_the_unconditioned_run() {
         for (rec, rec_err, unc) in [
             (
                 r.recombined_escaped_fraction[t],
-                r.recombined_escaped_fraction_stderr[t],
+                r.recombined_escaped_fraction_stderr[t].unwrap(),
                 p.escaped,
             ),
             (
                 r.recombined_untrapped_fraction[t],
-                r.recombined_untrapped_fraction_stderr[t],
+                r.recombined_untrapped_fraction_stderr[t].unwrap(),
                 p.untrapped,
             ),
         ] {
-            let sigma = (rec_err.powi(2) + unc.stderr.powi(2)).sqrt();
+            let unc_err = unc.stderr.unwrap();
+            let sigma = (rec_err.powi(2) + unc_err.powi(2)).sqrt();
             assert!(sigma > 0.0 && unc.value > 0.02, "t index {t}: {unc:?}");
             assert!(
                 (rec - unc.value).abs() < K_SIGMA * sigma + r.truncation_bound,
                 "t index {t}: recombined {rec} +- {rec_err}, unconditioned {} +- {}",
                 unc.value,
-                unc.stderr
+                unc_err
             );
         }
     }
     // the class matters here: P(escape | k) rises with k (else the control below is toothless)
     let last = r.times_gyr.len() - 1;
     let (p0, p6) = (
-        &r.ensembles[0].escaped_fraction[last],
-        &r.ensembles[6].escaped_fraction[last],
+        r.ensembles[0].escaped_fraction[last].unwrap(),
+        r.ensembles[6].escaped_fraction[last].unwrap(),
     );
     assert!(p6 - p0 > 0.15, "P(escape | 0) = {p0}, P(escape | 6) = {p6}");
 }
@@ -150,7 +151,11 @@ fn double_counting_the_class_is_rejected() {
     let last = bad.times_gyr.len() - 1;
     let unc = f.unconditioned.series[last].escaped;
     let rec = bad.recombined_escaped_fraction[last];
-    let sigma = (bad.recombined_escaped_fraction_stderr[last].powi(2) + unc.stderr.powi(2)).sqrt();
+    let sigma = (bad.recombined_escaped_fraction_stderr[last]
+        .unwrap()
+        .powi(2)
+        + unc.stderr.unwrap().powi(2))
+    .sqrt();
     assert!(
         (rec - unc.value).abs() > K_SIGMA * sigma + bad.truncation_bound,
         "double counting not detected: {rec} vs {} +- {sigma}",
@@ -486,7 +491,7 @@ fn the_run_file_holds_the_rare_event_group_with_units() {
     let values: Vec<f64> = escaped.read_raw().unwrap();
     assert_eq!(
         values[3 * f.report.times_gyr.len()],
-        f.report.ensembles[3].escaped_fraction[0]
+        f.report.ensembles[3].escaped_fraction[0].unwrap()
     );
     let ci = g.dataset("escaped_fraction_ci68").unwrap();
     assert_eq!(ci.shape(), vec![10, f.report.times_gyr.len(), 2]);

@@ -20,7 +20,7 @@ use erasure::montecarlo::encounter::GaussianKicks;
 use erasure::montecarlo::ensemble::{self, EnsembleSpec};
 use erasure::montecarlo::prediction::{InitialAction, libration_escaped_fraction};
 use erasure::montecarlo::star::{Initial, Mode, StarDynamics};
-use erasure::montecarlo::statistics::Interval;
+use erasure::montecarlo::statistics::{Interval, Stat, stat_cell};
 use erasure::report::run::{run_scenario, setup};
 use erasure::resonance::Pendulum;
 use erasure::units;
@@ -83,10 +83,10 @@ fn slow_diffusion_check() -> anyhow::Result<()> {
             for (k, p) in series.iter().enumerate() {
                 let free = free_all[k];
                 println!(
-                    "| {delta} | {initial:?} | {:.3} | {:.4} +- {:.4} | {:.4} | {:.4} |",
+                    "| {delta} | {initial:?} | {:.3} | {:.4} +- {} | {:.4} | {:.4} |",
                     p.time / t_diff,
                     p.escaped.value,
-                    p.escaped.stderr,
+                    err(p.escaped.stderr, 4),
                     lib[k],
                     free
                 );
@@ -99,8 +99,13 @@ fn slow_diffusion_check() -> anyhow::Result<()> {
 
 /// "[lo, hi]" of a fraction (`factor` 1) or, times `factor`, of a D (4 significant digits);
 /// "-" if undefined.
-fn show(i: Option<Interval>, factor: f64) -> String {
-    i.map_or("-".into(), |i| {
+/// A standard error to `digits` decimals, or "n/a (REASON)".
+fn err(e: Stat, digits: usize) -> String {
+    stat_cell(e, |e| format!("{e:.digits$}"))
+}
+
+fn show(i: Stat<Interval>, factor: f64) -> String {
+    stat_cell(i, |i| {
         if factor == 1.0 {
             format!("[{:.4}, {:.4}]", i.lo, i.hi)
         } else {
@@ -154,25 +159,28 @@ fn main() -> anyhow::Result<()> {
                     .as_ref()
                     .map_or("-".into(), |v| format!("{:.4}", v[k]));
                 println!(
-                    "| {t:.0} | {:.4} +- {:.4} | {} | {:.4} | {lib} | {:.4} +- {:.4} |",
+                    "| {t:.0} | {:.4} +- {} | {} | {:.4} | {lib} | {:.4} +- {} |",
                     p.escaped.value,
-                    p.escaped.stderr,
-                    show(p.escaped_ci68, 1.0),
+                    err(p.escaped.stderr, 4),
+                    show(Ok(p.escaped_ci68), 1.0),
                     summary.predicted_escaped_free[k],
                     p.untrapped.value,
-                    p.untrapped.stderr
+                    err(p.untrapped.stderr, 4)
                 );
             }
             let last = summary.series.last().unwrap();
             println!(
-                "\nD_measured(8 Gyr) = {:.4e} +- {:.2e} (68% chi-squared interval {}), D_II = {:.4e} (tidal would be {:.4e}) kpc^2 km^2 s^-2 / Gyr; single-kick share of escapes {:.3} +- {:.3}\n",
+                "\nD_measured(8 Gyr) = {:.4e} +- {} (68% chi-squared interval {}), D_II = {:.4e} (tidal would be {:.4e}) kpc^2 km^2 s^-2 / Gyr; single-kick share of escapes {}\n",
                 per_gyr(last.diffusion.value),
-                per_gyr(last.diffusion.stderr),
+                stat_cell(last.diffusion.stderr, |e| format!("{:.2e}", per_gyr(e))),
                 show(last.diffusion_ci68, per_gyr(1.0)),
                 per_gyr(summary.d_analytic),
                 per_gyr(summary.d_analytic_tidal),
-                summary.single_kick_escape_share.value,
-                summary.single_kick_escape_share.stderr
+                stat_cell(summary.single_kick_escape_share, |s| format!(
+                    "{:.3} +- {}",
+                    s.value,
+                    err(s.stderr, 3)
+                ))
             );
             println!(
                 "| M [M_sun] | D_measured +- stderr | 68% chi-squared interval | nu | P(chi2_nu <= nu D_measured / D_II) | D_II | encounters per star in 8 Gyr (expected) | G2 kurtosis | escaped stars whose largest kick is here |"
@@ -181,20 +189,26 @@ fn main() -> anyhow::Result<()> {
             for b in &summary.bins {
                 // how far into its own sampling law D_measured lies if D_II is the truth: the
                 // chi-squared tail below (near 0: D_measured is improbably low; near 1: high)
-                let nu = b.d_measured_degrees_of_freedom;
-                let tail = ChiSquared::new(nu)
-                    .map_or(f64::NAN, |c| c.cdf(nu * b.d_measured.value / b.d_analytic));
+                let nu = b.d_measured_degrees_of_freedom.unwrap_or(f64::NAN);
+                let d = b.d_measured.map_or(f64::NAN, |d| d.value);
+                let tail = ChiSquared::new(nu).map_or(f64::NAN, |c| c.cdf(nu * d / b.d_analytic));
                 println!(
-                    "| {:.0e}..{:.0e} | {:.3e} +- {:.2e} | {} | {nu:.1} | {tail:.3} | {:.3e} | {:.3e} | {:.2} +- {:.2} | {} |",
+                    "| {:.0e}..{:.0e} | {:.3e} +- {} | {} | {nu:.1} | {tail:.3} | {:.3e} | {:.3e} | {} | {} |",
                     b.mass_lo,
                     b.mass_hi,
-                    per_gyr(b.d_measured.value),
-                    per_gyr(b.d_measured.stderr),
+                    per_gyr(d),
+                    stat_cell(b.d_measured.and_then(|d| d.stderr), |e| format!(
+                        "{:.2e}",
+                        per_gyr(e)
+                    )),
                     show(b.d_measured_ci68, per_gyr(1.0)),
                     per_gyr(b.d_analytic),
                     b.expected_encounters_per_star,
-                    b.excess_kurtosis,
-                    b.excess_kurtosis_stderr,
+                    stat_cell(b.excess_kurtosis, |k| format!(
+                        "{:.2} +- {}",
+                        k.value,
+                        err(k.stderr, 2)
+                    )),
                     b.escaped_with_largest_kick_here
                 );
             }

@@ -368,10 +368,11 @@ impl EnsembleAccumulator {
 
     /// The measurements at every output time.
     pub fn time_series(&self) -> Vec<TimeSample> {
+        // empty without stars: no measurement at any time is defined then (`TimeSample::new`)
         self.times
             .iter()
             .zip(&self.per_time)
-            .map(|(&t, a)| TimeSample::new(t, &a.kick_sums, a.escaped, a.untrapped))
+            .filter_map(|(&t, a)| TimeSample::new(t, &a.kick_sums, a.escaped, a.untrapped).ok())
             .collect()
     }
 

@@ -1,4 +1,4 @@
-//! Rare events (issue 9 item 6): the encounter Monte Carlo conditioned on the number of
+//! Rare events: the encounter Monte Carlo conditioned on the number of
 //! encounters of a rare class C (a mass range and an impact-parameter range, e.g.
 //! M >= 1e9 M_sun within b < 5 kpc), so that "how likely is one close massive subhalo to erase a
 //! star" is answered with a small relative error instead of from the few stars that happen to
@@ -65,7 +65,7 @@ use super::encounter::{Encounter, EncounterSampler, ExactSampler, FluxSpeedSampl
 use super::ensemble::EnsembleSpec;
 use super::hybrid::WeakBoundary;
 use super::star::{StarDynamics, StarState};
-use super::statistics::Estimate;
+use super::statistics::{Counted, Estimate, NotAvailable};
 use crate::resonance::Resonance;
 use crate::rng::{Pcg64, splitmix64, star_stream};
 use crate::subhalo::SubhaloPopulation;
@@ -397,14 +397,16 @@ impl RareAccumulator {
                 sum_sq += weights[a] * weights[b] * m[a * n + b] as f64;
             }
         }
-        let variance = if stars > 1.0 {
-            ((sum_sq - stars * mean * mean) / (stars - 1.0)).max(0.0)
+        // the sample variance of Y needs 2 stars
+        let stderr = if stars > 1.0 {
+            let variance = ((sum_sq - stars * mean * mean) / (stars - 1.0)).max(0.0);
+            Ok((variance / stars).sqrt())
         } else {
-            f64::NAN
+            Err(NotAvailable::too_few(self.star_count(), 2, Counted::Stars))
         };
         Estimate {
             value: mean,
-            stderr: (variance / stars).sqrt(),
+            stderr,
         }
     }
 }

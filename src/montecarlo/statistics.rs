@@ -16,6 +16,11 @@
 //!   for a Gaussian sample ([`excess_kurtosis`]): a diagnostic of non-Gaussianity.
 //!
 //! "68%" is the Gaussian one-sigma mass, erf(1/sqrt 2) = 0.682689..., with 0.158655... in each tail.
+//!
+//! A statistic that is undefined for the sample at hand (a standard error of one star, a kurtosis
+//! of three, a share of no escapes) is a [`Stat`] holding [`NotAvailable`] with the reason, never
+//! a NaN: each statistic states the smallest sample it needs, and outputs print the reason
+//! ("n/a (1 star)") where a number would be.
 
 use super::encounter::Encounter;
 use super::ensemble::StarRecord;
@@ -26,11 +31,78 @@ use statrs::distribution::{Beta, ChiSquared, ContinuousCDF};
 /// The probability in each tail of a central 68% (one-sigma) interval: (1 - erf(1/sqrt 2)) / 2.
 pub const ONE_SIGMA_TAIL: f64 = 0.158_655_253_931_457_05;
 
-/// A value and its standard error.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+/// What a sample counts, for the reason of [`NotAvailable::TooFew`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Counted {
+    Stars,
+    Escapes,
+}
+
+/// Why a statistic is not available for the sample at hand: it is undefined there (not
+/// unknown, not an error), so outputs show this reason where the number would be.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NotAvailable {
+    /// The sample has `count` stars (or escapes) where the statistic needs at least `needed`.
+    TooFew {
+        count: u64,
+        needed: u64,
+        of: Counted,
+    },
+    /// Every value of the sample is 0: no kick reached it (a D interval, the delta-method error
+    /// of Delta I_rms).
+    NoKicks,
+    /// Every value of the sample is the same: nothing to divide by (a kurtosis; a z-score whose
+    /// sigma is 0).
+    NoSpread,
+}
+
+impl NotAvailable {
+    pub fn too_few(count: u64, needed: u64, of: Counted) -> Self {
+        Self::TooFew { count, needed, of }
+    }
+}
+
+/// The reason as a table cell shows it: "1 star", "0 escapes", "< 4 stars", "no kicks".
+impl std::fmt::Display for NotAvailable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let noun = |n: u64, of: Counted| match (of, n == 1) {
+            (Counted::Stars, true) => "star",
+            (Counted::Stars, false) => "stars",
+            (Counted::Escapes, true) => "escape",
+            (Counted::Escapes, false) => "escapes",
+        };
+        match *self {
+            // below a need of 2 the count itself says it all ("1 star", "0 escapes")
+            Self::TooFew { count, needed, of } if needed <= 2 => {
+                write!(f, "{count} {}", noun(count, of))
+            }
+            Self::TooFew { needed, of, .. } => write!(f, "< {needed} {}", noun(needed, of)),
+            Self::NoKicks => f.write_str("no kicks"),
+            Self::NoSpread => f.write_str("no spread"),
+        }
+    }
+}
+
+/// A statistic, or why the sample at hand does not define it.
+pub type Stat<T = f64> = Result<T, NotAvailable>;
+
+/// "n/a (REASON)": how a text table shows a statistic that is not available.
+pub fn not_available_text(reason: NotAvailable) -> String {
+    format!("n/a ({reason})")
+}
+
+/// A statistic shown by `show`, or "n/a (REASON)" where the sample does not define it (the cell
+/// of every text table and report).
+pub fn stat_cell<T>(s: Stat<T>, show: impl FnOnce(T) -> String) -> String {
+    s.map_or_else(not_available_text, show)
+}
+
+/// A value and its standard error (not available below 2 stars, or where the error divides by
+/// a spread of 0).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Estimate {
     pub value: f64,
-    pub stderr: f64,
+    pub stderr: Stat,
 }
 
 /// A closed interval [lo, hi].
@@ -94,20 +166,24 @@ impl PowerSums {
 }
 
 /// The mean of x^2 and its standard error sqrt(s^2 / N), s^2 the unbiased sample variance of
-/// x^2: (S4 - S2^2 / N) / (N - 1). NaN stderr for N < 2; NaN value for N = 0.
-pub fn mean_square(p: &PowerSums) -> Estimate {
+/// x^2: (S4 - S2^2 / N) / (N - 1). Needs 1 star; its error needs 2.
+pub fn mean_square(p: &PowerSums) -> Stat<Estimate> {
+    if p.count == 0 {
+        return Err(NotAvailable::too_few(0, 1, Counted::Stars));
+    }
     let n = p.count as f64;
     let (s2, s4) = (p.sum(2), p.sum(4));
     let mean = s2 / n;
-    let var = if p.count > 1 {
-        ((s4 - s2 * mean) / (n - 1.0)).max(0.0)
+    let stderr = if p.count > 1 {
+        let var = ((s4 - s2 * mean) / (n - 1.0)).max(0.0);
+        Ok((var / n).sqrt())
     } else {
-        f64::NAN
+        Err(NotAvailable::too_few(p.count, 2, Counted::Stars))
     };
-    Estimate {
+    Ok(Estimate {
         value: mean,
-        stderr: (var / n).sqrt(),
-    }
+        stderr,
+    })
 }
 
 /// The effective degrees of freedom of <x^2> (Satterthwaite 1946):
@@ -122,12 +198,12 @@ pub fn mean_square(p: &PowerSums) -> Estimate {
 /// Fewer than 2 stars, or no spread: nu = N.
 pub fn effective_degrees_of_freedom(p: &PowerSums) -> f64 {
     let n = p.count as f64;
-    let e = mean_square(p);
-    let nu = 2.0 * (e.value / e.stderr).powi(2);
-    if nu.is_finite() && nu > 0.0 {
-        nu.min(n)
-    } else {
-        n
+    let nu = mean_square(p)
+        .ok()
+        .and_then(|e| Some(2.0 * (e.value / e.stderr.ok()?).powi(2)));
+    match nu {
+        Some(nu) if nu.is_finite() && nu > 0.0 => nu.min(n),
+        _ => n,
     }
 }
 
@@ -135,7 +211,7 @@ pub fn effective_degrees_of_freedom(p: &PowerSums) -> f64 {
 /// degrees of freedom ([`effective_degrees_of_freedom`]), so
 /// E[x^2] in [nu <x^2> / q(1 - tail), nu <x^2> / q(tail)], q the chi-squared quantile, tail =
 /// [`ONE_SIGMA_TAIL`]. Asymmetric: with nu = 24 it is [0.778, 1.398] <x^2>, and a heavy tail
-/// (small nu) stretches it upwards. None for N = 0 or <x^2> = 0.
+/// (small nu) stretches it upwards. Needs 1 star (nu >= 1 > 0 then) and a kick (<x^2> > 0).
 ///
 /// Coverage, measured by simulation in `tests/montecarlo_statistics.rs` (seed 7; 20000 trials at
 /// N = 24, 2000 at N = 1000):
@@ -150,14 +226,16 @@ pub fn effective_degrees_of_freedom(p: &PowerSums) -> f64 {
 ///   skew (it misses on both sides in nearly the right proportion for near-Gaussian sums) but not
 ///   an unseen tail: at small N, read a D_measured far below D_II in the top mass decade as the
 ///   expected outcome, not as a contradiction.
-pub fn mean_square_ci68(p: &PowerSums) -> Option<Interval> {
-    let e = mean_square(p);
-    if p.count == 0 || e.value.is_nan() || e.value <= 0.0 {
-        return None;
+pub fn mean_square_ci68(p: &PowerSums) -> Stat<Interval> {
+    let e = mean_square(p)?;
+    // not `<= 0.0` alone: a NaN sum (which no finite kick gives) must not pass either
+    if e.value.is_nan() || e.value <= 0.0 {
+        return Err(NotAvailable::NoKicks);
     }
     let nu = effective_degrees_of_freedom(p);
-    let chi = ChiSquared::new(nu).ok()?;
-    Some(Interval {
+    // nu >= 1 here (N >= 1, and nu falls back to N), which ChiSquared accepts
+    let chi = ChiSquared::new(nu).map_err(|_| NotAvailable::too_few(p.count, 1, Counted::Stars))?;
+    Ok(Interval {
         lo: nu * e.value / chi.inverse_cdf(1.0 - ONE_SIGMA_TAIL),
         hi: nu * e.value / chi.inverse_cdf(ONE_SIGMA_TAIL),
     })
@@ -173,16 +251,17 @@ pub fn mean_square_ci68(p: &PowerSums) -> Option<Interval> {
 /// of 20 times the variance (kappa = 13.5) gives mean 2.8, sd 4.3 at N = 24 and 12.7, 4.2 at
 /// N = 1000. So read it as a diagnostic, not a measurement of kappa: 0 for a Gaussian; several
 /// quoted errors above 0, the diffusion picture is in doubt for that mass bin; near 0 at small N
-/// does not exclude a rare heavy tail. None for N < 4 or no spread.
+/// does not exclude a rare heavy tail. Needs 4 stars (k4 divides by (N - 1)(N - 2)(N - 3)) and a
+/// spread (k2 > 0).
 ///
 /// k2 = (N S2 - S1^2) / (N (N - 1)),
 /// k4 = [(N^3 + N^2) S4 - 4 (N^2 + N) S3 S1 - 3 (N^2 - N) S2^2 + 12 N S2 S1^2 - 6 S1^4]
 ///      / (N (N - 1)(N - 2)(N - 3)),
 /// evaluated on the power sums about the sample mean (rounded once from the exact sums), which
 /// avoids the cancellation of raw sums when the mean is far from 0.
-pub fn excess_kurtosis(p: &PowerSums) -> Option<Estimate> {
+pub fn excess_kurtosis(p: &PowerSums) -> Stat<Estimate> {
     if p.count < 4 {
-        return None;
+        return Err(NotAvailable::too_few(p.count, 4, Counted::Stars));
     }
     let n = p.count as f64;
     let (s1, s2, s3, s4) = (p.sum(1), p.sum(2), p.sum(3), p.sum(4));
@@ -191,7 +270,7 @@ pub fn excess_kurtosis(p: &PowerSums) -> Option<Estimate> {
     let c2 = s2 - n * m * m;
     let c4 = s4 - 4.0 * m * s3 + 6.0 * m * m * s2 - 3.0 * n * m.powi(4);
     if c2.is_nan() || c2 <= 0.0 {
-        return None;
+        return Err(NotAvailable::NoSpread);
     }
     // with S1 = 0 (central sums) the k-statistics reduce to
     let k2 = c2 / (n - 1.0);
@@ -199,24 +278,29 @@ pub fn excess_kurtosis(p: &PowerSums) -> Option<Estimate> {
         / (n * (n - 1.0) * (n - 2.0) * (n - 3.0));
     let se =
         (24.0 * n * (n - 1.0).powi(2) / ((n - 3.0) * (n - 2.0) * (n + 3.0) * (n + 5.0))).sqrt();
-    Some(Estimate {
+    Ok(Estimate {
         value: k4 / (k2 * k2),
-        stderr: se,
+        stderr: Ok(se),
     })
 }
 
-/// k/N and its binomial standard error sqrt(p (1 - p) / N) (NaN for N = 0).
-pub fn fraction(k: u64, n: u64) -> Estimate {
-    let p = k as f64 / n as f64;
-    Estimate {
-        value: p,
-        stderr: (p * (1.0 - p) / n as f64).sqrt(),
+/// k/N and its binomial standard error sqrt(p (1 - p) / N); needs N >= 1 (`of` says what N
+/// counts, for the reason).
+pub fn fraction(k: u64, n: u64, of: Counted) -> Stat<Estimate> {
+    if n == 0 {
+        return Err(NotAvailable::too_few(0, 1, of));
     }
+    let p = k as f64 / n as f64;
+    Ok(Estimate {
+        value: p,
+        stderr: Ok((p * (1.0 - p) / n as f64).sqrt()),
+    })
 }
 
 /// The Clopper-Pearson (1934) central 68% interval of a binomial proportion from k of N:
 /// lo = B^-1(tail; k, N - k + 1) (0 if k = 0), hi = B^-1(1 - tail; k + 1, N - k) (1 if k = N),
-/// B^-1 the Beta quantile, tail = [`ONE_SIGMA_TAIL`]. None for N = 0.
+/// B^-1 the Beta quantile, tail = [`ONE_SIGMA_TAIL`]. Needs N >= 1 (`of` says what N counts)
+/// and k <= N.
 ///
 /// Why Clopper-Pearson and not Wilson: each end is an exact one-sided 84% confidence bound, so
 /// the coverage is at least 68% for every true p and every N (tested exactly in
@@ -227,10 +311,14 @@ pub fn fraction(k: u64, n: u64) -> Estimate {
 /// which 0/24 happens 38% of the time). The price is conservatism: the average coverage is above
 /// 68%: computed exactly (in `tests/montecarlo_statistics.rs`) over 400 values of p, the minimum
 /// and mean coverage are 0.6925 and 0.835 at N = 24, 0.6845 and 0.724 at N = 1000.
-pub fn clopper_pearson_ci68(k: u64, n: u64) -> Option<Interval> {
+pub fn clopper_pearson_ci68(k: u64, n: u64, of: Counted) -> Stat<Interval> {
     if n == 0 || k > n {
-        return None;
+        return Err(NotAvailable::too_few(n, 1, of));
     }
+    beta_interval(k, n).ok_or(NotAvailable::too_few(n, 1, of))
+}
+
+fn beta_interval(k: u64, n: u64) -> Option<Interval> {
     let (kf, nf) = (k as f64, n as f64);
     let lo = if k == 0 {
         0.0
@@ -250,46 +338,55 @@ pub fn clopper_pearson_ci68(k: u64, n: u64) -> Option<Interval> {
 }
 
 /// The ensemble measurements at one output time (internal units: action kpc km/s, D in
-/// kpc^2 (km/s)^2 per internal time unit).
+/// kpc^2 (km/s)^2 per internal time unit), of at least one star ([`TimeSample::new`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TimeSample {
     pub time: f64,
-    /// sqrt(<X^2>), X = per-star kick sum.
+    /// sqrt(<X^2>), X = per-star kick sum; its delta-method error needs 2 stars and a kick.
     pub delta_i_rms: Estimate,
     /// <X^2> / (2t).
     pub diffusion: Estimate,
-    /// The 68% chi-squared interval of D ([`mean_square_ci68`] / (2t)); None without data.
-    pub diffusion_ci68: Option<Interval>,
+    /// The 68% chi-squared interval of D ([`mean_square_ci68`] / (2t)); needs a kick.
+    pub diffusion_ci68: Stat<Interval>,
     pub escaped: Estimate,
     /// Clopper-Pearson 68% interval of the escaped fraction.
-    pub escaped_ci68: Option<Interval>,
+    pub escaped_ci68: Interval,
     pub untrapped: Estimate,
-    pub untrapped_ci68: Option<Interval>,
+    pub untrapped_ci68: Interval,
 }
 
 impl TimeSample {
-    /// The sample at time `t` from the power sums of X over `stars` stars and the counts.
-    pub fn new(t: f64, kick_sums: &PowerSums, escaped: u64, untrapped: u64) -> Self {
+    /// The sample at time `t` from the power sums of X over `stars` stars and the counts; not
+    /// available without stars (nothing at that time is defined then).
+    pub fn new(t: f64, kick_sums: &PowerSums, escaped: u64, untrapped: u64) -> Stat<Self> {
         let n = kick_sums.count;
-        let sq = mean_square(kick_sums);
+        let sq = mean_square(kick_sums)?;
         let rms = sq.value.sqrt();
-        Self {
+        // the delta method divides by sqrt(<X^2>), which is 0 before the first kick
+        let rms_stderr = sq.stderr.and_then(|e| {
+            if rms > 0.0 {
+                // d sqrt(m) = dm / (2 sqrt m)
+                Ok(e / (2.0 * rms))
+            } else {
+                Err(NotAvailable::NoKicks)
+            }
+        });
+        Ok(Self {
             time: t,
             delta_i_rms: Estimate {
                 value: rms,
-                // delta method: d sqrt(m) = dm / (2 sqrt m)
-                stderr: sq.stderr / (2.0 * rms),
+                stderr: rms_stderr,
             },
             diffusion: Estimate {
                 value: sq.value / (2.0 * t),
-                stderr: sq.stderr / (2.0 * t),
+                stderr: sq.stderr.map(|e| e / (2.0 * t)),
             },
             diffusion_ci68: mean_square_ci68(kick_sums).map(|i| i.scaled(1.0 / (2.0 * t))),
-            escaped: fraction(escaped, n),
-            escaped_ci68: clopper_pearson_ci68(escaped, n),
-            untrapped: fraction(untrapped, n),
-            untrapped_ci68: clopper_pearson_ci68(untrapped, n),
-        }
+            escaped: fraction(escaped, n, Counted::Stars)?,
+            escaped_ci68: clopper_pearson_ci68(escaped, n, Counted::Stars)?,
+            untrapped: fraction(untrapped, n, Counted::Stars)?,
+            untrapped_ci68: clopper_pearson_ci68(untrapped, n, Counted::Stars)?,
+        })
     }
 }
 
@@ -332,9 +429,9 @@ mod tests {
 
     #[test]
     fn binomial_error_is_exact_formula() {
-        let f = fraction(1, 4);
+        let f = fraction(1, 4, Counted::Stars).unwrap();
         assert_eq!(f.value, 0.25);
-        assert!((f.stderr - (0.25f64 * 0.75 / 4.0).sqrt()).abs() < 1e-15);
+        assert!((f.stderr.unwrap() - (0.25f64 * 0.75 / 4.0).sqrt()).abs() < 1e-15);
     }
 
     #[test]
@@ -350,7 +447,7 @@ mod tests {
     fn clopper_pearson_at_the_edges_has_closed_forms() {
         // k = 0: hi solves (1 - p)^N = tail; k = N: lo solves p^N = tail
         for n in [1u64, 5, 24, 1000] {
-            let i = clopper_pearson_ci68(0, n).unwrap();
+            let i = clopper_pearson_ci68(0, n, Counted::Stars).unwrap();
             assert_eq!(i.lo, 0.0);
             let want = 1.0 - ONE_SIGMA_TAIL.powf(1.0 / n as f64);
             assert!(
@@ -358,11 +455,11 @@ mod tests {
                 "{n}: {} vs {want}",
                 i.hi
             );
-            let j = clopper_pearson_ci68(n, n).unwrap();
+            let j = clopper_pearson_ci68(n, n, Counted::Stars).unwrap();
             assert_eq!(j.hi, 1.0);
             assert!((j.lo - ONE_SIGMA_TAIL.powf(1.0 / n as f64)).abs() < 1e-9);
         }
-        assert!(clopper_pearson_ci68(0, 0).is_none());
+        assert!(clopper_pearson_ci68(0, 0, Counted::Stars).is_err());
     }
 
     #[test]
@@ -377,7 +474,7 @@ mod tests {
         let shifted: Vec<f64> = v.iter().map(|x| x + 1e3).collect();
         let h = excess_kurtosis(&sums(&shifted)).unwrap();
         assert!((h.value - g.value).abs() < 1e-6);
-        assert!((g.stderr - (24.0f64 / 1000.0).sqrt()).abs() < 0.01);
+        assert!((g.stderr.unwrap() - (24.0f64 / 1000.0).sqrt()).abs() < 0.01);
     }
 
     #[test]
@@ -408,7 +505,7 @@ mod tests {
             .map(|i| ((i * 37 % 24) as f64 - 11.5) / 7.0)
             .collect();
         let p = sums(&v);
-        let e = mean_square(&p);
+        let e = mean_square(&p).unwrap();
         let i = mean_square_ci68(&p).unwrap();
         assert!(i.lo < e.value && e.value < i.hi);
         assert!(i.hi - e.value > e.value - i.lo, "{i:?} around {}", e.value);

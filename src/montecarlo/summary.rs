@@ -18,7 +18,7 @@ use super::ensemble::{self, EnsembleSpec, StarRow};
 use super::hybrid::{HybridDiagnostics, HybridSampler, RunSampler, SamplerChoice};
 use super::prediction::{InitialAction, libration_escaped_fraction};
 use super::star::{Initial, Mode, StarDynamics, single_kick_threshold};
-use super::statistics::{self, Estimate, Interval, TimeSample};
+use super::statistics::{self, Counted, Estimate, Interval, NotAvailable, Stat, TimeSample};
 use super::tidal::{self, TidalQuadrature};
 use crate::diffusion;
 use crate::diffusion::calibrated::{ResponseTable, calibrated_diffusion_coefficient};
@@ -109,19 +109,18 @@ impl RunSetup {
 pub struct MassBin {
     pub mass_lo: f64,
     pub mass_hi: f64,
-    /// <X_bin^2> / (2 t) at the last output time.
-    pub d_measured: Estimate,
-    /// Its chi-squared 68% interval (`statistics::mean_square_ci68`) and the effective degrees of
-    /// freedom nu of that chi-squared law (`statistics::effective_degrees_of_freedom`; NaN without
-    /// stars).
-    pub d_measured_ci68: Option<Interval>,
-    pub d_measured_degrees_of_freedom: f64,
+    /// <X_bin^2> / (2 t) at the last output time (its error needs 2 stars).
+    pub d_measured: Stat<Estimate>,
+    /// Its chi-squared 68% interval (`statistics::mean_square_ci68`; needs a kick from the bin)
+    /// and the effective degrees of freedom nu of that chi-squared law
+    /// (`statistics::effective_degrees_of_freedom`; needs a star).
+    pub d_measured_ci68: Stat<Interval>,
+    pub d_measured_degrees_of_freedom: Stat,
     /// The analytic D of this bin for the run's kick model.
     pub d_analytic: f64,
-    /// Fisher's G2 of the per-star kick sums of this bin at the last time (0 if Gaussian; NaN
-    /// below 4 stars) and the standard error G2 has for a Gaussian sample (~ sqrt(24/N)).
-    pub excess_kurtosis: f64,
-    pub excess_kurtosis_stderr: f64,
+    /// Fisher's G2 of the per-star kick sums of this bin at the last time (0 if Gaussian; needs
+    /// 4 stars and a spread) and the standard error G2 has for a Gaussian sample (~ sqrt(24/N)).
+    pub excess_kurtosis: Stat<Estimate>,
     /// Gamma_bin x duration: the encounters a star expects from this bin over the run.
     pub expected_encounters_per_star: f64,
     /// Escaped stars whose largest single kick came from this bin.
@@ -267,10 +266,10 @@ pub struct RunSummary {
     pub diffusion_time: f64,
     /// Delta = (4/pi) tau_lib / t_diff.
     pub diffusion_strength: f64,
-    /// Of the escaped stars, the share whose escaping kick alone was >= the threshold (NaN if
-    /// none escaped), its binomial stderr, and its Clopper-Pearson 68% interval.
-    pub single_kick_escape_share: Estimate,
-    pub single_kick_escape_share_ci68: Option<Interval>,
+    /// Of the escaped stars, the share whose escaping kick alone was >= the threshold (needs an
+    /// escape), its binomial stderr, and its Clopper-Pearson 68% interval.
+    pub single_kick_escape_share: Stat<Estimate>,
+    pub single_kick_escape_share_ci68: Stat<Interval>,
     pub single_kick_threshold: f64,
     /// The ensemble's largest kick and the star that took it.
     pub largest_kick: Option<(u64, Encounter)>,
@@ -395,30 +394,29 @@ pub fn summarise(
         .iter()
         .enumerate()
         .map(|(i, b)| {
-            let sums = last.and_then(|a| a.bin_sums.get(i));
-            let d = sums.map(statistics::mean_square);
-            let kurtosis = sums.and_then(statistics::excess_kurtosis);
+            // no sums only without an output time or stars: then nothing of the bin is defined
+            let sums = last
+                .and_then(|a| a.bin_sums.get(i))
+                .ok_or(NotAvailable::too_few(0, 1, Counted::Stars));
             MassBin {
                 mass_lo: b.mass_lo,
                 mass_hi: b.mass_hi,
-                d_measured: d.map_or(
-                    Estimate {
-                        value: f64::NAN,
-                        stderr: f64::NAN,
-                    },
-                    |e| Estimate {
-                        value: e.value / (2.0 * t_last),
-                        stderr: e.stderr / (2.0 * t_last),
-                    },
-                ),
+                d_measured: sums.and_then(statistics::mean_square).map(|e| Estimate {
+                    value: e.value / (2.0 * t_last),
+                    stderr: e.stderr.map(|s| s / (2.0 * t_last)),
+                }),
                 d_measured_ci68: sums
                     .and_then(statistics::mean_square_ci68)
                     .map(|c| c.scaled(1.0 / (2.0 * t_last))),
-                d_measured_degrees_of_freedom: sums
-                    .map_or(f64::NAN, statistics::effective_degrees_of_freedom),
+                d_measured_degrees_of_freedom: sums.and_then(|p| {
+                    if p.count == 0 {
+                        Err(NotAvailable::too_few(0, 1, Counted::Stars))
+                    } else {
+                        Ok(statistics::effective_degrees_of_freedom(p))
+                    }
+                }),
                 d_analytic: b.d_analytic,
-                excess_kurtosis: kurtosis.map_or(f64::NAN, |k| k.value),
-                excess_kurtosis_stderr: kurtosis.map_or(f64::NAN, |k| k.stderr),
+                excess_kurtosis: sums.and_then(statistics::excess_kurtosis),
                 expected_encounters_per_star: b.encounter_rate * duration,
                 escaped_with_largest_kick_here: acc
                     .escaped_by_largest_kick_bin
@@ -447,10 +445,15 @@ pub fn summarise(
         libration_period: p.libration_period,
         diffusion_time: p.diffusion_time,
         diffusion_strength: p.diffusion_strength,
-        single_kick_escape_share: statistics::fraction(acc.single_kick_escapes, acc.escaped),
+        single_kick_escape_share: statistics::fraction(
+            acc.single_kick_escapes,
+            acc.escaped,
+            Counted::Escapes,
+        ),
         single_kick_escape_share_ci68: statistics::clopper_pearson_ci68(
             acc.single_kick_escapes,
             acc.escaped,
+            Counted::Escapes,
         ),
         single_kick_threshold: single_kick_threshold(p.half_width),
         largest_kick: acc.largest_kick,

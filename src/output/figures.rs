@@ -334,7 +334,7 @@ fn escaped_panel(title: &str, s: &RunSummary, colour: usize) -> Chart {
                 .map(|p| (gyr(p.time), p.escaped.value))
                 .collect(),
         )
-        .with_band(band(&|p| p.escaped_ci68.map(|i| (i.lo, i.hi)))),
+        .with_band(band(&|p| Some((p.escaped_ci68.lo, p.escaped_ci68.hi)))),
     )
     .with(
         Series::line(
@@ -345,7 +345,7 @@ fn escaped_panel(title: &str, s: &RunSummary, colour: usize) -> Chart {
                 .map(|p| (gyr(p.time), p.untrapped.value))
                 .collect(),
         )
-        .with_band(band(&|p| p.untrapped_ci68.map(|i| (i.lo, i.hi)))),
+        .with_band(band(&|p| Some((p.untrapped_ci68.lo, p.untrapped_ci68.hi)))),
     );
     let free: Vec<(f64, f64)> = t
         .iter()
@@ -404,12 +404,14 @@ pub fn fig_mc_delta_i_rms(runs: &[McRun], note: &str) -> Figure {
                 .iter()
                 .map(|p| (gyr(p.time), p.delta_i_rms.value))
                 .collect();
+            // no band where the error is not available (below 2 stars, before a kick)
             let band = s
                 .series
                 .iter()
-                .map(|p| {
+                .filter_map(|p| {
                     let e = p.delta_i_rms;
-                    (gyr(p.time), e.value - e.stderr, e.value + e.stderr)
+                    let se = e.stderr.ok()?;
+                    Some((gyr(p.time), e.value - se, e.value + se))
                 })
                 .collect();
             let predicted = s
@@ -461,18 +463,18 @@ fn decade_d_panel(title: &str, runs: &[&McRun]) -> Chart {
                     &format!("{}: measured (68% CI)", r.label),
                     i,
                     bins.iter()
-                        .map(|b| {
-                            (
+                        .filter_map(|b| {
+                            Some((
                                 decade_centre(b.mass_lo, b.mass_hi),
-                                per_gyr(b.d_measured.value),
-                            )
+                                per_gyr(b.d_measured.ok()?.value),
+                            ))
                         })
                         .collect(),
                 )
                 .with_band(
                     bins.iter()
                         .filter_map(|b| {
-                            b.d_measured_ci68.map(|c| {
+                            b.d_measured_ci68.ok().map(|c| {
                                 (
                                     decade_centre(b.mass_lo, b.mass_hi),
                                     per_gyr(c.lo),
@@ -1558,7 +1560,7 @@ pub fn fig_mc_rare_events(r: &crate::report::rare::RareEventsReport, note: &str)
     let top = times
         .iter()
         .flat_map(|&t| r.ensembles.iter().map(move |e| (e, t)))
-        .filter_map(|(e, t)| e.escaped_fraction_ci68[t].map(|[_, hi]| hi))
+        .filter_map(|(e, t)| e.escaped_fraction_ci68[t].ok().map(|[_, hi]| hi))
         .fold(0.0, f64::max);
     if top > 0.0 {
         conditioned.y = conditioned.y.with_range(0.0, 1.6 * top);
@@ -1567,12 +1569,16 @@ pub fn fig_mc_rare_events(r: &crate::report::rare::RareEventsReport, note: &str)
         let points = r
             .ensembles
             .iter()
-            .map(|e| (e.k as f64, e.escaped_fraction[t]))
+            .filter_map(|e| Some((e.k as f64, e.escaped_fraction[t].ok()?)))
             .collect();
         let band = r
             .ensembles
             .iter()
-            .filter_map(|e| e.escaped_fraction_ci68[t].map(|[lo, hi]| (e.k as f64, lo, hi)))
+            .filter_map(|e| {
+                e.escaped_fraction_ci68[t]
+                    .ok()
+                    .map(|[lo, hi]| (e.k as f64, lo, hi))
+            })
             .collect();
         conditioned = conditioned.with(
             Series::points(
@@ -1615,12 +1621,13 @@ pub fn fig_mc_rare_events(r: &crate::report::rare::RareEventsReport, note: &str)
         ),
     );
     // a line against t with its +-1 standard error band
-    let with_errors = |series: Series, e: &[f64]| {
+    let with_errors = |series: Series, e: &[crate::montecarlo::statistics::Stat]| {
+        // no band where the error is not available (1 star)
         let band = series
             .points
             .iter()
             .zip(e)
-            .map(|(&(t, v), &e)| (t, v - e, v + e))
+            .filter_map(|(&(t, v), e)| e.ok().map(|e| (t, v - e, v + e)))
             .collect();
         series.with_band(band)
     };
@@ -1630,11 +1637,12 @@ pub fn fig_mc_rare_events(r: &crate::report::rare::RareEventsReport, note: &str)
     let z_last = r
         .recombined_minus_unconditioned_over_stderr
         .last()
-        .copied()
-        .unwrap_or(f64::NAN);
+        .map_or("n/a".into(), |&z| {
+            crate::output::table::stat_cell(z, |z| format!("{z:.2}"))
+        });
     let recombined = Chart::new(
         &format!(
-            "Recombined against unconditioned escaped fraction: (rec. - unc.)/sigma = {z_last:.2} at {:.1} Gyr",
+            "Recombined against unconditioned escaped fraction: (rec. - unc.)/sigma = {z_last} at {:.1} Gyr",
             r.times_gyr.last().copied().unwrap_or(f64::NAN)
         ),
         Axis::linear("t [Gyr]"),

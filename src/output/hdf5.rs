@@ -25,12 +25,15 @@
 //!
 //! - `/rare_events/` (only with a `[rare_events]` section): `output::rare_events`.
 //!
+//! A statistic the sample does not define (a standard error of 1 star, a kurtosis below 4) is
+//! NaN, and the dataset's `description` says when it can be; the JSON names the reason.
+//!
 //! The file is written by `output::h5file::write_atomically` (a temporary file in the same
 //! directory, renamed into place), so a failure (or a crash) never leaves a partial file under
 //! the requested name; see that module for what an output path may be.
 
 use crate::montecarlo::ensemble::StarRow;
-use crate::montecarlo::statistics::Interval;
+use crate::montecarlo::statistics::{Interval, Stat};
 use crate::montecarlo::summary::RunSummary;
 pub use crate::output::h5file::{Hdf5WriteError, check_writable};
 use crate::output::h5file::{write_atomically, write_dataset, write_provenance, write_text_attr};
@@ -49,12 +52,19 @@ fn dataset<T: hdf5::H5Type>(
     write_dataset(group, name, &[data.len()], data, unit, description)
 }
 
-/// [lo, hi] rows of a (n, 2) dataset, NaN for an undefined interval, times `factor`.
-fn interval_rows(intervals: impl IntoIterator<Item = Option<Interval>>, factor: f64) -> Vec<f64> {
+/// [lo, hi] rows of a (n, 2) dataset, NaN for an interval not available, times `factor`.
+fn interval_rows(intervals: impl IntoIterator<Item = Stat<Interval>>, factor: f64) -> Vec<f64> {
     intervals
         .into_iter()
         .flat_map(|i| i.map_or([f64::NAN; 2], |i| [i.lo * factor, i.hi * factor]))
         .collect()
+}
+
+/// A statistic as an HDF5 float: NaN where not available for the sample (an HDF5 float has no
+/// missing value; each dataset that can hold one says when in its description, and the JSON's
+/// `<key>_na_reason` says why).
+fn or_nan(s: Stat) -> f64 {
+    s.unwrap_or(f64::NAN)
 }
 
 fn intervals(
@@ -111,9 +121,9 @@ pub fn write_run_datasets(
     dataset(
         &ts,
         "delta_i_rms_stderr_kpc_km_s",
-        &col(&|p| p.delta_i_rms.stderr),
+        &col(&|p| or_nan(p.delta_i_rms.stderr)),
         "kpc km/s",
-        "standard error of delta_i_rms (delta method from the spread of X^2)",
+        "standard error of delta_i_rms (delta method from the spread of X^2; NaN where not available: below 2 stars, or before the first kick)",
     )?;
     dataset(
         &ts,
@@ -125,7 +135,7 @@ pub fn write_run_datasets(
     dataset(
         &ts,
         "escaped_fraction_stderr",
-        &col(&|p| p.escaped.stderr),
+        &col(&|p| or_nan(p.escaped.stderr)),
         "1",
         "binomial standard error of escaped_fraction",
     )?;
@@ -139,7 +149,7 @@ pub fn write_run_datasets(
     dataset(
         &ts,
         "untrapped_fraction_stderr",
-        &col(&|p| p.untrapped.stderr),
+        &col(&|p| or_nan(p.untrapped.stderr)),
         "1",
         "binomial standard error of untrapped_fraction",
     )?;
@@ -154,9 +164,9 @@ pub fn write_run_datasets(
     dataset(
         &ts,
         "d_ii_measured_stderr_kpc2_km2_s2_per_gyr",
-        &col(&|p| per_gyr(p.diffusion.stderr)),
+        &col(&|p| or_nan(p.diffusion.stderr.map(per_gyr))),
         d_unit,
-        "standard error of the measured diffusion coefficient",
+        "standard error of the measured diffusion coefficient (NaN where not available: below 2 stars)",
     )?;
     dataset(
         &ts,
@@ -180,14 +190,14 @@ pub fn write_run_datasets(
     intervals(
         &ts,
         "escaped_fraction_ci68",
-        &interval_rows(s.iter().map(|p| p.escaped_ci68), 1.0),
+        &interval_rows(s.iter().map(|p| Ok(p.escaped_ci68)), 1.0),
         "1",
         "Clopper-Pearson 68% interval [lo, hi] of escaped_fraction per row (NaN where undefined)",
     )?;
     intervals(
         &ts,
         "untrapped_fraction_ci68",
-        &interval_rows(s.iter().map(|p| p.untrapped_ci68), 1.0),
+        &interval_rows(s.iter().map(|p| Ok(p.untrapped_ci68)), 1.0),
         "1",
         "Clopper-Pearson 68% interval [lo, hi] of untrapped_fraction per row (NaN where undefined)",
     )?;
@@ -221,16 +231,16 @@ pub fn write_run_datasets(
     dataset(
         &mb,
         "d_ii_measured_kpc2_km2_s2_per_gyr",
-        &bcol(&|b| per_gyr(b.d_measured.value)),
+        &bcol(&|b| or_nan(b.d_measured.map(|d| per_gyr(d.value)))),
         d_unit,
-        "measured diffusion coefficient <X_bin^2>/(2t) of the kicks from each bin at the last output time",
+        "measured diffusion coefficient <X_bin^2>/(2t) of the kicks from each bin at the last output time (NaN where not available: without stars)",
     )?;
     dataset(
         &mb,
         "d_ii_measured_stderr_kpc2_km2_s2_per_gyr",
-        &bcol(&|b| per_gyr(b.d_measured.stderr)),
+        &bcol(&|b| or_nan(b.d_measured.and_then(|d| d.stderr).map(per_gyr))),
         d_unit,
-        "standard error of each bin's measured diffusion coefficient",
+        "standard error of each bin's measured diffusion coefficient (NaN where not available: below 2 stars)",
     )?;
     intervals(
         &mb,
@@ -242,7 +252,7 @@ pub fn write_run_datasets(
     dataset(
         &mb,
         "d_ii_measured_degrees_of_freedom",
-        &bcol(&|b| b.d_measured_degrees_of_freedom),
+        &bcol(&|b| or_nan(b.d_measured_degrees_of_freedom)),
         "1",
         "effective degrees of freedom of the chi-squared law behind each bin's 68% interval (NaN without stars)",
     )?;
@@ -256,16 +266,16 @@ pub fn write_run_datasets(
     dataset(
         &mb,
         "kick_sum_excess_kurtosis",
-        &bcol(&|b| b.excess_kurtosis),
+        &bcol(&|b| or_nan(b.excess_kurtosis.map(|k| k.value))),
         "1",
-        "Fisher G2 of the per-star kick sums from each bin at the last output time (0 for a Gaussian; NaN below 4 stars)",
+        "Fisher G2 of the per-star kick sums from each bin at the last output time (0 for a Gaussian; NaN where not available: below 4 stars, or no spread)",
     )?;
     dataset(
         &mb,
         "kick_sum_excess_kurtosis_stderr",
-        &bcol(&|b| b.excess_kurtosis_stderr),
+        &bcol(&|b| or_nan(b.excess_kurtosis.and_then(|k| k.stderr))),
         "1",
-        "standard error G2 has for a Gaussian sample of the same size",
+        "standard error G2 has for a Gaussian sample of the same size (NaN where G2 is)",
     )?;
     dataset(
         &mb,

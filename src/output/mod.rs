@@ -10,6 +10,7 @@ pub mod partial;
 pub mod plot;
 pub mod rare_events;
 pub mod run_json;
+pub mod run_table;
 pub mod scan_hdf5;
 pub mod scan_table;
 pub mod stdout;

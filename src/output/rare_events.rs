@@ -11,9 +11,13 @@
 //! and shape (K, T, 2) = [lo, hi]: `escaped_fraction_ci68`, `untrapped_fraction_ci68`
 //! (Clopper-Pearson); per time (T): `recombined_escaped_fraction`(+`_stderr`),
 //! `recombined_untrapped_fraction`(+`_stderr`), `unconditioned_escaped_fraction`(+`_stderr`),
-//! `recombined_minus_unconditioned_over_stderr`.
+//! `recombined_minus_unconditioned_over_stderr`. A statistic the sample does not define (the
+//! recombination's error of 1 star; the z-score when no star escaped, sigma = 0) is NaN there,
+//! as each dataset's description says, and "n/a (REASON)" in the table.
 
+use crate::montecarlo::statistics::Stat;
 use crate::output::h5file::write_dataset;
+use crate::output::table::stat_cell;
 use crate::report::rare::RareEventsReport;
 use std::fmt::Write;
 
@@ -58,9 +62,9 @@ pub fn table(r: &RareEventsReport) -> String {
             e.k,
             e.poisson_weight,
             r.times_gyr[last],
-            e.escaped_fraction[last],
+            stat_cell(e.escaped_fraction[last], |x| format!("{x:.4}")),
             interval(e.escaped_fraction_ci68[last]),
-            e.untrapped_fraction[last],
+            stat_cell(e.untrapped_fraction[last], |x| format!("{x:.4}")),
             interval(e.untrapped_fraction_ci68[last]),
             e.encounters_per_star
         )
@@ -85,24 +89,40 @@ pub fn table(r: &RareEventsReport) -> String {
     for k in 0..r.times_gyr.len() {
         writeln!(
             t,
-            "{:>8.3} {:>9.4} +- {:<9.2e} {:>9.4} +- {:<9.2e} {:>9.4} +- {:<9.2e} {:>12.2}",
+            "{:>8.3} {:>9.4} +- {:<9} {:>9.4} +- {:<9} {:>9.4} +- {:<9} {:>12}",
             r.times_gyr[k],
             r.recombined_escaped_fraction[k],
-            r.recombined_escaped_fraction_stderr[k],
+            error(r.recombined_escaped_fraction_stderr[k]),
             r.recombined_untrapped_fraction[k],
-            r.recombined_untrapped_fraction_stderr[k],
+            error(r.recombined_untrapped_fraction_stderr[k]),
             r.unconditioned_escaped_fraction[k],
-            r.unconditioned_escaped_fraction_stderr[k],
-            r.recombined_minus_unconditioned_over_stderr[k]
+            error(r.unconditioned_escaped_fraction_stderr[k]),
+            stat_cell(
+                r.recombined_minus_unconditioned_over_stderr[k],
+                |z| format!("{z:.2}")
+            )
         )
         .unwrap();
     }
     t
 }
 
-fn interval(ci: Option<[f64; 2]>) -> String {
-    ci.map_or("-".to_string(), |[lo, hi]| format!("[{lo:.4}, {hi:.4}]"))
+fn interval(ci: Stat<[f64; 2]>) -> String {
+    stat_cell(ci, |[lo, hi]| format!("[{lo:.4}, {hi:.4}]"))
 }
+
+fn error(stderr: Stat) -> String {
+    stat_cell(stderr, |e| format!("{e:.2e}"))
+}
+
+/// A statistic as an HDF5 float: NaN where not available (an HDF5 float has no missing value;
+/// the dataset's description says when).
+fn or_nan(s: &Stat) -> f64 {
+    s.unwrap_or(f64::NAN)
+}
+
+/// What the description of a dataset holding [`or_nan`] values adds.
+const NAN_NOT_AVAILABLE: &str = "; NaN where not available for the sample (the JSON's     `_na_reason` says why: fewer stars than the statistic needs, or 0 escapes)";
 
 /// Write `/rare_events` into the open run file.
 pub fn write_group(file: &hdf5::File, r: &RareEventsReport) -> hdf5::Result<()> {
@@ -210,19 +230,19 @@ pub fn write_group(file: &hdf5::File, r: &RareEventsReport) -> hdf5::Result<()> 
         "Gyr",
         "the output times",
     )?;
-    let grid = |f: &dyn Fn(&crate::report::rare::ConditionedEnsemble) -> &Vec<f64>| -> Vec<f64> {
+    let grid = |f: &dyn Fn(&crate::report::rare::ConditionedEnsemble) -> &Vec<Stat>| -> Vec<f64> {
         r.ensembles
             .iter()
-            .flat_map(|e| f(e).iter().copied())
+            .flat_map(|e| f(e).iter().map(or_nan))
             .collect()
     };
-    let ci = |f: &dyn Fn(&crate::report::rare::ConditionedEnsemble) -> &Vec<Option<[f64; 2]>>| -> Vec<f64> {
+    let ci = |f: &dyn Fn(&crate::report::rare::ConditionedEnsemble) -> &Vec<Stat<[f64; 2]>>| -> Vec<f64> {
         r.ensembles
             .iter()
             .flat_map(|e| f(e).iter().flat_map(|c| c.unwrap_or([f64::NAN; 2])))
             .collect()
     };
-    let rows = "rows: the counts k; columns: the output times";
+    let rows = &format!("rows: the counts k; columns: the output times{NAN_NOT_AVAILABLE}");
     write_dataset(
         &g,
         "escaped_fraction",
@@ -255,7 +275,9 @@ pub fn write_group(file: &hdf5::File, r: &RareEventsReport) -> hdf5::Result<()> 
         "1",
         rows,
     )?;
-    let ci_rows = "Clopper-Pearson 68% interval [lo, hi] per count k and output time";
+    let ci_rows = &format!(
+        "Clopper-Pearson 68% interval [lo, hi] per count k and output time{NAN_NOT_AVAILABLE}"
+    );
     write_dataset(
         &g,
         "escaped_fraction_ci68",
@@ -272,38 +294,45 @@ pub fn write_group(file: &hdf5::File, r: &RareEventsReport) -> hdf5::Result<()> 
         "1",
         ci_rows,
     )?;
-    for (name, data) in [
-        (
-            "recombined_escaped_fraction",
-            &r.recombined_escaped_fraction,
-        ),
-        (
-            "recombined_escaped_fraction_stderr",
-            &r.recombined_escaped_fraction_stderr,
-        ),
-        (
-            "recombined_untrapped_fraction",
-            &r.recombined_untrapped_fraction,
-        ),
-        (
-            "recombined_untrapped_fraction_stderr",
-            &r.recombined_untrapped_fraction_stderr,
-        ),
-        (
-            "unconditioned_escaped_fraction",
-            &r.unconditioned_escaped_fraction,
-        ),
-        (
-            "unconditioned_escaped_fraction_stderr",
-            &r.unconditioned_escaped_fraction_stderr,
-        ),
-        (
-            "recombined_minus_unconditioned_over_stderr",
-            &r.recombined_minus_unconditioned_over_stderr,
-        ),
-    ] {
-        let description = format!("{}, per output time", name.replace('_', " "));
-        write_dataset(&g, name, &[times], data, "1", &description)?;
-    }
+    let per_time = |name: &str, data: &[f64], na: &str| {
+        let description = format!("{}, per output time{na}", name.replace('_', " "));
+        write_dataset(&g, name, &[times], data, "1", &description)
+    };
+    let stats = |v: &[Stat]| -> Vec<f64> { v.iter().map(or_nan).collect() };
+    per_time(
+        "recombined_escaped_fraction",
+        &r.recombined_escaped_fraction,
+        "",
+    )?;
+    per_time(
+        "recombined_escaped_fraction_stderr",
+        &stats(&r.recombined_escaped_fraction_stderr),
+        NAN_NOT_AVAILABLE,
+    )?;
+    per_time(
+        "recombined_untrapped_fraction",
+        &r.recombined_untrapped_fraction,
+        "",
+    )?;
+    per_time(
+        "recombined_untrapped_fraction_stderr",
+        &stats(&r.recombined_untrapped_fraction_stderr),
+        NAN_NOT_AVAILABLE,
+    )?;
+    per_time(
+        "unconditioned_escaped_fraction",
+        &r.unconditioned_escaped_fraction,
+        "",
+    )?;
+    per_time(
+        "unconditioned_escaped_fraction_stderr",
+        &stats(&r.unconditioned_escaped_fraction_stderr),
+        NAN_NOT_AVAILABLE,
+    )?;
+    per_time(
+        "recombined_minus_unconditioned_over_stderr",
+        &stats(&r.recombined_minus_unconditioned_over_stderr),
+        NAN_NOT_AVAILABLE,
+    )?;
     Ok(())
 }

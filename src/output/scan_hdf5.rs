@@ -144,14 +144,14 @@ fn write_summary(file: &hdf5::File, points: &[ScanPoint]) -> hdf5::Result<()> {
     )?;
     let measured: Vec<_> = points
         .iter()
-        .map(|p| p.d_ii_measured_ci68_kpc2_km2_s2_per_gyr)
+        .map(|p| p.d_ii_measured_ci68_kpc2_km2_s2_per_gyr.ok())
         .collect();
     pairs(
         &g,
         "d_ii_measured_ci68_kpc2_km2_s2_per_gyr",
         &measured,
         d_unit,
-        "68% interval [lo, hi] of the measured D_II per point (NaN where undefined)",
+        "68% interval [lo, hi] of the measured D_II per point (NaN where not available: no kick yet)",
     )
 }
 

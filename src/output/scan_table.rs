@@ -1,7 +1,7 @@
 //! `erasure scan`'s text table: one row per point (a view of `report::scan::ScanResult`, in
 //! the style of `output::table`: the unit in every column header).
 
-use crate::output::table::{Table, number};
+use crate::output::table::{Table, number, stat_cell};
 use crate::report::scan::ScanResult;
 
 /// A TOML value as a table cell (strings without their quotes).
@@ -55,7 +55,10 @@ pub fn scan_text(r: &ScanResult) -> String {
             "{} {}",
             p.d_ii_measured_kpc2_km2_s2_per_gyr
                 .map_or("-".into(), |d| number(d, 4)),
-            interval(p.d_ii_measured_ci68_kpc2_km2_s2_per_gyr, 3)
+            stat_cell(p.d_ii_measured_ci68_kpc2_km2_s2_per_gyr, |ci| interval(
+                Some(ci),
+                3
+            ))
         ));
         t.push_row(row);
     }

@@ -112,6 +112,7 @@ pub fn number(x: f64, digits: usize) -> String {
 // ---------------------------------------------------------------------------------------------
 // The commands' text reports: views of the report structs (no computation beyond formatting).
 
+pub use crate::montecarlo::statistics::stat_cell;
 use crate::report::analytic::{AnalyticReport, BarKind, BarRow};
 use crate::report::ferrers_fit::FerrersFitReport;
 use crate::report::flyby::{FlybyGridReport, FlybyMapReport, FlybyReport};

@@ -9,6 +9,7 @@
 
 use super::ReportError;
 use super::analytic::{AnalyticReport, analytic};
+use crate::montecarlo::statistics::{Stat, stat_cell};
 use crate::montecarlo::summary::RunSummary;
 use crate::orbit::Potential;
 use crate::scenario::{Scenario, ScenarioError};
@@ -719,9 +720,7 @@ pub fn validation_rows(
         ) else {
             continue;
         };
-        let Some(ci) = last.escaped_ci68 else {
-            continue;
-        };
+        let ci = last.escaped_ci68;
         let k = s.series.len() - 1;
         let mut preds = Vec::new();
         if let Some(j) = &s.predicted_escaped_libration {
@@ -923,7 +922,7 @@ pub fn mc_verdicts(runs: &[McRun], times_gyr: &[f64]) -> Vec<McVerdict> {
             }
             done.push(k);
             let p = &s.series[k];
-            let Some(ci) = p.escaped_ci68 else { continue };
+            let ci = p.escaped_ci68;
             out.push(McVerdict {
                 run: run.label.clone(),
                 time_gyr: t[k],
@@ -1129,21 +1128,26 @@ pub fn rare_event_markdown(r: &super::rare::RareEventsReport) -> String {
             continue;
         };
         out.push_str(&format!(
-            "| {} | {:.3e} | {p:.4} {} |\n",
+            "| {} | {:.3e} | {} {} |\n",
             e.k,
             e.poisson_weight,
+            stat_cell(*p, |p| format!("{p:.4}")),
             ci.map_or(String::new(), |[lo, hi]| format!("[{lo:.4}, {hi:.4}]"))
         ));
     }
     let at = |v: &[f64]| v.get(last).copied().unwrap_or(f64::NAN);
+    let at_stat = |v: &[Stat], digits: usize| {
+        v.get(last)
+            .map_or("n/a".into(), |s| stat_cell(*s, |x| format!("{x:.digits$}")))
+    };
     out.push_str(&format!(
-        "\nAt {t:.1} Gyr the recombination sum_k Pois(k; lambda T) P(escape | k) is {:.4} +- {:.4} \
-         against the unconditioned run's {:.4} +- {:.4} (difference {:.2} combined standard errors).\n",
+        "\nAt {t:.1} Gyr the recombination sum_k Pois(k; lambda T) P(escape | k) is {:.4} +- {} \
+         against the unconditioned run's {:.4} +- {} (difference {} combined standard errors).\n",
         at(&r.recombined_escaped_fraction),
-        at(&r.recombined_escaped_fraction_stderr),
+        at_stat(&r.recombined_escaped_fraction_stderr, 4),
         at(&r.unconditioned_escaped_fraction),
-        at(&r.unconditioned_escaped_fraction_stderr),
-        at(&r.recombined_minus_unconditioned_over_stderr)
+        at_stat(&r.unconditioned_escaped_fraction_stderr, 4),
+        at_stat(&r.recombined_minus_unconditioned_over_stderr, 2)
     ));
     out
 }

@@ -25,6 +25,7 @@ pub mod ferrers_fit;
 pub mod figures;
 pub mod flyby;
 pub mod kick_response;
+pub mod na;
 pub mod orbits;
 pub mod paper;
 pub mod rare;

@@ -1,5 +1,5 @@
-//! The rare-event report of `erasure run` with a `[rare_events]` section (issue 9 item 6,
-//! `montecarlo::rare`): P(escape | k) and P(untrapped | k) at every output time with their
+//! The rare-event report of `erasure run` with a `[rare_events]` section
+//! (`montecarlo::rare`): P(escape | k) and P(untrapped | k) at every output time with their
 //! Clopper-Pearson 68% intervals, the class rate and expected count lambda T, the Poisson
 //! weights, and the recombination sum_k Pois(k; lambda T) P(escape | k) with its standard error
 //! and the truncation bound, beside the unconditioned run's escaped fraction. External units,
@@ -7,33 +7,65 @@
 //! `/rare_events` (`output::rare_events`) are views of [`RareEventsReport`].
 
 use super::ReportError;
+use super::na;
 use crate::montecarlo::rare::{self, ClassSampler, PoissonWeights, RareAccumulator};
-use crate::montecarlo::statistics;
+use crate::montecarlo::statistics::{self, Counted, Estimate, NotAvailable, Stat};
 use crate::montecarlo::summary::{RunSetup, RunSummary};
 use crate::scenario::RareEventsConfig;
 use crate::units;
-use serde::Serialize;
+use serde::ser::{Serialize, SerializeMap, Serializer};
 
-/// One conditioned ensemble: the stars that meet exactly `k` class encounters.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+/// One conditioned ensemble: the stars that meet exactly `k` class encounters. Its serde form
+/// (`--json`) writes a statistic that is not available as null with a `<key>_na_reason`
+/// (`report::na`).
+#[derive(Clone, Debug, PartialEq)]
 pub struct ConditionedEnsemble {
     pub k: u64,
     /// Pois(k; lambda T).
     pub poisson_weight: f64,
     /// P(escape by t | k) at the output times, its binomial standard error and Clopper-Pearson
-    /// 68% interval [lo, hi].
-    pub escaped_fraction: Vec<f64>,
-    pub escaped_fraction_stderr: Vec<f64>,
-    pub escaped_fraction_ci68: Vec<Option<[f64; 2]>>,
-    pub untrapped_fraction: Vec<f64>,
-    pub untrapped_fraction_stderr: Vec<f64>,
-    pub untrapped_fraction_ci68: Vec<Option<[f64; 2]>>,
+    /// 68% interval [lo, hi] (each needs a star).
+    pub escaped_fraction: Vec<Stat>,
+    pub escaped_fraction_stderr: Vec<Stat>,
+    pub escaped_fraction_ci68: Vec<Stat<[f64; 2]>>,
+    pub untrapped_fraction: Vec<Stat>,
+    pub untrapped_fraction_stderr: Vec<Stat>,
+    pub untrapped_fraction_ci68: Vec<Stat<[f64; 2]>>,
     /// Encounters applied per star (sampled strong or exact ones, and the k forced).
     pub encounters_per_star: f64,
 }
 
-/// The whole rare-event result.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+impl Serialize for ConditionedEnsemble {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut m = serializer.serialize_map(None)?;
+        m.serialize_entry("k", &self.k)?;
+        m.serialize_entry("poisson_weight", &self.poisson_weight)?;
+        na::serialize_series(&mut m, "escaped_fraction", &self.escaped_fraction)?;
+        na::serialize_series(
+            &mut m,
+            "escaped_fraction_stderr",
+            &self.escaped_fraction_stderr,
+        )?;
+        na::serialize_series(&mut m, "escaped_fraction_ci68", &self.escaped_fraction_ci68)?;
+        na::serialize_series(&mut m, "untrapped_fraction", &self.untrapped_fraction)?;
+        na::serialize_series(
+            &mut m,
+            "untrapped_fraction_stderr",
+            &self.untrapped_fraction_stderr,
+        )?;
+        na::serialize_series(
+            &mut m,
+            "untrapped_fraction_ci68",
+            &self.untrapped_fraction_ci68,
+        )?;
+        m.serialize_entry("encounters_per_star", &self.encounters_per_star)?;
+        m.end()
+    }
+}
+
+/// The whole rare-event result. Its serde form (`--json`) writes a statistic that is not
+/// available as null with a `<key>_na_reason` (`report::na`).
+#[derive(Clone, Debug, PartialEq)]
 pub struct RareEventsReport {
     pub mass_min_msun: f64,
     pub mass_max_msun: f64,
@@ -54,19 +86,85 @@ pub struct RareEventsReport {
     /// (and the same for P(untrapped)).
     pub truncation_bound: f64,
     /// sum_k Pois(k; lambda T) P(escape | k) and its standard error (from the joint counts: the
-    /// ensembles share the stars' ordinary streams).
+    /// ensembles share the stars' ordinary streams; needs 2 stars).
     pub recombined_escaped_fraction: Vec<f64>,
-    pub recombined_escaped_fraction_stderr: Vec<f64>,
+    pub recombined_escaped_fraction_stderr: Vec<Stat>,
     pub recombined_untrapped_fraction: Vec<f64>,
-    pub recombined_untrapped_fraction_stderr: Vec<f64>,
+    pub recombined_untrapped_fraction_stderr: Vec<Stat>,
     /// The unconditioned run's escaped fraction and standard error at the same times.
     pub unconditioned_escaped_fraction: Vec<f64>,
-    pub unconditioned_escaped_fraction_stderr: Vec<f64>,
+    pub unconditioned_escaped_fraction_stderr: Vec<Stat>,
     /// (recombined - unconditioned) / sqrt(stderr_r^2 + stderr_u^2): treats the two as
     /// independent; they share the ordinary streams, which is expected to correlate them
     /// positively and then makes this combined error too large rather than too small. The
-    /// truncation bound is not in it.
-    pub recombined_minus_unconditioned_over_stderr: Vec<f64>,
+    /// truncation bound is not in it. Not available where sigma is (1 star) or is 0 (no star
+    /// escaped in any ensemble nor in the unconditioned run: "0 escapes").
+    pub recombined_minus_unconditioned_over_stderr: Vec<Stat>,
+}
+
+impl Serialize for RareEventsReport {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut m = serializer.serialize_map(None)?;
+        m.serialize_entry("mass_min_msun", &self.mass_min_msun)?;
+        m.serialize_entry("mass_max_msun", &self.mass_max_msun)?;
+        m.serialize_entry("impact_parameter_min_kpc", &self.impact_parameter_min_kpc)?;
+        m.serialize_entry("impact_parameter_max_kpc", &self.impact_parameter_max_kpc)?;
+        m.serialize_entry("class_rate_per_gyr", &self.class_rate_per_gyr)?;
+        m.serialize_entry("expected_class_encounters", &self.expected_class_encounters)?;
+        m.serialize_entry("duration_gyr", &self.duration_gyr)?;
+        m.serialize_entry("stars_per_ensemble", &self.stars_per_ensemble)?;
+        m.serialize_entry("strong_set_radius_kpc", &self.strong_set_radius_kpc)?;
+        m.serialize_entry("times_gyr", &self.times_gyr)?;
+        m.serialize_entry("ensembles", &self.ensembles)?;
+        m.serialize_entry("truncation_bound", &self.truncation_bound)?;
+        let r = self;
+        m.serialize_entry(
+            "recombined_escaped_fraction",
+            &r.recombined_escaped_fraction,
+        )?;
+        na::serialize_series(
+            &mut m,
+            "recombined_escaped_fraction_stderr",
+            &r.recombined_escaped_fraction_stderr,
+        )?;
+        m.serialize_entry(
+            "recombined_untrapped_fraction",
+            &r.recombined_untrapped_fraction,
+        )?;
+        na::serialize_series(
+            &mut m,
+            "recombined_untrapped_fraction_stderr",
+            &r.recombined_untrapped_fraction_stderr,
+        )?;
+        m.serialize_entry(
+            "unconditioned_escaped_fraction",
+            &r.unconditioned_escaped_fraction,
+        )?;
+        na::serialize_series(
+            &mut m,
+            "unconditioned_escaped_fraction_stderr",
+            &r.unconditioned_escaped_fraction_stderr,
+        )?;
+        na::serialize_series(
+            &mut m,
+            "recombined_minus_unconditioned_over_stderr",
+            &r.recombined_minus_unconditioned_over_stderr,
+        )?;
+        m.end()
+    }
+}
+
+/// (recombined - unconditioned) / sigma, sigma^2 the sum of the two squared errors: not available
+/// where an error is, nor where sigma = 0 (then both fractions are 0 or 1 with no spread).
+fn difference_over_sigma(recombined: &Estimate, unconditioned: &Estimate) -> Stat {
+    let sigma = (recombined.stderr?.powi(2) + unconditioned.stderr?.powi(2)).sqrt();
+    if sigma > 0.0 {
+        Ok((recombined.value - unconditioned.value) / sigma)
+    } else if recombined.value == 0.0 && unconditioned.value == 0.0 {
+        Err(NotAvailable::too_few(0, 1, Counted::Escapes))
+    } else {
+        Err(NotAvailable::NoSpread)
+    }
 }
 
 /// The conditioned ensembles of `setup`'s run for `config`, reduced beside the unconditioned
@@ -136,12 +234,20 @@ pub fn reduce(
         .map(|(a, &k)| {
             let column = |untrapped: bool| {
                 let c: Vec<u64> = (0..times).map(|t| acc.count(t, a, untrapped)).collect();
-                let est: Vec<_> = c.iter().map(|&c| statistics::fraction(c, n)).collect();
+                let est: Vec<_> = c
+                    .iter()
+                    .map(|&c| statistics::fraction(c, n, Counted::Stars))
+                    .collect();
                 (
-                    est.iter().map(|e| e.value).collect::<Vec<_>>(),
-                    est.iter().map(|e| e.stderr).collect::<Vec<_>>(),
+                    est.iter().map(|e| e.map(|e| e.value)).collect::<Vec<_>>(),
+                    est.iter()
+                        .map(|e| e.and_then(|e| e.stderr))
+                        .collect::<Vec<_>>(),
                     c.iter()
-                        .map(|&c| statistics::clopper_pearson_ci68(c, n).map(|i| [i.lo, i.hi]))
+                        .map(|&c| {
+                            statistics::clopper_pearson_ci68(c, n, Counted::Stars)
+                                .map(|i| [i.lo, i.hi])
+                        })
                         .collect::<Vec<_>>(),
                 )
             };
@@ -171,7 +277,7 @@ pub fn reduce(
     let z = escaped
         .iter()
         .zip(&unconditioned)
-        .map(|(r, u)| (r.value - u.value) / (r.stderr.powi(2) + u.stderr.powi(2)).sqrt())
+        .map(|(r, u)| difference_over_sigma(r, u))
         .collect();
     RareEventsReport {
         mass_min_msun: class.mass_min,

@@ -44,6 +44,7 @@ use super::ReportError;
 use super::finite;
 use super::run::{RunOutput, run_scenario, setup, summarise_accumulator};
 use crate::montecarlo::accumulate::EnsembleAccumulator;
+use crate::montecarlo::statistics::{Counted, NotAvailable, Stat};
 use crate::montecarlo::summary::{RunSetup, RunSummary};
 use crate::scenario::{Override, Scenario, ScenarioError};
 use crate::units;
@@ -263,8 +264,10 @@ pub struct ScanValue {
     pub value: toml::Value,
 }
 
-/// The summary of one point (external units; module docs say where each number comes from).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+/// The summary of one point (external units; module docs say where each number comes from). Its
+/// serde form writes a statistic that is not available as null with a `<key>_na_reason`
+/// (`report::na`).
+#[derive(Clone, Debug, PartialEq)]
 pub struct ScanPoint {
     /// The point's index (row-major over the axes, module docs).
     pub index: usize,
@@ -290,8 +293,40 @@ pub struct ScanPoint {
     /// The measured D = <X^2>/(2t) at `last_time_gyr`, kpc^2 (km/s)^2 / Gyr (None without a
     /// kick yet).
     pub d_ii_measured_kpc2_km2_s2_per_gyr: Option<f64>,
-    /// Its chi-squared 68% interval [lo, hi], same unit (None where undefined).
-    pub d_ii_measured_ci68_kpc2_km2_s2_per_gyr: Option<[f64; 2]>,
+    /// Its chi-squared 68% interval [lo, hi], same unit (not available without a kick).
+    pub d_ii_measured_ci68_kpc2_km2_s2_per_gyr: Stat<[f64; 2]>,
+}
+
+impl Serialize for ScanPoint {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = serializer.serialize_map(None)?;
+        m.serialize_entry("index", &self.index)?;
+        m.serialize_entry("values", &self.values)?;
+        m.serialize_entry("seed", &self.seed)?;
+        m.serialize_entry("stars", &self.stars)?;
+        m.serialize_entry("kick", &self.kick)?;
+        m.serialize_entry(
+            "d_ii_analytic_kpc2_km2_s2_per_gyr",
+            &self.d_ii_analytic_kpc2_km2_s2_per_gyr,
+        )?;
+        m.serialize_entry("t_diff_gyr", &self.t_diff_gyr)?;
+        m.serialize_entry("erasure_mass_msun", &self.erasure_mass_msun)?;
+        m.serialize_entry("last_time_gyr", &self.last_time_gyr)?;
+        m.serialize_entry("escaped_fraction", &self.escaped_fraction)?;
+        m.serialize_entry("escaped_fraction_ci68", &self.escaped_fraction_ci68)?;
+        m.serialize_entry(
+            "d_ii_measured_kpc2_km2_s2_per_gyr",
+            &self.d_ii_measured_kpc2_km2_s2_per_gyr,
+        )?;
+        let key = "d_ii_measured_ci68_kpc2_km2_s2_per_gyr";
+        let ci = self.d_ii_measured_ci68_kpc2_km2_s2_per_gyr;
+        m.serialize_entry(key, &ci.ok())?;
+        if let Err(reason) = ci {
+            m.serialize_entry(&super::na::reason_key(key), &reason.to_string())?;
+        }
+        m.end()
+    }
 }
 
 /// What running one point gives: its summary row and the whole run summary (for the file).
@@ -407,8 +442,8 @@ impl ScanPlan {
     ) -> PointResult {
         let p = &self.points[index];
         let per_gyr = units::per_time_unit_to_per_gyr;
-        let pair = |i: Option<crate::montecarlo::statistics::Interval>, factor: f64| {
-            i.map(|i| [i.lo * factor, i.hi * factor])
+        let pair = |i: crate::montecarlo::statistics::Interval, factor: f64| {
+            [i.lo * factor, i.hi * factor]
         };
         let last = summary.series.last();
         let point = ScanPoint {
@@ -432,11 +467,13 @@ impl ScanPlan {
             erasure_mass_msun,
             last_time_gyr: last.map_or(0.0, |s| units::to_gyr(s.time)),
             escaped_fraction: last.map_or(0.0, |s| s.escaped.value),
-            escaped_fraction_ci68: last.and_then(|s| pair(s.escaped_ci68, 1.0)),
+            escaped_fraction_ci68: last.map(|s| pair(s.escaped_ci68, 1.0)),
             d_ii_measured_kpc2_km2_s2_per_gyr: last
                 .and_then(|s| finite(per_gyr(s.diffusion.value))),
             d_ii_measured_ci68_kpc2_km2_s2_per_gyr: last
-                .and_then(|s| pair(s.diffusion_ci68, per_gyr(1.0))),
+                .ok_or(NotAvailable::too_few(0, 1, Counted::Stars))
+                .and_then(|s| s.diffusion_ci68)
+                .map(|i| pair(i, per_gyr(1.0))),
         };
         PointResult { point, summary }
     }

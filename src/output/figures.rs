@@ -264,7 +264,7 @@ fn s(v: &str) -> Value {
 }
 
 /// The borrowed form `report::figures::variants` and `population` take.
-fn as_slices<'a>(sets: &'a VariantSets) -> Vec<(&'a str, &'a [(&'a str, Value)])> {
+fn as_slices(sets: &VariantSets) -> Vec<(&str, &[(&str, Value)])> {
     sets.iter().map(|(l, o)| (*l, o.as_slice())).collect()
 }
 

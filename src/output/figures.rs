@@ -11,6 +11,7 @@ use crate::report::figures::{
     Curve, FigureDataError, PopulationFigure, RotationCurveFigure, SeparatrixFigure, Variant,
     population, rotation_curves, separatrix, variants,
 };
+use crate::report::variants::{AnalyticVariantSets, VariantSets};
 use crate::scenario::Scenario;
 use toml::Value;
 
@@ -262,94 +263,21 @@ fn s(v: &str) -> Value {
     Value::String(v.into())
 }
 
+/// The borrowed form `report::figures::variants` and `population` take.
+fn as_slices(sets: &VariantSets) -> Vec<(&str, &[(&str, Value)])> {
+    sets.iter().map(|(l, o)| (*l, o.as_slice())).collect()
+}
+
 /// Every analytic figure of the paper for the base scenario (normally the embedded fiducial
 /// one). `note` is drawn on each (e.g. "quick: reduced runs").
 pub fn analytic_figures(base: &Scenario, note: &str) -> Result<Vec<Figure>, FigureDataError> {
-    let cdm: &[(&str, Value)] = &[];
-    let wdm5: &[(&str, Value)] = &[("subhaloes.wdm_mass_kev", Value::Float(5.0))];
-    let wdm3: &[(&str, Value)] = &[("subhaloes.wdm_mass_kev", Value::Float(3.0))];
-    let printed: &[(&str, Value)] = &[("bar.normalisation", s("as_printed"))];
-    let printed5: &[(&str, Value)] = &[
-        ("bar.normalisation", s("as_printed")),
-        ("subhaloes.wdm_mass_kev", Value::Float(5.0)),
-    ];
-    let printed3: &[(&str, Value)] = &[
-        ("bar.normalisation", s("as_printed")),
-        ("subhaloes.wdm_mass_kev", Value::Float(3.0)),
-    ];
-    let models = variants(
-        base,
-        &[("CDM", cdm), ("WDM 5 keV", wdm5), ("WDM 3 keV", wdm3)],
-    )?;
-    let timescales = variants(
-        base,
-        &[
-            ("CDM (bar normalised at co-rotation: ours)", cdm),
-            ("WDM 5 keV", wdm5),
-            ("WDM 3 keV", wdm3),
-            ("CDM, bar as printed (paper)", printed),
-            ("WDM 5 keV, bar as printed", printed5),
-            ("WDM 3 keV, bar as printed", printed3),
-        ],
-    )?;
-    let bars = variants(
-        base,
-        &[
-            ("Omega_p = 35, A = 0.02, r_b = 1.6 (ours)", cdm),
-            (
-                "Omega_p = 40 km/s/kpc",
-                &[("bar.pattern_speed_km_s_kpc", Value::Float(40.0))],
-            ),
-            ("A = 0.01", &[("bar.strength", Value::Float(0.01))]),
-            ("bar as printed", printed),
-        ],
-    )?;
-    let third: &[(&str, Value)] = &[("subhaloes.density_scale", Value::Float(1.0 / 3.0))];
-    let sixth: &[(&str, Value)] = &[("subhaloes.density_scale", Value::Float(1.0 / 6.0))];
-    let third_p: &[(&str, Value)] = &[
-        ("subhaloes.density_scale", Value::Float(1.0 / 3.0)),
-        ("bar.normalisation", s("as_printed")),
-    ];
-    let sixth_p: &[(&str, Value)] = &[
-        ("subhaloes.density_scale", Value::Float(1.0 / 6.0)),
-        ("bar.normalisation", s("as_printed")),
-    ];
-    let constraints = variants(
-        base,
-        &[
-            ("CDM (ours)", cdm),
-            ("CDM x 1/3 (ours)", third),
-            ("CDM x 1/6 (ours)", sixth),
-            ("CDM, bar as printed (paper)", printed),
-            ("CDM x 1/3, bar as printed", third_p),
-            ("CDM x 1/6, bar as printed", sixth_p),
-        ],
-    )?;
-    let profiles = variants(
-        base,
-        &[
-            ("Plummer, r_s = 1.62 kpc (M/1e8)^1/2", cdm),
-            (
-                "exact Hernquist impulse, r_s = 1.05 kpc (M/1e8)^1/2",
-                &[("subhaloes.profile", s("hernquist"))],
-            ),
-            (
-                "paper's Appendix A: Plummer kick, r_s = 1.05 kpc (M/1e8)^1/2",
-                &[("subhaloes.scale_radius_at_1e8_kpc", Value::Float(1.05))],
-            ),
-        ],
-    )?;
-    let pivot_printed: &[(&str, Value)] =
-        &[("subhaloes.mass_function_pivot_msun", Value::Float(2.25e7))];
-    let population_data = population(
-        base,
-        &[
-            ("CDM, m0 = 2.52e7 M_sun (ours, Aquarius)", cdm),
-            ("WDM 5 keV", wdm5),
-            ("WDM 3 keV", wdm3),
-            ("CDM, m0 = 2.25e7 M_sun (as printed)", pivot_printed),
-        ],
-    )?;
+    let sets = AnalyticVariantSets::new();
+    let models = variants(base, &as_slices(&sets.models))?;
+    let timescales = variants(base, &as_slices(&sets.timescales))?;
+    let bars = variants(base, &as_slices(&sets.bars))?;
+    let constraints = variants(base, &as_slices(&sets.constraints))?;
+    let profiles = variants(base, &as_slices(&sets.profiles))?;
+    let population_data = population(base, &as_slices(&sets.population))?;
     let bar_age = models.first().map_or(8.0, |v| v.report.bar_age_gyr);
     Ok(vec![
         fig_separatrix(&separatrix(base)?, note),
@@ -406,7 +334,7 @@ fn escaped_panel(title: &str, s: &RunSummary, colour: usize) -> Chart {
                 .map(|p| (gyr(p.time), p.escaped.value))
                 .collect(),
         )
-        .with_band(band(&|p| p.escaped_ci68.map(|i| (i.lo, i.hi)))),
+        .with_band(band(&|p| Some((p.escaped_ci68.lo, p.escaped_ci68.hi)))),
     )
     .with(
         Series::line(
@@ -417,7 +345,7 @@ fn escaped_panel(title: &str, s: &RunSummary, colour: usize) -> Chart {
                 .map(|p| (gyr(p.time), p.untrapped.value))
                 .collect(),
         )
-        .with_band(band(&|p| p.untrapped_ci68.map(|i| (i.lo, i.hi)))),
+        .with_band(band(&|p| Some((p.untrapped_ci68.lo, p.untrapped_ci68.hi)))),
     );
     let free: Vec<(f64, f64)> = t
         .iter()
@@ -476,12 +404,14 @@ pub fn fig_mc_delta_i_rms(runs: &[McRun], note: &str) -> Figure {
                 .iter()
                 .map(|p| (gyr(p.time), p.delta_i_rms.value))
                 .collect();
+            // no band where the error is not available (below 2 stars, before a kick)
             let band = s
                 .series
                 .iter()
-                .map(|p| {
+                .filter_map(|p| {
                     let e = p.delta_i_rms;
-                    (gyr(p.time), e.value - e.stderr, e.value + e.stderr)
+                    let se = e.stderr.ok()?;
+                    Some((gyr(p.time), e.value - se, e.value + se))
                 })
                 .collect();
             let predicted = s
@@ -533,18 +463,18 @@ fn decade_d_panel(title: &str, runs: &[&McRun]) -> Chart {
                     &format!("{}: measured (68% CI)", r.label),
                     i,
                     bins.iter()
-                        .map(|b| {
-                            (
+                        .filter_map(|b| {
+                            Some((
                                 decade_centre(b.mass_lo, b.mass_hi),
-                                per_gyr(b.d_measured.value),
-                            )
+                                per_gyr(b.d_measured.ok()?.value),
+                            ))
                         })
                         .collect(),
                 )
                 .with_band(
                     bins.iter()
                         .filter_map(|b| {
-                            b.d_measured_ci68.map(|c| {
+                            b.d_measured_ci68.ok().map(|c| {
                                 (
                                     decade_centre(b.mass_lo, b.mass_hi),
                                     per_gyr(c.lo),
@@ -1630,7 +1560,7 @@ pub fn fig_mc_rare_events(r: &crate::report::rare::RareEventsReport, note: &str)
     let top = times
         .iter()
         .flat_map(|&t| r.ensembles.iter().map(move |e| (e, t)))
-        .filter_map(|(e, t)| e.escaped_fraction_ci68[t].map(|[_, hi]| hi))
+        .filter_map(|(e, t)| e.escaped_fraction_ci68[t].ok().map(|[_, hi]| hi))
         .fold(0.0, f64::max);
     if top > 0.0 {
         conditioned.y = conditioned.y.with_range(0.0, 1.6 * top);
@@ -1639,12 +1569,16 @@ pub fn fig_mc_rare_events(r: &crate::report::rare::RareEventsReport, note: &str)
         let points = r
             .ensembles
             .iter()
-            .map(|e| (e.k as f64, e.escaped_fraction[t]))
+            .filter_map(|e| Some((e.k as f64, e.escaped_fraction[t].ok()?)))
             .collect();
         let band = r
             .ensembles
             .iter()
-            .filter_map(|e| e.escaped_fraction_ci68[t].map(|[lo, hi]| (e.k as f64, lo, hi)))
+            .filter_map(|e| {
+                e.escaped_fraction_ci68[t]
+                    .ok()
+                    .map(|[lo, hi]| (e.k as f64, lo, hi))
+            })
             .collect();
         conditioned = conditioned.with(
             Series::points(
@@ -1687,12 +1621,13 @@ pub fn fig_mc_rare_events(r: &crate::report::rare::RareEventsReport, note: &str)
         ),
     );
     // a line against t with its +-1 standard error band
-    let with_errors = |series: Series, e: &[f64]| {
+    let with_errors = |series: Series, e: &[crate::montecarlo::statistics::Stat]| {
+        // no band where the error is not available (1 star)
         let band = series
             .points
             .iter()
             .zip(e)
-            .map(|(&(t, v), &e)| (t, v - e, v + e))
+            .filter_map(|(&(t, v), e)| e.ok().map(|e| (t, v - e, v + e)))
             .collect();
         series.with_band(band)
     };
@@ -1702,11 +1637,12 @@ pub fn fig_mc_rare_events(r: &crate::report::rare::RareEventsReport, note: &str)
     let z_last = r
         .recombined_minus_unconditioned_over_stderr
         .last()
-        .copied()
-        .unwrap_or(f64::NAN);
+        .map_or("n/a".into(), |&z| {
+            crate::output::table::stat_cell(z, |z| format!("{z:.2}"))
+        });
     let recombined = Chart::new(
         &format!(
-            "Recombined against unconditioned escaped fraction: (rec. - unc.)/sigma = {z_last:.2} at {:.1} Gyr",
+            "Recombined against unconditioned escaped fraction: (rec. - unc.)/sigma = {z_last} at {:.1} Gyr",
             r.times_gyr.last().copied().unwrap_or(f64::NAN)
         ),
         Axis::linear("t [Gyr]"),

@@ -25,11 +25,13 @@ pub mod ferrers_fit;
 pub mod figures;
 pub mod flyby;
 pub mod kick_response;
+pub mod na;
 pub mod orbits;
 pub mod paper;
 pub mod rare;
 pub mod run;
 pub mod scan;
+pub mod variants;
 
 pub use analytic::analytic;
 pub use ferrers_fit::ferrers_fit;

@@ -13,6 +13,11 @@ use erasure::*;
 mod cli;
 mod commands;
 
+mod out_of_memory;
+
+#[global_allocator]
+static ALLOCATOR: out_of_memory::ExplainedOutOfMemory = out_of_memory::ExplainedOutOfMemory;
+
 /// Is file descriptor `fd` open? (fcntl F_GETFD fails with EBADF on a closed one.)
 #[cfg(unix)]
 fn is_open(fd: libc::c_int) -> bool {
@@ -58,14 +63,45 @@ fn fill_closed_standard_descriptor(fd: libc::c_int) {
     }
 }
 
+/// Under an address-space or data limit (`ulimit -v`, `ulimit -d`), one glibc malloc arena:
+/// glibc gives each thread that allocates an arena of its own and reserves 64 MB of address
+/// space for each, so with a few threads the limit is spent on reservations and allocations
+/// fail while the memory check (`scenario::limits`) saw plenty left. Without such a limit the
+/// default (arenas per thread, less contention) stays.
+fn limit_malloc_arenas() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        let limited = [libc::RLIMIT_AS, libc::RLIMIT_DATA]
+            .into_iter()
+            .any(|resource| {
+                let mut limit = libc::rlimit {
+                    rlim_cur: 0,
+                    rlim_max: 0,
+                };
+                // SAFETY: getrlimit writes into a valid rlimit.
+                let known = unsafe { libc::getrlimit(resource, &mut limit) } == 0;
+                known && limit.rlim_cur != libc::RLIM_INFINITY
+            });
+        if limited {
+            // SAFETY: called before any other thread exists; M_ARENA_MAX takes a count.
+            unsafe { libc::mallopt(libc::M_ARENA_MAX, 1) };
+        }
+    }
+}
+
 fn main() -> ExitCode {
     // Rust ignores SIGPIPE, so printing into a closed pipe (`erasure analytic | head`) would
     // fail; a command-line tool should stop quietly as other Unix tools do.
     #[cfg(unix)]
     // SAFETY: called before any other thread exists; SIG_DFL is a valid disposition.
+    // SIGXFSZ (a write past `ulimit -f`) would end the process silently with a temporary file
+    // left behind; ignored, the write fails with EFBIG instead, which `output::h5file` reports
+    // naming the file-size limit, removing the temporary file and leaving the old file alone.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
     }
+    limit_malloc_arenas();
     #[cfg(unix)]
     let stdout_closed = {
         let closed = stdout_was_closed();

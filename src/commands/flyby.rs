@@ -27,9 +27,12 @@ pub struct FlybyArgs {
 pub struct GridArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// Write the grid to this HDF5 file (none without it).
+    /// Write the grid to this HDF5 file (none without it). An existing file is refused before
+    /// the orbits unless --force (a checkpoint, part or scenario file never).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub force: super::ForceArg,
     /// Print one JSON object on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -46,9 +49,12 @@ pub struct MapArgs {
     /// Print one JSON object on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
-    /// Optional HDF5 output file.
+    /// Optional HDF5 output file. An existing file is refused before the orbits unless
+    /// --force (a checkpoint, part or scenario file never).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub force: super::ForceArg,
 }
 
 #[derive(Debug, clap::Args)]
@@ -112,6 +118,7 @@ pub fn execute_grid(args: GridArgs) -> anyhow::Result<()> {
         .geometry
         .iter()
         .map(|g| ("flyby.geometry".to_string(), toml::Value::String(g.clone())));
+    args.force.apply();
     let s = args.scenario.load(&geometry.collect::<Vec<_>>())?;
     let g = &s.flyby.grid;
     // Refuse a bad output path (or the scenario file itself) before the orbits, not after them.
@@ -140,6 +147,7 @@ pub fn execute_grid(args: GridArgs) -> anyhow::Result<()> {
 }
 
 pub fn execute_map(args: MapArgs) -> anyhow::Result<()> {
+    args.force.apply();
     let s = args.scenario.load(&[])?;
     let m = &s.flyby.map;
     // Refuse a bad output path (or the scenario file itself) before the orbits, not after them:

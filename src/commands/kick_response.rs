@@ -12,25 +12,24 @@ use std::path::PathBuf;
 pub struct Args {
     #[command(flatten)]
     pub scenario: super::ScenarioArgs,
-    /// HDF5 output file (never overwritten: an existing file is an error).
+    /// HDF5 output file. An existing file is refused before the flybys unless --force (a
+    /// checkpoint, part or scenario file never).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub force: super::ForceArg,
     /// Print one JSON object on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
 }
 
 pub fn execute(args: Args) -> anyhow::Result<()> {
+    args.force.apply();
+    // loaded first, so that the output check knows the scenario file (never the output)
+    let s = args.scenario.load(&[])?;
     if let Some(path) = &args.out {
-        if path.exists() {
-            anyhow::bail!(
-                "--out {}: the file exists; choose another name or remove it",
-                path.display()
-            );
-        }
         crate::output::h5file::check_writable(path)?;
     }
-    let s = args.scenario.load(&[])?;
     let provenance = Provenance::of(&s);
     let k = &s.kick_response;
     let total = (2 * k.masses * k.impact_parameters * k.speeds * k.samples) as u64;

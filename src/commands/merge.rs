@@ -29,15 +29,20 @@ pub struct Args {
     /// The part files (any order), from `erasure run --star-range A..B --partial PART.h5`.
     #[arg(required = true, value_name = "PART.h5")]
     pub parts: Vec<PathBuf>,
-    /// Write the merged run to this HDF5 file (the layout of `erasure run --out`).
+    /// Write the merged run to this HDF5 file (the layout of `erasure run --out`). An existing
+    /// file is refused before the merge unless --force; a part, a checkpoint or a scenario
+    /// file never.
     #[arg(long, value_name = "RUN.h5")]
     pub out: PathBuf,
+    #[command(flatten)]
+    pub force: super::ForceArg,
     /// Print one JSON object on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
 }
 
 pub fn execute(args: Args) -> anyhow::Result<()> {
+    args.force.apply();
     if let Ok(out) = std::fs::metadata(&args.out)
         && let Some(part) = args.parts.iter().find(|p| {
             std::fs::metadata(p).is_ok_and(|m| m.dev() == out.dev() && m.ino() == out.ino())

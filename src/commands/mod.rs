@@ -35,3 +35,32 @@ impl ScenarioArgs {
         Ok(scenario.with_overrides(&overrides)?)
     }
 }
+
+/// `--force` of every command that writes a file: the one overwrite policy
+/// (`output::overwrite`).
+#[derive(Debug, clap::Args)]
+pub struct ForceArg {
+    /// Replace output files that exist. Without it, an existing output file is refused before
+    /// any work; even with it, erasure never replaces a checkpoint, a job-array part or a
+    /// scenario file (*.toml) by another kind of output.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl ForceArg {
+    /// Set the process's overwrite policy from the flag; call before any output is checked.
+    pub fn apply(&self) {
+        crate::output::overwrite::allow_replacing(self.force);
+    }
+}
+
+/// A failed start of worker threads in words: what failed and what to try, for an error
+/// that otherwise says only the OS's "Resource temporarily unavailable".
+pub fn threads_failed(threads: usize, error: impl std::fmt::Display) -> anyhow::Error {
+    anyhow::anyhow!(
+        "cannot start {threads} worker thread(s): the operating system refused ({error}); each \
+         thread needs memory and address space for its stack, so a memory limit (ulimit -v, a \
+         cgroup) or a process limit (ulimit -u) can be in the way: try fewer threads \
+         (--threads 1) or fewer stars, or raise the limit"
+    )
+}

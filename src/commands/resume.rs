@@ -33,8 +33,9 @@
 
 use crate::montecarlo::checkpoint::{RunState, bytes_per_star, epoch_ends};
 use crate::montecarlo::summary::{Predictions, RunSetup, summarise};
-use crate::output::checkpoint::{RunFlags, read_checkpoint, write_checkpoint};
+use crate::output::checkpoint::{CheckpointError, RunFlags, read_checkpoint, write_checkpoint};
 use crate::output::h5file;
+use crate::output::lock::{CheckpointLock, lock_checkpoint};
 use crate::output::stdout::{emit, notice};
 use crate::scenario::Scenario;
 use crate::units;
@@ -48,10 +49,21 @@ pub struct Args {
     /// Worker threads (never changes a number in the results); at most the machine's cores.
     #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(1..))]
     pub threads: Option<u64>,
+    /// Print the finished run as one JSON object on stdout (the JSON of `erasure run --json`),
+    /// also when the run was started without --json.
+    #[arg(long)]
+    pub json: bool,
+    /// Replace the run's --out file if it exists by now (refused before the resume without
+    /// it; a checkpoint, part or scenario file never).
+    #[command(flatten)]
+    pub force: super::ForceArg,
 }
 
 pub fn execute(args: Args) -> anyhow::Result<()> {
+    args.force.apply();
     let path = &args.checkpoint;
+    // the lock first: a second resume of this checkpoint is refused before it reads anything
+    let lock = lock_checkpoint(path)?;
     let checkpoint = read_checkpoint(path)?;
     let scenario = crate::scenario::parse(&checkpoint.scenario_toml, &checkpoint.scenario_source)
         .map_err(|e| {
@@ -70,11 +82,25 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
     drive(
         &scenario,
         &setup,
-        path,
+        Held {
+            path,
+            lock,
+            json: checkpoint.flags.json || args.json,
+        },
         &checkpoint.flags,
         Some(checkpoint.state),
         threads,
     )
+}
+
+/// The checkpoint a run writes and its lock (`output::lock`, held until the run ends), and
+/// how the finished run is printed.
+struct Held<'a> {
+    path: &'a Path,
+    lock: CheckpointLock,
+    /// JSON: the run was started with --json, or `resume --json` asks for it (the checkpoint
+    /// keeps the flags the run was started with).
+    json: bool,
 }
 
 /// `erasure run ... --checkpoint FILE --checkpoint-every-gyr X` (module docs), after `run` has
@@ -98,17 +124,34 @@ pub fn start(
             path.display()
         );
     }
+    let lock = lock_checkpoint(path)?;
+    let held = Held {
+        path,
+        lock,
+        json: flags.json,
+    };
     if std::fs::symlink_metadata(path).is_err() {
-        return drive(scenario, setup, path, &flags, None, threads);
+        return drive(scenario, setup, held, &flags, None, threads);
     }
-    // An existing file: continue it if it is this run's checkpoint, else refuse.
-    let checkpoint = read_checkpoint(path).map_err(|e| {
-        anyhow::anyhow!(e).context(format!(
-            "--checkpoint {}: the file exists and is not a checkpoint this run can continue \
-             (erasure never overwrites it; remove it or choose another name)",
-            path.display()
-        ))
-    })?;
+    // An existing file: continue it if it is this run's checkpoint; a checkpoint of another
+    // run is never replaced; any other file only with --force (`output::overwrite`, applied
+    // again by the first save's checks).
+    let checkpoint = match read_checkpoint(path) {
+        Ok(checkpoint) => checkpoint,
+        Err(CheckpointError::Unreadable(_) | CheckpointError::NotCheckpoint { .. })
+            if crate::output::overwrite::replacing_allowed() =>
+        {
+            return drive(scenario, setup, held, &flags, None, threads);
+        }
+        Err(e) => {
+            return Err(anyhow::anyhow!(e).context(format!(
+                "--checkpoint {}: the file exists and is not a checkpoint this run can continue \
+                 (erasure replaces an existing file only with --force, and a checkpoint never; \
+                 remove it or choose another name)",
+                path.display()
+            )));
+        }
+    };
     let differs = |what: &str| {
         anyhow::anyhow!(
             "--checkpoint {}: it is the checkpoint of a run with another {what}; refusing to \
@@ -128,7 +171,7 @@ pub fn start(
     drive(
         scenario,
         setup,
-        path,
+        held,
         &flags,
         Some(checkpoint.state),
         threads,
@@ -165,8 +208,10 @@ fn vet_outputs(scenario: &Scenario, setup: &RunSetup, flags: &RunFlags) -> anyho
 }
 
 /// Say where the run stopped and end the process with `signal` (its default action, as an
-/// uncheckpointed run would end), after the checkpoint of `state` was saved to `path`.
-fn end_by_signal(signal: i32, path: &Path, state: &RunState) -> ! {
+/// uncheckpointed run would end), after the checkpoint of `state` was saved to `held`.
+fn end_by_signal(signal: i32, held: Held, state: &RunState) -> ! {
+    let path = held.path;
+    drop(held.lock);
     let times = &state.records.times;
     let k = state.reached();
     notice(&format!(
@@ -196,23 +241,53 @@ fn signal_name(signal: i32) -> String {
     }
 }
 
-/// MemAvailable of /proc/meminfo, bytes (None if unknown).
-fn available_memory() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib * 1024)
+/// The size of the largest checkpoint a run will still write (its last), bytes; None if it
+/// writes no more (every star has reached the end). Each save writes the whole new file
+/// beside the old one (an atomic replacement), so this is what must be free. From a checkpoint
+/// of k of n output times: the checkpoint's own size, measured, plus, for each of the n - k
+/// times still to come, what a recorded time adds to the accumulator's JSON (the longest
+/// recorded entry less an empty one; the star columns do not grow). Before any time is
+/// recorded: 8 x (21 + bins) bytes per star and a bound per output time of (bins + 2) x 4
+/// power sums of at most 67 limbs of at most 21 characters.
+fn checkpoint_estimate(
+    spec: &crate::montecarlo::ensemble::EnsembleSpec,
+    bins: u64,
+    scenario: &Scenario,
+    state: Option<&RunState>,
+    existing: Option<u64>,
+) -> Option<u64> {
+    let times = spec.output_times().len() as u64;
+    let reached = state.map_or(0, |s| s.reached());
+    if reached as u64 == times {
+        return None;
+    }
+    if let (Some(state), Some(size)) = (state, existing)
+        && reached > 0
+    {
+        let length = |t| serde_json::to_string(t).map_or(0, |j| j.len() as u64);
+        let per_time = &state.records.per_time;
+        let filled = per_time[..reached].iter().map(length).max().unwrap_or(0);
+        let empty = per_time[reached..].iter().map(length).min().unwrap_or(0);
+        return Some(size + filled.saturating_sub(empty) * (times - reached as u64));
+    }
+    let stars = spec.stars * 8 * (21 + bins);
+    Some(h5file::estimated_size(
+        stars / 8,
+        4,
+        times * (bins + 2) * 4 * 67 * 21 + scenario.resolved_toml().len() as u64,
+    ))
 }
 
 /// The checkpointed run from `state` (None: from t = 0) to its outputs (module docs).
 fn drive(
     scenario: &Scenario,
     setup: &RunSetup,
-    path: &Path,
+    held: Held,
     flags: &RunFlags,
     state: Option<RunState>,
     threads: usize,
 ) -> anyhow::Result<()> {
+    let path = held.path;
     let spec = &setup.spec;
     let sampler = setup.sampler();
     let bins = crate::montecarlo::EncounterSampler::mass_bin_edges(&sampler).len() - 1;
@@ -221,34 +296,43 @@ fn drive(
     let needed = spec.stars * (per_star + 8 * (21 + bins as u64));
     // from here a signal stops the run at the next star and saves it (module docs)
     h5file::defer_termination_signals();
-    let memory = available_memory();
+    let memory = crate::scenario::limits::available_memory();
     notice(&format!(
-        "checkpointed run: {} stars held in memory, {} bytes each (+ {} while saving) = {}{}",
+        "checkpointed run: {} stars held in memory, {} bytes each (+ {} bytes while saving) = {}{}",
         spec.stars,
         per_star,
         8 * (21 + bins),
         h5file::human_bytes(needed),
-        memory.map_or(String::new(), |m| format!(
-            " of {} available",
-            h5file::human_bytes(m)
+        memory.as_ref().map_or(String::new(), |m| format!(
+            " of {} available ({})",
+            h5file::human_bytes(m.bytes),
+            m.source
         ))
     ));
-    if let Some(m) = memory {
+    if let Some(m) = &memory {
         anyhow::ensure!(
-            needed < m,
-            "--checkpoint: the run would hold {} in memory, more than the {} available; split \
-             it into parts (`--star-range A..B --partial`), each checkpointed, or run it without \
-             --checkpoint",
+            needed < m.bytes,
+            "--checkpoint: the run would hold {} in memory, more than the {} available (the \
+             limit that binds: {}); use fewer stars, or split the run into parts \
+             (`--star-range A..B --partial`), each checkpointed, or run it without --checkpoint",
             h5file::human_bytes(needed),
-            h5file::human_bytes(m)
+            h5file::human_bytes(m.bytes),
+            m.source
         );
     }
-    let file_size = spec.stars * 8 * (21 + bins as u64)
-        + spec.output_times().len() as u64 * (bins as u64 + 2) * 4 * 67 * 21;
-    h5file::check_output(
-        path,
-        h5file::estimated_size(file_size / 8, 4, scenario.resolved_toml().len() as u64),
-    )?;
+    let existing = std::fs::metadata(path).ok().map(|m| m.len());
+    if let Some(estimate) =
+        checkpoint_estimate(spec, bins as u64, scenario, state.as_ref(), existing)
+    {
+        h5file::check_output_of(path, estimate, h5file::OutputKind::Checkpoint).map_err(|e| {
+            anyhow::anyhow!(e).context(format!(
+                "{}: every save writes a whole new checkpoint of about {} beside the old one \
+                 before replacing it, so that much must be free",
+                path.display(),
+                h5file::human_bytes(estimate)
+            ))
+        })?;
+    }
 
     let predictions = Predictions::new(setup);
     let free = Some(predictions.free_series());
@@ -256,7 +340,8 @@ fn drive(
     let edges = crate::montecarlo::EncounterSampler::mass_bin_edges(&sampler).to_vec();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.max(1))
-        .build()?;
+        .build()
+        .map_err(|e| super::threads_failed(threads.max(1), e))?;
     let mut state = match state {
         Some(state) => {
             state.validate(spec, &edges, free).map_err(|e| {
@@ -329,12 +414,12 @@ fn drive(
             if let Some(b) = &bar {
                 b.abandon();
             }
-            end_by_signal(signal, path, &state);
+            end_by_signal(signal, held, &state);
         }
     }
     // a signal after the last save: the checkpoint holds the complete run
     if let Some(signal) = h5file::pending_signal() {
-        end_by_signal(signal, path, &state);
+        end_by_signal(signal, held, &state);
     }
     if let Some(b) = &bar {
         b.finish_and_clear();
@@ -343,9 +428,7 @@ fn drive(
     let mut summary = summarise(setup, &predictions, &accumulator);
     summary.hybrid = sampler.diagnostics().cloned();
     super::run::hybrid_warning(&summary);
-    emit(&super::run::render(
-        &summary, scenario, threads, flags.json,
-    )?)?;
+    emit(&super::run::render(&summary, scenario, threads, held.json)?)?;
     if let Some(out) = &flags.out {
         crate::output::hdf5::write_run(
             out,
@@ -361,12 +444,13 @@ fn drive(
                 path.display()
             ))
         })?;
-        if !flags.json {
+        if !held.json {
             emit(&format!("written: {}\n", out.display()))?;
         }
     }
     std::fs::remove_file(path)
         .map_err(|e| anyhow::anyhow!("{}: cannot remove the checkpoint: {e}", path.display()))?;
+    drop(held.lock);
     notice(&format!(
         "run complete: checkpoint {} removed",
         path.display()

@@ -47,7 +47,8 @@ pub struct Args {
     /// ranks on its node (at least 1).
     #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(1..))]
     pub threads: Option<u64>,
-    /// Write the run to this HDF5 file.
+    /// Write the run to this HDF5 file (an existing file is refused before the run unless
+    /// --force; a checkpoint, part or scenario file never).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Also write every star's final state to the HDF5 file's `/stars/` group (needs --out;
@@ -61,16 +62,21 @@ pub struct Args {
     /// array; needs --partial.
     #[arg(long, value_name = "A..B", value_parser = parse_star_range, requires = "partial")]
     pub star_range: Option<std::ops::Range<u64>>,
-    /// Write the part of --star-range to this HDF5 file (for `erasure merge`); no table.
+    /// Write the part of --star-range to this HDF5 file (for `erasure merge`); no table. An
+    /// existing file is refused unless --force (a checkpoint or scenario file never).
     #[arg(long, value_name = "PART.h5", requires = "star_range", conflicts_with_all = ["out", "per_star"])]
     pub partial: Option<PathBuf>,
     /// Save the whole run state to this HDF5 file every --checkpoint-every-gyr of simulated
-    /// time (atomically); `erasure resume FILE.h5` continues it (`commands::resume`).
+    /// time (atomically); `erasure resume FILE.h5` continues it (`commands::resume`). An
+    /// existing checkpoint of the same run is continued; any other existing file is refused
+    /// unless --force, and a checkpoint of another run, a part or a scenario file never.
     #[arg(long, value_name = "FILE.h5", requires = "checkpoint_every_gyr", conflicts_with_all = ["partial", "star_range"])]
     pub checkpoint: Option<PathBuf>,
     /// Simulated time between checkpoints, Gyr (rounded up to the next output time).
     #[arg(long, value_name = "GYR", requires = "checkpoint")]
     pub checkpoint_every_gyr: Option<f64>,
+    #[command(flatten)]
+    pub force: super::ForceArg,
 }
 
 /// `A..B` (two unsigned integers) as the range [A, B).
@@ -94,6 +100,7 @@ pub fn execute(#[allow(unused_mut)] mut args: Args) -> anyhow::Result<()> {
     // Under MPI: which rank this is, ranks > 0 silenced, --threads per rank (`commands::mpi`).
     #[cfg(feature = "mpi")]
     let mut ranks = super::mpi::Ranks::start_run(&mut args)?;
+    args.force.apply();
     // `--seed` and `--stars` are shorthands for `--set`, applied after it.
     let integer = |flag: &str, n: u64| {
         i64::try_from(n).map(toml::Value::Integer).map_err(|_| {
@@ -301,7 +308,11 @@ fn run_part(
         1,
         json_bytes + scenario.resolved_toml().len() as u64,
     );
-    crate::output::h5file::check_output(partial, estimate)?;
+    crate::output::h5file::check_output_of(
+        partial,
+        estimate,
+        crate::output::h5file::OutputKind::Part,
+    )?;
     let bar = progress_bar(range.end - range.start);
     let progress = || {
         if let Some(b) = &bar {

@@ -6,9 +6,9 @@
 //! every point's setup before anything runs (a bad value anywhere is reported first, naming
 //! the point, the key and the value); print the number of points and the expected work on
 //! stderr; refuse a scan above [`MAX_POINTS_UNCONFIRMED`] points or
-//! [`MAX_WORK_UNCONFIRMED`] work without `--yes`; vet the output path (an existing file is
-//! refused: a scan never replaces a file; then `output::h5file::check_output` as for `erasure
-//! run --out`); run the points one after another, each on all threads (the bits do not depend
+//! [`MAX_WORK_UNCONFIRMED`] work without `--yes`; vet the output path
+//! (`output::h5file::check_output` as for `erasure run --out`: an existing file is refused
+//! unless `--force`, `output::overwrite`); run the points one after another, each on all threads (the bits do not depend
 //! on the thread count), with a progress bar on stderr when it is a terminal and a notice per
 //! finished point; print the table or the JSON; write the file. A point that fails stops the
 //! scan before any file is written.
@@ -44,9 +44,12 @@ pub struct Args {
     /// shell passes them on.
     #[arg(long = "vary", value_name = "KEY=V1,V2,...", value_parser = parse_vary, required = true)]
     pub vary: Vec<ScanAxis>,
-    /// The HDF5 file of the scan (a group per point and the summary table); must not exist.
+    /// The HDF5 file of the scan (a group per point and the summary table). An existing file
+    /// is refused before the scan unless --force (a checkpoint, part or scenario file never).
     #[arg(long, value_name = "FILE.h5")]
     pub out: PathBuf,
+    #[command(flatten)]
+    pub force: super::ForceArg,
     /// Print the summary as one JSON object on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -207,6 +210,7 @@ pub fn execute(#[allow(unused_mut)] mut args: Args) -> anyhow::Result<()> {
     // Under MPI: which rank this is, ranks > 0 silenced, --threads per rank (`commands::mpi`).
     #[cfg(feature = "mpi")]
     let mut ranks = super::mpi::Ranks::start_scan(&mut args)?;
+    args.force.apply();
     let base = args.scenario.load(&[])?;
     if let Some(axis) = args
         .vary
@@ -245,12 +249,8 @@ pub fn execute(#[allow(unused_mut)] mut args: Args) -> anyhow::Result<()> {
         "the scan's expected work {work:.3e} is above {MAX_WORK_UNCONFIRMED:e} (one `erasure run`'s limit, about 16 days of one core); give --yes to run it anyway"
     );
 
-    // The output: a scan never replaces a file; then the checks of every output.
-    anyhow::ensure!(
-        std::fs::symlink_metadata(&args.out).is_err(),
-        "--out {}: the file exists; erasure scan never replaces a file: choose another name or remove it",
-        args.out.display()
-    );
+    // The output: the checks of every output, with the one overwrite policy
+    // (`output::overwrite`: an existing file only with --force).
     let (values, datasets, text_bytes) = plan.points.iter().fold((0, 20, 0), |(v, d, t), p| {
         let times = p.setup.spec.output_times().len() as u64;
         (
@@ -292,11 +292,6 @@ pub fn execute(#[allow(unused_mut)] mut args: Args) -> anyhow::Result<()> {
     } else {
         crate::output::scan_table::scan_text(&report)
     })?;
-    anyhow::ensure!(
-        std::fs::symlink_metadata(&args.out).is_err(),
-        "--out {}: a file of this name appeared while the scan ran; erasure scan never replaces a file, so nothing was written (the results are above)",
-        args.out.display()
-    );
     let tomls: Vec<String> = plan
         .points
         .iter()

@@ -43,7 +43,7 @@ use crate::montecarlo::encounter::Encounter;
 use crate::montecarlo::star::StarState;
 use crate::output::h5file;
 use crate::output::h5file::{
-    Hdf5WriteError, text, write_atomically, write_provenance_record, write_text_attr,
+    Hdf5WriteError, OutputKind, text, write_atomically_as, write_provenance_record, write_text_attr,
 };
 use crate::provenance::Provenance;
 use crate::rng::Pcg64;
@@ -109,10 +109,16 @@ pub struct Checkpoint {
 
 /// Why a file is not a usable checkpoint.
 #[derive(Debug, thiserror::Error)]
-#[error("{path}: not a usable erasure checkpoint: {reason}")]
-pub struct CheckpointError {
-    pub path: String,
-    pub reason: String,
+pub enum CheckpointError {
+    /// Missing, not HDF5, or not opened by HDF5: the whole message, naming the file
+    /// (`h5file::open_to_read`).
+    #[error("{0}")]
+    Unreadable(String),
+    /// An HDF5 file without the checkpoint's `kind` (another erasure output, another file).
+    #[error("{path}: not an erasure checkpoint: {reason}")]
+    NotCheckpoint { path: String, reason: String },
+    #[error("{path}: not a usable erasure checkpoint: {reason}")]
+    Unusable { path: String, reason: String },
 }
 
 /// The 128-bit fields of `rand_pcg::Lcg128Xsl64`, as its serde form names them.
@@ -271,7 +277,7 @@ pub fn write_checkpoint(
         accumulator_json,
     };
     let crc = content_crc(&content);
-    write_atomically(path, |file| {
+    write_atomically_as(path, OutputKind::Checkpoint, |file| {
         write_provenance_record(file, provenance)?;
         for (name, value) in &content.text_attrs[4..] {
             write_text_attr(file, name, value)?;
@@ -342,22 +348,30 @@ pub fn write_checkpoint(
 /// Read the checkpoint at `path`, refusing (by name) anything but a whole checkpoint written
 /// by this program (module docs).
 pub fn read_checkpoint(path: &Path) -> Result<Checkpoint, CheckpointError> {
-    let fail = |reason: String| CheckpointError {
+    let fail = |reason: String| CheckpointError::Unusable {
         path: path.display().to_string(),
         reason,
     };
-    let file = h5file::open_to_read(path).map_err(fail)?;
+    let file = h5file::open_to_read(path).map_err(|e| match e {
+        h5file::ReadFailure::Unopenable(message) => CheckpointError::Unreadable(message),
+        h5file::ReadFailure::Damaged(reason) => fail(reason),
+    })?;
     let text_attr = |name: &str| h5file::read_text_attr(&file, name).map_err(fail);
     let u64_attr = |name: &str| h5file::read_u64_attr(&file, name).map_err(fail);
     let f64_attr = |name: &str| h5file::read_f64_attr(&file, name).map_err(fail);
+    let not_checkpoint = |reason: String| CheckpointError::NotCheckpoint {
+        path: path.display().to_string(),
+        reason,
+    };
     let kind = text_attr("kind").map_err(|_| {
-        fail(format!(
-            "it has no `kind` = \"{CHECKPOINT_KIND}\" attribute (another erasure output, or \
-             another file?); checkpoints are written by `erasure run --checkpoint FILE`"
-        ))
+        not_checkpoint(
+            "an HDF5 file without the attribute `kind` = \"erasure run checkpoint\"; \
+             checkpoints are written by `erasure run --checkpoint FILE`"
+                .into(),
+        )
     })?;
     if kind != CHECKPOINT_KIND {
-        return Err(fail(format!(
+        return Err(not_checkpoint(format!(
             "its `kind` is \"{kind}\", not \"{CHECKPOINT_KIND}\""
         )));
     }

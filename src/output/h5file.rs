@@ -7,16 +7,27 @@
 //!   a FIFO or a socket; an existing file with no write bit; a name the directory cannot hold.
 //!   [`check_output`] refuses these before the computation, and [`write_atomically`] checks
 //!   again just before writing.
-//! - **Symlinks are written through**: an output path that is a symlink to an existing file
-//!   replaces the file it points to (the link is kept and still points to it, now holding the
-//!   new contents). A dangling symlink is refused. Both checks above apply to the target.
+//! - **Existing files** follow the one overwrite policy (`output::overwrite`): refused unless
+//!   the command was given `--force`, and a checkpoint, part or scenario file never replaced by
+//!   another kind of output.
+//! - **Symlinks are written through** (with `--force`, as the target exists): an output path
+//!   that is a symlink to an existing file replaces the file it points to (the link is kept and
+//!   still points to it, now holding the new contents). A dangling symlink, a symlink loop and
+//!   a symlink to a FIFO, device or socket (`/dev/stdout` on a pipe) are refused, each by its
+//!   name. The checks above apply to the target.
 //! - **An existing file keeps its permission bits** (the new file gets them before the rename).
 //!   The new file is a new inode: other hard links to the old file keep the old contents (a
 //!   notice on stderr says so when the old file has more than one link).
-//! - **Free space** is checked up front against an estimate of the file's size
-//!   ([`estimated_size`]): statvfs's space available to us in the target's directory must
-//!   exceed it. A write that still runs out of space says "no space left on device" plainly
-//!   rather than handing on the HDF5 library's error stack.
+//! - **Free space and the file-size limit** are checked up front against an estimate of the
+//!   file's size ([`estimated_size`]), after a file has been created and removed beside the
+//!   target (so a read-only file system or a missing permission is named by its errno, not
+//!   taken for a full disk): statvfs's space available to us in the target's directory must
+//!   exceed it (a pseudo file system such as sysfs, which has no blocks, is not "full"), and so
+//!   must RLIMIT_FSIZE (`ulimit -f`). A write that still runs out of space says "no space left
+//!   on device" plainly, and one that passes the file-size limit names the limit (SIGXFSZ is
+//!   ignored by `main`, so the write fails with EFBIG instead of the signal ending the process
+//!   silently with its temporary file left behind), rather than handing on the HDF5 library's
+//!   error stack.
 //! - **Atomic creation**: the file is written under a temporary name in the target's
 //!   directory and renamed into place only once complete and closed, so the target is either
 //!   its old self or the whole new file. The temporary file is removed on every exit path the
@@ -34,14 +45,19 @@
 //!   delete them: a file of that name is very probably ours, but not certainly, and deleting a
 //!   file the user did not name is not ours to decide; the message gives the command to remove it.
 
+use crate::output::temporary::{Temporary, remove_own_stale, temporary_path};
 use hdf5::types::VarLenUnicode;
-use std::ffi::{OsStr, OsString};
 use std::io::ErrorKind;
-use std::os::unix::ffi::{OsStrExt, OsStringExt};
+use std::os::unix::ffi::OsStrExt;
 use std::os::unix::fs::{FileTypeExt, MetadataExt, PermissionsExt};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
-use std::sync::{Mutex, OnceLock};
+
+pub use crate::output::temporary::{
+    defer_termination_signals, pending_signal, remove_temporaries_without_allocating,
+    stale_temporaries,
+};
+
+pub use crate::output::overwrite::OutputKind;
 
 /// Why an HDF5 file could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -58,6 +74,16 @@ pub enum Hdf5WriteError {
     BadPath { path: String },
     #[error("{path}: refusing to write the output here: {reason}")]
     Refused { path: String, reason: String },
+    #[error(
+        "{path}: the file is larger than this process may write (the file-size limit, ulimit -f / RLIMIT_FSIZE, is {limit}{needed}); nothing was written under {path}: raise the limit (`ulimit -f unlimited`) or write elsewhere"
+    )]
+    TooLarge {
+        path: String,
+        /// Human-readable limit ("10.2 kB").
+        limit: String,
+        /// ", the file needs about 1.2 MB" when estimated, else empty.
+        needed: String,
+    },
     #[error(
         "{path}: no space left on device ({available} available in {directory}{needed}); nothing was written under {path}"
     )]
@@ -87,11 +113,63 @@ pub fn write_text_attr(location: &hdf5::Location, name: &str, value: &str) -> hd
         .write_scalar(&text(value))
 }
 
-/// Open an HDF5 file this program wrote, for reading back (a job-array part, a checkpoint);
-/// the reason in words when it cannot be opened.
-pub fn open_to_read(path: &Path) -> Result<hdf5::File, String> {
-    hdf5::File::open(path)
-        .map_err(|e| format!("HDF5 cannot open it (truncated, or not HDF5?): {e}"))
+/// The 8-byte signature an HDF5 file starts with (when it has no user block, as erasure's).
+const HDF5_SIGNATURE: &[u8; 8] = b"\x89HDF\r\n\x1a\n";
+
+/// Does the file at `path` start with the HDF5 signature? (false if it cannot be read)
+pub fn starts_as_hdf5(path: &Path) -> bool {
+    use std::io::Read;
+    let mut head = [0u8; 8];
+    std::fs::File::open(path)
+        .and_then(|mut f| f.read_exact(&mut head))
+        .is_ok_and(|()| &head == HDF5_SIGNATURE)
+}
+
+/// Why [`open_to_read`] could not open a file.
+#[derive(Debug)]
+pub enum ReadFailure {
+    /// Missing, not a regular file, or not HDF5: the whole one-line message, naming the file
+    /// ("FILE: no such file", "FILE: not an HDF5 file (...)").
+    Unopenable(String),
+    /// An HDF5 file the library cannot open (truncated, damaged): the reason in words.
+    Damaged(String),
+}
+
+/// Open an HDF5 file this program wrote, for reading back (a job-array part, a checkpoint).
+/// The reasons are one line each: the HDF5 library's own printing of its error stack is
+/// silenced (the hdf5 crate does so when it initialises the library; said again here so that
+/// no stack dump can reach stderr) and only the first line of its error is kept.
+pub fn open_to_read(path: &Path) -> Result<hdf5::File, ReadFailure> {
+    hdf5::silence_errors(true);
+    let shown = path.display();
+    let unopenable = |why: String| ReadFailure::Unopenable(format!("{shown}: {why}"));
+    let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
+        ErrorKind::NotFound => unopenable("no such file".into()),
+        _ => unopenable(format!("cannot read it: {e}")),
+    })?;
+    if meta.is_dir() {
+        return Err(unopenable("a directory, not an HDF5 file".into()));
+    }
+    if !meta.is_file() {
+        return Err(unopenable(
+            "not a regular file (a FIFO, a device or a socket)".into(),
+        ));
+    }
+    if !starts_as_hdf5(path) {
+        let what = if meta.len() < 8 {
+            format!("{} bytes long, too short for one", meta.len())
+        } else {
+            "it does not start with the HDF5 signature".to_string()
+        };
+        return Err(unopenable(format!("not an HDF5 file ({what})")));
+    }
+    hdf5::File::open(path).map_err(|e| {
+        let text = e.to_string();
+        let first = text.lines().next().unwrap_or("").trim();
+        ReadFailure::Damaged(format!(
+            "HDF5 cannot open it (truncated or damaged?): {first}"
+        ))
+    })
 }
 
 /// A text attribute of `file`'s root; the reason in words when it is missing.
@@ -179,148 +257,6 @@ pub fn estimated_size(values: u64, datasets: u64, text_bytes: u64) -> u64 {
 
 pub use crate::scenario::limits::human_bytes;
 
-/// The longest file name (bytes) the usual Linux file systems hold (NAME_MAX).
-const NAME_MAX: usize = 255;
-
-const TEMP_MARK: &str = ".erasure-tmp-";
-
-/// 64-bit FNV-1a (Fowler, Noll, Vo): a fixed, documented hash, so that another run (another
-/// build) derives the same temporary name for the same target.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
-
-/// The part of a temporary name before the PID: `.NAME.erasure-tmp-`, NAME shortened (see the
-/// module docs) so that the whole name with a 10-digit PID fits in NAME_MAX bytes.
-fn temporary_prefix(name: &OsStr) -> OsString {
-    let bytes = name.as_bytes();
-    let room = NAME_MAX - 1 - TEMP_MARK.len() - 10;
-    let mut prefix = vec![b'.'];
-    if bytes.len() <= room {
-        prefix.extend_from_slice(bytes);
-    } else {
-        let keep = room - 17;
-        prefix.extend_from_slice(&bytes[..keep]);
-        prefix.extend_from_slice(format!("~{:016x}", fnv1a(bytes)).as_bytes());
-    }
-    prefix.extend_from_slice(TEMP_MARK.as_bytes());
-    OsString::from_vec(prefix)
-}
-
-fn temporary_path(target: &Path) -> Result<PathBuf, Hdf5WriteError> {
-    let name = target.file_name().ok_or_else(|| Hdf5WriteError::BadPath {
-        path: target.display().to_string(),
-    })?;
-    let mut tmp = temporary_prefix(name);
-    tmp.push(std::process::id().to_string());
-    Ok(target.with_file_name(tmp))
-}
-
-// ---- temporary files removed on signals ------------------------------------------------------
-
-/// The temporary files this process is writing now.
-fn temporaries() -> &'static Mutex<Vec<PathBuf>> {
-    static LIST: OnceLock<Mutex<Vec<PathBuf>>> = OnceLock::new();
-    LIST.get_or_init(|| Mutex::new(Vec::new()))
-}
-
-/// Install (once) the thread that removes the registered temporary files on SIGINT, SIGTERM or
-/// SIGHUP and then ends the process with the signal's default action. Until the first write no
-/// handler is installed and the signals keep their default action; afterwards, with no
-/// temporary file registered, the handler only re-raises.
-fn install_signal_cleanup() {
-    static INSTALLED: OnceLock<()> = OnceLock::new();
-    INSTALLED.get_or_init(|| {
-        use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
-        let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
-            return; // without the handler the drop guard still covers every other exit path
-        };
-        let _ = std::thread::Builder::new()
-            .name("erasure-signal-cleanup".into())
-            .spawn(move || {
-                for signal in signals.forever() {
-                    // the first signal while deferred is the caller's to act on
-                    if DEFERRED.load(Ordering::SeqCst)
-                        && PENDING
-                            .compare_exchange(0, signal, Ordering::SeqCst, Ordering::SeqCst)
-                            .is_ok()
-                    {
-                        continue;
-                    }
-                    let list = temporaries().lock().unwrap_or_else(|e| e.into_inner());
-                    for path in list.iter() {
-                        let _ = std::fs::remove_file(path);
-                    }
-                    let _ = signal_hook::low_level::emulate_default_handler(signal);
-                    std::process::exit(128 + signal);
-                }
-            });
-    });
-}
-
-static DEFERRED: AtomicBool = AtomicBool::new(false);
-static PENDING: AtomicI32 = AtomicI32::new(0);
-
-/// From now on, the first SIGINT, SIGTERM or SIGHUP does not end the process: it is recorded
-/// for [`pending_signal`], so a long computation can stop at a safe point and save its state
-/// (`erasure run --checkpoint`). A second signal ends the process as before (temporary files
-/// removed, default action).
-pub fn defer_termination_signals() {
-    install_signal_cleanup();
-    DEFERRED.store(true, Ordering::SeqCst);
-}
-
-/// The signal received since [`defer_termination_signals`], if any.
-pub fn pending_signal() -> Option<i32> {
-    match PENDING.load(Ordering::SeqCst) {
-        0 => None,
-        s => Some(s),
-    }
-}
-
-/// A registered temporary file: removed (and unregistered) when dropped, unless `keep`, and
-/// unless something of that name was there before (then the creation fails and that is left).
-struct Temporary {
-    path: PathBuf,
-    ours: bool,
-    remove: bool,
-}
-
-impl Temporary {
-    fn register(path: PathBuf) -> Temporary {
-        install_signal_cleanup();
-        let ours = std::fs::symlink_metadata(&path).is_err();
-        if ours {
-            temporaries()
-                .lock()
-                .unwrap_or_else(|e| e.into_inner())
-                .push(path.clone());
-        }
-        Temporary {
-            path,
-            ours,
-            remove: true,
-        }
-    }
-
-    /// The file was renamed into place: nothing to remove.
-    fn keep(mut self) {
-        self.remove = false;
-    }
-}
-
-impl Drop for Temporary {
-    fn drop(&mut self) {
-        if self.ours && self.remove {
-            let _ = std::fs::remove_file(&self.path);
-        }
-        let mut list = temporaries().lock().unwrap_or_else(|e| e.into_inner());
-        list.retain(|p| p != &self.path);
-    }
-}
-
 // ---- the target ----------------------------------------------------------------------------
 
 /// Where the file will really go: `path`, or the file a symlink points to.
@@ -342,8 +278,64 @@ impl Target {
     }
 }
 
-/// Resolve and vet the target (every refusal of the module docs except free space).
-fn vet_target(path: &Path) -> Result<Target, Hdf5WriteError> {
+/// What a file that is not a regular file is, for messages (None: a regular file).
+fn special_kind(kind: std::fs::FileType) -> Option<&'static str> {
+    if kind.is_dir() {
+        Some("a directory")
+    } else if kind.is_block_device() || kind.is_char_device() {
+        Some("a device")
+    } else if kind.is_fifo() {
+        Some("a FIFO (named pipe)")
+    } else if kind.is_socket() {
+        Some("a socket")
+    } else if !kind.is_file() {
+        Some("not a regular file")
+    } else {
+        None
+    }
+}
+
+/// Follow the symlink `path` to the file it names: (that file, its metadata), or why not in
+/// words. A loop, a missing target and a link that cannot be followed are told apart, and a
+/// link to a FIFO, a device or a socket (`/dev/stdout` to a pipe: a /proc magic link whose
+/// target has no path) is named as what it reaches.
+fn follow_link(path: &Path) -> Result<(PathBuf, std::fs::Metadata), String> {
+    let points_to = std::fs::read_link(path)
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|_| "?".into());
+    let meta = match std::fs::metadata(path) {
+        Ok(meta) => meta,
+        Err(e) if e.raw_os_error() == Some(libc::ELOOP) => {
+            return Err(format!(
+                "it is a symlink loop ({points_to} leads back to itself after too many links)"
+            ));
+        }
+        Err(e) if e.kind() == ErrorKind::NotFound => {
+            return Err(format!(
+                "it is a symlink to a missing file ({points_to}); erasure writes through \
+                 symlinks only to existing files"
+            ));
+        }
+        Err(e) => {
+            return Err(format!(
+                "it is a symlink ({points_to}) that cannot be followed: {e}"
+            ));
+        }
+    };
+    if let Some(what) = special_kind(meta.file_type()) {
+        return Err(format!(
+            "it is a symlink ({points_to}) to {what}; the output must be a regular file (new or \
+             to be replaced)"
+        ));
+    }
+    std::fs::canonicalize(path)
+        .map(|resolved| (resolved, meta))
+        .map_err(|e| format!("it is a symlink ({points_to}) whose target has no path: {e}"))
+}
+
+/// Resolve and vet the target for an output of `kind` (every refusal of the module docs and
+/// of `output::overwrite` except free space).
+fn vet_target(path: &Path, kind: OutputKind) -> Result<Target, Hdf5WriteError> {
     let shown = path.display().to_string();
     let refuse = |reason: String| Hdf5WriteError::Refused {
         path: shown.clone(),
@@ -361,43 +353,14 @@ fn vet_target(path: &Path) -> Result<Target, Hdf5WriteError> {
                 source,
             });
         }
-        Ok(meta) if meta.file_type().is_symlink() => match std::fs::canonicalize(path) {
-            Ok(resolved) => {
-                let meta = std::fs::metadata(&resolved).map_err(|source| Hdf5WriteError::Io {
-                    path: shown.clone(),
-                    action: "look at the symlink's target",
-                    source,
-                })?;
-                (resolved, Some(meta))
-            }
-            Err(_) => {
-                return Err(refuse(format!(
-                    "it is a symlink to a missing file ({}); erasure writes through symlinks \
-                     only to existing files",
-                    std::fs::read_link(path)
-                        .map(|p| p.display().to_string())
-                        .unwrap_or_else(|_| "?".into())
-                )));
-            }
-        },
+        Ok(meta) if meta.file_type().is_symlink() => {
+            let (resolved, meta) = follow_link(path).map_err(refuse)?;
+            (resolved, Some(meta))
+        }
         Ok(meta) => (path.to_path_buf(), Some(meta)),
     };
     if let Some(meta) = &existing {
-        let kind = meta.file_type();
-        let what = if kind.is_dir() {
-            Some("a directory")
-        } else if kind.is_block_device() || kind.is_char_device() {
-            Some("a device")
-        } else if kind.is_fifo() {
-            Some("a FIFO (named pipe)")
-        } else if kind.is_socket() {
-            Some("a socket")
-        } else if !kind.is_file() {
-            Some("not a regular file")
-        } else {
-            None
-        };
-        if let Some(what) = what {
+        if let Some(what) = special_kind(meta.file_type()) {
             return Err(refuse(format!(
                 "it is {what}; the output must be a regular file (new or to be replaced)"
             )));
@@ -410,6 +373,9 @@ fn vet_target(path: &Path) -> Result<Target, Hdf5WriteError> {
                 "it is the scenario file this command read ({}); choose another output name",
                 input.path.display()
             )));
+        }
+        if let Some(reason) = crate::output::overwrite::refusal(&file, kind) {
+            return Err(refuse(reason));
         }
         if meta.permissions().mode() & 0o222 == 0 {
             return Err(refuse(
@@ -437,15 +403,63 @@ fn vet_target(path: &Path) -> Result<Target, Hdf5WriteError> {
 }
 
 /// Bytes available to this process in the file system holding `dir` (statvfs f_bavail x
-/// f_frsize), or None if statvfs fails.
+/// f_frsize), or None if statvfs fails or the file system has no blocks at all (sysfs, procfs:
+/// pseudo file systems report 0 of 0, which is not "full"; what they refuse is said by the
+/// errno of creating a file there).
 fn available_bytes(dir: &Path) -> Option<u64> {
     let c = std::ffi::CString::new(dir.as_os_str().as_bytes()).ok()?;
     let mut s: libc::statvfs = unsafe { std::mem::zeroed() };
     // SAFETY: `c` is a NUL-terminated path and `s` a valid, writable statvfs.
-    if unsafe { libc::statvfs(c.as_ptr(), &mut s) } != 0 {
+    if unsafe { libc::statvfs(c.as_ptr(), &mut s) } != 0 || s.f_blocks == 0 {
         return None;
     }
     Some((s.f_bavail as u64).saturating_mul(s.f_frsize as u64))
+}
+
+/// The largest file this process may write (RLIMIT_FSIZE, `ulimit -f`), bytes; None if
+/// unlimited. A write past it fails with EFBIG (SIGXFSZ is ignored, `main`), so a file
+/// expected to be larger is refused before the computation.
+pub fn file_size_limit() -> Option<u64> {
+    let mut limit = libc::rlimit {
+        rlim_cur: 0,
+        rlim_max: 0,
+    };
+    // SAFETY: getrlimit writes into a valid rlimit.
+    if unsafe { libc::getrlimit(libc::RLIMIT_FSIZE, &mut limit) } != 0
+        || limit.rlim_cur == libc::RLIM_INFINITY
+    {
+        return None;
+    }
+    Some(limit.rlim_cur as u64)
+}
+
+/// EFBIG for `target`: the file-size limit is in the way; `needed` the estimated size.
+fn too_large(target: &Target, needed: Option<u64>) -> Hdf5WriteError {
+    Hdf5WriteError::TooLarge {
+        path: target.shown.clone(),
+        limit: file_size_limit().map_or("?".into(), human_bytes),
+        needed: needed.map_or(String::new(), |n| {
+            format!(", the file needs about {}", human_bytes(n))
+        }),
+    }
+}
+
+/// An io error of writing `target`, ENOSPC and EFBIG said plainly.
+fn write_error(
+    target: &Target,
+    needed: Option<u64>,
+    action: &'static str,
+    source: std::io::Error,
+) -> Hdf5WriteError {
+    match source.raw_os_error() {
+        Some(libc::ENOSPC) => no_space(target, needed),
+        Some(libc::EFBIG) => too_large(target, needed),
+        _ => Hdf5WriteError::Io {
+            path: target.shown.clone(),
+            action,
+            source,
+        },
+    }
 }
 
 /// ENOSPC for `target`; `needed` the estimated size, bytes, when known.
@@ -461,64 +475,25 @@ fn no_space(target: &Target, needed: Option<u64>) -> Hdf5WriteError {
     }
 }
 
-/// Is process `pid` running? (kill(pid, 0): ESRCH means it is not.)
-fn process_is_running(pid: u32) -> bool {
-    let Ok(pid) = libc::pid_t::try_from(pid) else {
-        return false;
-    };
-    // SAFETY: signal 0 only checks that the process exists.
-    unsafe { libc::kill(pid, 0) == 0 || *libc::__errno_location() != libc::ESRCH }
-}
-
-/// The temporary files of `target` (see the module docs) left by processes no longer running.
-pub fn stale_temporaries(target: &Path) -> Vec<PathBuf> {
-    let Some(name) = target.file_name() else {
-        return Vec::new();
-    };
-    let prefix = temporary_prefix(name);
-    let dir = match target.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return Vec::new();
-    };
-    let mut stale: Vec<PathBuf> = entries
-        .filter_map(Result::ok)
-        .filter_map(|entry| {
-            let file_name = entry.file_name();
-            let pid = file_name.as_bytes().strip_prefix(prefix.as_bytes())?;
-            let pid: u32 = std::str::from_utf8(pid).ok()?.parse().ok()?;
-            (pid != std::process::id() && !process_is_running(pid)).then(|| entry.path())
-        })
-        .collect();
-    stale.sort();
-    stale
-}
-
-/// A regular file under our own temporary name was left by an earlier process that had our
-/// PID: certainly not being written now (we are that PID and have not created it), and
-/// certainly named by erasure for this target, so it is removed. Anything else of that name
-/// (a directory, a symlink) is left for `create_new` to refuse.
-fn remove_own_stale(tmp: &Path) {
-    if std::fs::symlink_metadata(tmp).is_ok_and(|m| m.file_type().is_file()) {
-        let _ = std::fs::remove_file(tmp);
-    }
-}
-
 /// Check, before a long computation, that `path` can receive an output file of about
-/// `estimated_bytes` (0: unknown): every refusal of the module docs, the free space, and a
-/// temporary file created and removed beside it (so a directory without write permission or a
-/// name too long fails now, not at the end). Warns on stderr about stale temporary files of
-/// the same target and about hard links.
+/// `estimated_bytes` (0: unknown): every refusal of the module docs and the overwrite policy
+/// (`output::overwrite`, for an output of the general kind), a temporary file created and
+/// removed beside it (so a directory without write permission, a read-only file system or a
+/// name too long fails now with its own errno, not at the end), then the file-size limit and
+/// the free space. Warns on stderr about stale temporary files of the same target and about
+/// hard links.
 pub fn check_output(path: &Path, estimated_bytes: u64) -> Result<(), Hdf5WriteError> {
-    let target = vet_target(path)?;
+    check_output_of(path, estimated_bytes, OutputKind::Result)
+}
+
+/// [`check_output`] for an output of `kind` (a checkpoint replaces its own run's checkpoint).
+pub fn check_output_of(
+    path: &Path,
+    estimated_bytes: u64,
+    kind: OutputKind,
+) -> Result<(), Hdf5WriteError> {
+    let target = vet_target(path, kind)?;
     let needed = estimated_bytes.max(estimated_size(0, 0, 0));
-    if let Some(available) = available_bytes(&target.directory())
-        && available < needed
-    {
-        return Err(no_space(&target, Some(needed)));
-    }
     for stale in stale_temporaries(&target.file) {
         crate::output::stdout::notice(&format!(
             "warning: {} is a temporary file left by an earlier erasure write that did not \
@@ -527,6 +502,23 @@ pub fn check_output(path: &Path, estimated_bytes: u64) -> Result<(), Hdf5WriteEr
             stale.display(),
             stale.display()
         ));
+    }
+    let tmp_path = temporary_path(&target.file)?;
+    remove_own_stale(&tmp_path);
+    let tmp = Temporary::register(tmp_path);
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&tmp.path)
+        .map_err(|e| write_error(&target, Some(needed), "create a file in its directory", e))?;
+    drop(tmp);
+    if file_size_limit().is_some_and(|limit| limit < needed) {
+        return Err(too_large(&target, Some(needed)));
+    }
+    if let Some(available) = available_bytes(&target.directory())
+        && available < needed
+    {
+        return Err(no_space(&target, Some(needed)));
     }
     if let Some(meta) = &target.existing
         && meta.nlink() > 1
@@ -538,26 +530,6 @@ pub fn check_output(path: &Path, estimated_bytes: u64) -> Result<(), Hdf5WriteEr
             meta.nlink()
         ));
     }
-    let tmp_path = temporary_path(&target.file)?;
-    remove_own_stale(&tmp_path);
-    let tmp = Temporary::register(tmp_path);
-    let io = |action, source: std::io::Error| {
-        if source.raw_os_error() == Some(libc::ENOSPC) {
-            no_space(&target, Some(needed))
-        } else {
-            Hdf5WriteError::Io {
-                path: target.shown.clone(),
-                action,
-                source,
-            }
-        }
-    };
-    std::fs::OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .open(&tmp.path)
-        .map_err(|e| io("create a file beside it", e))?;
-    drop(tmp);
     Ok(())
 }
 
@@ -566,20 +538,102 @@ pub fn check_writable(path: &Path) -> Result<(), Hdf5WriteError> {
     check_output(path, 0)
 }
 
-/// Does this HDF5 error stack (or the io error inside it) say ENOSPC?
-fn says_no_space(error: &hdf5::Error) -> bool {
+/// Check, before a long computation, a directory that outputs will be written into
+/// (`figures --out DIR`), creating it if absent: refused when it is a symlink loop, a symlink
+/// to a missing directory, not a directory, or cannot take a file (a file is created and
+/// removed in it, so a read-only file system or a missing write permission is named by its
+/// errno), or when its file system has less than `estimated_bytes` free.
+pub fn check_directory(dir: &Path, estimated_bytes: u64) -> Result<(), Hdf5WriteError> {
+    let shown = dir.display().to_string();
+    let refuse = |reason: String| Hdf5WriteError::Refused {
+        path: shown.clone(),
+        reason,
+    };
+    let io = |action, source| Hdf5WriteError::Io {
+        path: shown.clone(),
+        action,
+        source,
+    };
+    match std::fs::symlink_metadata(dir) {
+        Err(e) if e.kind() == ErrorKind::NotFound => {
+            std::fs::create_dir_all(dir).map_err(|e| io("create the directory", e))?;
+        }
+        Err(e) => return Err(io("look at the output directory", e)),
+        Ok(meta) if meta.file_type().is_symlink() => {
+            let points_to = std::fs::read_link(dir)
+                .map(|p| p.display().to_string())
+                .unwrap_or_else(|_| "?".into());
+            match std::fs::metadata(dir) {
+                Ok(m) if m.is_dir() => {}
+                Ok(_) => {
+                    return Err(refuse(format!(
+                        "it is a symlink ({points_to}) to something that is not a directory"
+                    )));
+                }
+                Err(e) if e.raw_os_error() == Some(libc::ELOOP) => {
+                    return Err(refuse(format!("it is a symlink loop ({points_to})")));
+                }
+                Err(e) if e.kind() == ErrorKind::NotFound => {
+                    return Err(refuse(format!(
+                        "it is a symlink to a missing directory ({points_to}); create the \
+                         directory or remove the link"
+                    )));
+                }
+                Err(e) => return Err(io("follow the symlink", e)),
+            }
+        }
+        Ok(meta) if meta.is_dir() => {}
+        Ok(_) => return Err(refuse("it exists and is not a directory".into())),
+    }
+    let probe = dir.join(format!(".erasure-probe-{}", std::process::id()));
+    remove_own_stale(&probe);
+    let tmp = Temporary::register(probe);
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&tmp.path)
+        .map_err(|e| io("create a file in it", e))?;
+    drop(tmp);
+    if let Some(available) = available_bytes(dir)
+        && available < estimated_bytes
+    {
+        return Err(Hdf5WriteError::NoSpace {
+            path: shown.clone(),
+            directory: shown.clone(),
+            available: human_bytes(available),
+            needed: format!(", the outputs need about {}", human_bytes(estimated_bytes)),
+        });
+    }
+    Ok(())
+}
+
+/// Does this HDF5 error stack (or the io error inside it) say `errno`? The library puts the
+/// errno's number ("errno = 28") and its text ("No space left on device") into its stack.
+fn says_errno(error: &hdf5::Error, errno: i32) -> bool {
     let text = error.to_string();
-    text.contains("No space left on device") || text.contains("errno = 28")
+    let words = std::io::Error::from_raw_os_error(errno).to_string();
+    let words = words.split(" (os error").next().unwrap_or(&words);
+    text.contains(&format!("errno = {errno}")) || text.contains(words)
 }
 
 /// Create `path` atomically: `fill` writes the contents into a temporary file, which is
 /// closed, given the old file's permission bits, and renamed into place; on any failure it is
-/// removed and `path` is left as it was. The target is vetted again first (module docs).
+/// removed and `path` is left as it was. The target is vetted again first (module docs), as
+/// an output of the general kind (`output::overwrite`).
 pub fn write_atomically(
     path: &Path,
     fill: impl FnOnce(&hdf5::File) -> hdf5::Result<()>,
 ) -> Result<(), Hdf5WriteError> {
-    let target = vet_target(path)?;
+    write_atomically_as(path, OutputKind::Result, fill)
+}
+
+/// [`write_atomically`] of an output of `kind` (`output::overwrite`).
+pub fn write_atomically_as(
+    path: &Path,
+    kind: OutputKind,
+    fill: impl FnOnce(&hdf5::File) -> hdf5::Result<()>,
+) -> Result<(), Hdf5WriteError> {
+    let target = vet_target(path, kind)?;
     let tmp_path = temporary_path(&target.file)?;
     remove_own_stale(&tmp_path);
     let tmp = Temporary::register(tmp_path);
@@ -589,9 +643,14 @@ pub fn write_atomically(
         file.close()
     })();
     if let Err(source) = result {
-        let no_room = says_no_space(&source)
+        let no_room = says_errno(&source, libc::ENOSPC)
             || available_bytes(&target.directory()).is_some_and(|a| a < 4096);
-        return Err(if no_room {
+        let limit_reached = says_errno(&source, libc::EFBIG)
+            || file_size_limit()
+                .is_some_and(|limit| std::fs::metadata(&tmp.path).is_ok_and(|m| m.len() >= limit));
+        return Err(if limit_reached {
+            too_large(&target, None)
+        } else if no_room {
             no_space(&target, None)
         } else {
             Hdf5WriteError::Hdf5 {
@@ -600,26 +659,22 @@ pub fn write_atomically(
             }
         });
     }
-    let io = |action, source: std::io::Error| {
-        if source.raw_os_error() == Some(libc::ENOSPC) {
-            no_space(&target, None)
-        } else {
-            Hdf5WriteError::Io {
-                path: target.shown.clone(),
-                action,
-                source,
-            }
-        }
-    };
     if let Some(meta) = &target.existing {
         std::fs::set_permissions(
             &tmp.path,
             std::fs::Permissions::from_mode(meta.permissions().mode() & 0o7777),
         )
-        .map_err(|e| io("give the new file the old one's permissions", e))?;
+        .map_err(|e| {
+            write_error(
+                &target,
+                None,
+                "give the new file the old one's permissions",
+                e,
+            )
+        })?;
     }
     std::fs::rename(&tmp.path, &target.file)
-        .map_err(|e| io("rename the finished file into place", e))?;
+        .map_err(|e| write_error(&target, None, "rename the finished file into place", e))?;
     tmp.keep();
     Ok(())
 }
@@ -627,25 +682,6 @@ pub fn write_atomically(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn temporary_names_fit_the_name_limit_and_are_stable() {
-        let long = "a".repeat(253);
-        let p = temporary_path(Path::new(&long)).unwrap();
-        assert!(p.file_name().unwrap().len() <= NAME_MAX);
-        assert_eq!(temporary_path(Path::new(&long)).unwrap(), p);
-        // two long names that differ only at the end get different temporary names
-        let other = format!("{}b", "a".repeat(252));
-        assert_ne!(
-            temporary_prefix(OsStr::new(&other)),
-            temporary_prefix(OsStr::new(&long))
-        );
-        let short = temporary_path(Path::new("dir/run.h5")).unwrap();
-        assert_eq!(
-            short,
-            PathBuf::from(format!("dir/.run.h5.erasure-tmp-{}", std::process::id()))
-        );
-    }
 
     #[test]
     fn human_bytes_picks_the_unit() {

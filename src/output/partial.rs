@@ -28,7 +28,7 @@
 use crate::montecarlo::accumulate::EnsembleAccumulator;
 use crate::output::h5file;
 use crate::output::h5file::{
-    Hdf5WriteError, write_atomically, write_provenance_record, write_text_attr,
+    Hdf5WriteError, OutputKind, write_atomically_as, write_provenance_record, write_text_attr,
 };
 use crate::provenance::Provenance;
 use hdf5::types::VarLenUnicode;
@@ -69,10 +69,16 @@ impl Part {
 
 /// Why a file is not a readable part.
 #[derive(Debug, thiserror::Error)]
-#[error("{path}: not a usable erasure part file: {reason}")]
-pub struct PartError {
-    pub path: String,
-    pub reason: String,
+pub enum PartError {
+    /// Missing, not HDF5, or not opened by HDF5: the whole message, naming the file
+    /// (`h5file::open_to_read`).
+    #[error("{0}")]
+    Unreadable(String),
+    /// An HDF5 file without the part's `kind` (a run file, a checkpoint, another file).
+    #[error("{path}: not an erasure part: {reason}")]
+    NotPart { path: String, reason: String },
+    #[error("{path}: not a usable erasure part file: {reason}")]
+    Unusable { path: String, reason: String },
 }
 
 /// Write the part of `accumulator` (the stars `accumulator.stars` of a run of `stars_total`
@@ -97,7 +103,7 @@ pub fn write_part(
     }
     let crc = u64::from(crc32fast::hash(json.as_bytes()));
     let range = accumulator.stars.clone();
-    write_atomically(path, |file| {
+    write_atomically_as(path, OutputKind::Part, |file| {
         write_provenance_record(file, provenance)?;
         write_text_attr(file, "kind", PART_KIND)?;
         write_text_attr(file, "scenario_source", scenario_source)?;
@@ -125,21 +131,30 @@ pub fn write_part(
 
 /// Read the part at `path`, refusing (by name) anything that is not a whole part (module docs).
 pub fn read_part(path: &Path) -> Result<Part, PartError> {
-    let fail = |reason: String| PartError {
+    let fail = |reason: String| PartError::Unusable {
         path: path.display().to_string(),
         reason,
     };
-    let file = h5file::open_to_read(path).map_err(fail)?;
+    let file = h5file::open_to_read(path).map_err(|e| match e {
+        h5file::ReadFailure::Unopenable(message) => PartError::Unreadable(message),
+        h5file::ReadFailure::Damaged(reason) => fail(reason),
+    })?;
     let text_attr = |name: &str| h5file::read_text_attr(&file, name).map_err(fail);
     let u64_attr = |name: &str| h5file::read_u64_attr(&file, name).map_err(fail);
+    let not_part = |reason: String| PartError::NotPart {
+        path: path.display().to_string(),
+        reason,
+    };
     let kind = text_attr("kind").map_err(|_| {
-        fail(format!(
-            "it has no `kind` = \"{PART_KIND}\" attribute (an `erasure run --out` file, or another \
-             file?); parts are written by `erasure run --star-range A..B --partial FILE.h5`"
-        ))
+        not_part(
+            "an HDF5 file without the attribute `kind` = \"erasure run part\" (an `erasure \
+             run --out` file?); parts are written by `erasure run --star-range A..B --partial \
+             FILE.h5`"
+                .into(),
+        )
     })?;
     if kind != PART_KIND {
-        return Err(fail(format!(
+        return Err(not_part(format!(
             "its `kind` is \"{kind}\", not \"{PART_KIND}\""
         )));
     }

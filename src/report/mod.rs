@@ -48,7 +48,14 @@ pub enum ReportError {
     FlybySpan(String),
     #[error("{0}")]
     Invalid(String),
-    #[error("cannot start the worker threads")]
+    /// The OS refused a thread: too little memory or address space for its stack, or too
+    /// many processes.
+    #[error(
+        "cannot start the worker threads: the operating system refused a new thread (each needs \
+         memory and address space for its stack; a memory limit such as ulimit -v or a cgroup, \
+         or a process limit, ulimit -u, can be in the way): try fewer threads (--threads 1) or \
+         fewer stars, or raise the limit"
+    )]
     Threads(#[from] rayon::ThreadPoolBuildError),
 }
 

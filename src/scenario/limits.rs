@@ -18,8 +18,10 @@
 //!   [`MAX_RUN_WORK`]; of `flyby-grid`/`flyby-map`: at most [`MAX_FLYBY_ORBITS`] perturbed
 //!   orbits.
 //! - **Memory**: an estimate of what the run (per-star records at every output time) or the
-//!   flyby grid holds, at most half the memory of this machine (physical memory, or the cgroup
-//!   limit when lower), with both figures in the message. This check depends on the machine.
+//!   flyby grid holds, at most half the memory this process may use (the least of physical
+//!   memory, the cgroup v2 and v1 limits, and RLIMIT_AS and RLIMIT_DATA less what the process
+//!   already maps: [`machine_memory`]), with both figures and the limit that binds in the
+//!   message. This check depends on the machine.
 
 use super::Scenario;
 use super::error::KeyError;
@@ -239,8 +241,76 @@ pub fn check_derived(s: &Scenario) -> Result<(), KeyError> {
     Ok(())
 }
 
-/// Memory this process may use, bytes: physical memory, or the cgroup v2 limit when lower.
-pub fn machine_memory() -> Option<u64> {
+/// A bound on the memory this process may use: bytes, and what sets it (for messages).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MemoryLimit {
+    pub bytes: u64,
+    /// "physical memory", "the cgroup v2 limit (memory.max)", "RLIMIT_AS (ulimit -v) of
+    /// 122.9 MB less the 31.2 MB this process already maps", ...
+    pub source: String,
+}
+
+/// A number of bytes in the first line of `path` ("max", a missing file or a value past
+/// 2^62, cgroup v1's "unlimited", give None).
+fn bytes_in(path: &str) -> Option<u64> {
+    let value: u64 = std::fs::read_to_string(path).ok()?.trim().parse().ok()?;
+    (value < 1 << 62).then_some(value)
+}
+
+/// This process's cgroup directories under /sys/fs/cgroup: (v2 unified path, v1 memory
+/// controller path), from /proc/self/cgroup ("0::/PATH" and "N:memory:/PATH"); the root of
+/// each as well, which is what a container sees of its own cgroup.
+fn cgroup_dirs() -> (Vec<String>, Vec<String>) {
+    let text = std::fs::read_to_string("/proc/self/cgroup").unwrap_or_default();
+    let mut v2 = vec!["/sys/fs/cgroup".to_string()];
+    let mut v1 = vec!["/sys/fs/cgroup/memory".to_string()];
+    for line in text.lines() {
+        let mut fields = line.splitn(3, ':');
+        let (_, controllers, path) = (fields.next(), fields.next(), fields.next());
+        let (Some(controllers), Some(path)) = (controllers, path) else {
+            continue;
+        };
+        if path == "/" {
+            continue;
+        }
+        if controllers.is_empty() {
+            v2.push(format!("/sys/fs/cgroup{path}"));
+        } else if controllers.split(',').any(|c| c == "memory") {
+            v1.push(format!("/sys/fs/cgroup/memory{path}"));
+        }
+    }
+    (v2, v1)
+}
+
+/// A field of /proc/self/status in kB ("VmSize:  31240 kB"), bytes.
+fn own_status_bytes(field: &str) -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = text.lines().find(|l| l.starts_with(field))?;
+    Some(line.split_whitespace().nth(1)?.parse::<u64>().ok()? * 1024)
+}
+
+/// The soft limit `resource` (a libc RLIMIT_*), bytes; None if unlimited.
+fn soft_rlimit(resource: libc::__rlimit_resource_t) -> Option<u64> {
+    let mut limit = libc::rlimit {
+        rlim_cur: 0,
+        rlim_max: 0,
+    };
+    // SAFETY: getrlimit writes into a valid rlimit.
+    if unsafe { libc::getrlimit(resource, &mut limit) } != 0
+        || limit.rlim_cur == libc::RLIM_INFINITY
+    {
+        return None;
+    }
+    Some(limit.rlim_cur as u64)
+}
+
+/// Every bound on this process's memory: physical memory, the cgroup v2 (memory.max) and v1
+/// (memory.limit_in_bytes) limits, and RLIMIT_AS (`ulimit -v`) and RLIMIT_DATA less what the
+/// process already maps (VmSize) or holds as data (VmData), since those limits count the
+/// whole address space, not what is still to come. With `in_use`, a cgroup limit is less its
+/// current usage (memory.current, memory.usage_in_bytes), for what is still available.
+fn memory_bounds(in_use: bool) -> Vec<MemoryLimit> {
+    let mut bounds = Vec::new();
     // SAFETY: sysconf only reads system configuration.
     let (pages, page) = unsafe {
         (
@@ -248,26 +318,112 @@ pub fn machine_memory() -> Option<u64> {
             libc::sysconf(libc::_SC_PAGESIZE),
         )
     };
-    let physical = (pages > 0 && page > 0).then(|| pages as u64 * page as u64)?;
-    let cgroup = std::fs::read_to_string("/sys/fs/cgroup/memory.max")
+    if pages > 0 && page > 0 {
+        bounds.push(MemoryLimit {
+            bytes: pages as u64 * page as u64,
+            source: "physical memory".into(),
+        });
+    }
+    let (v2, v1) = cgroup_dirs();
+    for (dirs, limit, usage, name) in [
+        (&v2, "memory.max", "memory.current", "the cgroup v2 limit"),
+        (
+            &v1,
+            "memory.limit_in_bytes",
+            "memory.usage_in_bytes",
+            "the cgroup v1 limit",
+        ),
+    ] {
+        for dir in dirs {
+            let Some(max) = bytes_in(&format!("{dir}/{limit}")) else {
+                continue;
+            };
+            let used = if in_use {
+                bytes_in(&format!("{dir}/{usage}")).unwrap_or(0)
+            } else {
+                0
+            };
+            bounds.push(MemoryLimit {
+                bytes: max.saturating_sub(used),
+                source: if in_use {
+                    format!(
+                        "{name} ({dir}/{limit}: {}) less the {} in use",
+                        human_bytes(max),
+                        human_bytes(used)
+                    )
+                } else {
+                    format!("{name} ({dir}/{limit})")
+                },
+            });
+        }
+    }
+    for (resource, name, field, what) in [
+        (libc::RLIMIT_AS, "RLIMIT_AS (ulimit -v)", "VmSize:", "maps"),
+        (
+            libc::RLIMIT_DATA,
+            "RLIMIT_DATA (ulimit -d)",
+            "VmData:",
+            "holds as data",
+        ),
+    ] {
+        if let Some(limit) = soft_rlimit(resource) {
+            let used = own_status_bytes(field).unwrap_or(0);
+            bounds.push(MemoryLimit {
+                bytes: limit.saturating_sub(used),
+                source: format!(
+                    "{name} of {} less the {} this process already {what}",
+                    human_bytes(limit),
+                    human_bytes(used)
+                ),
+            });
+        }
+    }
+    bounds
+}
+
+/// The memory this process may use at most, bytes, and the limit that binds (the least of
+/// [`memory_bounds`]); None if nothing is known.
+pub fn machine_memory() -> Option<MemoryLimit> {
+    memory_bounds(false).into_iter().min_by_key(|b| b.bytes)
+}
+
+/// The memory still available to this process now: the least of MemAvailable
+/// (/proc/meminfo: free and reclaimable memory), the cgroup limits less their usage and the
+/// address-space and data limits less what the process maps; None if nothing is known.
+pub fn available_memory() -> Option<MemoryLimit> {
+    let meminfo = std::fs::read_to_string("/proc/meminfo")
         .ok()
-        .and_then(|t| t.trim().parse::<u64>().ok());
-    Some(cgroup.map_or(physical, |c| c.min(physical)))
+        .and_then(|text| {
+            let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+            Some(line.split_whitespace().nth(1)?.parse::<u64>().ok()? * 1024)
+        });
+    let mut bounds: Vec<MemoryLimit> = memory_bounds(true)
+        .into_iter()
+        .filter(|b| b.source != "physical memory")
+        .collect();
+    if let Some(bytes) = meminfo {
+        bounds.push(MemoryLimit {
+            bytes,
+            source: "the machine's available memory (MemAvailable)".into(),
+        });
+    }
+    bounds.into_iter().min_by_key(|b| b.bytes)
 }
 
 fn memory_check(key: &str, value: String, what: &str, bytes: f64) -> Result<(), KeyError> {
     let Some(memory) = machine_memory() else {
         return Ok(());
     };
-    if bytes > memory as f64 / 2.0 {
+    if bytes > memory.bytes as f64 / 2.0 {
         return Err(KeyError::new(
             key,
             value,
             format!(
-                "a value whose {what} fits in half this machine's memory ({} of {}); this one \
-                 needs about {}",
-                human_bytes(memory / 2),
-                human_bytes(memory),
+                "a value whose {what} fits in half the memory this process may use ({} of {}, \
+                 set by {}); this one needs about {}",
+                human_bytes(memory.bytes / 2),
+                human_bytes(memory.bytes),
+                memory.source,
                 if bytes < u64::MAX as f64 {
                     human_bytes(bytes as u64)
                 } else {

@@ -349,6 +349,7 @@ fn a_full_disk_stops_the_run_and_keeps_the_last_checkpoint() {
     let script = r#"mount -t tmpfs -o size=4m tmpfs small || exit 99
 "$0" run s.toml --threads 2 --out out.h5 --json --checkpoint small/ck.h5 --checkpoint-every-gyr 0.25 > /dev/null 2> err.txt
 status=$?
+"$0" resume small/ck.h5 > /dev/null 2> err2.txt
 ls -A small > listing.txt
 cp small/ck.h5 ck.h5
 exit $status"#;
@@ -370,6 +371,25 @@ exit $status"#;
     };
     let err = std::fs::read_to_string(dir.join("err.txt")).unwrap();
     assert!(!status.success(), "{err}");
+    // a resume on the disk the run filled asks for what it writes: one whole new checkpoint
+    // beside the old (its last, at most the old one plus the JSON of the times still to come),
+    // not a multiple of it
+    let resumed = std::fs::read_to_string(dir.join("err2.txt")).unwrap();
+    let size = std::fs::metadata(dir.join("ck.h5")).unwrap().len() as f64;
+    let needed: f64 = resumed
+        .split_once("the file needs about ")
+        .and_then(|(_, tail)| tail.split_once(" MB"))
+        .and_then(|(mb, _)| mb.parse::<f64>().ok())
+        .unwrap_or_else(|| panic!("no size in MB in: {resumed}"))
+        * 1e6;
+    assert!(
+        resumed.contains("every save writes a whole new checkpoint"),
+        "{resumed}"
+    );
+    assert!(
+        needed > 0.95 * size && needed < 1.25 * size,
+        "a resume of a {size} B checkpoint asks for {needed} B: {resumed}"
+    );
     assert!(
         err.contains("small/ck.h5") && err.contains("no space left on device"),
         "{err}"
@@ -385,5 +405,68 @@ exit $status"#;
     );
     assert!(!dir.join("out.h5").exists());
     assert_eq!(resume_and_compare(&dir, "ck.h5", "out.h5"), 2);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Two processes continuing one checkpoint: the second (a resume, or the run's own command
+/// line requeued) is refused at once, naming the first's PID, while the first holds the lock;
+/// the first, a `resume --json` of a run started without --json, prints the JSON of the
+/// uninterrupted `run --json` and writes the same file, and leaves neither the checkpoint nor
+/// its lock file.
+#[test]
+fn a_second_process_on_one_checkpoint_is_refused_at_once_and_resume_prints_the_runs_json() {
+    let dir = tmpdir("lock");
+    let args: Vec<&str> = CHECKPOINTED
+        .into_iter()
+        .filter(|a| *a != "--json")
+        .collect();
+    let mut child = spawn(&dir, &args);
+    wait_for(&dir.join("ck.h5"), &mut child);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let mut first = {
+        let _guard = spawning();
+        Command::new(env!("CARGO_BIN_EXE_erasure"))
+            .current_dir(&dir)
+            .args(["resume", "ck.h5", "--threads", "2", "--json"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let mut stderr = BufReader::new(first.stderr.take().unwrap());
+    let mut line = String::new();
+    // the lock is taken before the checkpoint is read, so before this first notice
+    stderr.read_line(&mut line).unwrap();
+    assert!(line.contains("checkpointed run:"), "{line}");
+    // held still, so that it certainly holds the lock while the others try
+    // SAFETY: kill only sends a signal to our child.
+    assert_eq!(unsafe { libc::kill(first.id() as i32, libc::SIGSTOP) }, 0);
+    for other in [&["resume", "ck.h5", "--threads", "2"][..], &args] {
+        let started = Instant::now();
+        let err = refused(&dir, other);
+        assert!(
+            err.contains("another erasure process")
+                && err.contains(&format!("(PID {})", first.id())),
+            "{other:?}: {err}"
+        );
+        assert!(
+            started.elapsed() < Duration::from_secs(10),
+            "{other:?} computed"
+        );
+    }
+    // SAFETY: as above.
+    assert_eq!(unsafe { libc::kill(first.id() as i32, libc::SIGCONT) }, 0);
+    let out = first.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (json_ref, contents_ref) = uninterrupted();
+    let json = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(&json_without_command(&json), json_ref, "resume --json");
+    assert_eq!(&contents(&dir.join("out.h5")), contents_ref);
+    assert!(!dir.join("ck.h5").exists() && !dir.join(".ck.h5.erasure-lock").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -181,13 +181,13 @@ fn special_files_and_directories_are_refused_and_left_alone() {
 }
 
 #[test]
-fn symlinks_are_written_through_and_the_mode_is_kept() {
+fn with_force_symlinks_are_written_through_and_the_mode_is_kept() {
     let dir = workdir();
     let file = dir.path().join("m.h5");
     std::fs::write(&file, b"old").unwrap();
     std::fs::set_permissions(&file, std::fs::Permissions::from_mode(0o600)).unwrap();
     std::os::unix::fs::symlink("m.h5", dir.path().join("l.h5")).unwrap();
-    let out = erasure(dir.path(), &["run", "s.toml", "--out", "l.h5"]);
+    let out = erasure(dir.path(), &["run", "s.toml", "--out", "l.h5", "--force"]);
     assert!(out.status.success(), "{}", stderr(&out));
     let link = std::fs::symlink_metadata(dir.path().join("l.h5")).unwrap();
     assert!(link.file_type().is_symlink(), "the symlink was replaced");
@@ -201,7 +201,7 @@ fn symlinks_are_written_through_and_the_mode_is_kept() {
         std::fs::Permissions::from_mode(0o444),
     )
     .unwrap();
-    let out = erasure(dir.path(), &["run", "s.toml", "--out", "ro.h5"]);
+    let out = erasure(dir.path(), &["run", "s.toml", "--out", "ro.h5", "--force"]);
     assert_refused(&out, &["read-only"]);
     assert_eq!(std::fs::read(dir.path().join("ro.h5")).unwrap(), b"keep");
 }
@@ -660,4 +660,241 @@ fn causes_are_not_repeated() {
     assert_refused(&out, &["missing.toml", "No such file"]);
     let err = stderr(&out);
     assert_eq!(err.matches("No such file").count(), 1, "{err}");
+}
+
+/// `erasure ARGS` under `sh -c "ulimit LIMIT; ..."` in `dir` (a resource limit for the child
+/// only).
+fn erasure_limited(dir: &Path, limit: &str, args: &[&str]) -> Output {
+    Command::new("sh")
+        .arg("-c")
+        .arg(format!("ulimit {limit} && exec \"$0\" \"$@\""))
+        .arg(BIN)
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("sh runs")
+}
+
+#[test]
+fn an_existing_output_is_replaced_only_with_force() {
+    let dir = workdir();
+    let run = ["run", "s.toml", "--out", "x.h5"];
+    let grid = ["flyby-grid", "g.toml", "--out", "x.h5"];
+    let scan = ["scan", "s.toml", "--vary", "seed=1,2", "--out", "x.h5"];
+    let first = erasure(dir.path(), &run);
+    assert!(first.status.success(), "{}", stderr(&first));
+    for args in [&run[..], &grid, &scan] {
+        let before = listing(dir.path());
+        let out = erasure(dir.path(), args);
+        assert_refused(&out, &["x.h5", "the file exists", "--force"]);
+        assert!(out.stdout.is_empty(), "{args:?} computed before refusing");
+        assert_eq!(
+            listing(dir.path()),
+            before,
+            "{args:?} changed the directory"
+        );
+    }
+    let out = erasure(
+        dir.path(),
+        &["flyby-grid", "g.toml", "--out", "x.h5", "--force"],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(is_hdf5(&dir.path().join("x.h5")));
+}
+
+#[test]
+fn parts_and_scenarios_are_never_replaced_by_another_kind_even_with_force() {
+    let dir = workdir();
+    let part = ["run", "s.toml", "--star-range", "0..2", "--partial", "p.h5"];
+    let out = erasure(dir.path(), &part);
+    assert!(out.status.success(), "{}", stderr(&out));
+    std::fs::write(dir.path().join("other.toml"), TINY_GRID).unwrap();
+    let before = listing(dir.path());
+    for (args, says) in [
+        (
+            &["run", "s.toml", "--out", "p.h5", "--force"][..],
+            "job-array part",
+        ),
+        (
+            &["merge", "p.h5", "--out", "p.h5", "--force"],
+            "is the part",
+        ),
+        (
+            &["flyby-grid", "g.toml", "--out", "other.toml", "--force"],
+            "a scenario file",
+        ),
+    ] {
+        let out = erasure(dir.path(), args);
+        assert_refused(&out, &[says]);
+        assert_eq!(
+            listing(dir.path()),
+            before,
+            "{args:?} changed the directory"
+        );
+    }
+    // a part replaced by a part is the same kind: allowed with --force
+    let mut again = part.to_vec();
+    again.push("--force");
+    let out = erasure(dir.path(), &again);
+    assert!(out.status.success(), "{}", stderr(&out));
+}
+
+#[test]
+fn symlink_loops_links_to_fifos_and_pseudo_files_are_named_for_what_they_are() {
+    let dir = workdir();
+    std::os::unix::fs::symlink("loop_b", dir.path().join("loop_a")).unwrap();
+    std::os::unix::fs::symlink("loop_a", dir.path().join("loop_b")).unwrap();
+    assert!(
+        Command::new("mkfifo")
+            .arg(dir.path().join("fifo"))
+            .status()
+            .unwrap()
+            .success()
+    );
+    std::os::unix::fs::symlink("fifo", dir.path().join("to_fifo")).unwrap();
+    let before = listing(dir.path());
+    for (target, says) in [
+        ("loop_a", "a symlink loop"),
+        ("to_fifo", "a symlink (fifo) to a FIFO"),
+        (
+            "/sys/kernel/erasure-test.h5",
+            "cannot create a file in its directory",
+        ),
+    ] {
+        if target.starts_with("/sys") && !Path::new("/sys/kernel").is_dir() {
+            eprintln!("skipped {target}: no sysfs here");
+            continue;
+        }
+        let out = erasure(dir.path(), &["run", "s.toml", "--out", target]);
+        assert_refused(&out, &[target, says]);
+        assert!(!stderr(&out).contains("missing file"), "{}", stderr(&out));
+        assert!(!stderr(&out).contains("no space left"), "{}", stderr(&out));
+        assert_eq!(
+            listing(dir.path()),
+            before,
+            "--out {target} changed the directory"
+        );
+    }
+}
+
+#[test]
+fn a_file_size_limit_is_named_and_leaves_the_old_file_and_no_temporary() {
+    let dir = workdir();
+    std::fs::write(dir.path().join("old.h5"), b"old contents").unwrap();
+    let before = listing(dir.path());
+    // 10 kB: below the 2-star run file's 36 kB estimate, so refused before the run
+    let out = erasure_limited(
+        dir.path(),
+        "-f 10",
+        &["run", "s.toml", "--out", "old.h5", "--force"],
+    );
+    assert_refused(&out, &["old.h5", "file-size limit", "ulimit -f"]);
+    assert_eq!(
+        listing(dir.path()),
+        before,
+        "the old file or a temporary file changed"
+    );
+}
+
+#[test]
+fn a_memory_limit_is_named_before_the_run_instead_of_an_abort() {
+    let dir = workdir();
+    let args = [
+        "run",
+        "--stars",
+        "300000",
+        "--set",
+        "ensemble.duration_gyr=0.1",
+        "--threads",
+        "1",
+        "--checkpoint",
+        "c.h5",
+        "--checkpoint-every-gyr",
+        "1",
+    ];
+    for limit in ["-v 120000", "-v 40000"] {
+        let before = listing(dir.path());
+        let out = erasure_limited(dir.path(), limit, &args);
+        assert_refused(
+            &out,
+            &["RLIMIT_AS (ulimit -v)", "this process already maps"],
+        );
+        assert!(
+            !stderr(&out).contains("memory allocation of"),
+            "{}",
+            stderr(&out)
+        );
+        assert_eq!(listing(dir.path()), before, "ulimit {limit} left a file");
+    }
+}
+
+#[test]
+fn figures_refuse_a_bad_or_occupied_directory_before_computing() {
+    let dir = workdir();
+    std::os::unix::fs::symlink("missing/figs", dir.path().join("dangling")).unwrap();
+    std::fs::create_dir(dir.path().join("used")).unwrap();
+    std::fs::write(dir.path().join("used/fig_orbits.png"), b"mine").unwrap();
+    let before = listing(dir.path());
+    let started = Instant::now();
+    for (target, says) in [
+        ("dangling", "a symlink to a missing directory"),
+        ("s.toml", "not a directory"),
+        ("used", "fig_orbits.png"),
+        ("/sys/kernel/erasure-figures", "cannot create the directory"),
+    ] {
+        if target.starts_with("/sys") && !Path::new("/sys/kernel").is_dir() {
+            eprintln!("skipped {target}: no sysfs here");
+            continue;
+        }
+        let out = erasure(dir.path(), &["figures", "--quick", "--out", target]);
+        assert_refused(&out, &[target, says]);
+        assert_eq!(
+            listing(dir.path()),
+            before,
+            "--out {target} changed the directory"
+        );
+    }
+    // the quick figures take minutes: four refusals in seconds computed nothing
+    assert!(
+        started.elapsed() < Duration::from_secs(30),
+        "{:?}",
+        started.elapsed()
+    );
+    assert_eq!(
+        std::fs::read(dir.path().join("used/fig_orbits.png")).unwrap(),
+        b"mine"
+    );
+}
+
+#[test]
+fn resume_and_merge_name_a_missing_or_foreign_file_in_one_line() {
+    let dir = workdir();
+    let out = erasure(dir.path(), &["run", "s.toml", "--out", "run.h5"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    for (args, says) in [
+        (
+            &["resume", "nothere.h5"][..],
+            "erasure: error: nothere.h5: no such file\n",
+        ),
+        (
+            &["merge", "nothere.h5", "--out", "m.h5"],
+            "erasure: error: nothere.h5: no such file\n",
+        ),
+        (&["resume", "s.toml"], "s.toml: not an HDF5 file ("),
+        (
+            &["merge", "s.toml", "--out", "m.h5"],
+            "s.toml: not an HDF5 file (",
+        ),
+        (&["resume", "run.h5"], "run.h5: not an erasure checkpoint"),
+        (
+            &["merge", "run.h5", "--out", "m.h5"],
+            "run.h5: not an erasure part",
+        ),
+    ] {
+        let out = erasure(dir.path(), args);
+        assert_refused(&out, &[says]);
+        let err = stderr(&out);
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(!err.contains("HDF5-DIAG") && !err.contains("H5F"), "{err}");
+    }
 }

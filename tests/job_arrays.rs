@@ -97,7 +97,9 @@ fn two_and_three_part_merges_equal_one_run_bit_for_bit_in_any_order() {
             "{parts:?}"
         );
         assert_eq!(contents(&dir.join(&out)), one, "{parts:?}");
-        // the table too, but for the merge's `written:` line
+        // the table too, but for the merge's `written:` line (the second write of this --out,
+        // so it needs --force: an existing file is never replaced unasked)
+        args.push("--force");
         let table = ok(&dir, &args);
         let (body, written) = table.rsplit_once("written: ").unwrap();
         assert_eq!(body, one_table, "{parts:?}");
@@ -180,7 +182,7 @@ fn merge_refuses_overlapping_missing_and_bad_parts() {
     ok(&dir, &["run", "s.toml", "--out", "run.h5"]);
     let err = refused(&dir, &["merge", "p0.h5", "run.h5", "--out", "x.h5"]);
     assert!(
-        err.contains("run.h5") && err.contains("not a usable erasure part"),
+        err.contains("run.h5") && err.contains("not an erasure part"),
         "{err}"
     );
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The hostile-user probes of issue 8 ("Reliability"), each run against the release binary in a
+# The hostile-user probes ("Reliability" in README.md), each run against the release binary in a
 # scratch directory, printed as a Markdown table: the probe, the exit status, the first lines of
 # what erasure said (stderr, else stdout), and whether the directory was left as it was (name,
 # size, mode and checksum of every file; "n/a" where the probe's point is to write a file).
@@ -8,15 +8,15 @@
 # needs root (skipped with a word otherwise). Usage: bash validation/fault_probes.sh
 # (from the repository; builds --release; about a minute).
 set -uo pipefail
-cargo build --release --quiet
-erasure=$PWD/target/release/erasure
+cargo build --release --locked --quiet
+erasure=${CARGO_TARGET_DIR:-$PWD/target}/release/erasure
 root=$(mktemp -d)
 log=$(mktemp -d)
-trap 'umount "$root/full" 2>/dev/null; rm -rf "$root" "$log"' EXIT
+trap 'umount "$root/full" "$root/small" "$root/rofs" 2>/dev/null; rm -rf "$root" "$log"' EXIT
 cd "$root" || exit 1
 cp "$OLDPWD/scenarios/fiducial.toml" s.toml
 
-state() { find . -path ./full -prune -o -type f -printf '%p %s %m\n' -o -type l -printf '%p -> %l\n' -o -type p -printf '%p fifo\n' | sort; find . -path ./full -prune -o -type f -print0 | sort -z | xargs -0 -r md5sum; }
+state() { find . -path ./full -prune -o -path ./small -prune -o -path ./rofs -prune -o -type f -printf '%p %s %m\n' -o -type l -printf '%p -> %l\n' -o -type p -printf '%p fifo\n' | sort; find . -path ./full -prune -o -path ./small -prune -o -path ./rofs -prune -o -type f -print0 | sort -z | xargs -0 -r md5sum; }
 # probe "description" "expect_unchanged(yes/no)" command...
 probe() {
     local what=$1 keep=$2; shift 2
@@ -50,7 +50,7 @@ probe '`run --out adir` (a directory)' yes $E run --stars 10 --out adir
 ln -s missing/x.h5 dangling
 probe '`run --out dangling` (dangling symlink)' yes $E run --stars 10 --out dangling
 printf 'old' > target.h5; chmod 600 target.h5; ln -s target.h5 link.h5
-probe '`run --out link.h5` (symlink to a mode-600 file): written through' n/a $E run --stars 10 --out link.h5
+probe '`run --out link.h5 --force` (symlink to a mode-600 file): written through' n/a $E run --stars 10 --out link.h5 --force
 echo "|  | | afterwards: \`$(ls -l target.h5 | cut -c1-10) target.h5\`, \`link.h5\` $( [ -L link.h5 ] && echo 'still a symlink' || echo 'REPLACED') | |"
 rm -f target.h5 link.h5
 probe '`flyby-grid --json` without `--out` (no file asked for)' yes $E flyby-grid "$OLDPWD/validation/flyby_grid_reduced.toml" --json
@@ -96,6 +96,76 @@ probe '`n_phi = 9223372036854775807`' yes $E analytic f.toml
 printf '[[galaxy]]\ncircular_velocity_km_s = 230\n' > f.toml
 probe '`[[galaxy]]`' yes $E analytic f.toml
 rm -f f.toml
+# ---- outputs: one overwrite policy, checked before the computation ----
+$E run --stars 10 --out r.h5 >/dev/null 2>&1
+$E run --stars 10 --star-range 0..10 --partial p.h5 >/dev/null 2>&1
+probe '`run --out r.h5` (r.h5 exists, no `--force`)' yes $E run --stars 10 --out r.h5
+probe '`merge p.h5 --out r.h5` (r.h5 exists)' yes $E merge p.h5 --out r.h5
+probe '`scan --out r.h5` (r.h5 exists)' yes $E scan --set ensemble.stars=5 --vary seed=1,2 --out r.h5
+probe '`flyby-grid --out r.h5` (r.h5 exists)' yes $E flyby-grid "$OLDPWD/validation/flyby_grid_reduced.toml" --out r.h5
+probe '`kick-response --out r.h5` (r.h5 exists)' yes $E kick-response --out r.h5
+probe '`run --checkpoint r.h5` (r.h5 exists, not a checkpoint)' yes $E run --stars 10 --checkpoint r.h5 --checkpoint-every-gyr 1
+probe '`run --out p.h5 --force` (p.h5 is a part)' yes $E run --stars 10 --out p.h5 --force
+probe '`flyby-grid --out s.toml --force` (a scenario, not the one read)' yes $E flyby-grid "$OLDPWD/validation/flyby_grid_reduced.toml" --out s.toml --force
+probe '`run --out r.h5 --force` (asked: replaced)' n/a $E run --stars 10 --out r.h5 --force
+mkdir figs; printf 'mine' > figs/fig_orbits.png
+probe '`figures --quick --out figs` (holds fig_orbits.png)' yes $E figures --quick --out figs
+ln -s missing/figs dangling_dir
+probe '`figures --quick --out dangling_dir` (dangling symlink)' yes $E figures --quick --out dangling_dir
+if [ "$(id -u)" = 0 ] && mkdir rofs && mount -t tmpfs -o ro,size=1m tmpfs rofs 2>/dev/null; then
+    probe '`figures --quick --out rofs/figs` (read-only mount)' yes $E figures --quick --out rofs/figs
+    umount rofs
+else
+    echo "| figures on a read-only mount | - | skipped: mounting a tmpfs needs root | - |"
+fi
+rmdir rofs 2>/dev/null
+ln -s loop_b loop_a; ln -s loop_a loop_b; ln -s fifo to_fifo
+probe '`run --out loop_a` (symlink loop)' yes $E run --stars 10 --out loop_a
+probe '`run --out to_fifo` (symlink to a FIFO)' yes $E run --stars 10 --out to_fifo
+probe '`run --out /dev/stdout \| cat` (a pipe through /proc)' yes sh -c "$E run --stars 10 --out /dev/stdout | cat >/dev/null"
+probe '`run --out /sys/kernel/foo` (sysfs)' yes $E run --stars 10 --out /sys/kernel/foo
+rm -f loop_a loop_b to_fifo
+# ---- resource limits ----
+printf 'old' > old.h5
+probe '`ulimit -f 10; run --out old.h5 --force`' yes sh -c "ulimit -f 10; exec $E run --stars 10 --out old.h5 --force"
+probe '`ulimit -v 120000; run --stars 300000 ... --checkpoint c.h5`' yes sh -c "ulimit -v 120000; exec $E run --stars 300000 --set ensemble.duration_gyr=0.1 --threads 1 --checkpoint c.h5 --checkpoint-every-gyr 1"
+probe '`ulimit -v 40000;` the same' yes sh -c "ulimit -v 40000; exec $E run --stars 300000 --set ensemble.duration_gyr=0.1 --threads 1 --checkpoint c.h5 --checkpoint-every-gyr 1"
+# ---- resume and merge ----
+probe '`resume missing.h5`' yes $E resume missing.h5
+probe '`resume s.toml` (not HDF5)' yes $E resume s.toml
+probe '`merge s.toml --out m.h5` (not HDF5)' yes $E merge s.toml --out m.h5
+probe '`resume r.h5` (a run file)' yes $E resume r.h5
+ck="--stars 20000 --set ensemble.duration_gyr=2 --checkpoint ck.h5 --checkpoint-every-gyr 0.25"
+$E run $ck >/dev/null 2>&1 & run_pid=$!
+for _ in $(seq 600); do [ -f ck.h5 ] && break; sleep 0.05; done
+kill -KILL $run_pid 2>/dev/null; wait $run_pid 2>/dev/null
+$E resume ck.h5 --json >"$log/resumed.json" 2>"$log/first" & first=$!
+for _ in $(seq 600); do grep -q 'checkpointed run' "$log/first" 2>/dev/null && break; sleep 0.05; done
+kill -STOP $first
+probe '`resume ck.h5` while another resume of it runs' yes $E resume ck.h5
+kill -CONT $first; wait $first
+echo "|  | | afterwards: the first resume exited $? and printed $(grep -c '"provenance"' "$log/resumed.json") JSON object (\`resume --json\`) | |"
+if [ "$(id -u)" = 0 ] && mkdir small && mount -t tmpfs -o size=6m tmpfs small 2>/dev/null; then
+    (cd small && $E run $ck >/dev/null 2>&1)
+    probe "\`resume small/ck.h5\` on the disk its run filled ($(du -k small/ck.h5 | cut -f1) kB checkpoint)" yes $E resume small/ck.h5
+    umount small
+else
+    echo "| resume on a full disk | - | skipped: mounting a tmpfs needs root | - |"
+fi
+rmdir small 2>/dev/null
+rm -f r.h5 p.h5 old.h5 ck.h5
+# ---- scenario values (fixed on other branches) ----
+probe '`analytic --set subhaloes.einasto_alpha=4000`' yes $E analytic --set subhaloes.einasto_alpha=4000
+probe '`ferrers-fit --set bar.ferrers_semi_major_axis_kpc=1e-300`' yes $E ferrers-fit --set bar.ferrers_semi_major_axis_kpc=1e-300
+probe '`run --set bar.strength=1e-320`' yes $E run --set bar.strength=1e-320
+probe '`run --set ensemble.duration_gyr=1e-320`' yes $E run --set ensemble.duration_gyr=1e-320
+printf '[bar]\nscale_length_kpc = 2.0\n' > bar.toml
+probe "\`analytic bar.toml --set 'bar={strength=0.03}'\` (file sets [bar] scale_length_kpc)" yes $E analytic bar.toml --set 'bar={strength=0.03}'
+rm -f bar.toml
+probe '`run --seed 5 --set subhaloes.density_scale=-1`' yes $E run --seed 5 --set subhaloes.density_scale=-1
+probe '`run --stars 1`' yes $E run --stars 1
+probe '`run --set nosuch.key=1`' yes $E run --set nosuch.key=1
+probe '`run --set bar.strength=1979-05-27`' yes $E run --set bar.strength=1979-05-27
 long=$(printf 'a%.0s' $(seq 1 250)).h5
 probe "a creatable 253-character \`--out\`" n/a $E run --stars 10 --out "$long"
 echo "|  | | afterwards: $( [ -f "$long" ] && echo 'the 253-character file exists' || echo 'NO FILE') | |"

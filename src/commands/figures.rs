@@ -55,7 +55,8 @@ fn existing_figures(dir: &Path) -> Vec<String> {
 
 /// Check (and create, if absent) the output directory before any computation (module docs).
 fn prepare_directory(dir: &Path) -> anyhow::Result<()> {
-    crate::output::h5file::check_directory(dir, FIGURES_BYTES)?;
+    // the figures already there first: that refusal touches nothing (the check below creates
+    // and removes a file in the directory)
     let existing = existing_figures(dir);
     if !existing.is_empty() && !crate::output::overwrite::replacing_allowed() {
         anyhow::bail!(
@@ -68,7 +69,7 @@ fn prepare_directory(dir: &Path) -> anyhow::Result<()> {
             if existing.len() > 3 { ", ..." } else { "" }
         );
     }
-    Ok(())
+    Ok(crate::output::h5file::check_directory(dir, FIGURES_BYTES)?)
 }
 
 pub fn execute(args: Args) -> anyhow::Result<()> {

@@ -13,8 +13,24 @@
 //!
 //! `run --checkpoint FILE` with FILE already there continues from it when it is a checkpoint of
 //! the same run (same program, resolved scenario and flags; only X may change), so a requeued
-//! batch job that repeats its command line resumes; anything else there is refused, never
-//! overwritten: another file, or a checkpoint of another scenario, version or flags.
+//! batch job that repeats its command line resumes; a checkpoint of another scenario, version
+//! or flags is refused, never overwritten, and any other file is replaced only with `--force`
+//! (`output::overwrite`; a part or a scenario never).
+//!
+//! One process at a time: `resume` and `run --checkpoint` take the checkpoint's exclusive lock
+//! (`output::lock`) before anything else, so a second one is refused at once, naming the
+//! first's PID, instead of computing the same run again and failing at the end.
+//!
+//! `resume --json` prints the JSON of `run --json` (also for a run started without --json;
+//! the checkpoint keeps the flags the run was started with). `resume --force` lets the run's
+//! `--out` replace a file that has appeared there since.
+//!
+//! Memory and space: before the run the state's size is checked against the memory still
+//! available (`scenario::limits::available_memory`: the least of MemAvailable, the cgroup
+//! limits less their usage, and RLIMIT_AS / RLIMIT_DATA less what is mapped; the message names
+//! the limit that binds), and the checkpoint path against the size of the largest checkpoint
+//! the run will still write ([`checkpoint_estimate`]: measured from the checkpoint being
+//! resumed; nothing at all when the run is complete and only its outputs remain).
 //!
 //! Signals: SIGINT, SIGTERM or SIGHUP during the run stops it at the next star (each star is
 //! left where it got to), writes a final checkpoint and ends the process with that signal
@@ -270,11 +286,11 @@ fn checkpoint_estimate(
         let empty = per_time[reached..].iter().map(length).min().unwrap_or(0);
         return Some(size + filled.saturating_sub(empty) * (times - reached as u64));
     }
-    let stars = spec.stars * 8 * (21 + bins);
+    let bytes = spec.stars * 8 * (21 + bins) + times * (bins + 2) * 4 * 67 * 21;
     Some(h5file::estimated_size(
-        stars / 8,
+        bytes / 8,
         4,
-        times * (bins + 2) * 4 * 67 * 21 + scenario.resolved_toml().len() as u64,
+        scenario.resolved_toml().len() as u64,
     ))
 }
 

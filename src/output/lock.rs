@@ -30,8 +30,9 @@ pub enum LockError {
         /// " (PID 1234)" when the lock file says, else empty.
         holder: String,
     },
-    #[error("{lock}: cannot {action} the checkpoint's lock file")]
+    #[error("{checkpoint}: cannot {action} its lock file {lock}")]
     Io {
+        checkpoint: String,
         lock: String,
         action: &'static str,
         source: std::io::Error,
@@ -58,6 +59,7 @@ pub fn lock_path(checkpoint: &Path) -> PathBuf {
 pub fn lock_checkpoint(checkpoint: &Path) -> Result<CheckpointLock, LockError> {
     let path = lock_path(checkpoint);
     let io = |action, source| LockError::Io {
+        checkpoint: checkpoint.display().to_string(),
         lock: path.display().to_string(),
         action,
         source,

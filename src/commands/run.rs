@@ -368,7 +368,15 @@ pub fn render(
 pub(crate) fn capped_threads(requested: Option<u64>) -> usize {
     let cores = std::thread::available_parallelism().map_or(1, usize::from);
     match requested {
-        None => rayon::current_num_threads().clamp(1, cores),
+        // rayon's default (RAYON_NUM_THREADS, else the cores), found without starting rayon's
+        // global pool: that would spawn its threads here, and a refused thread there is a
+        // panic, where the run's own pool reports it as an error saying what to try
+        None => std::env::var("RAYON_NUM_THREADS")
+            .ok()
+            .and_then(|v| v.trim().parse::<usize>().ok())
+            .filter(|&n| n > 0)
+            .unwrap_or(cores)
+            .clamp(1, cores),
         Some(n) if n > cores as u64 => {
             crate::output::stdout::notice(&format!(
                 "--threads {n} is more than the {cores} cores available to this process; using {cores}"

@@ -122,7 +122,7 @@ rmdir rofs 2>/dev/null
 ln -s loop_b loop_a; ln -s loop_a loop_b; ln -s fifo to_fifo
 probe '`run --out loop_a` (symlink loop)' yes $E run --stars 10 --out loop_a
 probe '`run --out to_fifo` (symlink to a FIFO)' yes $E run --stars 10 --out to_fifo
-probe '`run --out /dev/stdout \| cat` (a pipe through /proc)' yes sh -c "$E run --stars 10 --out /dev/stdout | cat >/dev/null"
+probe '`run --out /dev/stdout \| cat` (a pipe through /proc)' yes bash -o pipefail -c "$E run --stars 10 --out /dev/stdout | cat >/dev/null"
 probe '`run --out /sys/kernel/foo` (sysfs)' yes $E run --stars 10 --out /sys/kernel/foo
 rm -f loop_a loop_b to_fifo
 # ---- resource limits ----
@@ -148,6 +148,7 @@ echo "|  | | afterwards: the first resume exited $? and printed $(grep -c '"prov
 if [ "$(id -u)" = 0 ] && mkdir small && mount -t tmpfs -o size=6m tmpfs small 2>/dev/null; then
     (cd small && $E run $ck >/dev/null 2>&1)
     probe "\`resume small/ck.h5\` on the disk its run filled ($(du -k small/ck.h5 | cut -f1) kB checkpoint)" yes $E resume small/ck.h5
+    echo "|  | | the refusal: $(grep -o 'error: .*' "$log/err" | head -1 | cut -c1-240 | sed 's/|/\\|/g') | |"
     umount small
 else
     echo "| resume on a full disk | - | skipped: mounting a tmpfs needs root | - |"

@@ -73,15 +73,7 @@ fn limit_malloc_arenas() {
     {
         let limited = [libc::RLIMIT_AS, libc::RLIMIT_DATA]
             .into_iter()
-            .any(|resource| {
-                let mut limit = libc::rlimit {
-                    rlim_cur: 0,
-                    rlim_max: 0,
-                };
-                // SAFETY: getrlimit writes into a valid rlimit.
-                let known = unsafe { libc::getrlimit(resource, &mut limit) } == 0;
-                known && limit.rlim_cur != libc::RLIM_INFINITY
-            });
+            .any(|resource| erasure::scenario::limits::soft_rlimit(resource).is_some());
         if limited {
             // SAFETY: called before any other thread exists; M_ARENA_MAX takes a count.
             unsafe { libc::mallopt(libc::M_ARENA_MAX, 1) };

@@ -420,17 +420,7 @@ fn available_bytes(dir: &Path) -> Option<u64> {
 /// unlimited. A write past it fails with EFBIG (SIGXFSZ is ignored, `main`), so a file
 /// expected to be larger is refused before the computation.
 pub fn file_size_limit() -> Option<u64> {
-    let mut limit = libc::rlimit {
-        rlim_cur: 0,
-        rlim_max: 0,
-    };
-    // SAFETY: getrlimit writes into a valid rlimit.
-    if unsafe { libc::getrlimit(libc::RLIMIT_FSIZE, &mut limit) } != 0
-        || limit.rlim_cur == libc::RLIM_INFINITY
-    {
-        return None;
-    }
-    Some(limit.rlim_cur as u64)
+    crate::scenario::limits::soft_rlimit(libc::RLIMIT_FSIZE)
 }
 
 /// EFBIG for `target`: the file-size limit is in the way; `needed` the estimated size.

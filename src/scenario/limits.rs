@@ -289,8 +289,8 @@ fn own_status_bytes(field: &str) -> Option<u64> {
     Some(line.split_whitespace().nth(1)?.parse::<u64>().ok()? * 1024)
 }
 
-/// The soft limit `resource` (a libc RLIMIT_*), bytes; None if unlimited.
-fn soft_rlimit(resource: libc::__rlimit_resource_t) -> Option<u64> {
+/// The soft limit `resource` (a libc RLIMIT_*), bytes; None if unlimited (or unknown).
+pub fn soft_rlimit(resource: libc::__rlimit_resource_t) -> Option<u64> {
     let mut limit = libc::rlimit {
         rlim_cur: 0,
         rlim_max: 0,
@@ -301,7 +301,7 @@ fn soft_rlimit(resource: libc::__rlimit_resource_t) -> Option<u64> {
     {
         return None;
     }
-    Some(limit.rlim_cur as u64)
+    Some(limit.rlim_cur)
 }
 
 /// Every bound on this process's memory: physical memory, the cgroup v2 (memory.max) and v1

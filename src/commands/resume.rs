@@ -69,8 +69,7 @@ pub struct Args {
     /// also when the run was started without --json.
     #[arg(long)]
     pub json: bool,
-    /// Replace the run's --out file if it exists by now (refused before the resume without
-    /// it; a checkpoint, part or scenario file never).
+    // --force: the run's --out may replace a file that has appeared there since the run began
     #[command(flatten)]
     pub force: super::ForceArg,
 }

@@ -34,8 +34,22 @@ pub fn gamma(a: f64) -> f64 {
 }
 
 /// The regularised lower incomplete gamma function P(a, x) = gamma(a, x)/Gamma(a), a > 0, x >= 0.
+///
+/// Never panics: statrs's `gamma_lr` panics outside a in (0, inf), x in (0, inf), so its
+/// limits are taken here, P(a, 0) = 0 and P(a, inf) = 1 (an Einasto argument y(r) that
+/// underflows or overflows), and NaN is returned for a outside (0, inf) or x < 0, for the
+/// caller's finiteness checks (`scenario::limits`) to refuse.
 pub fn regularized_lower_gamma(a: f64, x: f64) -> f64 {
-    statrs::function::gamma::gamma_lr(a, x)
+    if !(a > 0.0 && a < f64::INFINITY) || x.is_nan() || x < 0.0 {
+        return f64::NAN;
+    }
+    if x == 0.0 {
+        return 0.0;
+    }
+    if x == f64::INFINITY {
+        return 1.0;
+    }
+    statrs::function::gamma::checked_gamma_lr(a, x).unwrap_or(f64::NAN)
 }
 
 #[cfg(test)]

@@ -284,7 +284,8 @@ fn keys_that_would_make_results_nan_or_infinite_are_refused_by_name() {
     // Each value passes its own key's check (finite, > 0) or once did, and gave NaN, infinity
     // or hours of quadrature together with the others.
     for (key, value, part) in [
-        ("einasto_alpha", "0.01", "P(r_res)"),
+        ("einasto_alpha", "0.01", "Gamma(3/alpha)"),
+        ("host_r200_kpc", "1e-300", "P(r_res)"),
         ("mass_function_slope", "1e6", "N_loc(r_res)"),
         ("mass_max_msun", "1e300", "[1e-6, 1e13] M_sun"),
         ("mass_min_msun", "5e-324", "[1e-6, 1e13] M_sun"),
@@ -301,9 +302,9 @@ fn keys_that_would_make_results_nan_or_infinite_are_refused_by_name() {
 
 #[test]
 fn a_derived_quantity_names_only_the_keys_that_were_changed() {
-    // einasto_alpha alone was set: the message names it and lists the others as defaults.
-    let m = message("[subhaloes]\neinasto_alpha = 0.01\n");
-    assert!(m.contains("key `subhaloes.einasto_alpha` = 0.01"), "{m}");
+    // host_r200_kpc alone was set: the message names it and lists the others as defaults.
+    let m = message("[subhaloes]\nhost_r200_kpc = 1e-300\n");
+    assert!(m.contains("key `subhaloes.host_r200_kpc` = 1e-300"), "{m}");
     assert!(m.contains("(at their defaults)"), "{m}");
 }
 

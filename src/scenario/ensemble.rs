@@ -133,7 +133,18 @@ impl RawEnsemble {
                 ));
             }
         };
-        let duration = positive("ensemble.duration_gyr", d.duration_gyr.unwrap_or_default())?;
+        let duration = d.duration_gyr.unwrap_or_default();
+        if !(duration.is_finite() && duration >= super::bounds::DURATION_MIN_GYR) {
+            return Err(KeyError::new(
+                "ensemble.duration_gyr",
+                duration,
+                format!(
+                    "a finite number >= {:e} Gyr (1 kyr; physical: a fiducial star meets ~2 \
+                     subhaloes per kyr and librates in 0.88 Gyr, so a shorter run measures nothing)",
+                    super::bounds::DURATION_MIN_GYR
+                ),
+            ));
+        }
         let interval = positive(
             "ensemble.output_interval_myr",
             d.output_interval_myr.unwrap_or_default(),
@@ -175,11 +186,16 @@ impl RawEnsemble {
             ));
         }
         let limit = d.weak_kick_limit.unwrap_or_default();
-        if !(limit.is_finite() && limit > 0.0 && limit <= 1.0) {
+        let limit_min = super::bounds::WEAK_KICK_LIMIT_MIN;
+        if !(limit.is_finite() && limit >= limit_min && limit <= 1.0) {
             return Err(KeyError::new(
                 "ensemble.weak_kick_limit",
                 limit,
-                "a fraction of Delta I_half in (0, 1]",
+                format!(
+                    "a fraction of Delta I_half in [{limit_min:e}, 1] (numerical: the hybrid's \
+                     all-weak speed K M h / L overflows as L -> 0; below ~1e-4 the hybrid draws \
+                     every encounter, as sampler = \"exact\" does)"
+                ),
             ));
         }
         let sampler = match d.sampler.as_deref().unwrap_or_default() {

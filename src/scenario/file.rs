@@ -10,8 +10,9 @@
 //! the `[galaxy]`, `[bar]`, `[resonance]` and `[subhaloes]` sections need no conversion; the time
 //! keys of `[ensemble]` and `[flyby]` are converted by their owners' `resolve`.
 
+use super::bounds;
 use super::ensemble::RawEnsemble;
-use super::error::{KeyError, ScenarioError, finite, non_negative, positive};
+use super::error::{KeyError, ScenarioError, echoed, finite, non_negative, positive};
 use super::flyby::RawFlyby;
 use super::kick_response::RawKickResponse;
 use super::rare_events::RawRareEvents;
@@ -289,9 +290,10 @@ impl RawScenario {
         let s = d.subhaloes.clone().unwrap_or_default();
 
         let galaxy = GalaxyConfig {
-            circular_velocity: positive(
+            circular_velocity: bounds::speed(
                 "galaxy.circular_velocity_km_s",
                 num(g.circular_velocity_km_s),
+                true,
             )?,
             // r_core = 0 is the singular isothermal sphere, where the flat-curve formulas are exact.
             core_radius: non_negative("galaxy.core_radius_kpc", num(g.core_radius_kpc))?,
@@ -440,35 +442,49 @@ fn resolve_bar(b: &RawBar) -> Result<BarConfig, KeyError> {
     };
     let strength = num(b.strength);
     // A is a perturbation: the bar's azimuthal force over the halo's radial force at r_CR.
-    if !(strength.is_finite() && strength > 0.0 && strength < 1.0) {
+    if !(strength.is_finite() && strength >= bounds::BAR_STRENGTH_MIN && strength < 1.0) {
         return Err(KeyError::new(
             "bar.strength",
             strength,
-            "a finite number in (0, 1) (A: bar azimuthal force / halo radial force at co-rotation)",
+            format!(
+                "a number in [{:e}, 1) (A: bar azimuthal force / halo radial force at \
+                 co-rotation; physical lower bound: tau_lib grows as A^(-1/2), to 124 Gyr at \
+                 1e-6)",
+                bounds::BAR_STRENGTH_MIN
+            ),
         ));
     }
     let axis_y = num(b.ferrers_axis_ratio_y);
     let axis_z = num(b.ferrers_axis_ratio_z);
-    // The triaxial Ferrers formulas (Pfenniger 1984) need a > b > c.
-    if !(axis_y.is_finite() && axis_y > 0.0 && axis_y < 1.0) {
+    // The triaxial Ferrers formulas (Pfenniger 1984) need a > b > c; c/a >= 0.01 is
+    // physical and keeps the shell quadrature accurate (`bounds::FERRERS_AXIS_RATIO_MIN`).
+    let q_min = bounds::FERRERS_AXIS_RATIO_MIN;
+    if !(axis_y.is_finite() && axis_y > q_min && axis_y < 1.0) {
         return Err(KeyError::new(
             "bar.ferrers_axis_ratio_y",
             axis_y,
-            "a finite number in (0, 1) (b/a, with a > b > c)",
+            format!("a number in ({q_min}, 1) (b/a, with a > b > c and c/a >= {q_min})"),
         ));
     }
-    if !(axis_z.is_finite() && axis_z > 0.0 && axis_z < axis_y) {
+    if !(axis_z.is_finite() && axis_z >= q_min && axis_z < axis_y) {
         return Err(KeyError::new(
             "bar.ferrers_axis_ratio_z",
             axis_z,
             format!(
-                "a finite number in (0, ferrers_axis_ratio_y = {axis_y}) (c/a, with a > b > c)"
+                "a number in [{q_min}, bar.ferrers_axis_ratio_y = {axis_y}) (c/a, with a > b > c; \
+                 physical: bars are 0.1-0.5 times as thick as long)"
             ),
         ));
     }
     let vertical_taper = match b.vertical_taper_kpc {
         None => None,
-        Some(z_b) => Some(positive("bar.vertical_taper_kpc", z_b)?),
+        Some(z_b) => Some(bounds::within(
+            "bar.vertical_taper_kpc",
+            z_b,
+            bounds::VERTICAL_TAPER_RANGE,
+            " kpc",
+            "physical: a bar's vertical scale is 0.1-1 kpc",
+        )?),
     };
     Ok(BarConfig {
         pattern_speed: positive("bar.pattern_speed_km_s_kpc", num(b.pattern_speed_km_s_kpc))?,
@@ -476,10 +492,19 @@ fn resolve_bar(b: &RawBar) -> Result<BarConfig, KeyError> {
         scale_length: positive("bar.scale_length_kpc", num(b.scale_length_kpc))?,
         normalisation,
         model,
-        ferrers_mass: positive("bar.ferrers_mass_msun", num(b.ferrers_mass_msun))?,
-        ferrers_semi_major_axis: positive(
+        ferrers_mass: bounds::within(
+            "bar.ferrers_mass_msun",
+            num(b.ferrers_mass_msun),
+            bounds::FERRERS_MASS_RANGE,
+            " M_sun",
+            "physical: below any barred dwarf to above a whole Milky Way",
+        )?,
+        ferrers_semi_major_axis: bounds::within(
             "bar.ferrers_semi_major_axis_kpc",
             num(b.ferrers_semi_major_axis_kpc),
+            bounds::FERRERS_AXIS_RANGE,
+            " kpc",
+            "physical: nuclear bars are ~0.1 kpc, the longest ~20 kpc",
         )?,
         ferrers_axis_ratio_y: axis_y,
         ferrers_axis_ratio_z: axis_z,
@@ -530,9 +555,11 @@ fn resolve_resonance(
             n_r,
             format!(
                 "an n_r whose resonance (with n_phi = {n_phi}) exists for \
-                 bar.pattern_speed_km_s_kpc = {} and galaxy.circular_velocity_km_s = {}; \
-                 this one does not: {reason}",
-                bar.pattern_speed, galaxy.circular_velocity
+                 bar.pattern_speed_km_s_kpc = {}, galaxy.circular_velocity_km_s = {} and \
+                 galaxy.core_radius_kpc = {}; this one does not: {reason}",
+                echoed(&bar.pattern_speed.to_string()),
+                echoed(&galaxy.circular_velocity.to_string()),
+                echoed(&galaxy.core_radius.to_string())
             ),
         )),
     }
@@ -615,7 +642,7 @@ fn resolve_subhaloes(s: &RawSubhaloes) -> Result<SubhaloConfig, KeyError> {
         Some(m) => Some(positive("subhaloes.wdm_mass_kev", m)?),
     };
     let star_speed = match s.star_speed_km_s {
-        Some(v) => positive("subhaloes.star_speed_km_s", v)?,
+        Some(v) => bounds::speed("subhaloes.star_speed_km_s", v, true)?,
         None => {
             return Err(KeyError::new(
                 "subhaloes.star_speed_km_s",
@@ -640,7 +667,7 @@ fn resolve_subhaloes(s: &RawSubhaloes) -> Result<SubhaloConfig, KeyError> {
                 "subhaloes.scale_radius_factor",
                 scale_radius_factor,
                 format!(
-                    "a factor f_s for which r_s(M) = scale_radius_at_1e8_kpc ({scale_radius_at_1e8}) x (M/1e8)^(1/2) x f_s lies in [{:e}, {:e}] kpc over the mass range; at M = {m:e} M_sun it is {r_s:e} kpc",
+                    "a factor f_s for which r_s(M) = subhaloes.scale_radius_at_1e8_kpc ({scale_radius_at_1e8:e}) x (M/1e8)^(1/2) x f_s lies in [{:e}, {:e}] kpc over the mass range; at M = {m:e} M_sun it is {r_s:e} kpc",
                     SCALE_RADIUS_RANGE.0, SCALE_RADIUS_RANGE.1
                 ),
             ));
@@ -667,20 +694,36 @@ fn resolve_subhaloes(s: &RawSubhaloes) -> Result<SubhaloConfig, KeyError> {
             num(s.wdm_suppression_exponent),
         )?,
         density_scale: positive("subhaloes.density_scale", num(s.density_scale))?,
-        velocity_dispersion: positive(
+        velocity_dispersion: bounds::speed(
             "subhaloes.velocity_dispersion_km_s",
             num(s.velocity_dispersion_km_s),
+            true,
         )?,
         star_speed,
         max_impact_parameter: positive(
             "subhaloes.max_impact_parameter_kpc",
             num(s.max_impact_parameter_kpc),
         )?,
-        host_r200: positive("subhaloes.host_r200_kpc", num(s.host_r200_kpc))?,
-        einasto_alpha: positive("subhaloes.einasto_alpha", num(s.einasto_alpha))?,
-        einasto_r_minus2_over_r200: positive(
+        host_r200: bounds::within(
+            "subhaloes.host_r200_kpc",
+            num(s.host_r200_kpc),
+            bounds::HOST_R200_RANGE,
+            " kpc",
+            "physical: from a dwarf galaxy's ~30 kpc to a galaxy cluster's ~2 Mpc",
+        )?,
+        einasto_alpha: bounds::within(
+            "subhaloes.einasto_alpha",
+            num(s.einasto_alpha),
+            bounds::EINASTO_ALPHA_RANGE,
+            "",
+            "physical: measured shapes are 0.1-1; numerical: Gamma(3/alpha) overflows below 0.0175",
+        )?,
+        einasto_r_minus2_over_r200: bounds::within(
             "subhaloes.einasto_r_minus2_over_r200",
             num(s.einasto_r_minus2_over_r200),
+            bounds::EINASTO_R_MINUS2_RANGE,
+            "",
+            "physical: 1/c, measured concentrations are ~1-30",
         )?,
         radial_normalisation,
         kick,

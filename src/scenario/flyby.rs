@@ -255,7 +255,11 @@ impl RawFlyby {
                 "flyby.impact_parameter_kpc",
                 get(d.impact_parameter_kpc),
             )?,
-            subhalo_speed: non_negative("flyby.subhalo_speed_km_s", get(d.subhalo_speed_km_s))?,
+            subhalo_speed: super::bounds::speed(
+                "flyby.subhalo_speed_km_s",
+                get(d.subhalo_speed_km_s),
+                false,
+            )?,
             geometry,
             frame,
             encounter_time: units::from_gyr(encounter),
@@ -282,7 +286,11 @@ impl RawFlyby {
                     get(d.grid_impact_parameter_max_kpc),
                 )?,
                 speeds: count("flyby.grid_speeds", d.grid_speeds.unwrap_or_default(), 1)?,
-                speed_max: positive("flyby.grid_speed_max_km_s", get(d.grid_speed_max_km_s))?,
+                speed_max: super::bounds::speed(
+                    "flyby.grid_speed_max_km_s",
+                    get(d.grid_speed_max_km_s),
+                    true,
+                )?,
                 slow_angles: count(
                     "flyby.grid_slow_angles",
                     d.grid_slow_angles.unwrap_or_default(),

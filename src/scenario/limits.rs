@@ -6,7 +6,7 @@
 //!   (r_res, epsilon, Delta I_half, tau_lib), P(r_res), N_loc(r_res), <u>, the encounter rate
 //!   Gamma = N_loc <u> pi b_max^2, the fixed-centre D_II (eq. `eq:diffusion`) and t_diff. Values
 //!   that each pass their own check can still give 0, NaN or infinity together
-//!   (`einasto_alpha = 0.01`: Gamma(3/alpha) overflows and P(r_res) is NaN;
+//!   (`host_r200_kpc = 1e-300`: r_-2^3 underflows and P(r_res) is infinite;
 //!   `mass_function_slope = 1e6`: (M/m0)^-alpha_DM overflows). The error names the key(s) the
 //!   quantity depends on that differ from the fiducial defaults (the likely culprits), and lists
 //!   the others.
@@ -163,25 +163,25 @@ pub fn check_derived(s: &Scenario) -> Result<(), KeyError> {
     }
     let r = res.radius;
     let pop = s.population();
+    let with = |a: &[&'static str], b: &[&'static str]| -> Vec<&'static str> {
+        a.iter().chain(b).copied().collect()
+    };
     let p = pop.radial.density(r);
     if !good(p) {
         return Err(derived_error(
             s,
             "P(r_res) (the subhalo density profile at r_res)",
             p,
-            &RADIAL,
+            &with(&RADIAL, &GALAXY_BAR),
         ));
     }
-    let with = |a: &[&'static str], b: &[&'static str]| -> Vec<&'static str> {
-        a.iter().chain(b).copied().collect()
-    };
     let n_loc = pop.local_number_density(r);
     if !good(n_loc) {
         return Err(derived_error(
             s,
             "N_loc(r_res) (the local number density of subhaloes)",
             n_loc,
-            &with(&MASS_FUNCTION, &RADIAL),
+            &[&MASS_FUNCTION[..], &RADIAL, &GALAXY_BAR].concat(),
         ));
     }
     let u = pop.velocities.mean_speed();

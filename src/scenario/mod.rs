@@ -5,6 +5,7 @@
 //! Layering: the scenario builds the physics objects (`halo()`, `bar()`, ...); physics modules
 //! never import this one.
 
+pub mod bounds;
 pub mod ensemble;
 pub mod error;
 mod file;
@@ -18,8 +19,8 @@ pub use ensemble::{EnsembleConfig, EnsembleMode, InitialCondition, SamplerKind};
 pub use error::{KeyError, ScenarioError};
 pub use file::{
     DEFAULT_SEED, FIDUCIAL_SOURCE, FIDUCIAL_TOML, HERNQUIST_SCALE_RADIUS_AT_1E8, LoadedFile,
-    MAX_SCENARIO_BYTES, PLUMMER_SCALE_RADIUS_AT_1E8, RawBar, RawGalaxy, RawResonance, RawScenario,
-    RawSubhaloes, load, loaded_files, parse,
+    MASS_RANGE, MAX_SCENARIO_BYTES, PLUMMER_SCALE_RADIUS_AT_1E8, RawBar, RawGalaxy, RawResonance,
+    RawScenario, RawSubhaloes, load, loaded_files, parse,
 };
 pub use flyby::FlybyConfig;
 pub use kick_response::KickResponseConfig;

@@ -18,7 +18,7 @@ pub fn spec(s: &Scenario) -> Result<ResponseSpec, ReportError> {
     let r = s.halo().v0 / s.bar.pattern_speed;
     let population = s.population();
     let quantiles = speed_quantiles(k.speeds);
-    let speeds = quantiles
+    let speeds: Vec<f64> = quantiles
         .iter()
         .map(|&p| flux_weighted_speed_quantile(&population.velocities, p))
         .collect();
@@ -29,15 +29,25 @@ pub fn spec(s: &Scenario) -> Result<ResponseSpec, ReportError> {
             k.impact_parameter_min
         )));
     }
+    let star_speed = host.halo.circular_velocity(r) + k.speed_offset;
+    let masses = log_spaced(k.mass_min, k.mass_max, k.masses);
+    let impact_parameters = log_spaced(k.impact_parameter_min, b_max, k.impact_parameters);
+    check_resolved(
+        &population.profile,
+        &masses,
+        &impact_parameters,
+        &speeds,
+        star_speed,
+    )?;
     Ok(ResponseSpec {
-        star_speed: host.halo.circular_velocity(r) + k.speed_offset,
+        star_speed,
         host,
         resonance,
         star_radius: r,
         profile: population.profile,
         velocities: population.velocities,
-        masses: log_spaced(k.mass_min, k.mass_max, k.masses),
-        impact_parameters: log_spaced(k.impact_parameter_min, b_max, k.impact_parameters),
+        masses,
+        impact_parameters,
         speed_quantiles: quantiles,
         speeds,
         samples: k.samples,
@@ -45,6 +55,49 @@ pub fn spec(s: &Scenario) -> Result<ResponseSpec, ReportError> {
         tolerance: k.tolerance,
         seed: s.seed,
     })
+}
+
+/// The weakest impulse |Delta v| = (2 G M/u) h(b) a cell may have, as a fraction of the star's
+/// speed v_*. Numerical: R = sum Delta I_sim^2 / sum Delta I_imp^2 divides by the measured
+/// change of the impulse-kicked orbit, and a kick below ~1e-16 v_* (one ulp of the star's
+/// velocity) is lost when it is added, so R was inf or NaN (`mass_min_msun = 1e-300`, or
+/// `impact_parameter_min_kpc = 1e-300`, where a Plummer kick vanishes as b). 1e-12 v_* keeps
+/// four decades above rounding; the fiducial grid's weakest cell (1e8 M_sun at b_max = 210 kpc) kicks by ~3e-5 v_*.
+pub const MIN_RESOLVED_IMPULSE: f64 = 1e-12;
+
+/// Every cell's impulse at least [`MIN_RESOLVED_IMPULSE`] v_*, or an error naming the keys.
+fn check_resolved(
+    profile: &crate::subhalo::SubhaloProfile,
+    masses: &[f64],
+    impact_parameters: &[f64],
+    speeds: &[f64],
+    star_speed: f64,
+) -> Result<(), ReportError> {
+    if !(star_speed.is_finite() && star_speed > 0.0) {
+        return Err(ReportError::Invalid(format!(
+            "kick_response.speed_offset_km_s: the star's speed v_c(r_res) + speed_offset_km_s is \
+             {star_speed} km/s; allowed: an offset that leaves it > 0"
+        )));
+    }
+    for &m in masses {
+        let r_s = profile.scale_radius(m);
+        for &b in impact_parameters {
+            for &u in speeds {
+                let dv = 2.0 * crate::units::G * m / u * profile.impulse_shape(b, r_s);
+                if !(dv.is_finite() && dv >= MIN_RESOLVED_IMPULSE * star_speed) {
+                    return Err(ReportError::Invalid(format!(
+                        "kick_response.mass_min_msun, kick_response.impact_parameter_min_kpc or \
+                         subhaloes.max_impact_parameter_kpc: the cell M = {m:e} M_sun, b = {b:e} \
+                         kpc, |u| = {u:e} km/s kicks by |Delta v| = {dv:e} km/s; allowed: a grid \
+                         whose every impulse is at least {MIN_RESOLVED_IMPULSE:e} of the star's \
+                         speed {star_speed:.4} km/s (numerical: a smaller kick is lost in the \
+                         rounding of the star's velocity and R = 0/0)"
+                    )));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The response of scenario `s` (pure; `tick` once per flyby, for a progress bar).

@@ -5,6 +5,9 @@
 //! Each test file uses only part of this module, hence the `dead_code` allowance.
 #![allow(dead_code)]
 
+/// Non-finite floats in reports, tables and debug dumps (tests/scenario_fuzz.rs).
+pub mod finite;
+
 use hdf5::types::{IntSize, TypeDescriptor, VarLenUnicode};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -66,7 +66,7 @@ fn wrong_type_is_refused_with_the_type_expected() {
 fn not_a_number_is_refused() {
     assert_names(
         "[bar]\nstrength = nan\n",
-        &["bar.strength", "NaN", "finite number in (0, 1)"],
+        &["bar.strength", "NaN", "finite number in [1e-6, 1)"],
     );
 }
 
@@ -86,7 +86,7 @@ fn negative_or_zero_masses_are_refused() {
     );
     assert_names(
         "[bar]\nferrers_mass_msun = 0.0\n",
-        &["bar.ferrers_mass_msun", "0", "finite number > 0"],
+        &["bar.ferrers_mass_msun", "0", "[1e3, 1e13] M_sun"],
     );
 }
 
@@ -110,7 +110,7 @@ fn negative_or_zero_radii_are_refused() {
     );
     assert_names(
         "[bar]\nvertical_taper_kpc = 0.0\n",
-        &["bar.vertical_taper_kpc", "0", "finite number > 0"],
+        &["bar.vertical_taper_kpc", "0", "[1e-2, 1e2] kpc"],
     );
 }
 
@@ -121,16 +121,20 @@ fn negative_or_zero_speeds_are_refused() {
         &[
             "subhaloes.velocity_dispersion_km_s",
             "-200",
-            "finite number > 0",
+            "(0, 299792.458) km/s",
         ],
     );
     assert_names(
         "[subhaloes]\nstar_speed_km_s = 0.0\n",
-        &["subhaloes.star_speed_km_s", "0", "finite number > 0"],
+        &["subhaloes.star_speed_km_s", "0", "(0, 299792.458) km/s"],
     );
     assert_names(
         "[galaxy]\ncircular_velocity_km_s = -230.0\n",
-        &["galaxy.circular_velocity_km_s", "-230", "finite number > 0"],
+        &[
+            "galaxy.circular_velocity_km_s",
+            "-230",
+            "(0, 299792.458) km/s",
+        ],
     );
     assert_names(
         "[bar]\npattern_speed_km_s_kpc = 0.0\n",
@@ -229,7 +233,7 @@ fn unknown_choices_are_refused_with_the_choices_allowed() {
 fn out_of_range_dimensionless_values_are_refused() {
     assert_names(
         "[bar]\nstrength = 1.5\n",
-        &["bar.strength", "1.5", "(0, 1)"],
+        &["bar.strength", "1.5", "[1e-6, 1)"],
     );
     assert_names(
         "[bar]\nferrers_axis_ratio_z = 0.5\n",
@@ -285,13 +289,14 @@ fn keys_that_would_make_results_nan_or_infinite_are_refused_by_name() {
     // or hours of quadrature together with the others.
     for (key, value, part) in [
         ("einasto_alpha", "0.01", "Gamma(3/alpha)"),
-        ("host_r200_kpc", "1e-300", "P(r_res)"),
+        ("host_r200_kpc", "1e-300", "[1e0, 1e4] kpc"),
+        ("density_scale", "1e-320", "D_II"),
         ("mass_function_slope", "1e6", "N_loc(r_res)"),
         ("mass_max_msun", "1e300", "[1e-6, 1e13] M_sun"),
         ("mass_min_msun", "5e-324", "[1e-6, 1e13] M_sun"),
         ("scale_radius_factor", "1e-300", "r_s(M)"),
         ("velocity_dispersion_km_s", "1e-300", "panels"),
-        ("velocity_dispersion_km_s", "1e300", "D_II"),
+        ("velocity_dispersion_km_s", "1e300", "speed of light"),
     ] {
         assert_names(
             &format!("[subhaloes]\n{key} = {value}\n"),
@@ -302,9 +307,9 @@ fn keys_that_would_make_results_nan_or_infinite_are_refused_by_name() {
 
 #[test]
 fn a_derived_quantity_names_only_the_keys_that_were_changed() {
-    // host_r200_kpc alone was set: the message names it and lists the others as defaults.
-    let m = message("[subhaloes]\nhost_r200_kpc = 1e-300\n");
-    assert!(m.contains("key `subhaloes.host_r200_kpc` = 1e-300"), "{m}");
+    // density_scale alone was set: the message names it and lists the others as defaults.
+    let m = message("[subhaloes]\ndensity_scale = 1e-320\n");
+    assert!(m.contains("key `subhaloes.density_scale` = 1e-320"), "{m}");
     assert!(m.contains("(at their defaults)"), "{m}");
 }
 

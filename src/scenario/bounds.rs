@@ -18,15 +18,17 @@ pub const SPEED_OF_LIGHT_KM_S: f64 = 299_792.458;
 /// from 0.88 Gyr at the fiducial A = 0.02 to 124 Gyr, nine Hubble times, at 1e-6 (29 times
 /// longer again with `normalisation = "as_printed"`): a weaker bar traps no star that
 /// librates within the age of the Universe. t_diff grows as A and Delta = (4/pi) tau_lib /
-/// t_diff as A^(-3/2), so near A ~ 1e-200 Delta overflowed (`run` printed Delta = inf and a
+/// t_diff as A^(-3/2), so below A ~ 3e-209 Delta overflowed (`run` printed Delta = inf and a
 /// NaN J Fokker-Planck prediction at A = 1e-320).
 pub const BAR_STRENGTH_MIN: f64 = 1e-6;
 
-/// `bar.ferrers_mass_msun`, M_sun. Physical: from 1e5 (below the stellar mass of any barred
-/// dwarf, ~1e7) to 1e13 (above a whole Milky Way, 6e10). Outside, the Ferrers bar's force
-/// leaves double precision (at 1e-320 its epsilon was 0 and tau_lib infinite; at 1e300 the
-/// fit's squared residuals overflowed and its table was NaN).
-pub const FERRERS_MASS_RANGE: (f64, f64) = (1e5, 1e13);
+/// `bar.ferrers_mass_msun`, M_sun. Physical: barred galaxies' bars are ~1e7-1e11 M_sun; the
+/// range runs from 1e3, light enough for the limit of a vanishing bar (a monopole shift of
+/// r_res by G M / v0^2 ~ 1e-7 kpc), to 1e13, above a whole Milky Way (6e10). Outside, the
+/// bar's force leaves double precision: at 1e-320 its epsilon was 0 and tau_lib infinite; at
+/// 1e300 the fit's squared residuals (forces ~ G M / R^2 ~ 1e293 (km/s)^2/kpc) overflowed
+/// and its table was NaN.
+pub const FERRERS_MASS_RANGE: (f64, f64) = (1e3, 1e13);
 
 /// `bar.ferrers_semi_major_axis_kpc`, kpc. Physical: nuclear bars are ~0.1-1 kpc, the longest
 /// bars ~20 kpc; 1 pc to 1 Mpc leaves three decades each side. Outside, a^3 in the central
@@ -76,10 +78,10 @@ pub const HOST_R200_RANGE: (f64, f64) = (1.0, 1e4);
 pub const DURATION_MIN_GYR: f64 = 1e-6;
 
 /// The smallest `ensemble.weak_kick_limit`, L / Delta I_half. Numerical: the hybrid's all-weak
-/// speed u0(M) = K M h_max / L overflowed for L ~ 1e-320 (the strong rate was NaN). Below
-/// ~1e-4 the fiducial hybrid already draws every encounter one by one (its strong rate grows
-/// as L^-2 until it is the exact sampler's 1833 per star per Myr), so 1e-6 refuses nothing
-/// useful: `sampler = "exact"` gives the same process.
+/// speed u0(M) = K M h_max / L overflowed for L ~ 1e-320 (the strong rate was NaN). Nothing
+/// useful is refused: the fiducial hybrid's strong rate, measured, is 0.060 per star per Myr at
+/// the default 0.02, 14 at 1e-4 and 785 at 1e-6, of the 1833 encounters the exact sampler
+/// draws, so at 1e-6 the hybrid is no cheaper than `sampler = "exact"`, the same process.
 pub const WEAK_KICK_LIMIT_MIN: f64 = 1e-6;
 
 /// `value` within [lo, hi], else an error naming `key`, the range in `unit`, and `why`.

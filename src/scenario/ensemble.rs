@@ -193,8 +193,9 @@ impl RawEnsemble {
                 limit,
                 format!(
                     "a fraction of Delta I_half in [{limit_min:e}, 1] (numerical: the hybrid's \
-                     all-weak speed K M h / L overflows as L -> 0; below ~1e-4 the hybrid draws \
-                     every encounter, as sampler = \"exact\" does)"
+                     all-weak speed K M h / L overflows as L -> 0; at 1e-6 the fiducial hybrid \
+                     already draws 785 of the 1833 encounters per star per Myr one by one, \
+                     no cheaper than sampler = \"exact\")"
                 ),
             ));
         }

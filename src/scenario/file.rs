@@ -447,7 +447,7 @@ fn resolve_bar(b: &RawBar) -> Result<BarConfig, KeyError> {
             "bar.strength",
             strength,
             format!(
-                "a number in [{:e}, 1) (A: bar azimuthal force / halo radial force at \
+                "a finite number in [{:e}, 1) (A: bar azimuthal force / halo radial force at \
                  co-rotation; physical lower bound: tau_lib grows as A^(-1/2), to 124 Gyr at \
                  1e-6)",
                 bounds::BAR_STRENGTH_MIN
@@ -497,7 +497,7 @@ fn resolve_bar(b: &RawBar) -> Result<BarConfig, KeyError> {
             num(b.ferrers_mass_msun),
             bounds::FERRERS_MASS_RANGE,
             " M_sun",
-            "physical: below any barred dwarf to above a whole Milky Way",
+            "physical: bars are ~1e7-1e11 M_sun; from a vanishing bar to above a whole Milky Way",
         )?,
         ferrers_semi_major_axis: bounds::within(
             "bar.ferrers_semi_major_axis_kpc",

@@ -292,10 +292,12 @@ pub fn non_finite_lines(text: &str) -> Vec<String> {
         .collect()
 }
 
-/// The lines of a `{:#?}` dump of `value` that hold a non-finite float, each with the field
-/// names above it (for result types that are not `Serialize`, such as the run summary).
+/// The fields of a `{:#?}` dump of `value` that hold a non-finite float, each as its path of
+/// field names (for result types that are not `Serialize`, such as the run summary; elements
+/// of a list are shown by the list's name).
 pub fn non_finite_debug_fields<T: fmt::Debug>(value: &T) -> Vec<String> {
     let dump = format!("{value:#?}");
+    // (indent, field name or "" for a type name or a list element) of the open brackets
     let mut stack: Vec<(usize, String)> = Vec::new();
     let mut bad = Vec::new();
     for line in dump.lines() {
@@ -304,21 +306,22 @@ pub fn non_finite_debug_fields<T: fmt::Debug>(value: &T) -> Vec<String> {
         while stack.last().is_some_and(|(i, _)| *i >= indent) {
             stack.pop();
         }
-        let field = body
-            .split(':')
-            .next()
-            .unwrap_or("")
-            .trim_end_matches(['{', '[', '(', ' '])
-            .to_string();
-        let value = body.split_once(": ").map_or(body, |(_, v)| v);
+        let (field, value) = match body.split_once(": ") {
+            Some((field, value)) => (field, value),
+            None => ("", body),
+        };
         let v = value.trim_end_matches(',');
         if matches!(v.trim_start_matches('-'), "NaN" | "inf") {
-            // the root's type name is not part of the path
-            let path: Vec<&str> = stack.iter().skip(1).map(|(_, f)| f.as_str()).collect();
-            bad.push(format!("{}.{field} = {v}", path.join(".")));
+            let path: Vec<&str> = stack
+                .iter()
+                .map(|(_, f)| f.as_str())
+                .chain([field])
+                .filter(|f| !f.is_empty())
+                .collect();
+            bad.push(format!("{} = {v}", path.join(".")));
         }
         if body.ends_with('{') || body.ends_with('[') || body.ends_with('(') {
-            stack.push((indent, field));
+            stack.push((indent, field.to_string()));
         }
     }
     bad

@@ -1,46 +1,59 @@
 //! Scenario fuzzer: every value the scenario validator accepts gives finite numbers in every
-//! output of every command, and every value it refuses is refused naming its key.
+//! output of every command, and every value it refuses is refused naming a key that was set.
 //!
-//! # What it draws
-//! A seeded generator (`rand_pcg::Pcg64`, seed [`SEED`]) draws each case as one command and
-//! one to four keys of [`KEYS`] set at once (each key at most once), on top of a cheap base
-//! ([`CHEAP`]: 4 stars over 20 Myr, a 0.3-Gyr flyby with one slow angle, a 1 x 1 x 1
-//! kick-response grid of 2 flybys). A float key's value is, with equal odds, one of
-//! - an edge of its accepted range (the library's own bound constants where it has them:
-//!   the bound itself, and one ulp inside and outside),
-//! - a subnormal (5e-324, 1e-320, 1e-310) or the smallest normal double,
-//! - a huge value (1e300, 1e308, `f64::MAX`),
-//! - a log-uniform value over [1e-300, 1e300], or within 10^-3..10^3 of the key's default,
-//! - zero, a negative value, NaN or infinity (these must be refused, naming the key);
+//! # What it draws (`scenario_fuzz/draw.rs`)
+//! A seeded generator (`rand_pcg::Pcg64`, seed [`SEED`]; the cases are drawn in order, then run
+//! in parallel) draws each case as one command and one to four keys of `draw::KEYS` (every
+//! `[galaxy]`, `[bar]`, `[resonance]`, `[subhaloes]` and `[ensemble]` key, the single flyby's
+//! and the kick-response grid's; one key in 4 cases of 10, two in 3, three in 2, four in 1),
+//! set at once on top of a cheap base (`draw::CHEAP`: 4 stars over 20 Myr with the exact
+//! sampler, a 0.3-Gyr flyby with one slow angle, a 1 x 1 x 1 kick-response grid of 2 flybys).
+//! A float key's value is, out of 10 draws:
+//! - 2: an edge of its accepted range (the library's own bound constants,
+//!   `erasure::scenario::bounds` and `MASS_RANGE`: the bound, one ulp inside and one outside),
+//!   or the smallest normal or subnormal double;
+//! - 1: a subnormal (5e-324, 1e-320, 1e-310), the smallest normal double or 1e-300;
+//! - 1: a huge value (1e300, 1e308, `f64::MAX`, just below the upper bound);
+//! - 1: log-uniform over the accepted range (over [1e-300, 1e300] for a key bounded only by
+//!   its sign);
+//! - 4: within 10^-3..10^3 of the key's default;
+//! - 1: zero, a negative value, NaN or an infinity, which must be refused.
 //!
-//! an integer key's value is 0, 1, 2, a value near its bounds or a negative one, and a text
-//! key's one of its choices or a word it does not know. The command is `analytic`, a small
-//! `run`, `flyby`, `ferrers-fit`, `kick-response` or a two-point `scan` varying one of the
-//! drawn keys, each through the library function the command calls (`erasure::report`).
+//! An integer key's value is 0, 1, 2, -1 or a value at or next to its bounds; a text key's one
+//! of its choices, or (1 in 8) a word it does not know. The command is `analytic`, a small `run`,
+//! `flyby`, `ferrers-fit`, `kick-response` or a two-point `scan` varying the first drawn key,
+//! weighted 2:3:4:2:4:1 against their cost, each through the library function the command
+//! calls (`erasure::report`).
 //!
 //! # What it asserts
-//! Per case, inside `catch_unwind` (a panic is reported with the case's keys and values):
-//! - a refusal names a key that the case set: the scenario error's `key` (or, for an error of
-//!   a report after validation, its text) is one of the case's keys;
+//! Per case, inside `catch_unwind` (a panic is reported with the case as `--set` flags):
+//! - a refusal names a key that the case set: the scenario error's key, or a `section.key` in
+//!   what it says is allowed (a bound on several keys names the others there); for an error of
+//!   a report after validation, its text;
 //! - an accepted scenario's report has no NaN or infinity anywhere: the report is walked by a
 //!   checking `serde::Serializer` (`common::finite`), which records the path of every
 //!   non-finite float (checking the JSON would not do: serde_json writes NaN as null); the run
 //!   summary, which is not `Serialize`, by its `{:#?}` dump; and the text table the command
-//!   prints, where the library has it (`erasure::output::table`, `scan_table`; the run's table
-//!   is built in the binary from the summary checked here), for the words NaN and inf.
+//!   prints where the library builds it (`erasure::output::table`, `scan_table`; the run's
+//!   table is built in the binary from the summary checked here), for the words NaN and inf.
+//!   Three statistics of an empty sample are the summary's NaN sentinels (the share of escapes
+//!   by a single kick when none escaped, the kurtosis of a mass bin without kicks, the error of
+//!   a zero Delta I_rms): they are checked only where their sample is not empty
+//!   ([`without_empty_samples`]).
 //!
-//! A case whose expected work is above a small budget ([`MAX_RUN_WORK`], or a flyby or
-//! kick-response grid larger than the cheap base's) is validated but not run, and counted.
+//! A run or scan point of more than [`MAX_RUN_WORK`] expected encounters plus steps, or a flyby
+//! or kick-response grid larger than the cheap base's, is validated but not run, and counted.
 //!
 //! # How many cases
-//! In CI: [`CI_CASES`] cases at the fixed seed, about 10 s with the test profile on one core
-//! (each case a few ms to 0.2 s). The long run is the same test with more cases (and any
-//! seed), `validation/README.md`:
-//! `ERASURE_FUZZ_CASES=5000 ERASURE_FUZZ_SEED=7 cargo test --locked --test scenario_fuzz -- --nocapture`.
+//! In CI: [`CI_CASES`] cases at the fixed seed, CI_TIME. The long run is the same test with
+//! more cases and another seed (`validation/README.md`):
+//! `ERASURE_FUZZ_CASES=5000 ERASURE_FUZZ_SEED=7 cargo test --locked --test scenario_fuzz -- --nocapture`;
+//! LONG_RUN.
 //!
 //! Every failure the fuzzer found became a case of
-//! `reproduced_and_fuzzer_found_scenarios_are_refused_naming_the_key_or_finite`, with what
-//! must happen: refused naming a given key, or finite output.
+//! `reproduced_and_fuzzer_found_scenarios_are_refused_naming_the_key_or_finite`
+//! (`scenario_fuzz/regressions.rs`), with what must happen: refused naming a given key, or
+//! finite output.
 
 mod common;
 
@@ -65,7 +78,8 @@ const SEED: u64 = 20_261_225;
 const CI_CASES: usize = 120;
 
 /// At most this many expected encounters plus pendulum steps in a fuzzed run (or per scan
-/// point): ~20 ms.
+/// point): ~15 ms at the exact sampler's 1.9e7 encounters per second, beside the ~0.2 s the
+/// run's predictions take to set up whatever its length.
 const MAX_RUN_WORK: f64 = 3e5;
 
 /// What a case gave.
@@ -350,6 +364,7 @@ fn every_accepted_fuzzed_scenario_gives_finite_output_and_every_refusal_names_it
             .position(|c| *c == case.command)
             .unwrap_or(0);
         seconds[which] += t;
+
         match outcome {
             Ok(Outcome::Refused(_)) => refused += 1,
             Ok(Outcome::Finite) => finite += 1,
@@ -360,7 +375,7 @@ fn every_accepted_fuzzed_scenario_gives_finite_output_and_every_refusal_names_it
     eprintln!(
         "scenario fuzz, seed {seed}: {cases} cases in {:.1} s (wall): {finite} run with finite output, \
          {refused} refused naming their key, {validated} accepted but too costly to run here, \
-         {} failures; CPU seconds by command {:?}",
+         {} failures; seconds in cases by command (cases overlap on the threads) {:?}",
         started.elapsed().as_secs_f64(),
         failures.len(),
         COMMANDS

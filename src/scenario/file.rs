@@ -442,7 +442,7 @@ fn resolve_bar(b: &RawBar) -> Result<BarConfig, KeyError> {
     };
     let strength = num(b.strength);
     // A is a perturbation: the bar's azimuthal force over the halo's radial force at r_CR.
-    if !(strength.is_finite() && strength >= bounds::BAR_STRENGTH_MIN && strength < 1.0) {
+    if !(bounds::BAR_STRENGTH_MIN..1.0).contains(&strength) {
         return Err(KeyError::new(
             "bar.strength",
             strength,

@@ -251,7 +251,11 @@ pub fn draw_float(rng: &mut Rng, default: f64, lo: Option<f64>, hi: Option<f64>)
             rng,
             &[1e300, 1e308, f64::MAX, hi.map_or(1e100, |h| h * 0.999)],
         ),
-        3 => log_uniform(rng, 1e-300, 1e300),
+        // log-uniform inside the accepted range where it has one, else over 600 decades
+        3 => match (lo, hi) {
+            (Some(lo), Some(hi)) if lo > 0.0 => log_uniform(rng, lo, hi),
+            _ => log_uniform(rng, 1e-300, 1e300),
+        },
         4 => default * 10f64.powf(rng.random_range(-3.0..3.0)),
         _ => *pick(
             rng,

@@ -16,7 +16,16 @@ pub enum Expect {
 /// `erasure::scenario::bounds` and `report::kick_response::MIN_RESOLVED_IMPULSE`, and the
 /// fuzzer's findings), each with what it must give now. A scan case varies its first key over
 /// the first value and `then`.
-pub const REGRESSIONS: &[(Command, &[(&str, &str)], Option<&str>, Expect)] = {
+/// One regression: the command, the keys set (`--set` syntax), for a scan the varied first
+/// key's second value, and what must happen.
+pub type Regression = (
+    Command,
+    &'static [(&'static str, &'static str)],
+    Option<&'static str>,
+    Expect,
+);
+
+pub const REGRESSIONS: &[Regression] = {
     use Command::*;
     use Expect::*;
     const ALPHA: &str = "subhaloes.einasto_alpha";

@@ -45,7 +45,9 @@
 //! or kick-response grid larger than the cheap base's, is validated but not run, and counted.
 //!
 //! # How many cases
-//! In CI: [`CI_CASES`] cases at the fixed seed, CI_TIME. The long run is the same test with
+//! In CI: [`CI_CASES`] cases at the fixed seed: 24 s of CPU (measured; 33-52 s of wall time on
+//! this project's two cores shared at load average ~9, so ~12 s on two idle cores). The long
+//! run is the same test with
 //! more cases and another seed (`validation/README.md`):
 //! `ERASURE_FUZZ_CASES=5000 ERASURE_FUZZ_SEED=7 cargo test --locked --test scenario_fuzz -- --nocapture`;
 //! LONG_RUN.

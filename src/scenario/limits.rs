@@ -13,6 +13,8 @@
 //! - **Quadrature cost**: V (before eq. `eq:diffusion`) uses panels of sigma/2 over
 //!   [0, v_* + 14 sigma], so 2 v_*/sigma + 28 panels: `velocity_dispersion_km_s = 1e-300`
 //!   would ask for 1e302. At most [`MAX_SPEED_PANELS`].
+//! - **Speed ratio**: (v_*/sigma)^2 at most [`MAX_SPEED_RATIO_SQUARED`], where the encounter
+//!   speed sampler's mixture weights stay within double precision.
 //! - **Work** of `erasure run`: the expected number of encounters, stars x Gamma x duration,
 //!   plus the pendulum steps, stars x (duration/tau_lib) x steps_per_libration, at most
 //!   [`MAX_RUN_WORK`]; of `flyby-grid`/`flyby-map`: at most [`MAX_FLYBY_ORBITS`] perturbed
@@ -30,6 +32,12 @@ use crate::units;
 /// At most this many Gauss-Legendre panels for the speed integral V (a hundred times the
 /// fiducial 2 x 230/200 + 28 = 30 would already be generous; this is 3000 times).
 pub const MAX_SPEED_PANELS: f64 = 1e5;
+
+/// At most this (v_*/sigma)^2. The Monte Carlo's encounter speeds are drawn from a mixture
+/// whose weights w_k (`montecarlo::encounter::FluxSpeedSampler`) sum to ~exp((v_*/sigma)^2);
+/// beyond (v_*/sigma)^2 ~ 709 the sum overflows and its construction never ends (the fuzzer's
+/// long run hung there at sigma ~ 8 km/s). 600 keeps the sum below ~1e261.
+pub const MAX_SPEED_RATIO_SQUARED: f64 = 600.0;
 
 /// At most this many expected encounters plus pendulum steps in one `erasure run`: about
 /// 6 days of one core at the exact sampler's measured 1.9e7 encounters per second (README).
@@ -204,6 +212,22 @@ pub fn check_derived(s: &Scenario) -> Result<(), KeyError> {
                  V takes 2 v_*/sigma + 28 panels, at most {MAX_SPEED_PANELS:e}",
                 (MAX_SPEED_PANELS - 28.0) / 2.0,
                 2.0 * v.star_speed / (MAX_SPEED_PANELS - 28.0),
+                v.star_speed
+            ),
+        ));
+    }
+    let a2 = (v.star_speed / v.sigma).powi(2);
+    if a2.is_nan() || a2 > MAX_SPEED_RATIO_SQUARED {
+        return Err(KeyError::new(
+            "subhaloes.velocity_dispersion_km_s",
+            v.sigma,
+            format!(
+                "at least v_*/{:.1} = {:.4} km/s with star_speed_km_s = {} (numerical: the \
+                 encounter speeds' mixture weights sum to ~exp((v_*/sigma)^2), which leaves \
+                 double precision beyond (v_*/sigma)^2 = 709; physical: a host's subhaloes \
+                 move at ~100-300 km/s)",
+                MAX_SPEED_RATIO_SQUARED.sqrt(),
+                v.star_speed / MAX_SPEED_RATIO_SQUARED.sqrt(),
                 v.star_speed
             ),
         ));

@@ -207,6 +207,20 @@ pub const REGRESSIONS: &[Regression] = {
             Refused("bar.vertical_taper_kpc"),
         ),
         (Flyby, &[("bar.vertical_taper_kpc", "0.01")], None, Finite),
+        // found by the fuzzer's long run: the speed sampler's mixture sum overflowed at
+        // (v_*/sigma)^2 > 709 and building it never ended (the run hung)
+        (
+            Run,
+            &[("subhaloes.velocity_dispersion_km_s", "8")],
+            None,
+            Refused("subhaloes.velocity_dispersion_km_s"),
+        ),
+        (
+            Run,
+            &[("subhaloes.velocity_dispersion_km_s", "9.5")],
+            None,
+            Finite,
+        ),
         // found by the fuzzer: refusals that named a key the case had not set
         (
             KickResponse,

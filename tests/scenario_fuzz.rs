@@ -50,7 +50,12 @@
 //! run is the same test with
 //! more cases and another seed (`validation/README.md`):
 //! `ERASURE_FUZZ_CASES=5000 ERASURE_FUZZ_SEED=7 cargo test --locked --test scenario_fuzz -- --nocapture`;
-//! LONG_RUN.
+//! run once at seed 7 with 3000 cases, it hung (the encounter speed sampler at
+//! (v_*/sigma)^2 > 709, now refused); with 2000 cases (226 s of wall time) it found 20
+//! failures: speed offsets up to 1e308 km/s (now bounded by c), refusals citing the star speed
+//! without its section (now named), one 1-star run (the small-sample statistics' NaN, now
+//! not drawn) and a cumulative t_diff printed as inf for a mass-function amplitude of 2e-308
+//! (not yet bounded).
 //!
 //! Every failure the fuzzer found became a case of
 //! `reproduced_and_fuzzer_found_scenarios_are_refused_naming_the_key_or_finite`

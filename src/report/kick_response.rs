@@ -86,8 +86,9 @@ fn check_resolved(
                 let dv = 2.0 * crate::units::G * m / u * profile.impulse_shape(b, r_s);
                 if !(dv.is_finite() && dv >= MIN_RESOLVED_IMPULSE * star_speed) {
                     return Err(ReportError::Invalid(format!(
-                        "kick_response.mass_min_msun, kick_response.impact_parameter_min_kpc or \
-                         subhaloes.max_impact_parameter_kpc: the cell M = {m:e} M_sun, b = {b:e} \
+                        "kick_response.mass_min_msun, kick_response.impact_parameter_min_kpc, \
+                         kick_response.speed_offset_km_s or subhaloes.max_impact_parameter_kpc: \
+                         the cell M = {m:e} M_sun, b = {b:e} \
                          kpc, |u| = {u:e} km/s kicks by |Delta v| = {dv:e} km/s; allowed: a grid \
                          whose every impulse is at least {MIN_RESOLVED_IMPULSE:e} of the star's \
                          speed {star_speed:.4} km/s (numerical: a smaller kick is lost in the \

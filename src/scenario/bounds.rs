@@ -120,3 +120,21 @@ pub fn speed(key: &str, value: f64, positive: bool) -> Result<f64, KeyError> {
         ))
     }
 }
+
+/// A star's speed offset dv from v_c (`flyby`, `kick_response`): |dv| below
+/// [`SPEED_OF_LIGHT_KM_S`], as every speed (at dv = 1e308 the orbit integration failed with a
+/// step-size underflow).
+pub fn speed_offset(key: &str, value: f64) -> Result<f64, KeyError> {
+    if value.abs() < SPEED_OF_LIGHT_KM_S {
+        Ok(value)
+    } else {
+        Err(KeyError::new(
+            key,
+            value,
+            format!(
+                "a speed in (-{SPEED_OF_LIGHT_KM_S}, {SPEED_OF_LIGHT_KM_S}) km/s (physical: \
+                 below the speed of light, as the Newtonian orbit needs)"
+            ),
+        ))
+    }
+}

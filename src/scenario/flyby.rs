@@ -3,7 +3,7 @@
 //!
 //! The subhalo profile and its r_s(M) relation come from `[subhaloes]`; the bar from `[bar]`.
 
-use super::error::{KeyError, finite, non_negative, positive};
+use super::error::{KeyError, non_negative, positive};
 use crate::orbit::flyby::{Frame, Geometry};
 use crate::units;
 use serde::{Deserialize, Serialize};
@@ -263,7 +263,10 @@ impl RawFlyby {
             geometry,
             frame,
             encounter_time: units::from_gyr(encounter),
-            speed_offset: finite("flyby.speed_offset_km_s", get(d.speed_offset_km_s))?,
+            speed_offset: super::bounds::speed_offset(
+                "flyby.speed_offset_km_s",
+                get(d.speed_offset_km_s),
+            )?,
             slow_angles: count("flyby.slow_angles", d.slow_angles.unwrap_or_default(), 1)?,
             delays: delays.iter().map(|&t| units::from_gyr(t)).collect(),
             duration: units::from_gyr(duration),

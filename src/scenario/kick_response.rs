@@ -12,7 +12,7 @@
 //! R by more than 0.003 of its standard error (validation/README_kicks.md), and costs 1.8 times
 //! as long. K = 40 crossing times: the tapered subhalo misses < 2/K^2 = 1.25e-3 of the kick.
 
-use super::error::{KeyError, finite, positive};
+use super::error::{KeyError, positive};
 use serde::{Deserialize, Serialize};
 
 /// Raw `[kick_response]` keys as written in the file.
@@ -136,7 +136,10 @@ impl RawKickResponse {
             )?,
             crossing_times,
             tolerance,
-            speed_offset: finite("kick_response.speed_offset_km_s", get(d.speed_offset_km_s))?,
+            speed_offset: super::bounds::speed_offset(
+                "kick_response.speed_offset_km_s",
+                get(d.speed_offset_km_s),
+            )?,
         })
     }
 }

@@ -208,7 +208,7 @@ pub fn check_derived(s: &Scenario) -> Result<(), KeyError> {
             "subhaloes.velocity_dispersion_km_s",
             v.sigma,
             format!(
-                "at least v_*/{:.0} = {:.3e} km/s with star_speed_km_s = {}: the speed integral \
+                "at least v_*/{:.0} = {:.3e} km/s with subhaloes.star_speed_km_s = {}: the speed integral \
                  V takes 2 v_*/sigma + 28 panels, at most {MAX_SPEED_PANELS:e}",
                 (MAX_SPEED_PANELS - 28.0) / 2.0,
                 2.0 * v.star_speed / (MAX_SPEED_PANELS - 28.0),
@@ -222,7 +222,7 @@ pub fn check_derived(s: &Scenario) -> Result<(), KeyError> {
             "subhaloes.velocity_dispersion_km_s",
             v.sigma,
             format!(
-                "at least v_*/{:.1} = {:.4} km/s with star_speed_km_s = {} (numerical: the \
+                "at least v_*/{:.1} = {:.4} km/s with subhaloes.star_speed_km_s = {} (numerical: the \
                  encounter speeds' mixture weights sum to ~exp((v_*/sigma)^2), which leaves \
                  double precision beyond (v_*/sigma)^2 = 709; physical: a host's subhaloes \
                  move at ~100-300 km/s)",

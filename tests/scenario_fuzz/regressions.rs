@@ -221,6 +221,26 @@ pub const REGRESSIONS: &[Regression] = {
             None,
             Finite,
         ),
+        // found by the long run: a speed offset of 1e308 km/s failed the orbit integration
+        (
+            Flyby,
+            &[("flyby.speed_offset_km_s", "1e308")],
+            None,
+            Refused("flyby.speed_offset_km_s"),
+        ),
+        (
+            KickResponse,
+            &[("kick_response.speed_offset_km_s", "2.552982076462033e36")],
+            None,
+            Refused("kick_response.speed_offset_km_s"),
+        ),
+        // found by the long run: the speed-ratio refusal must name the star speed it cites
+        (
+            Run,
+            &[("subhaloes.star_speed_km_s", "136466.1716750415")],
+            None,
+            Refused("subhaloes.star_speed_km_s"),
+        ),
         // found by the fuzzer: refusals that named a key the case had not set
         (
             KickResponse,

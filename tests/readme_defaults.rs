@@ -146,7 +146,10 @@ fn readme_key_tables_state_the_programs_defaults() {
                 .any(|(s, k, _)| k == key && s.as_deref() == in_section)
         };
         match keys.as_object() {
-            None => assert!(listed(section, None), "`{section}` missing from docs/scenario_keys.md"),
+            None => assert!(
+                listed(section, None),
+                "`{section}` missing from docs/scenario_keys.md"
+            ),
             Some(keys) => {
                 for key in keys.keys() {
                     assert!(

@@ -3,7 +3,7 @@
 //!
 //! The subhalo profile and its r_s(M) relation come from `[subhaloes]`; the bar from `[bar]`.
 
-use super::error::{KeyError, finite, non_negative, positive, shortened};
+use super::error::{KeyError, non_negative, positive, shortened};
 use crate::orbit::flyby::{Frame, Geometry};
 use crate::units;
 use serde::{Deserialize, Serialize};
@@ -272,11 +272,18 @@ impl RawFlyby {
                 "flyby.impact_parameter_kpc",
                 get(d.impact_parameter_kpc),
             )?,
-            subhalo_speed: non_negative("flyby.subhalo_speed_km_s", get(d.subhalo_speed_km_s))?,
+            subhalo_speed: super::bounds::speed(
+                "flyby.subhalo_speed_km_s",
+                get(d.subhalo_speed_km_s),
+                false,
+            )?,
             geometry,
             frame,
             encounter_time: units::from_gyr(encounter),
-            speed_offset: finite("flyby.speed_offset_km_s", get(d.speed_offset_km_s))?,
+            speed_offset: super::bounds::speed_offset(
+                "flyby.speed_offset_km_s",
+                get(d.speed_offset_km_s),
+            )?,
             slow_angles: count("flyby.slow_angles", d.slow_angles.unwrap_or_default(), 1)?,
             delays: delays.iter().map(|&t| units::from_gyr(t)).collect(),
             duration: units::from_gyr(duration),
@@ -296,7 +303,11 @@ impl RawFlyby {
                     get(d.grid_impact_parameter_max_kpc),
                 )?,
                 speeds: count("flyby.grid_speeds", d.grid_speeds.unwrap_or_default(), 1)?,
-                speed_max: positive("flyby.grid_speed_max_km_s", get(d.grid_speed_max_km_s))?,
+                speed_max: super::bounds::speed(
+                    "flyby.grid_speed_max_km_s",
+                    get(d.grid_speed_max_km_s),
+                    true,
+                )?,
                 slow_angles: count(
                     "flyby.grid_slow_angles",
                     d.grid_slow_angles.unwrap_or_default(),

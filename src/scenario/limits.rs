@@ -6,13 +6,15 @@
 //!   (r_res, epsilon, Delta I_half, tau_lib), P(r_res), N_loc(r_res), <u>, the encounter rate
 //!   Gamma = N_loc <u> pi b_max^2, the fixed-centre D_II (eq. `eq:diffusion`) and t_diff. Values
 //!   that each pass their own check can still give 0, NaN or infinity together
-//!   (`einasto_alpha = 0.01`: Gamma(3/alpha) overflows and P(r_res) is NaN;
+//!   (`host_r200_kpc = 1e-300`: r_-2^3 underflows and P(r_res) is infinite;
 //!   `mass_function_slope = 1e6`: (M/m0)^-alpha_DM overflows). The error names the key(s) the
 //!   quantity depends on that differ from the fiducial defaults (the likely culprits), and lists
 //!   the others.
 //! - **Quadrature cost**: V (before eq. `eq:diffusion`) uses panels of sigma/2 over
 //!   [0, v_* + 14 sigma], so 2 v_*/sigma + 28 panels: `velocity_dispersion_km_s = 1e-300`
 //!   would ask for 1e302. At most [`MAX_SPEED_PANELS`].
+//! - **Speed ratio**: (v_*/sigma)^2 at most [`MAX_SPEED_RATIO_SQUARED`], where the encounter
+//!   speed sampler's mixture weights stay within double precision.
 //! - **Work** of `erasure run`: the expected number of encounters, stars x Gamma x duration,
 //!   plus the pendulum steps, stars x (duration/tau_lib) x steps_per_libration, at most
 //!   [`MAX_RUN_WORK`]; of `flyby-grid`/`flyby-map`: at most [`MAX_FLYBY_ORBITS`] perturbed
@@ -32,6 +34,12 @@ use crate::units;
 /// At most this many Gauss-Legendre panels for the speed integral V (a hundred times the
 /// fiducial 2 x 230/200 + 28 = 30 would already be generous; this is 3000 times).
 pub const MAX_SPEED_PANELS: f64 = 1e5;
+
+/// At most this (v_*/sigma)^2. The Monte Carlo's encounter speeds are drawn from a mixture
+/// whose weights w_k (`montecarlo::encounter::FluxSpeedSampler`) sum to ~exp((v_*/sigma)^2);
+/// beyond (v_*/sigma)^2 ~ 709 the sum overflows and its construction never ends (the fuzzer's
+/// long run hung there at sigma ~ 8 km/s). 600 keeps the sum below ~1e261.
+pub const MAX_SPEED_RATIO_SQUARED: f64 = 600.0;
 
 /// At most this many expected encounters plus pendulum steps in one `erasure run`: about
 /// 6 days of one core at the exact sampler's measured 1.9e7 encounters per second (README).
@@ -165,25 +173,25 @@ pub fn check_derived(s: &Scenario) -> Result<(), KeyError> {
     }
     let r = res.radius;
     let pop = s.population();
+    let with = |a: &[&'static str], b: &[&'static str]| -> Vec<&'static str> {
+        a.iter().chain(b).copied().collect()
+    };
     let p = pop.radial.density(r);
     if !good(p) {
         return Err(derived_error(
             s,
             "P(r_res) (the subhalo density profile at r_res)",
             p,
-            &RADIAL,
+            &with(&RADIAL, &GALAXY_BAR),
         ));
     }
-    let with = |a: &[&'static str], b: &[&'static str]| -> Vec<&'static str> {
-        a.iter().chain(b).copied().collect()
-    };
     let n_loc = pop.local_number_density(r);
     if !good(n_loc) {
         return Err(derived_error(
             s,
             "N_loc(r_res) (the local number density of subhaloes)",
             n_loc,
-            &with(&MASS_FUNCTION, &RADIAL),
+            &[&MASS_FUNCTION[..], &RADIAL, &GALAXY_BAR].concat(),
         ));
     }
     let u = pop.velocities.mean_speed();
@@ -202,10 +210,26 @@ pub fn check_derived(s: &Scenario) -> Result<(), KeyError> {
             "subhaloes.velocity_dispersion_km_s",
             v.sigma,
             format!(
-                "at least v_*/{:.0} = {:.3e} km/s with star_speed_km_s = {}: the speed integral \
+                "at least v_*/{:.0} = {:.3e} km/s with subhaloes.star_speed_km_s = {}: the speed integral \
                  V takes 2 v_*/sigma + 28 panels, at most {MAX_SPEED_PANELS:e}",
                 (MAX_SPEED_PANELS - 28.0) / 2.0,
                 2.0 * v.star_speed / (MAX_SPEED_PANELS - 28.0),
+                v.star_speed
+            ),
+        ));
+    }
+    let a2 = (v.star_speed / v.sigma).powi(2);
+    if a2.is_nan() || a2 > MAX_SPEED_RATIO_SQUARED {
+        return Err(KeyError::new(
+            "subhaloes.velocity_dispersion_km_s",
+            v.sigma,
+            format!(
+                "at least v_*/{:.1} = {:.4} km/s with subhaloes.star_speed_km_s = {} (numerical: the \
+                 encounter speeds' mixture weights sum to ~exp((v_*/sigma)^2), which leaves \
+                 double precision beyond (v_*/sigma)^2 = 709; physical: a host's subhaloes \
+                 move at ~100-300 km/s)",
+                MAX_SPEED_RATIO_SQUARED.sqrt(),
+                v.star_speed / MAX_SPEED_RATIO_SQUARED.sqrt(),
                 v.star_speed
             ),
         ));
@@ -234,9 +258,23 @@ pub fn check_derived(s: &Scenario) -> Result<(), KeyError> {
         ));
     }
     let t = diffusion_time(res.half_width(), d);
+    let keys: Vec<&str> = [&all[..], &GALAXY_BAR].concat();
     if !good(t) {
-        let keys: Vec<&str> = [&all[..], &GALAXY_BAR].concat();
         return Err(derived_error(s, "t_diff", t, &keys));
+    }
+    // The cumulative tables (t_diff(<M), Delta(<M), ...) start a half decade or more above
+    // mass_min, and D_II(<M) grows with M: if t_diff is finite at a half decade above mass_min,
+    // it is finite on every row. (A tiny mass-function amplitude, 2.2e-308, left D_II(<M_max)
+    // and t_diff finite but t_diff(<1e6 M_sun) infinite.)
+    let m_low = (pop.mass_function.mass_min * 10f64.sqrt()).min(pop.mass_function.mass_max);
+    let t_low = diffusion_time(res.half_width(), diffusion_coefficient(&res, &pop, m_low));
+    if !good(t_low) {
+        return Err(derived_error(
+            s,
+            "t_diff(<M) at M a half decade above mass_min (the first row of the cumulative tables)",
+            t_low,
+            &keys,
+        ));
     }
     Ok(())
 }

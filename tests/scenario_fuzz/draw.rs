@@ -138,7 +138,7 @@ pub const KEYS: &[(&str, Kind)] = &[
         Kind::Text(&["within_r200", "all_space"]),
     ),
     ("subhaloes.kick", Kind::Text(&["fixed_centre", "tidal"])),
-    ("ensemble.stars", Kind::Int { lo: 5, hi: 6 }),
+    ("ensemble.stars", Kind::Int { lo: 1, hi: 6 }),
     ("ensemble.mode", Kind::Text(&["pendulum", "free"])),
     (
         "ensemble.initial",
@@ -275,8 +275,8 @@ pub fn draw_value(rng: &mut Rng, kind: Kind) -> Value {
     match kind {
         Kind::Float { default, lo, hi } => Value::Float(draw_float(rng, default, lo, hi)),
         Kind::Int { lo, hi } => {
-            // below lo only lo - 1, 0 and -1: `ensemble.stars` starts at 4 because the
-            // statistics of 1 to 3 stars are the small-sample work's, not this fuzzer's
+            // below lo only lo - 1, 0 and -1; `ensemble.stars` from 1, where the statistics a
+            // sample does not define are reasons, not NaN
             let choices = [lo, lo + 1, hi - 1, hi, hi + 1, lo - 1, 0, -1];
             Value::Integer(*pick(rng, &choices))
         }

@@ -1,7 +1,7 @@
-//! Time per 8-Gyr perturbed flyby orbit (DOP853, the star of DESIGN.md 2.6, a 1e8 M_sun Plummer
+//! Time per 8-Gyr perturbed flyby orbit (DOP853, the star of docs/design.md 2.6, a 1e8 M_sun Plummer
 //! subhalo at b = r_s, |w| = 200 km/s, vertical) and the relative Jacobi error the same
 //! integrator reaches on the unperturbed orbit, for the analytic and the Ferrers bar at rtol =
-//! atol = 1e-12 and 1e-8. Reference (DESIGN.md 2.6): Agama's DOP853 takes ~25-35 ms per orbit
+//! atol = 1e-12 and 1e-8. Reference (docs/design.md 2.6): Agama's DOP853 takes ~25-35 ms per orbit
 //! at 1e-12 and 12-16 ms at 1e-8 on this kind of machine.
 //!
 //! Run: `cargo bench --bench orbit` (one core; a few seconds).

@@ -2,7 +2,7 @@
 //! with the Galactic bar? A seeded Monte Carlo of subhalo encounters kicking stars librating in
 //! the resonance pendulum, beside the analytic diffusion model and test-particle flybys of
 //! Davies, Dillamore, Belokurov & Necib, "The erasure of Galactic bar resonances by dark matter
-//! subhaloes" (the paper; `shared/paper/erasure_of_bar_resonances.tex`).
+//! subhaloes" (the paper, 2026; its equations are cited by their LaTeX labels).
 //!
 //! Layers, each using only those above it in this list:
 //! `units`, `rng`, `math` -> `galaxy` -> `resonance` -> `subhalo` -> `diffusion`, `montecarlo`,

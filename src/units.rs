@@ -2,7 +2,7 @@
 //!
 //! The derived time unit is 1 kpc/(km/s) = 977.792 Myr, so a pattern speed in km/s/kpc is
 //! already internal. Actions are kpc km/s. Only the scenario loader and the writers convert;
-//! every factor they use lives here and is built from defining values (DESIGN.md section 1).
+//! every factor they use lives here and is built from defining values (docs/design.md section 1).
 
 /// Metres in one kiloparsec (IAU 2015 B2 parsec, exact by definition of the au and the parsec:
 /// 3.0856775814913673e19 m, which is also the nearest f64).
@@ -63,7 +63,7 @@ mod tests {
 
     #[test]
     fn gravitational_constant_matches_design_value() {
-        // DESIGN.md section 1 quotes G = 4.300917270e-6 kpc (km/s)^2 / M_sun.
+        // docs/design.md section 1 quotes G = 4.300917270e-6 kpc (km/s)^2 / M_sun.
         assert!((G / 4.300_917_270e-6 - 1.0).abs() < 1e-9, "G = {G:e}");
     }
 

@@ -1,6 +1,6 @@
 //! `erasure analytic`: the JSON interface, its agreement with the library, and the paper's
-//! Table `tab:resonances` (issue 2, items 4-5); the bars side by side and the Ferrers bar's
-//! resonance (issue 4, item 2; DESIGN.md 2.6).
+//! Table `tab:resonances`; the bars side by side and the Ferrers bar's
+//! resonance (docs/design.md 2.6).
 
 use erasure::report::analytic::{cumulative_masses, half_width_ratios};
 use erasure::report::paper::{TABLE1_HALF_WIDTH_RATIOS, TABLE1_RESONANCES};
@@ -52,7 +52,7 @@ fn json_has_exactly_the_documented_keys() {
     assert_eq!(
         keys(&json),
         set(&[
-            // Issue 7: one provenance in every output, the model in words, the erasure mass.
+            // One provenance in every output, the model in words, the erasure mass.
             "provenance",
             "scenario_source",
             "description",
@@ -63,11 +63,11 @@ fn json_has_exactly_the_documented_keys() {
             "half_width_ratios",
             "population",
             "cumulative",
-            // Issue 4's extension of issue 2's object: the bars side by side.
+            // The bars side by side.
             "bars",
-            // Issue 3's: the tidal D_II beside the fixed-centre one.
+            // The tidal D_II beside the fixed-centre one.
             "tidal",
-            // Issue 10's: where D_II comes from, by impact-parameter band.
+            // Where D_II comes from, by impact-parameter band.
             "d_ii_share_by_impact_parameter",
         ])
     );
@@ -265,7 +265,7 @@ fn independent_erasure_mass(scenario: &Scenario) -> Option<f64> {
 
 #[test]
 fn erasure_mass_is_null_for_the_fiducial_bar_and_near_1e8_for_the_printed_one() {
-    // DESIGN.md 2.4: with the consistent (corotation) bar the paper's own formulae give
+    // docs/design.md 2.4: with the consistent (corotation) bar the paper's own formulae give
     // t_diff(<1e10 M_sun) far above the 8 Gyr bar age, so no mass erases co-rotation; the printed
     // bar formula puts the crossing near 1e8 M_sun (the paper's headline).
     let fiducial = analytic_json(&[]);

@@ -1,4 +1,4 @@
-//! Integration tests of the analytic diffusion model (paper `sec:many_subhaloes`, DESIGN.md 2.4):
+//! Integration tests of the analytic diffusion model (paper `sec:many_subhaloes`, docs/design.md 2.4):
 //! the factorised D_II = 2 pi (r G/n_phi)^2 P V I against a brute-force integral of the rate
 //! density that builds every encounter's vectors, so that the lambda(u) and B(M) factorisation
 //! is checked rather than reused.

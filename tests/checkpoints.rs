@@ -1,4 +1,4 @@
-//! Checkpoints and faults (issue 12 items 4 and 5): `erasure run --checkpoint FILE
+//! Checkpoints and faults: `erasure run --checkpoint FILE
 //! --checkpoint-every-gyr X` and `erasure resume FILE`.
 //!
 //! The bit-identity tests kill or signal a real child process mid-run, resume it, and compare
@@ -335,7 +335,7 @@ fn unwritable_and_vanishing_paths_stop_the_run_naming_the_file() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// A full disk (issue 12 item 5): the checkpoint on a 4 MB tmpfs mounted in a private mount
+/// A full disk: the checkpoint on a 4 MB tmpfs mounted in a private mount
 /// namespace (`unshare -rm`, so nothing outside the test's shell sees it, and it vanishes with
 /// the shell; skipped with a message where the machine allows no such mount). The up-front
 /// check passes (one checkpoint of ~2.5 MB fits) and so does the first save, but the second,

@@ -1,4 +1,4 @@
-//! Fault tests (issue 8): the built binary run by a hostile user, in a temporary directory,
+//! Fault tests: the built binary run by a hostile user, in a temporary directory,
 //! on tiny scenarios (each test a few seconds at most). Every defect of the issue is here as a
 //! regression test: outputs that would destroy data are refused and leave the directory as it
 //! was, a full disk is named plainly and loses only the file, signals leave no temporary file

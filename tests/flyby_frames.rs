@@ -1,4 +1,4 @@
-//! Flybys in the Galactic-centre frame (issue 10 item 2, DESIGN.md 2.7): the star feels the
+//! Flybys in the Galactic-centre frame (docs/design.md 2.7): the star feels the
 //! host plus the subhalo's acceleration minus the subhalo's acceleration at the centre.
 //!
 //! Limits: in the impulsive limit (a fast, close passage) each frame's Delta L_z is its own
@@ -15,7 +15,7 @@ use erasure::units;
 
 const DELAYS_GYR: [f64; 6] = [0.0, 0.01, 0.025, 0.1, 0.5, 1.0];
 
-/// The star of DESIGN.md 2.6 in the A = 0.02 analytic bar (tapered, z_b = 1 kpc, since the
+/// The star of docs/design.md 2.6 in the A = 0.02 analytic bar (tapered, z_b = 1 kpc, since the
 /// encounters are vertical), 2 Gyr at rtol = atol = 1e-11.
 fn setup(frame: Frame) -> FlybySetup {
     let halo = CoredLogHalo::new(230.0, 0.1);

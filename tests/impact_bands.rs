@@ -1,4 +1,4 @@
-//! Where D_II comes from (issue 10 item 1): its share by impact-parameter band, fixed-centre and
+//! Where D_II comes from: its share by impact-parameter band, fixed-centre and
 //! tidal, checked against independent computations of the same integrals.
 
 use erasure::diffusion;

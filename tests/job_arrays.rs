@@ -1,4 +1,4 @@
-//! Job arrays without MPI (issue 12 item 2): `erasure run --star-range A..B --partial PART.h5`
+//! Job arrays without MPI: `erasure run --star-range A..B --partial PART.h5`
 //! and `erasure merge PART.h5... --out RUN.h5`. The merged run must equal one run bit for bit
 //! (every HDF5 dataset and root attribute, and the JSON, provenance's command line aside) for
 //! 2 and 3 parts in any argument order; every refusal of `erasure merge` is exercised, each

@@ -1,4 +1,4 @@
-//! The impulse calibrated from orbits (issue 10 items 3-4; `orbit::kick_response`,
+//! The impulse calibrated from orbits (`orbit::kick_response`,
 //! `diffusion::calibrated`, `erasure kick-response`).
 
 use erasure::diffusion::calibrated::{ResponseTable, calibrated_diffusion_coefficient};

@@ -1,7 +1,7 @@
 //! The Monte Carlo's diffusion coefficient against the analytic D_II, fixed-centre and tidal.
 //!
 //! D_measured = <X^2>/(2t) from the per-star kick sums X, with the standard error from the
-//! spread of X^2 over stars (DESIGN.md 2.5). A single kick's fourth moment diverges
+//! spread of X^2 over stars (docs/design.md 2.5). A single kick's fourth moment diverges
 //! logarithmically through the 1/u tail, which makes that error estimate unreliable; so both the
 //! Monte Carlo and the analytic D apply the same cut u >= 50 km/s (it removes 0.1% of the
 //! encounters and ~1% of D) and the mass range is 1e6..1e8 M_sun (<= 1e8, where the variance

@@ -1,4 +1,4 @@
-//! The hybrid sampler against the exact one (issue 9 item 2): two code paths that must agree.
+//! The hybrid sampler against the exact one: two code paths that must agree.
 //!
 //! 1. The split: no weak encounter exceeds the kick limit L (brute force over random geometries,
 //!    with a control that a boundary 20% too small is caught), b*(M, u) is monotone, the weak
@@ -543,7 +543,7 @@ fn mean_se(values: &[f64]) -> (f64, f64) {
 /// P(|X| > c sqrt(2 D t)) for c = 0.5, 1, 2 (D the analytic D of the population, only a scale);
 /// D_measured = <X^2>/(2t) and Delta I_rms = sqrt(<X^2>) (delta method), with standard errors
 /// from the spread of X^2 over stars. The heavy tail makes the last two errors unreliable
-/// (usually too small, DESIGN.md 2.5): they are kept because the issue asks for them, at
+/// (usually too small, docs/design.md 2.5): they are kept because the issue asks for them, at
 /// k = 5, and the tail probabilities and the KS test carry the distributional comparison.
 fn compare(a: &Outcome, b: &Outcome, d: f64, pendulum: bool) -> (f64, f64, String) {
     let mut z: Vec<(String, f64)> = Vec::new();

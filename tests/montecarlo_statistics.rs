@@ -1,4 +1,4 @@
-//! Statistics that hold at any N, and the streaming reduction (issue 9 items 3 and 4).
+//! Statistics that hold at any N, and the streaming reduction.
 //!
 //! - The reduction: the accumulator of a run is the same bits for 1, 2 and 3 threads, for any
 //!   split of the stars into contiguous ranges merged in either order, for the collected-records

@@ -1,11 +1,11 @@
-//! MPI ensembles (issue 12 item 1), only with `--features mpi` (`cargo test --features mpi
+//! MPI ensembles, only with `--features mpi` (`cargo test --features mpi
 //! --test mpi`; needs Open MPI's `mpirun`, installed by `.ci/install-deps`): `mpirun -n K
 //! erasure run` must give, for K = 1, 2, 3, the bits of the one-process run: every HDF5
 //! dataset and attribute (provenance's `command` aside, which is the same argv here
 //! anyway), the JSON, the table, and with `--per-star` the `/stars/` group; the ranks > 0 print
 //! nothing (stdout is exactly one run's). K = 3 over 2 stars leaves rank 0 with no star. A bad
 //! scenario fails on every rank and is said once, with no rank left waiting; ranks given
-//! different runs are refused. `mpirun -n K erasure scan` (issue 12 item 3) must give, for K =
+//! different runs are refused. `mpirun -n K erasure scan` must give, for K =
 //! 1, 2, 3 over 4 points and K = 3 over 2 points (rank 2 idle), the one-process scan's bits:
 //! every point's group, the summary table, the root attributes, the JSON and the table; a point
 //! that fails on rank 1 is said once by rank 0, naming the rank and the point, with a non-zero

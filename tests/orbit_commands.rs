@@ -30,7 +30,7 @@ fn flyby_json_on_the_embedded_scenario_has_one_entry_per_slow_angle_and_delay() 
         ] {
             assert!(row[key].as_f64().unwrap().is_finite(), "{key}");
         }
-        // Vertical encounter: |u| = sqrt(|w|^2 + v_star^2) >= v_star (DESIGN.md 2.6).
+        // Vertical encounter: |u| = sqrt(|w|^2 + v_star^2) >= v_star (docs/design.md 2.6).
         assert!(row["relative_speed_km_s"].as_f64().unwrap() >= 200.0);
     }
     let u = &v["unperturbed"];

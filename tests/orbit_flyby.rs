@@ -18,7 +18,7 @@ fn analytic_bar() -> AnalyticBar {
     AnalyticBar::new(0.02, 1.6, 35.0, BarNormalisation::Corotation, &halo())
 }
 
-/// The star of DESIGN.md 2.6 (dv = 10 km/s) in `bar`, at rtol = atol = `tolerance`.
+/// The star of docs/design.md 2.6 (dv = 10 km/s) in `bar`, at rtol = atol = `tolerance`.
 fn setup(bar: Bar3d, tolerance: f64) -> FlybySetup {
     let host = HostGalaxy { halo: halo(), bar };
     let resonance = match &host.bar {

@@ -13,7 +13,7 @@ fn halo() -> CoredLogHalo {
     CoredLogHalo::new(230.0, 0.1)
 }
 
-/// The authors' simulation bar (DESIGN.md 2.6): 10^9.15 M_sun, a = 3.5 kpc, b/a = 0.4, c/a = 1/3.5.
+/// The authors' simulation bar (docs/design.md 2.6): 10^9.15 M_sun, a = 3.5 kpc, b/a = 0.4, c/a = 1/3.5.
 fn authors_ferrers() -> FerrersBar {
     FerrersBar::new(10f64.powf(9.15), 3.5, 0.4, 1.0 / 3.5, 35.0).unwrap()
 }
@@ -182,7 +182,7 @@ fn ferrers_shell_integrals_are_converged_with_the_default_nodes() {
 
 #[test]
 fn authors_ferrers_bar_is_weak_at_corotation_as_design_states() {
-    // DESIGN.md 2.6: the authors' Ferrers bar has an m = 2 amplitude of "about 20 (km/s)^2" at
+    // docs/design.md 2.6: the authors' Ferrers bar has an m = 2 amplitude of "about 20 (km/s)^2" at
     // co-rotation (28 times below the A = 0.02 analytic bar's 529), its monopole moves
     // co-rotation out to "about 6.63 kpc" and its small-amplitude libration period is "about
     // 5 Gyr". Those are rounded numbers: 10% on epsilon and tau, 0.01 kpc on the radius.

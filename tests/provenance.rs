@@ -1,4 +1,4 @@
-//! One provenance in every output (issue 7 item 3): every command's `--json` carries a top-level
+//! One provenance in every output: every command's `--json` carries a top-level
 //! `"provenance"` object (command line, version, git commit, seed, resolved scenario TOML), its
 //! `scenario_toml` re-loaded gives the same result, and every HDF5 file carries the same record
 //! as root attributes. Small scenarios, the built binary, a private temporary directory.
@@ -191,7 +191,7 @@ fn datasets(group: &hdf5::Group, out: &mut Vec<(String, hdf5::Dataset)>) {
     }
 }
 
-/// The layout convention (issue 7 item 3): every dataset of every kind of HDF5 file the program
+/// The layout convention: every dataset of every kind of HDF5 file the program
 /// writes (run, merged run, job-array part, flyby grid and map, kick response) carries a
 /// non-empty `units` and `description` attribute, and every file the JSON provenance as root
 /// attributes.

@@ -1,4 +1,4 @@
-//! Rare events (`[rare_events]`, `montecarlo::rare`, issue 9 item 6): the run conditioned on k
+//! Rare events (`[rare_events]`, `montecarlo::rare`): the run conditioned on k
 //! encounters of a rare class, recombined with Poisson weights, equals the unconditioned run; the
 //! same recombination without removing the class from the ordinary process (double counting) is
 //! rejected; the class's rate and conditional law are those of the full process; the section's

@@ -1,4 +1,4 @@
-//! Parameter scans (issue 12 item 3): `erasure scan SCENARIO --vary KEY=V1,V2,... --out FILE`.
+//! Parameter scans: `erasure scan SCENARIO --vary KEY=V1,V2,... --out FILE`.
 //! Each point's group must hold exactly (bit for bit) what a plain `erasure run` with the same
 //! `--set` overrides writes, whatever the thread count; the summary must carry the run's and
 //! the analytic report's own numbers; a bad value anywhere must be refused before any point

@@ -1,5 +1,5 @@
 //! Every kind of bad scenario input is refused with a message that names the file, the key, the
-//! value and what is allowed (issue 2, item 2). Each test feeds one bad key to `scenario::parse`
+//! value and what is allowed. Each test feeds one bad key to `scenario::parse`
 //! and checks all four parts of the message.
 
 use erasure::scenario::{ScenarioError, parse};
@@ -281,7 +281,7 @@ fn missing_file_is_an_io_error_naming_the_path() {
     }
 }
 
-// ---- issue 8: derived quantities, bounds and message details ------------------------------
+// ---- derived quantities, bounds and message details --------- ------------------------------
 
 #[test]
 fn keys_that_would_make_results_nan_or_infinite_are_refused_by_name() {

@@ -1,5 +1,5 @@
-//! Scenario files: defaults, the shipped scenarios, the resolved record (issue 2, item 2), and
-//! the resonance of a Ferrers-barred scenario (issue 4, item 2; DESIGN.md 2.6).
+//! Scenario files: defaults, the shipped scenarios, the resolved record, and
+//! the resonance of a Ferrers-barred scenario (docs/design.md 2.6).
 
 use erasure::galaxy::BarNormalisation;
 use erasure::orbit::bar_fourier::{circular_velocity, m2_amplitude};
@@ -43,7 +43,7 @@ fn empty_file_equals_the_embedded_fiducial_scenario() {
 
 #[test]
 fn defaults_are_the_papers_fiducial_model() {
-    // The values listed in issue 2 (the paper's sec:discussion, eq. scale_radius, eq. shmf with
+    // The paper's fiducial values (the paper's sec:discussion, eq. scale_radius, eq. shmf with
     // the Aquarius m0, and the Einasto fit of Springel et al. 2008).
     let s = parse("", "empty.toml").unwrap();
     assert_eq!(s.seed, DEFAULT_SEED);
@@ -257,7 +257,7 @@ fn ferrers() -> Scenario {
 
 #[test]
 fn ferrers_resonance_has_the_numbers_design_states_for_the_authors_bar() {
-    // DESIGN.md 2.6 states these to the digits checked here: the authors' Ferrers bar has an
+    // docs/design.md 2.6 states these to the digits checked here: the authors' Ferrers bar has an
     // m = 2 amplitude "of only about 20 (km/s)^2" at co-rotation (one digit: 15..25), its
     // monopole raises v_c at r_res "by about 2 km/s" (1.5..2.5) and moves co-rotation "to about
     // 6.63 kpc" (three digits), and tau_lib is "about 5 Gyr" (4.5..5.5).
@@ -278,7 +278,7 @@ fn ferrers_resonance_has_the_numbers_design_states_for_the_authors_bar() {
     let host = s.host_galaxy().unwrap();
     let raised = circular_velocity(&host, res.radius) - s.halo().circular_velocity(res.radius);
     assert!((1.5..2.5).contains(&raised), "v_c raised by {raised} km/s");
-    // The analytic bar of the same scenario is the one DESIGN.md compares with (epsilon = 529).
+    // The analytic bar of the same scenario is the one docs/design.md compares with (epsilon = 529).
     let analytic = s
         .with_bar(BarModel::Analytic, BarNormalisation::Corotation)
         .resonance()

@@ -1,4 +1,4 @@
-//! Scenario overrides (issue 7 item 2): `--set KEY=VALUE` is editing the file. The JSON of a
+//! Scenario overrides: `--set KEY=VALUE` is editing the file. The JSON of a
 //! command with `--set` equals, to the bit, the JSON of the same command on the edited file
 //! (the provenance's command line aside), for keys of different sections and commands; a bad
 //! key or value through `--set` gives the file's error naming the key; derived defaults follow

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Job arrays (issue 12 item 2): wall time of one fiducial run of STARS stars (default 1e5) as one
+# Job arrays: wall time of one fiducial run of STARS stars (default 1e5) as one
 # process against the same run as a 2-part array (the two parts at once, 1 thread each, as two
 # array tasks on one 2-core machine) plus `erasure merge`, and checks that the merged JSON equals
 # the one run's (provenance's command line and the threads shown aside; the HDF5 datasets are

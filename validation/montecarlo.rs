@@ -1,4 +1,4 @@
-//! Validation of the encounter Monte Carlo (issue 3, item 10):
+//! Validation of the encounter Monte Carlo:
 //!
 //! ```text
 //! cargo run --release --example montecarlo_validation [STARS]     # default 48 stars

@@ -5,7 +5,7 @@
 //!
 //! (about a second after the build). See validation/README.md for how to read the output.
 //! Every variant below (bar normalisation, m0, P(r) normalisation, density scale, WDM, f_s,
-//! Hernquist, and the Ferrers bars of DESIGN.md 2.6) is built from the fiducial scenario by
+//! Hernquist, and the Ferrers bars of docs/design.md 2.6) is built from the fiducial scenario by
 //! overrides (`Scenario::with_overrides`, as `--set` does) and computed here; nothing is copied
 //! by hand.
 
@@ -470,10 +470,12 @@ fn main() {
     }
     println!("{t}");
 
-    // 7. The bars side by side (DESIGN.md 2.6, issue 4): the fiducial galaxy, co-rotation and
+    // 7. The bars side by side (docs/design.md 2.6): the fiducial galaxy, co-rotation and
     // CDM subhaloes with each bar; only r_res and epsilon (and so alpha, Delta I_half, tau_lib,
     // D_II through r_res) change.
-    println!("7. The bars side by side (DESIGN.md 2.6): fiducial halo, co-rotation, CDM subhaloes");
+    println!(
+        "7. The bars side by side (docs/design.md 2.6): fiducial halo, co-rotation, CDM subhaloes"
+    );
     println!("{}", bar_comparison_text(&bar_comparison(&fiducial)));
     let ferrers = scenario(&[("bar", "model", "\"ferrers\"")]);
     println!(

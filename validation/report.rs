@@ -52,7 +52,7 @@ fn main() -> anyhow::Result<()> {
          or claim (`src/report/paper.rs`, the tex's labels) or, for the Monte Carlo rows, the \
          prediction the measurement is tested against. Verdicts are decided by the code in \
          `report::figures::validation_rows` (tolerances stated in each verdict). The bar \
-         normalisation, pivot m0 and P(r) volume are the choices of DESIGN.md; rows are given for \
+         normalisation, pivot m0 and P(r) volume are the choices of docs/design.md; rows are given for \
          both the paper's bar formula as printed and ours where they differ.\n"
     )?;
     md.push_str(&validation_markdown(&rows));

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Scale benchmark (issue 9, benchmarks): wall time and peak memory of the fiducial CDM ensemble
+# Scale benchmark (benchmarks): wall time and peak memory of the fiducial CDM ensemble
 # (8 Gyr, hybrid sampler, the default) at 1e4, 1e5, 5e5 and 1e6 stars on 2 cores (a size the
 # scenario's work limit refuses is printed as refused and the script goes on; the hybrid is counted
 # by its own strong encounters and weak draws, so 1e6 fiducial stars are allowed), and the peak memory

@@ -1,5 +1,5 @@
 //! `erasure kick-response [SCENARIO] [--set KEY=VALUE] [--out FILE.h5] [--json]`: the impulse
-//! calibrated from test-particle flybys (issue 10 item 3). Load, compute
+//! calibrated from test-particle flybys. Load, compute
 //! (`report::kick_response`), render (JSON with its provenance, or
 //! `output::table::kick_response_text`), emit, then write the HDF5 file if asked.
 

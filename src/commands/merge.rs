@@ -1,5 +1,5 @@
-//! `erasure merge PART.h5... --out RUN.h5 [--json]`: join the parts of a job array (issue 12
-//! item 2), written by `erasure run --star-range A..B --partial PART.h5`, into the run they
+//! `erasure merge PART.h5... --out RUN.h5 [--json]`: join the parts of a job array,
+//! written by `erasure run --star-range A..B --partial PART.h5`, into the run they
 //! share: print its table (or JSON) as `erasure run` does and write RUN.h5 as `erasure run
 //! --out` does.
 //!

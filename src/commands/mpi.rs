@@ -1,4 +1,4 @@
-//! MPI ensembles (issue 12 item 1) and scans (item 3: "Scans" below), built only with
+//! MPI ensembles and scans ("Scans" below), built only with
 //! `--features mpi`: `mpirun -n K erasure run ...` splits the stars 0..N of the run into K
 //! contiguous ranges, rank r running the stars [floor(r N / K), floor((r + 1) N / K)) (each
 //! star's random stream is the one it has in one process: `rng` draws it from (seed, star
@@ -49,7 +49,7 @@
 //! job-array part (`--star-range`, `--partial`) is a one-process thing: refused under K > 1
 //! ranks, where the ranks split the stars themselves.
 //!
-//! Scans (`mpirun -n K erasure scan ...`, issue 12 item 3, [`Ranks::run_scan`]). Every rank
+//! Scans (`mpirun -n K erasure scan ...`, [`Ranks::run_scan`]). Every rank
 //! plans the whole scan (every point validated, as in one process: a bad value fails on every
 //! rank before the work, as above), then runs the points whose index i has i mod K = r
 //! ([`Ranks::points_of`]), one after another, each whole on its `--threads` (a point is never

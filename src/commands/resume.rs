@@ -1,4 +1,4 @@
-//! Checkpointed runs (issue 12 items 4 and 5).
+//! Checkpointed runs.
 //!
 //! `erasure run [SCENARIO] --checkpoint FILE.h5 --checkpoint-every-gyr X [--out RUN.h5]
 //! [--per-star] [--json]` runs the ensemble time-major (`montecarlo::checkpoint`: every star held
@@ -37,7 +37,7 @@
 //! (a non-zero status); a second signal ends it at once, as without a checkpoint
 //! (`output::h5file::defer_termination_signals`).
 //!
-//! Faults (item 5): before any computation the checkpoint path is vetted as every output is
+//! Faults: before any computation the checkpoint path is vetted as every output is
 //! (`h5file::check_output`: a directory without write permission, a read-only file, a missing
 //! directory, the scenario file, too little space, all refused by name); a checkpoint that cannot
 //! be written later (its directory vanished, the disk filled) stops the run with an error naming

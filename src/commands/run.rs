@@ -3,12 +3,12 @@
 //! optionally write the HDF5 file (with every star's final state under `/stars/` if
 //! `--per-star`). `--threads` never changes a number in the results.
 //!
-//! `erasure run [SCENARIO] --star-range A..B --partial PART.h5`: one part of a job array (issue
-//! 12 item 2): only the stars [A, B) of the run (0 <= A < B <= `[ensemble] stars`; every star's
+//! `erasure run [SCENARIO] --star-range A..B --partial PART.h5`: one part of a job array: only
+//! the stars [A, B) of the run (0 <= A < B <= `[ensemble] stars`; every star's
 //! random stream is the one it has in the whole run), their statistics written to PART.h5
 //! (`output::partial`) and no table; `erasure merge` (`commands::merge`) joins the parts.
 //!
-//! Order (issue 8): the output path is vetted (`output::h5file::check_output`: not the scenario
+//! Order: the output path is vetted (`output::h5file::check_output`: not the scenario
 //! file, not a special file, room for the estimated size) before the computation; the results
 //! are printed before the HDF5 file is written, so a failed write loses the file and nothing
 //! else. `--stars` goes through the scenario's validation like `[ensemble] stars`, and

@@ -1,5 +1,5 @@
 //! `erasure scan [SCENARIO] [--set K=V ...] --vary KEY=V1,V2,... [--vary ...] --out FILE.h5
-//! [--json] [--threads N] [--yes]`: a parameter scan (issue 12 item 3), the product of the
+//! [--json] [--threads N] [--yes]`: a parameter scan, the product of the
 //! `--vary` values, one Monte Carlo run per point (`report::scan`).
 //!
 //! Order: parse the axes; plan the scan, which validates every point's scenario and builds

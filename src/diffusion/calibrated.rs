@@ -1,4 +1,4 @@
-//! D_II with the impulse calibrated from orbits (issue 10 item 4, DESIGN.md 2.7).
+//! D_II with the impulse calibrated from orbits (docs/design.md 2.7).
 //!
 //! `erasure kick-response` measures, per (M, b, u) cell and kick frame, the response
 //! R = sum(Delta I_sim^2) / sum(Delta I_impulse^2) over Fisher directions, impact azimuths and

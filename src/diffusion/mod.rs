@@ -1,6 +1,6 @@
 //! The analytic slow-action diffusion model (paper `sec:many_subhaloes`, eqs. `eq:D_definition`,
 //! `eq:diffusion`, `eq:mass_integral`, `eq:t_diff`, `eq:total_I`,
-//! `eq:dimensionless_diffusion_strength`; DESIGN.md 2.4-2.5).
+//! `eq:dimensionless_diffusion_strength`; docs/design.md 2.4-2.5).
 //! D in kpc^2 (km/s)^2 per internal time unit; times internal.
 //!
 //! D_II = (1/2) integral dGamma <Delta I^2> with
@@ -80,7 +80,7 @@ pub fn diffusion_coefficient_between(
 
 /// D_II restricted to m_lo <= M <= m_hi and relative speeds u >= u_min (km/s): the same cut a
 /// Monte Carlo applies to its kicks to make a tight comparison despite the heavy 1/u tail
-/// (DESIGN.md 2.5). kpc^2 (km/s)^2 per internal time unit.
+/// (docs/design.md 2.5). kpc^2 (km/s)^2 per internal time unit.
 pub fn diffusion_coefficient_with_speed_cut(
     resonance: &Resonance,
     population: &SubhaloPopulation,
@@ -109,7 +109,7 @@ pub fn rms_action_change(d: f64, t: f64) -> f64 {
 }
 
 /// Survival probability of free diffusion (coefficient D, no pendulum) started at I_res between
-/// absorbing walls at I_res +- L, L = Delta I_half (DESIGN.md 2.5), dimensionless; 1 - S is the
+/// absorbing walls at I_res +- L, L = Delta I_half (docs/design.md 2.5), dimensionless; 1 - S is the
 /// escaped fraction. With tau = D t / L^2, the eigenfunction series
 ///
 /// ```text

@@ -1,4 +1,4 @@
-//! The analytic quadrupole bar, paper eqs. `eq:bar_potential`, `bar_radial`, DESIGN.md 2.1:
+//! The analytic quadrupole bar, paper eqs. `eq:bar_potential`, `bar_radial`, docs/design.md 2.1:
 //! dPhi(r, phi, t) = Phi_b(r) cos[2(phi - Omega_p t)].
 
 use super::CoredLogHalo;

@@ -1,5 +1,5 @@
 //! The host Galaxy: the cored logarithmic halo and the analytic bar (paper `sec:mathe_background`,
-//! DESIGN.md 2.1). Potentials in (km/s)^2, radii in kpc, frequencies in km/s/kpc.
+//! docs/design.md 2.1). Potentials in (km/s)^2, radii in kpc, frequencies in km/s/kpc.
 
 pub mod bar;
 pub mod halo;

@@ -1,4 +1,4 @@
-//! The streaming reduction of an ensemble (issue 9 item 4): everything the summary needs, in a
+//! The streaming reduction of an ensemble: everything the summary needs, in a
 //! mergeable, serialisable accumulator whose size does not depend on the number of stars or
 //! encounters.
 //!

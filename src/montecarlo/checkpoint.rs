@@ -1,4 +1,4 @@
-//! A run that can stop and continue (issue 12 item 4): the whole ensemble held in memory as
+//! A run that can stop and continue: the whole ensemble held in memory as
 //! serialisable per-star states, advanced epoch by epoch of simulated time, so that its state
 //! can be saved between epochs (`output::checkpoint`) and a resumed run ends with the bits of an
 //! uninterrupted one.

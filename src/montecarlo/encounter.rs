@@ -1,5 +1,5 @@
 //! The encounter process: exact samplers for one subhalo encounter and the slow-action kick it
-//! gives (paper `sec:many_subhaloes`, eq. `eq:dGamma`; DESIGN.md 2.4-2.5).
+//! gives (paper `sec:many_subhaloes`, eq. `eq:dGamma`; docs/design.md 2.4-2.5).
 //!
 //! A star at the resonance radius r sees a compound Poisson process of encounters of total rate
 //! Gamma = N_loc <u> pi b_max^2 (`SubhaloPopulation::encounter_rate`). One encounter draws, in
@@ -22,8 +22,8 @@
 //!
 //! Draw by draw (so another program can reproduce a star): every U is `rng.random::<f64>()` of
 //! rand 0.10, i.e. (next_u64 >> 11) * 2^-53 in [0, 1), and every E (and the waiting times) is
-//! rand_distr 0.6's `Exp1` (ziggurat). The exact sampler ([`ExactSampler`]'s `sample`; issue 9
-//! item 5 replaced the inversions by these folds, same laws):
+//! rand_distr 0.6's `Exp1` (ziggurat). The exact sampler ([`ExactSampler`]'s `sample`; these folds
+//! replaced the inversions, same laws):
 //! - mass ([`MassSampler::sample_by_exponential`]): [U (choose the envelope piece; WDM with
 //!   M_hm inside the range only)], E (folded into the piece; U instead for a piece nearly flat
 //!   in ln M), [U (accept; WDM only)], repeated until accepted;
@@ -40,7 +40,7 @@
 //!
 //! Then Delta v from the profile's impulse and Delta I = (r/n_phi) Delta v . e_phi
 //! (`KickModel::FixedCentre`), or with the impulse on the Galactic centre from the same straight
-//! line subtracted (`KickModel::Tidal`, DESIGN.md 2.4).
+//! line subtracted (`KickModel::Tidal`, docs/design.md 2.4).
 //!
 //! Local frame: e_R = (1, 0, 0), e_phi = (0, 1, 0), e_z = (0, 0, 1); the star moves with
 //! v_* e_phi, so u = w - v_* e_phi has mean direction -e_phi; the Galactic centre is at -r e_R.
@@ -58,7 +58,7 @@ use nalgebra::Vector3;
 use rand::{Rng, RngExt};
 use rand_distr::{Distribution, Exp1};
 
-/// In which frame the star is kicked (DESIGN.md 2.4).
+/// In which frame the star is kicked (docs/design.md 2.4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum KickModel {
     /// The paper: the Galactic centre held fixed; Delta v is the star's impulse.
@@ -349,7 +349,7 @@ pub fn fold_power_law(lo: f64, hi: f64, p: f64, e: f64) -> f64 {
 /// `Exp1` (the ziggurat of Marsaglia & Tsang 2000, exact: one 64-bit draw, a table look-up and a
 /// multiply in 98.9% of cases, a logarithm only in its base strip, 1/256 x 1.1% of draws). For
 /// the fiducial a = 1.15, one uniform and 3.2 exponentials per speed (2.8 used; the code says
-/// why one is discarded when k = 0) and no logarithm (issue 9 item 5; until then T was
+/// why one is discarded when k = 0) and no logarithm (until then T was
 /// -ln(U_1 ... U_{k+2}), one logarithm per speed, the same law). The normalisation sum_k w_k is
 /// summed once, to round-off.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -481,7 +481,7 @@ pub const FISHER_FOLD_MIN_CONCENTRATION: f64 = 1e-3;
 /// then E/xi mod 2 has exactly that law (the exponential is memoryless: with E/xi = 2K + Y, the
 /// remainder Y is independent of the integer K and has density proportional to e^(-xi y) on
 /// [0, 2)). One `Exp1` draw (ziggurat) replaces the uniform, the exponential and the logarithm of
-/// the inversion (issue 9 item 5).
+/// the inversion.
 ///
 /// Rounding: t = E x fl(1/xi) (or, in the exact sampler, E x fl(fl(1/u) fl(sigma^2/v_*))) has
 /// relative error <= 3 x 2^-53 (three roundings); K = floor(t/2) is exact (t/2 is), and t - 2K
@@ -625,7 +625,7 @@ impl ExactSampler {
     /// The same process restricted to encounters with u >= `u_min` (km/s): the rate is
     /// multiplied by P(u >= u_min) of the flux-weighted law and u is drawn from that law
     /// truncated (rejection from the full law: exact). Used to compare with an analytic D under
-    /// the same cut, which removes the heavy 1/u tail of the kick distribution (DESIGN.md 2.5).
+    /// the same cut, which removes the heavy 1/u tail of the kick distribution (docs/design.md 2.5).
     pub fn with_speed_cut(mut self, population: &SubhaloPopulation, u_min: f64) -> Self {
         let kept = 1.0 - population.velocities.flux_weighted_speed_cdf(u_min);
         self.rate *= kept;

@@ -1,7 +1,7 @@
 //! An exact, mergeable, serialisable sum of f64 values: a small Kulisch-style superaccumulator.
 //!
 //! Why: a floating-point sum folded in different groupings gives different bits, so a reduction
-//! over stars split across threads, MPI ranks or job-array parts (issue 12) would depend on the
+//! over stars split across threads, MPI ranks or job-array parts would depend on the
 //! partition. An exact sum does not: the sum of any multiset of finite f64 values is one real
 //! number, and [`ExactSum::to_f64`] rounds it once, correctly (to nearest, ties to even). So
 //! adding values in any order and merging partial sums in any grouping give the same bits.

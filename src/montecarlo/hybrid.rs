@@ -1,4 +1,4 @@
-//! The hybrid sampler (issue 9 item 1; DESIGN.md 2.5 "Large ensembles"): the encounter process
+//! The hybrid sampler (docs/design.md 2.5 "Large ensembles"): the encounter process
 //! split into strong encounters, sampled one by one exactly as [`ExactSampler`] does, and weak
 //! ones, whose summed kick over each interval is one Gaussian draw per mass decade.
 //!

@@ -1,4 +1,4 @@
-//! Where D_II comes from: its share by impact parameter (issue 10 item 1, DESIGN.md 2.7).
+//! Where D_II comes from: its share by impact parameter (docs/design.md 2.7).
 //!
 //! The same integrand as D_II, cut into bands of the star's impact parameter |b| (kpc):
 //!
@@ -242,7 +242,7 @@ pub struct BandShare {
     pub share_tidal: f64,
 }
 
-/// The bands of issue 10: [0, r_res], [r_res, 10], [10, 50], [50, b_max] kpc (an edge above b_max
+/// The bands reported: [0, r_res], [r_res, 10], [10, 50], [50, b_max] kpc (an edge above b_max
 /// or below the previous one is dropped, so the bands always tile [0, b_max]).
 pub fn standard_edges(resonance_radius: f64, max_impact_parameter: f64) -> Vec<f64> {
     let mut edges = vec![0.0];

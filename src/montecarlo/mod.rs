@@ -1,4 +1,4 @@
-//! The encounter Monte Carlo (DESIGN.md 2.5): sample the subhalo encounters a resonant star
+//! The encounter Monte Carlo (docs/design.md 2.5): sample the subhalo encounters a resonant star
 //! meets, kick an ensemble of stars librating in the resonance pendulum, and measure their
 //! diffusion and escape with standard errors, beside the analytic predictions.
 //!

@@ -1,9 +1,9 @@
-//! Predictions of the escaped fraction to set beside the Monte Carlo (DESIGN.md 2.5).
+//! Predictions of the escaped fraction to set beside the Monte Carlo (docs/design.md 2.5).
 //!
 //! (a) Free diffusion of x = I - I_res with diffusion coefficient D between absorbing walls at
 //!     +-L (L = Delta I_half), from x0: the survival probability is the sine series
 //!     S(t) = sum_{n odd} (4 / (n pi)) sin(n pi (x0 + L) / (2L)) exp(-n^2 pi^2 D t / (4 L^2)),
-//!     which for x0 = 0 is DESIGN.md's (4/pi) sum_k (-1)^k/(2k+1) exp(-(2k+1)^2 pi^2 D t/(4 L^2)).
+//!     which for x0 = 0 is docs/design.md's (4/pi) sum_k (-1)^k/(2k+1) exp(-(2k+1)^2 pi^2 D t/(4 L^2)).
 //!     For small D t the method of images is used instead (the series converges slowly there).
 //!
 //! (b) Slow diffusion inside the pendulum (Delta = (4/pi) tau_lib / t_diff << 1: many librations

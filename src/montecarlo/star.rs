@@ -1,5 +1,5 @@
 //! One star: its state (plain, serialisable: a checkpoint restores it bit for bit), its initial
-//! condition, and its advance through the encounter process (DESIGN.md 2.5).
+//! condition, and its advance through the encounter process (docs/design.md 2.5).
 //!
 //! Order of the draws from the star's stream `crate::rng::star_stream(seed, index)`:
 //! 1. the initial condition (`centre`: none; `island`: pairs (U_theta, U_x) until one is inside

@@ -3,7 +3,7 @@
 //!
 //! - D_measured(t) = <X^2> / (2 t), X the per-star sum of all kicks up to t. Its standard error is
 //!   the standard deviation of X^2 over stars / (2 t sqrt(N)) ([`mean_square`]); per-kick
-//!   variances are not used: one kick's fourth moment diverges (DESIGN.md 2.5), so their spread
+//!   variances are not used: one kick's fourth moment diverges (docs/design.md 2.5), so their spread
 //!   understates the error.
 //! - Its 68% interval ([`mean_square_ci68`]) is the chi-squared interval of a variance with
 //!   Satterthwaite's effective degrees of freedom. At small N (or with heavy-tailed X) the

@@ -1,5 +1,5 @@
 //! The analytic slow-action diffusion coefficient of tidal kicks (`kick = "tidal"`,
-//! DESIGN.md 2.4): the star's impulse minus the Galactic centre's from the same straight line.
+//! docs/design.md 2.4): the star's impulse minus the Galactic centre's from the same straight line.
 //!
 //! D = (1/2) integral dGamma Delta I^2 with dGamma = n(M) dM f(u) du p(u_hat | u) du_hat u d^2b
 //! (eq. `eq:dGamma`) and Delta I = (r/n_phi)(2GM/u) F(b) . e_phi, where in the plane

@@ -1,4 +1,4 @@
-//! What the analytic model needs from a bar in 3-D (DESIGN.md 2.6): the m = 2 amplitude of its
+//! What the analytic model needs from a bar in 3-D (docs/design.md 2.6): the m = 2 amplitude of its
 //! potential in the plane, the monopole-corrected circular velocity, and resonance radii in the
 //! full potential, so that epsilon, r_res and alpha can come from any bar (analytic or Ferrers).
 
@@ -75,7 +75,7 @@ pub fn resonance_radius(host: &HostGalaxy, order: ResonanceOrder, guess: f64) ->
 }
 
 /// The resonance `order` of the host's bar, for any bar: r_res from the full (azimuthally
-/// averaged) potential, epsilon = |Phi_2(r_res)| of the bar alone (DESIGN.md 2.6). alpha is then
+/// averaged) potential, epsilon = |Phi_2(r_res)| of the bar alone (docs/design.md 2.6). alpha is then
 /// the paper's flat-curve form with the halo's v_c at that radius (`Resonance::from_parts`),
 /// an approximation that ignores the bar monopole's (small) change to the rotation-curve slope.
 /// None if there is no bar or no resonance near the flat-curve radius.

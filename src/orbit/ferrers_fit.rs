@@ -1,6 +1,6 @@
 //! Fit a Ferrers (n = 2) bar to the analytic bar (paper `sec:simulations`: "parameters chosen so
 //! that the force along the major axis of the bar component alone matches that of the analytic
-//! model"; DESIGN.md 2.6).
+//! model"; docs/design.md 2.6).
 //!
 //! Least squares over radii R_k in [r_min, r_max] on the major axis (z = 0, t = 0):
 //! chi^2 = sum_k [F_F(R_k) - F_a(R_k)]^2 / sum_k F_a(R_k)^2, F = -dPhi/dx of the bar alone,

@@ -1,5 +1,5 @@
 //! One star and one subhalo, as in the paper's test-particle simulations (`sec:simulations`,
-//! DESIGN.md 2.6).
+//! docs/design.md 2.6).
 //!
 //! The star starts at x = (0, r_res, 0) with v = (-(v_c(r_res) + dv), 0, 0), r_res = v0/Omega_p
 //! (the flat-curve co-rotation radius) and v_c the halo's alone, whatever the bar, so every bar
@@ -10,7 +10,7 @@
 //! Slow angle: phi_slow = 2 (phi_star - Omega_p t), reduced to [0, 2 pi). With the bar's
 //! potential minimum on its major axis (phi_slow = 0), the co-rotation pendulum's stable point
 //! is phi_slow = pi (the minor axis, where the paper's H = alpha x^2/2 - epsilon cos phi with
-//! alpha < 0 puts it, DESIGN.md 2.2); the star starts there.
+//! alpha < 0 puts it, docs/design.md 2.2); the star starts there.
 //!
 //! The subhalo moves with velocity w in the Galactic frame (vertical: w = |w| e_z; in-plane:
 //! w parallel to the star's velocity at t_enc), placed so that its separation from the star's
@@ -20,7 +20,7 @@
 //! Frames ([`Frame`], `[flyby] frame`): `Inertial` (the paper: the Galactic centre held fixed,
 //! the star feels host + subhalo) or `GalacticCentre` (the rigid Galaxy falls freely towards the
 //! subhalo: the star feels host + a_sub(x) - a_sub(0), the frame in which the `tidal` kick of
-//! the Monte Carlo is defined; DESIGN.md 2.7). In both the subhalo moves on the same straight
+//! the Monte Carlo is defined; docs/design.md 2.7). In both the subhalo moves on the same straight
 //! line with velocity w relative to the centre, and the orbits start from the same state, so the
 //! two differ only by the centre's acceleration. The impulse each is compared with is its own:
 //! the star's straight-line impulse (inertial) or that impulse minus the centre's from the same
@@ -182,7 +182,7 @@ pub fn slow_angle(y: &[f64; 6], pattern_speed: f64, t: f64) -> f64 {
 }
 
 impl FlybySetup {
-    /// The initial state (x, v) of DESIGN.md 2.6.
+    /// The initial state (x, v) of docs/design.md 2.6.
     pub fn initial_state(&self) -> [f64; 6] {
         [0.0, self.star_radius, 0.0, -self.star_speed, 0.0, 0.0]
     }
@@ -426,7 +426,7 @@ pub fn impulse(encounter: &Encounter, b_vec: &Vector3<f64>, u: f64) -> Vector3<f
 
 /// The star's straight-line impulse minus the Galactic centre's (at the origin) from the same
 /// line, both seeing the relative velocity `u` (the rigid-pair tidal kick of
-/// `montecarlo::encounter`, DESIGN.md 2.4): the subhalo passes the star at b_vec + u t and the
+/// `montecarlo::encounter`, docs/design.md 2.4): the subhalo passes the star at b_vec + u t and the
 /// centre at x + b_vec + u t, whose part perpendicular to u is the centre's impact vector. km/s.
 pub fn tidal_impulse(
     encounter: &Encounter,
@@ -512,7 +512,7 @@ mod tests {
         assert!((r - 0.948_608_137_044_967_8).abs() < 1e-12, "{r}");
     }
 
-    /// The star of DESIGN.md 2.6 in the fiducial halo and analytic bar, at the default
+    /// The star of docs/design.md 2.6 in the fiducial halo and analytic bar, at the default
     /// tolerance (1e-12), over `gyr`.
     fn fiducial_setup(gyr: f64) -> FlybySetup {
         use crate::galaxy::{AnalyticBar, BarNormalisation, CoredLogHalo};

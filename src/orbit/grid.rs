@@ -1,4 +1,4 @@
-//! The paper's grid of flybys over (M, b, |w|) (`sec:comparison_results`, Table 2; DESIGN.md
+//! The paper's grid of flybys over (M, b, |w|) (`sec:comparison_results`, Table 2; docs/design.md
 //! 2.6) and the (M, r_s) map of Delta I / (2 Delta I_half) (`fig:DeltaI_grid`), in parallel.
 //!
 //! Every grid point averages Delta L_z over the slow angles of one shared unperturbed orbit, as

@@ -1,9 +1,9 @@
-//! Which encounters really kick: the impulse calibrated from test-particle orbits (issue 10
-//! item 3, DESIGN.md 2.7).
+//! Which encounters really kick: the impulse calibrated from test-particle orbits
+//! (docs/design.md 2.7).
 //!
 //! Over the part of encounter space that carries D_II (M from 1e8 to 1e10 M_sun, b log-spaced
 //! from 1 kpc to b_max, |u| at quantiles of the flux-weighted speed law u f(u)), each (M, b, u)
-//! cell flies `samples` subhaloes past the resonant star of DESIGN.md 2.6 (analytic or Ferrers
+//! cell flies `samples` subhaloes past the resonant star of docs/design.md 2.6 (analytic or Ferrers
 //! bar), in the inertial frame (Galactic centre fixed, the paper) and in the Galactic-centre
 //! frame (the star feels a_sub(x) - a_sub(0), where the `tidal` kick is defined), and compares
 //! the measured change of the slow action with the impulse of that frame (the star's
@@ -19,7 +19,7 @@
 //! period. Both frames use the same draws (a paired comparison).
 //!
 //! With tau = sqrt(b^2 + r_s^2)/u and K = `crossing_times`, the star starts at t = 0 from the
-//! state of DESIGN.md 2.6 (speed v_c(r_res) + dv); the encounter's closest approach is at
+//! state of docs/design.md 2.6 (speed v_c(r_res) + dv); the encounter's closest approach is at
 //! t_enc = U tau_lib + K tau, so the slow angle at t_enc is spread over a libration. The
 //! subhalo's line is placed at the star's state at t_enc in the local frame (e_R, e_phi, e_z):
 //! separation b_vec + u (t - t_enc) from the star's linearly extrapolated position, Galactic
@@ -43,7 +43,7 @@
 //! times spread evenly over three radial periods P_r = 2 pi/kappa after t_enc + K tau:
 //! delta_x = Delta L_z / n_phi and delta_theta = n_phi Delta phi (the slow angle's difference).
 //! Each pair is propagated back to t_enc with the pendulum's linearised flow about the stable
-//! point (DESIGN.md 2.2; H = alpha x^2/2 - epsilon cos theta, alpha < 0, stable point
+//! point (docs/design.md 2.2; H = alpha x^2/2 - epsilon cos theta, alpha < 0, stable point
 //! theta = pi): delta_theta' = -|alpha| delta_x, delta_x' = epsilon delta_theta, a rotation at
 //! omega = sqrt(|alpha| epsilon) of (delta_x, delta_y), delta_y = (omega/|alpha|) delta_theta,
 //!

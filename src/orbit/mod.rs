@@ -1,4 +1,4 @@
-//! Test-particle orbits in the barred Galaxy and subhalo flybys (DESIGN.md 2.6).
+//! Test-particle orbits in the barred Galaxy and subhalo flybys (docs/design.md 2.6).
 //!
 //! `dop853` (adaptive 8th-order Runge-Kutta with dense output) and `leapfrog` integrate;
 //! `potential` and `ferrers` are the 3-D, time-dependent potentials (inertial frame, bar

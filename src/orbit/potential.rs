@@ -1,5 +1,5 @@
 //! Three-dimensional, possibly time-dependent potentials for test-particle orbits, in the
-//! inertial Galactic frame with the Galactic centre fixed at the origin (DESIGN.md 2.6).
+//! inertial Galactic frame with the Galactic centre fixed at the origin (docs/design.md 2.6).
 //! Positions kpc, times kpc/(km/s), potentials (km/s)^2, accelerations (km/s)^2/kpc.
 
 use crate::galaxy::{AnalyticBar, CoredLogHalo};
@@ -40,7 +40,7 @@ pub(crate) fn from_bar_frame(v: &Vector3<f64>, angle: f64) -> Vector3<f64> {
     Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
 }
 
-/// The analytic bar of DESIGN.md 2.1 extended to 3-D as
+/// The analytic bar of docs/design.md 2.1 extended to 3-D as
 /// Phi = Phi_b(r) sin^2(theta) cos[2(phi - Omega_p t)] T(z), r spherical,
 /// = -C (x'^2 - y'^2) T(z) / (r + r_b)^5 in the bar frame, since Phi_b(r) = -C r^2/(r + r_b)^5.
 /// The sin^2(theta) = R^2/r^2 factor (as in Dehnen 2000, AJ 119, 800, and Chiba, Friske &
@@ -198,7 +198,7 @@ impl Potential for MovingSubhalo {
 }
 
 /// A perturber seen from the Galactic centre held as the origin of a rigid, freely falling
-/// Galaxy (the frame of the `tidal` kick, DESIGN.md 2.4 and 2.7): the star feels the perturber's
+/// Galaxy (the frame of the `tidal` kick, docs/design.md 2.4 and 2.7): the star feels the perturber's
 /// acceleration minus the perturber's acceleration at the centre, a(x, t) - a(0, t), the tidal
 /// field plus the inertial force of the accelerated frame. Its potential is
 /// Phi(x, t) - Phi(0, t) + x . a(0, t), whose gradient gives exactly that; the subtraction of

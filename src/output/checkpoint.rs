@@ -1,4 +1,4 @@
-//! The checkpoint file of `erasure run --checkpoint FILE` (issue 12 item 4): the whole state of
+//! The checkpoint file of `erasure run --checkpoint FILE`: the whole state of
 //! a time-major run (`montecarlo::checkpoint::RunState`: every star's state and random stream,
 //! how far each star has got, the accumulator of what they have recorded) with the provenance
 //! and the flags the run was started with, so that `erasure resume FILE` needs nothing else.

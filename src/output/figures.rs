@@ -1,7 +1,7 @@
-//! The paper's figures (issue 11), drawn from typed results: analytic reports of scenario
+//! The paper's figures, drawn from typed results: analytic reports of scenario
 //! variants and the figure data of `report::figures`. Each figure is named after its LaTeX
 //! label (`fig:separatrix` -> `fig_separatrix.png` / `.svg`). Where a curve depends on a choice
-//! DESIGN.md settles (the bar normalisation, the mass-function pivot m0, the volume P(r) is
+//! docs/design.md settles (the bar normalisation, the mass-function pivot m0, the volume P(r) is
 //! normalised over), the paper's choice and ours are both drawn and labelled.
 //!
 //! Nothing here computes physics: every number comes from a report.
@@ -290,7 +290,7 @@ pub fn analytic_figures(base: &Scenario, note: &str) -> Result<Vec<Figure>, Figu
     ])
 }
 
-// ---- Monte Carlo figures (issue 11 item 3): drawn from `RunSummary`s of `report::figures::mc_runs`.
+// ---- Monte Carlo figures: drawn from `RunSummary`s of `report::figures::mc_runs`.
 
 use crate::montecarlo::summary::RunSummary;
 use crate::report::figures::McRun;
@@ -923,7 +923,7 @@ pub fn all_figures(
     })
 }
 
-// ---- Figures from reports already computed (issue 11 item 3, no Monte Carlo).
+// ---- Figures from reports already computed (no Monte Carlo).
 
 /// `fig_d_ii_share_by_impact_parameter`: the share of D_II(<mass_max) from each impact-parameter
 /// band, fixed-centre and tidal kicks (each normalised by its own total), drawn at the band's
@@ -1380,7 +1380,7 @@ pub fn fig_orbits_more(orbits: &[FlybyOrbit], note: &str) -> Figure {
     }
 }
 
-// ---- Per-star Monte Carlo figures (issue 11 item 3), from `report::ensemble_views`.
+// ---- Per-star Monte Carlo figures, from `report::ensemble_views`.
 
 /// `fig_mc_kick_distribution`: the density of one star's Delta I at t (free diffusion) in units
 /// of its sample sigma, log y, against the unit Gaussian and the Gaussian of 2 D_II t.
@@ -1517,7 +1517,7 @@ pub fn fig_mc_phase_space(
     }
 }
 
-// ---- The rare-event figure (issue 11 item 3), from `report::rare::RareEventsReport`.
+// ---- The rare-event figure, from `report::rare::RareEventsReport`.
 
 /// The indices of the output times nearest half and three quarters of the last one, and of the
 /// last one, each once, in order.

@@ -1,7 +1,7 @@
 //! HDF5 plumbing shared by every writer: text attributes, datasets with a `units` attribute,
 //! the provenance every file carries, and a safe, atomic creation of the file.
 //!
-//! # What a write may and may not do (issue 8)
+//! # What a write may and may not do
 //! - **Refused targets.** An output path that is, or resolves to (same device and inode), a
 //!   scenario file this process read ([`crate::scenario::loaded_files`]); a directory, a device,
 //!   a FIFO or a socket; an existing file with no write bit; a name the directory cannot hold.

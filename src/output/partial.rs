@@ -1,4 +1,4 @@
-//! A part of a job array (issue 12 item 2): the statistics of the stars [A, B) of a run,
+//! A part of a job array: the statistics of the stars [A, B) of a run,
 //! written by `erasure run --star-range A..B --partial FILE.h5` and read back by
 //! `erasure merge`.
 //!

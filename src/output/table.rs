@@ -309,7 +309,7 @@ fn bar_label(row: &BarRow) -> String {
     }
 }
 
-/// The bars side by side (DESIGN.md 2.6), with a line per bar saying what it is; `*` marks
+/// The bars side by side (docs/design.md 2.6), with a line per bar saying what it is; `*` marks
 /// the scenario's own bar.
 pub fn bar_comparison_text(rows: &[BarRow]) -> String {
     let mass_max_value = rows.first().map_or(f64::NAN, |r| r.mass_max_msun);
@@ -334,7 +334,7 @@ pub fn bar_comparison_text(rows: &[BarRow]) -> String {
         &h_delta,
     ])
     .titled(
-        "The bars side by side (DESIGN.md 2.6: they are not the same bar); * = this scenario's bar"
+        "The bars side by side (docs/design.md 2.6: they are not the same bar); * = this scenario's bar"
             .to_string(),
     );
     let cell = |x: Option<f64>, digits| x.map_or("-".to_string(), |x| number(x, digits));

@@ -8,7 +8,7 @@
 //! resonance (r_res, epsilon, alpha) comes from the bar of `[bar] model`
 //! ([`Scenario::resonance`], which says where in [`Scenario::resonance_provenance`]).
 //!
-//! DESIGN.md 2.6: the three bars (analytic with `corotation` normalisation, analytic
+//! docs/design.md 2.6: the three bars (analytic with `corotation` normalisation, analytic
 //! `as_printed`, the Ferrers bar of the `ferrers_*` keys) and the Ferrers bar fitted to the
 //! analytic one are not the same bar, and the paper's conclusions hinge on which is used, so
 //! [`bar_comparison`] puts epsilon, Delta I_half, tau_lib and t_diff of each side by side
@@ -65,13 +65,13 @@ pub struct AnalyticReport {
     /// The upper mass M at which t_diff(<M) equals `bar_age_gyr` ([`erasure_mass`]); None (JSON
     /// null) when t_diff stays above the bar age up to mass_max.
     pub erasure_mass_msun: Option<f64>,
-    /// The three bars (and the fitted Ferrers bar) side by side, DESIGN.md 2.6.
+    /// The three bars (and the fitted Ferrers bar) side by side, docs/design.md 2.6.
     pub bars: Vec<BarRow>,
-    /// D_II with the tidal kick (issue 3, DESIGN.md 2.4), over the whole mass range.
+    /// D_II with the tidal kick (docs/design.md 2.4), over the whole mass range.
     pub tidal: TidalBlock,
     /// Where D_II(<mass_max) comes from: its share by impact-parameter band [0, r_res],
     /// [r_res, 10], [10, 50], [50, b_max] kpc, fixed-centre (closed form) and tidal (quadrature),
-    /// each normalised by its own model's total (`montecarlo::impact_bands`, DESIGN.md 2.7).
+    /// each normalised by its own model's total (`montecarlo::impact_bands`, docs/design.md 2.7).
     pub d_ii_share_by_impact_parameter: Vec<BandShare>,
 }
 
@@ -184,7 +184,7 @@ pub struct TidalBlock {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BarKind {
-    /// The analytic bar, `normalisation = "corotation"` (DESIGN.md 2.1, the consistent one).
+    /// The analytic bar, `normalisation = "corotation"` (docs/design.md 2.1, the consistent one).
     AnalyticCorotation,
     /// The analytic bar, `normalisation = "as_printed"` (the paper's eq. bar_radial literally).
     AnalyticAsPrinted,
@@ -426,7 +426,7 @@ fn with_ferrers_keys(row: BarRow, s: &Scenario) -> BarRow {
     }
 }
 
-/// The bars of DESIGN.md 2.6 side by side for `scenario`'s galaxy, resonance and subhaloes:
+/// The bars of docs/design.md 2.6 side by side for `scenario`'s galaxy, resonance and subhaloes:
 /// the analytic bar with each normalisation, the Ferrers bar of the `ferrers_*` keys, and the
 /// Ferrers bar fitted to the scenario's analytic bar (as `erasure ferrers-fit` with its
 /// defaults). Everything but the bar is the scenario's, including v_* (so D_II differs between

@@ -1,6 +1,6 @@
-//! Per-star views of Monte Carlo ensembles for figures (issue 11): the distribution of one
+//! Per-star views of Monte Carlo ensembles for figures: the distribution of one
 //! star's summed kicks Delta I at a time against the Gaussian of the same variance (the heavy
-//! tail of DESIGN.md 2.5), and the stars' (theta, x) at a few output times over the separatrix.
+//! tail of docs/design.md 2.5), and the stars' (theta, x) at a few output times over the separatrix.
 //! Both run the scenario's sampler through `report::run` / `montecarlo::ensemble` exactly as
 //! `erasure run` does (one stream per star from (seed, star index)); external units (actions
 //! kpc km/s, times Gyr).
@@ -235,7 +235,7 @@ mod tests {
     /// The histogram's density integrates to 1 and counts every star; the excess kurtosis of the
     /// fiducial CDM kick sums is above 1, which a Gaussian sample of 400 (standard error of the
     /// excess kurtosis sqrt(24/400) = 0.24) would reach with probability below 1e-4: the kicks
-    /// are heavy-tailed (DESIGN.md 2.5). The phase-space snapshots carry every star with theta
+    /// are heavy-tailed (docs/design.md 2.5). The phase-space snapshots carry every star with theta
     /// in (-pi, pi] at the output time asked for.
     #[test]
     fn kick_sums_are_heavy_tailed_and_snapshots_hold_every_star() {

@@ -1,4 +1,4 @@
-//! The data of the paper's analytic figures (issue 11), as typed, serialisable results of pure
+//! The data of the paper's analytic figures, as typed, serialisable results of pure
 //! functions of a [`Scenario`]: the plotting code (`output::figures`) only draws them.
 //!
 //! Figures whose curves are the analytic model's cumulative D_II, Delta, t_diff and
@@ -450,9 +450,9 @@ pub fn validation_rows(
     // The headline: erased by the population above ~1e8 M_sun (sec:conclusions, fig:timescale).
     for (label, r, why) in [
         (
-            "bar normalised at co-rotation (ours, DESIGN.md)",
+            "bar normalised at co-rotation (ours, docs/design.md)",
             &ours,
-            "differs: with the bar normalised at co-rotation (DESIGN.md, bar normalisation) Delta I_half is wide and t_diff long",
+            "differs: with the bar normalised at co-rotation (docs/design.md, bar normalisation) Delta I_half is wide and t_diff long",
         ),
         ("bar as printed (paper's formula)", &printed, ""),
     ] {
@@ -631,7 +631,7 @@ pub fn validation_rows(
                 "calibrated kicks: D_II(<{:.0e} M_sun) calibrated / impulse, {label}",
                 a.mass_max_msun
             ),
-            source: "sec:comparison_results (impulse approximation), DESIGN.md 2.7".into(),
+            source: "sec:comparison_results (impulse approximation), docs/design.md 2.7".into(),
             paper: format!(
                 "impulse (R = 1): D_II = {:.1} kpc^2 (km/s)^2/Gyr",
                 a.d_ii_kpc2_km2_s2_per_gyr

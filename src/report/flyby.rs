@@ -1,7 +1,7 @@
 //! The flyby reports: [`flyby`] (one encounter over the slow angles), [`flyby_grid`] (the
 //! paper's (M, b, |w|) grid and its R^2, Table `tab:r2_scores`), [`flyby_map`] (Delta I over
 //! (M, r_s) at fixed b/r_s and |w|). Each builds the Galaxy of `[bar]` (analytic or Ferrers)
-//! and the star of DESIGN.md 2.6, calls `orbit`, and returns a serialisable report in external
+//! and the star of docs/design.md 2.6, calls `orbit`, and returns a serialisable report in external
 //! units (the commands' `--json` objects; text and HDF5 are views of the same structs).
 //!
 //! Reproducibility: every number is a deterministic function of the scenario except the
@@ -24,7 +24,7 @@ use serde::Serialize;
 
 /// What every flyby output says about its approximations.
 pub const APPROXIMATIONS: &str = "Galactic centre fixed; subhalo on a straight line at constant w; star of \
-DESIGN.md 2.6 started at the flat-curve co-rotation radius with the halo's v_c; impulse prediction \
+docs/design.md 2.6 started at the flat-curve co-rotation radius with the halo's v_c; impulse prediction \
 (x_star x Delta v)_z with the straight-line impulse at |u| and the rescaled b_vec; Delta I = Delta L_z / n_phi.";
 
 /// The `[flyby] geometry` value as written in a scenario file.
@@ -43,7 +43,7 @@ pub fn profile_name(k: ProfileKind) -> &'static str {
     }
 }
 
-/// The scenario with `[resonance]` set to co-rotation: the flyby star of DESIGN.md 2.6 is in
+/// The scenario with `[resonance]` set to co-rotation: the flyby star of docs/design.md 2.6 is in
 /// co-rotation whatever `[resonance]` says.
 pub fn corotation(s: &Scenario) -> Scenario {
     let mut corotation = s.clone();
@@ -94,7 +94,7 @@ pub fn flyby_host(s: &Scenario) -> Result<(HostGalaxy, Resonance), ReportError> 
     Ok((host, res))
 }
 
-/// The star and host of the scenario's flyby (DESIGN.md 2.6).
+/// The star and host of the scenario's flyby (docs/design.md 2.6).
 pub fn flyby_setup(s: &Scenario) -> Result<FlybySetup, ReportError> {
     let (host, resonance) = flyby_host(s)?;
     let r = s.halo().v0 / s.bar.pattern_speed;
@@ -210,7 +210,7 @@ impl Unperturbed {
     }
 }
 
-/// The star of DESIGN.md 2.6.
+/// The star of docs/design.md 2.6.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Star {
     pub radius_kpc: f64,
@@ -273,7 +273,7 @@ pub struct FlybyReport {
     pub approximations: &'static str,
 }
 
-/// One flyby of `[flyby]` over its slow angles (DESIGN.md 2.6).
+/// One flyby of `[flyby]` over its slow angles (docs/design.md 2.6).
 pub fn flyby(s: &Scenario) -> Result<FlybyReport, ReportError> {
     let setup = flyby_setup(s)?;
     let f = &s.flyby;

@@ -1,5 +1,5 @@
-//! `erasure kick-response`: the impulse calibrated from test-particle flybys (issue 10 item 3;
-//! the measurement itself is `orbit::kick_response`). [`kick_response`] is the pure function of
+//! `erasure kick-response`: the impulse calibrated from test-particle flybys (the
+//! measurement itself is `orbit::kick_response`). [`kick_response`] is the pure function of
 //! a `Scenario`; its [`KickResponse`] is what the JSON, the table and the HDF5 file show.
 
 use super::ReportError;
@@ -12,7 +12,7 @@ use crate::orbit::kick_response::{
 use crate::scenario::Scenario;
 use crate::scenario::error::echoed;
 
-/// The measurement set-up of `s`: the flyby star and host of DESIGN.md 2.6 (with
+/// The measurement set-up of `s`: the flyby star and host of docs/design.md 2.6 (with
 /// `[kick_response] speed_offset_km_s`), the population's profile and speed law, the grid.
 pub fn spec(s: &Scenario) -> Result<ResponseSpec, ReportError> {
     let (host, resonance) = flyby_host(s)?;

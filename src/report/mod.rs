@@ -1,5 +1,5 @@
 //! The report layer: for every command one pure function of a [`Scenario`] returning a typed,
-//! serialisable result in external units with unit-suffixed field names (DESIGN.md 3). The
+//! serialisable result in external units with unit-suffixed field names (docs/design.md 3). The
 //! `--json` output of a command is `serde_json` of its report (beside the
 //! [`crate::provenance::Provenance`]); text tables (`output::table`) and HDF5 files
 //! (`output::flyby_hdf5`) are views of the same structs. Nothing here prints, draws a progress

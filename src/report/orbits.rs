@@ -1,5 +1,5 @@
 //! Orbits for the paper's orbit figures (`fig:resonance`, `fig:orbits`, `fig:orbits_more`):
-//! the flyby star of DESIGN.md 2.6 (`report::flyby::flyby_setup`) sampled along its whole
+//! the flyby star of docs/design.md 2.6 (`report::flyby::flyby_setup`) sampled along its whole
 //! orbit, with and without a subhalo, in the frame rotating with the bar, beside the change of
 //! slow action the flyby report measures for the same encounter.
 //!

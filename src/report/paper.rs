@@ -1,5 +1,5 @@
 //! The paper's tables and constants, in one place, each with its source in
-//! `shared/paper/erasure_of_bar_resonances.tex` (LaTeX labels). Reports compare against these;
+//! the paper (Davies, Dillamore, Belokurov & Necib 2026; by its LaTeX labels). Reports compare against these;
 //! no other module restates them.
 
 use crate::resonance::ResonanceOrder;

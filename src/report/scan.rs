@@ -1,4 +1,4 @@
-//! `erasure scan` (issue 12 item 3): a parameter scan is the product of overrides of a base
+//! `erasure scan`: a parameter scan is the product of overrides of a base
 //! scenario (`--vary KEY=V1,V2,...`, repeatable), one Monte Carlo run per product point, and a
 //! typed summary per point built from the reports that already exist, with no physics
 //! recomputed here:

@@ -26,7 +26,7 @@ pub fn appendix_a_overrides() -> Vec<(&'static str, Value)> {
     )]
 }
 
-/// The bar normalised by the paper's printed formula (DESIGN.md 2.1).
+/// The bar normalised by the paper's printed formula (docs/design.md 2.1).
 pub fn printed_bar_overrides() -> Vec<(&'static str, Value)> {
     vec![("bar.normalisation", text("as_printed"))]
 }

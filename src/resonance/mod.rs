@@ -1,5 +1,5 @@
 //! Bar resonances: location, pendulum coefficients, half-width and libration period
-//! (paper `sec:mathe_background`, DESIGN.md 2.2).
+//! (paper `sec:mathe_background`, docs/design.md 2.2).
 
 pub mod pendulum;
 
@@ -221,7 +221,7 @@ mod tests {
         assert!((res.radius_exact - ((230.0f64 / 35.0).powi(2) - 0.01).sqrt()).abs() < 1e-9);
         assert!((res.epsilon - 529.0).abs() < 1e-9);
         assert!((res.half_width() - (4.0 * res.epsilon / res.alpha.abs()).sqrt()).abs() < 1e-12);
-        // tau_lib ~ 0.88 Gyr (paper, DESIGN.md 2.6)
+        // tau_lib ~ 0.88 Gyr (paper, docs/design.md 2.6)
         let tau_gyr = crate::units::to_gyr(res.libration_period());
         assert!((tau_gyr - 0.88).abs() < 0.01, "{tau_gyr}");
     }

@@ -1,4 +1,4 @@
-//! The resonance pendulum with the angle measured from the stable point (DESIGN.md 2.2):
+//! The resonance pendulum with the angle measured from the stable point (docs/design.md 2.2):
 //! H(theta, x) = |alpha| x^2 / 2 - epsilon cos(theta), x = I - I_res. Trapped iff H < epsilon.
 
 /// `stiffness` is |alpha| (kpc^-2), `epsilon` in (km/s)^2; x in kpc km/s; H in (km/s)^2.

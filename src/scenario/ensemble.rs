@@ -76,7 +76,7 @@ impl RawEnsemble {
             initial: Some(self.initial.clone().unwrap_or_else(|| "centre".into())),
             libration_amplitude: Some(self.libration_amplitude.unwrap_or(0.5)),
             duration_gyr: Some(self.duration_gyr.unwrap_or(8.0)),
-            // A default that follows the key it depends on (issue 7): 250 Myr, or the whole
+            // A default that follows the key it depends on: 250 Myr, or the whole
             // duration when that is shorter, so `duration_gyr = 0.2` alone is a valid run.
             output_interval_myr: Some(
                 self.output_interval_myr

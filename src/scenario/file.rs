@@ -48,7 +48,7 @@ pub const PLUMMER_SCALE_RADIUS_AT_1E8: f64 = 1.62;
 /// Hernquist r_s at 1e8 M_sun, kpc (paper Appendix A; Erkal et al. 2016).
 pub const HERNQUIST_SCALE_RADIUS_AT_1E8: f64 = 1.05;
 
-/// The authors' simulation bar mass, 10^9.15 M_sun (DESIGN.md 2.6), written out so that the
+/// The authors' simulation bar mass, 10^9.15 M_sun (docs/design.md 2.6), written out so that the
 /// default and `scenarios/fiducial.toml` hold the same bits.
 pub const FERRERS_MASS: f64 = 1.412_537_544_622_755_5e9;
 
@@ -79,8 +79,8 @@ pub struct RawGalaxy {
     pub core_radius_kpc: Option<f64>,
 }
 
-/// `[bar]`: the analytic bar (paper eqs. `eq:bar_potential`, `bar_radial`; DESIGN.md 2.1) and
-/// the Ferrers bar of the test-particle runs (DESIGN.md 2.6).
+/// `[bar]`: the analytic bar (paper eqs. `eq:bar_potential`, `bar_radial`; docs/design.md 2.1) and
+/// the Ferrers bar of the test-particle runs (docs/design.md 2.6).
 #[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawBar {
@@ -117,7 +117,7 @@ pub struct RawResonance {
 }
 
 /// `[subhaloes]`: profiles, mass function, radial distribution, velocities (paper
-/// `sec:single_subhalo`, `sec:many_subhaloes`; DESIGN.md 2.3-2.4).
+/// `sec:single_subhalo`, `sec:many_subhaloes`; docs/design.md 2.3-2.4).
 #[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawSubhaloes {
@@ -131,7 +131,7 @@ pub struct RawSubhaloes {
     pub mass_max_msun: Option<f64>,
     /// a0, per M_sun (3.26e-5).
     pub mass_function_amplitude_per_msun: Option<f64>,
-    /// m0, M_sun (2.52e7; the paper prints 2.25e7, a transposition: DESIGN.md 2.4).
+    /// m0, M_sun (2.52e7; the paper prints 2.25e7, a transposition: docs/design.md 2.4).
     pub mass_function_pivot_msun: Option<f64>,
     /// alpha_DM (1.9).
     pub mass_function_slope: Option<f64>,
@@ -158,7 +158,7 @@ pub struct RawSubhaloes {
     /// "fixed_centre" (default) or "tidal".
     pub kick: Option<String>,
     /// "impulse" (default, the paper) or "calibrated" (the impulse scaled by the response
-    /// measured from orbits, `erasure kick-response`; DESIGN.md 2.7).
+    /// measured from orbits, `erasure kick-response`; docs/design.md 2.7).
     pub response: Option<String>,
 }
 
@@ -338,7 +338,7 @@ impl RawScenario {
             given: self.clone(),
             source: source.to_string(),
         };
-        // With a Ferrers bar the resonance is placed in the full potential (issue 4): check
+        // With a Ferrers bar the resonance is placed in the full potential: check
         // that it exists there too, so `resonance()` cannot fail after loading.
         if scenario.bar.model == BarModel::Ferrers
             && let Err(e) = scenario.resonance()
@@ -378,7 +378,7 @@ impl RawScenario {
                 ));
             }
         }
-        // Quantities derived from several keys, and the work and memory asked for (issue 8).
+        // Quantities derived from several keys, and the work and memory asked for.
         super::limits::check_derived(&scenario)?;
         super::limits::check_size(&scenario)?;
         // A [rare_events] class must lie in the hybrid's strong set.

@@ -1,13 +1,13 @@
-//! The `[kick_response]` section: the grid of `erasure kick-response` (issue 10 item 3,
-//! DESIGN.md 2.7), the impulse calibrated from test-particle flybys. Owned by the calibration
+//! The `[kick_response]` section: the grid of `erasure kick-response`
+//! (docs/design.md 2.7), the impulse calibrated from test-particle flybys. Owned by the calibration
 //! work (H5).
 //!
-//! The star, host and bar come from `[galaxy]`, `[bar]` (the flyby star of DESIGN.md 2.6); the
+//! The star, host and bar come from `[galaxy]`, `[bar]` (the flyby star of docs/design.md 2.6); the
 //! subhalo profile, r_s(M), the speed law and b_max from `[subhaloes]`.
 //!
 //! Why the defaults: 3 masses x 10 impact parameters x 5 speeds x 64 flybys in two frames is
 //! 19200 encounters (each three orbits integrated together), 83 s on this project's 2 shared
-//! cores, "minutes" as issue 10 asks; 64 flybys give R to ~10-20% in most cells (the spread over
+//! cores, a few minutes; 64 flybys give R to ~10-20% in most cells (the spread over
 //! directions and slow angles is the error). DOP853 at 1e-8: rerunning at 1e-10 moves no cell's
 //! R by more than 0.003 of its standard error (validation/README_kicks.md), and costs 1.8 times
 //! as long. K = 40 crossing times: the tapered subhalo misses < 2/K^2 = 1.25e-3 of the kick.

@@ -1,8 +1,8 @@
-//! The checks that run after every key has been validated on its own (issue 8): quantities
+//! The checks that run after every key has been validated on its own: quantities
 //! derived from several keys must be finite and positive, and the work and memory a scenario
 //! asks for must be within reach. Each refusal names the key(s) that caused it.
 //!
-//! - **Derived quantities** (paper `sec:many_subhaloes`, DESIGN.md 2.4-2.5): the resonance
+//! - **Derived quantities** (paper `sec:many_subhaloes`, docs/design.md 2.4-2.5): the resonance
 //!   (r_res, epsilon, Delta I_half, tau_lib), P(r_res), N_loc(r_res), <u>, the encounter rate
 //!   Gamma = N_loc <u> pi b_max^2, the fixed-centre D_II (eq. `eq:diffusion`) and t_diff. Values
 //!   that each pass their own check can still give 0, NaN or infinity together
@@ -50,7 +50,7 @@ pub const MAX_SPEED_RATIO_SQUARED: f64 = 600.0;
 pub const MAX_RUN_WORK: f64 = 1e13;
 
 /// At most this many perturbed orbits in one `flyby-grid` or `flyby-map`: about 3.5 days of
-/// one core at 30 ms per 8-Gyr orbit (DESIGN.md 2.6's performance anchor).
+/// one core at 30 ms per 8-Gyr orbit (docs/design.md 2.6's performance anchor).
 pub const MAX_FLYBY_ORBITS: f64 = 1e7;
 
 /// A size in bytes for messages: "812 B", "70.0 kB", "1.20 GB" (powers of 1000).

@@ -36,12 +36,12 @@ use crate::subhalo::{
     SubhaloPopulation, SubhaloProfile,
 };
 
-/// `[subhaloes] kick`: in which frame the impulse is taken (DESIGN.md 2.4); the Monte Carlo's
+/// `[subhaloes] kick`: in which frame the impulse is taken (docs/design.md 2.4); the Monte Carlo's
 /// own type, so the scenario and the sampler share one enum (`"fixed_centre"`, `"tidal"`).
 pub use crate::montecarlo::encounter::KickModel as KickFrame;
 
 /// `[subhaloes] response`: the impulse as it is, or scaled by the response measured from orbits
-/// (`erasure kick-response`, the shipped table of `diffusion::calibrated`; DESIGN.md 2.7).
+/// (`erasure kick-response`, the shipped table of `diffusion::calibrated`; docs/design.md 2.7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ResponseModel {
     /// The paper: the straight-line impulse.
@@ -72,7 +72,7 @@ pub struct BarConfig {
     pub scale_length: f64,
     pub normalisation: BarNormalisation,
     pub model: BarModel,
-    /// Ferrers bar (DESIGN.md 2.6): mass M_sun, semi-major axis kpc, axis ratios b/a and c/a.
+    /// Ferrers bar (docs/design.md 2.6): mass M_sun, semi-major axis kpc, axis ratios b/a and c/a.
     pub ferrers_mass: f64,
     pub ferrers_semi_major_axis: f64,
     pub ferrers_axis_ratio_y: f64,
@@ -228,7 +228,7 @@ impl Scenario {
         })
     }
 
-    /// The resonance of `[resonance]` in the bar of `[bar] model` (issue 4; DESIGN.md 2.6).
+    /// The resonance of `[resonance]` in the bar of `[bar] model` (docs/design.md 2.6).
     ///
     /// - `model = "analytic"`: the paper's model, r_res the flat-curve form (eq. `eq:res_radius`),
     ///   epsilon = |Phi_b(r_res)| (eq. `eq:epsilon`), alpha from eq. `alpha`.

@@ -1,4 +1,4 @@
-//! The `[rare_events]` section (issue 9 item 6): `erasure run` also estimates P(escape | k),
+//! The `[rare_events]` section: `erasure run` also estimates P(escape | k),
 //! the escape probability of a star that meets exactly k encounters of a rare class (a mass range
 //! and an impact-parameter range) in the run, for each k of a list, and recombines them with the
 //! Poisson weights of the class's expected count (`montecarlo::rare`). Absent: the run is the

@@ -1,6 +1,6 @@
 //! Subhaloes: density profiles and their impulses, the relative-velocity laws, and the population
 //! (mass function, radial distribution). Paper `sec:single_subhalo`, `sec:many_subhaloes`,
-//! appendices; DESIGN.md 2.3-2.4.
+//! appendices; docs/design.md 2.3-2.4.
 
 pub mod population;
 pub mod profile;

@@ -1,5 +1,5 @@
 //! The subhalo population: mass function with WDM suppression (eq. `eq:shmf`), Einasto radial
-//! distribution P(r), and the encounter rate (DESIGN.md 2.4, 2.5).
+//! distribution P(r), and the encounter rate (docs/design.md 2.4, 2.5).
 
 use super::{RelativeVelocityLaw, SubhaloProfile};
 use crate::math::quad::{gauss_legendre_log, tanh_sinh};
@@ -11,7 +11,7 @@ use std::f64::consts::PI;
 pub struct MassFunction {
     /// a0, per M_sun.
     pub amplitude: f64,
-    /// m0, M_sun (2.52e7, DESIGN.md 2.4).
+    /// m0, M_sun (2.52e7, docs/design.md 2.4).
     pub pivot: f64,
     /// alpha_DM.
     pub slope: f64,
@@ -34,7 +34,7 @@ pub const MASS_PANEL_LOG_WIDTH: f64 = 1.0;
 
 impl MassFunction {
     /// The paper's CDM mass function (Springel et al. 2008, Aquarius): a0 = 3.26e-5 /M_sun,
-    /// m0 = 2.52e7 M_sun (DESIGN.md 2.4; the paper prints 2.25e7), alpha_DM = 1.9, over
+    /// m0 = 2.52e7 M_sun (docs/design.md 2.4; the paper prints 2.25e7), alpha_DM = 1.9, over
     /// 1e5..1e10 M_sun, with beta = 1.3 ready for a WDM half-mode mass.
     pub fn aquarius_cdm() -> Self {
         Self {
@@ -280,7 +280,7 @@ impl SubhaloPopulation {
     }
 
     /// Gamma = N_loc <u> pi b_max^2, encounters per internal time unit, per star at r
-    /// (DESIGN.md 2.5): the flux of subhaloes through the disc of radius b_max perpendicular to u.
+    /// (docs/design.md 2.5): the flux of subhaloes through the disc of radius b_max perpendicular to u.
     pub fn encounter_rate(&self, r: f64) -> f64 {
         self.encounter_rate_between(r, self.mass_function.mass_min, self.mass_function.mass_max)
     }
@@ -408,7 +408,7 @@ mod tests {
         // The ratio is 1 / (fraction of the all-space population within r200), at any r < r200.
         let fraction = a.enclosed_fraction(210.0);
         assert!((ratio * fraction - 1.0).abs() < 1e-13, "{ratio} {fraction}");
-        // DESIGN.md 2.4 quotes "a factor 2.8"
+        // docs/design.md 2.4 quotes "a factor 2.8"
         assert!((ratio - 2.8).abs() < 0.1, "ratio = {ratio}");
         assert_eq!(w.density(211.0), 0.0);
         assert!(a.density(211.0) > 0.0);

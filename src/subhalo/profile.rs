@@ -1,5 +1,5 @@
 //! Subhalo density profiles and their straight-line impulses (paper eqs. `eq:plummer`,
-//! `eq:scale_radius`, `eq:force_plummer`, Appendix A; DESIGN.md 2.3).
+//! `eq:scale_radius`, `eq:force_plummer`, Appendix A; docs/design.md 2.3).
 //!
 //! In the impulse approximation (eq. `eq:impulse`) the star is at rest and the subhalo passes
 //! on the straight line r(t) = b_vec + u_vec t, b_vec perpendicular to u_vec. For any spherical

@@ -1,4 +1,4 @@
-//! Relative velocities of subhaloes and the star (paper eq. `eq:f(u)`, Appendices B-C, DESIGN.md 2.4).
+//! Relative velocities of subhaloes and the star (paper eq. `eq:f(u)`, Appendices B-C, docs/design.md 2.4).
 //! Subhalo velocities w are an isotropic Maxwellian of dispersion sigma; the star moves with
 //! v_star e_phi; u = w - v_star e_phi.
 //!
@@ -140,7 +140,7 @@ impl RelativeVelocityLaw {
 
     /// integral_{u_min}^inf lambda(xi(u)) f(u)/u du, s/km: V restricted to encounters with
     /// u >= u_min, the cut a Monte Carlo can apply to both itself and the analytic D_II to tame
-    /// the heavy 1/u tail of the kicks (DESIGN.md 2.5).
+    /// the heavy 1/u tail of the kicks (docs/design.md 2.5).
     pub fn velocity_integral_above(&self, u_min: f64) -> f64 {
         self.inverse_moment_between(u_min.max(0.0), |u| lambda(self.concentration(u)))
     }
@@ -244,7 +244,7 @@ mod tests {
     use crate::math::quad::gauss_legendre;
 
     fn fiducial() -> RelativeVelocityLaw {
-        // sigma = 200 km/s, v_* = v_c(r_CR) of the fiducial halo, 229.97 km/s (DESIGN.md 2.6)
+        // sigma = 200 km/s, v_* = v_c(r_CR) of the fiducial halo, 229.97 km/s (docs/design.md 2.6)
         RelativeVelocityLaw {
             sigma: 200.0,
             star_speed: 229.97,

@@ -5,7 +5,7 @@ use clap::{Parser, Subcommand};
 
 /// Can the Milky Way's dark subhaloes erase the stars trapped in the Galactic bar's resonances?
 ///
-/// Every command takes an optional SCENARIO (a TOML file; see README.md for its keys). Without
+/// Every command takes an optional SCENARIO (a TOML file; its keys are in docs/scenario_keys.md). Without
 /// one it runs the embedded fiducial scenario (the paper's CDM model).
 #[derive(Debug, Parser)]
 #[command(name = "erasure", version, about, long_about = None, propagate_version = true)]

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The hostile-user probes ("Reliability" in README.md), each run against the release binary in a
+# The hostile-user probes (docs/reliability.md), each run against the release binary in a
 # scratch directory, printed as a Markdown table: the probe, the exit status, the first lines of
 # what erasure said (stderr, else stdout), and whether the directory was left as it was (name,
 # size, mode and checksum of every file; "n/a" where the probe's point is to write a file).

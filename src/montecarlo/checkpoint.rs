@@ -40,7 +40,7 @@
 //! [`bytes_per_star`]: `size_of::<Flight>()` plus the star's per-mass-bin sums on the heap and an
 //! allocator header: 208 + 8 x bins + 16 bytes, 264 bytes with the fiducial 5 mass bins, so 1e6
 //! stars hold ~0.26 GB, and a save builds its columns (8 x (21 + bins) bytes a star) beside them
-//! for the time of the write (measured peak: ~0.5 kB per star, README "Checkpoints"). `erasure run --checkpoint` prints the estimate and refuses a run that would not
+//! for the time of the write (measured peak: ~0.5 kB per star, docs/large_runs.md "Checkpoints"). `erasure run --checkpoint` prints the estimate and refuses a run that would not
 //! fit in the memory available.
 
 use super::accumulate::{EnsembleAccumulator, FreeSeries};

@@ -185,8 +185,8 @@ use std::f64::consts::PI;
 /// fourth cumulant the Gaussian drops (module docs).
 pub const KM_CORRECTION_BOUND: f64 = 1e-3;
 
-/// The default `[ensemble] weak_kick_limit`, a fraction of Delta I_half: see the README's
-/// "hybrid sampler" paragraph for the kurtosis it gives.
+/// The default `[ensemble] weak_kick_limit`, a fraction of Delta I_half: see the
+/// "Hybrid sampler" paragraph of docs/scenario_keys.md for the kurtosis it gives.
 pub const DEFAULT_WEAK_KICK_LIMIT: f64 = 0.02;
 
 /// Gauss-Legendre nodes and weights for integral_a^b on `panels` equal panels of `n` nodes.

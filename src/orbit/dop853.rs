@@ -27,7 +27,7 @@
 //! - its step control has one global `h_max` and no window, so a [`StepWindow`] would become
 //!   three integrations glued by hand;
 //! - switching would move every flyby number by the integration tolerance (another step
-//!   sequence), not by rounding, and the flyby results are pinned by tests and the README.
+//!   sequence), not by rounding, and the flyby results are pinned by tests and docs/findings.md.
 //!
 //! So this module stays, tested against Kepler orbits and convergence order
 //! (tests/orbit_integrator.rs).

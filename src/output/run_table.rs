@@ -175,7 +175,7 @@ pub fn run_text(s: &RunSummary, scenario: &Scenario, threads: usize) -> String {
         }
         writeln!(
             t,
-            "  whole weak sum: 2 pi kappa_lib = {:.4}; escape-rate change by its fourth cumulant {:.2e} (required <= {:.0e}: {}); overshoot scale l_4 = {:.4} Delta I_half (approximation, see README)",
+            "  whole weak sum: 2 pi kappa_lib = {:.4}; escape-rate change by its fourth cumulant {:.2e} (required <= {:.0e}: {}); overshoot scale l_4 = {:.4} Delta I_half (approximation, see docs/scenario_keys.md, Hybrid sampler)",
             h.kurtosis_turn,
             h.escape_rate_correction,
             h.escape_rate_correction_bound,

@@ -69,8 +69,8 @@ impl RawEnsemble {
     pub fn with_defaults(&self) -> RawEnsemble {
         RawEnsemble {
             // 10^4 stars: the escaped fraction at 8 Gyr (~0.1 for the fiducial CDM) to a binomial
-            // standard error of ~0.003, in seconds with the hybrid sampler (README's
-            // `erasure run`); the exact sampler needs ~1.5 s per star.
+            // standard error of ~0.003, in seconds with the hybrid sampler (README, "Install
+            // and run"); the exact sampler needs ~1.5 s per star.
             stars: Some(self.stars.unwrap_or(10_000)),
             mode: Some(self.mode.clone().unwrap_or_else(|| "pendulum".into())),
             initial: Some(self.initial.clone().unwrap_or_else(|| "centre".into())),
@@ -87,7 +87,7 @@ impl RawEnsemble {
                     .unwrap_or(DEFAULT_STEPS_PER_LIBRATION),
             ),
             sampler: Some(self.sampler.clone().unwrap_or_else(|| "hybrid".into())),
-            // the kurtosis and overshoot this gives: `montecarlo::hybrid` docs, README
+            // the kurtosis and overshoot this gives: `montecarlo::hybrid` docs, docs/scenario_keys.md
             weak_kick_limit: Some(
                 self.weak_kick_limit
                     .unwrap_or(crate::montecarlo::hybrid::DEFAULT_WEAK_KICK_LIMIT),

@@ -4,7 +4,7 @@
 //! optional, unknown keys refused), then [`RawScenario::resolve`] checks every value and builds
 //! the typed [`Scenario`] in internal units. Every error names the file, the key, the value and
 //! what is allowed. The keys and their defaults (the paper's fiducial model) are listed in
-//! the "Scenario keys" section of README.md.
+//! docs/scenario_keys.md.
 //!
 //! The scenario's external units (kpc, km/s, km/s/kpc, M_sun) coincide with the internal ones, so
 //! the `[galaxy]`, `[bar]`, `[resonance]` and `[subhaloes]` sections need no conversion; the time

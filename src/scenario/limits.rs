@@ -42,7 +42,7 @@ pub const MAX_SPEED_PANELS: f64 = 1e5;
 pub const MAX_SPEED_RATIO_SQUARED: f64 = 600.0;
 
 /// At most this many expected encounters plus pendulum steps in one `erasure run`: about
-/// 6 days of one core at the exact sampler's measured 1.9e7 encounters per second (README).
+/// 6 days of one core at the exact sampler's measured 1.9e7 encounters per second (docs/findings.md).
 /// The encounters counted are the exact process's; for the hybrid sampler, when that count is
 /// over the limit, its strong encounters (0.06 of 1833 per star per Myr in the fiducial run)
 /// plus one weak draw per step and mass decade (`check_size`), so that 1e6 fiducial hybrid

@@ -22,7 +22,7 @@ pub const MAX_COUNTS: usize = 64;
 pub const MAX_COUNT: u64 = 10_000;
 
 /// The default counts: 0..=8, whose Poisson tail for the default class (lambda T = 1.825 for the
-/// fiducial CDM at 8 Gyr, README) is 1.2e-4.
+/// fiducial CDM at 8 Gyr, docs/scenario_keys.md) is 1.2e-4.
 pub const DEFAULT_COUNTS: [u64; 9] = [0, 1, 2, 3, 4, 5, 6, 7, 8];
 
 /// Raw `[rare_events]` keys as written in the file (external units).

@@ -7,8 +7,8 @@
 //! Layers, each using only those above it in this list:
 //! `units`, `rng`, `math` -> `galaxy` -> `resonance` -> `subhalo` -> `diffusion`, `montecarlo`,
 //! `orbit` -> `scenario` -> `report` (one pure, serialisable result per command) -> `output`
-//! (JSON, text, HDF5) and `provenance`. The command line (`cli`, `commands`: clap, progress
-//! bars, printing) is private to the binary (`src/main.rs`); validation, tests and benches
+//! (JSON, text, HDF5) and `provenance`. The command line (clap, progress bars, printing) is the
+//! `erasure-cli` package (`cli/`), which only calls this library; validation, tests and benches
 //! reach results through `report`.
 
 pub mod diffusion;

@@ -10,9 +10,22 @@ use serde::Serialize;
 /// The crate version.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
-/// The git commit the binary was built from ("unknown" outside a git checkout), with
-/// "-dirty" appended when the work tree had uncommitted changes.
-pub const GIT_COMMIT: &str = env!("ERASURE_GIT_COMMIT");
+/// The git commit of the program that produced the outputs, as its front end (the `erasure`
+/// binary, which records it at build time) set it with [`record_git_commit`]; "unknown" for a
+/// library caller that did not.
+pub fn git_commit() -> &'static str {
+    GIT_COMMIT.get().copied().unwrap_or("unknown")
+}
+
+/// Set once, at start-up, by the front end. The commit lives in the binary rather than in this
+/// library so that a new commit relinks the binary instead of rebuilding the library.
+static GIT_COMMIT: std::sync::OnceLock<&'static str> = std::sync::OnceLock::new();
+
+/// Records the commit every output of this process carries (the first call wins): the
+/// binary's commit, with "-dirty" when its work tree had uncommitted changes.
+pub fn record_git_commit(commit: &'static str) {
+    let _ = GIT_COMMIT.set(commit);
+}
 
 /// The provenance of one output.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
@@ -41,7 +54,7 @@ impl Provenance {
         Self {
             command: command_line(),
             version: VERSION,
-            git_commit: GIT_COMMIT,
+            git_commit: git_commit(),
             seed,
             scenario_toml,
         }

@@ -3,7 +3,7 @@
 # scratch directory, printed as a Markdown table: the probe, the exit status, the first lines of
 # what erasure said (stderr, else stdout), and whether the directory was left as it was (name,
 # size, mode and checksum of every file; "n/a" where the probe's point is to write a file).
-# Each probe is also a regression test in tests/faults.rs or tests/scenario_errors.rs; this script
+# Each probe is also a regression test in cli/tests/cli/faults.rs or tests/physics/scenario_errors.rs; this script
 # is the table of the closing note, reproducible. The full-disk probe mounts a 1 MiB tmpfs and
 # needs root (skipped with a word otherwise). Usage: bash validation/fault_probes.sh
 # (from the repository; builds --release; about a minute).

@@ -3,7 +3,7 @@
 # process against the same run as a 2-part array (the two parts at once, 1 thread each, as two
 # array tasks on one 2-core machine) plus `erasure merge`, and checks that the merged JSON equals
 # the one run's (provenance's command line and the threads shown aside; the HDF5 datasets are
-# compared bit for bit in tests/job_arrays.rs).
+# compared bit for bit in cli/tests/cli/job_arrays.rs).
 # With --mpi (Open MPI's mpirun on the PATH; builds with --features mpi, whose binary runs as the
 # default build's without mpirun) it also times the run under `mpirun -n 1` (--threads 2, not
 # bound to one core) and `mpirun -n 2` (--threads 1 a rank), the overhead of MPI sharding, and
@@ -15,7 +15,7 @@ mpi=${2:-}
 half=$((stars / 2))
 if [ "$mpi" = "--mpi" ]; then
     bash .ci/install-deps --mpi
-    cargo build --release --quiet --features mpi
+    cargo build --release --quiet --features erasure-cli/mpi
     mpirun=(mpirun)
     if [ "$(id -u)" = 0 ]; then mpirun+=(--allow-run-as-root); fi
 elif [ -n "$mpi" ]; then

@@ -85,6 +85,7 @@ fn reproduces_headline(s: &Scenario) -> bool {
 }
 
 fn main() {
+    erasure::provenance::record_git_commit(env!("ERASURE_GIT_COMMIT"));
     let fiducial = scenario(&[]);
     let printed_bar = [("bar", "normalisation", "\"as_printed\"")];
     let printed_m0 = [("subhaloes", "mass_function_pivot_msun", "2.25e7")];
@@ -96,7 +97,7 @@ fn main() {
     println!(
         "Paper numbers against erasure {} ({})\n",
         erasure::provenance::VERSION,
-        erasure::provenance::GIT_COMMIT
+        erasure::provenance::git_commit()
     );
 
     // 1. The impact-parameter constants (sec:many_subhaloes, Appendix A).

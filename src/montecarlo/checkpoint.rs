@@ -33,7 +33,7 @@
 //!   (`finish_star`: the per-run totals, the free-survival average, the largest kick with ties to
 //!   the lowest index) is done at the end, in star order, by contiguous blocks merged in order as
 //!   in `accumulate_range`.
-//! - Tested end to end in `tests/checkpoints.rs` (SIGKILL mid-run, resume, every dataset and
+//! - Tested end to end in `cli/tests/cli/checkpoints.rs` (SIGKILL mid-run, resume, every dataset and
 //!   attribute compared with an uninterrupted run), and here against `accumulate_range`.
 //!
 //! # Memory

@@ -47,7 +47,7 @@
 //!
 //! Every sampler is exact (inverse CDF, folding of an exponential, or rejection with a bound
 //! proven in its doc comment; the rounding of each fold is bounded in its doc comment); each
-//! one's distribution is tested by chi-square / KS in `tests/montecarlo_samplers.rs`.
+//! one's distribution is tested by chi-square / KS in `tests/physics/montecarlo_samplers.rs`.
 
 use crate::diffusion::calibrated::ResponseTable;
 use crate::orbit::flyby::Frame;

@@ -437,7 +437,7 @@ pub fn run_range<S: EncounterSampler + Sync>(
 
 /// [`run_range`] with `process` as the ordinary process as it is (not thinned here): the
 /// decomposition needs [`WithoutClass`]; the unthinned process double-counts the class (the
-/// control of `tests/rare_events.rs`).
+/// control of `cli/tests/cli/rare_events.rs`).
 #[allow(clippy::too_many_arguments)]
 pub fn run_conditioned<S: EncounterSampler + Sync>(
     spec: &EnsembleSpec,

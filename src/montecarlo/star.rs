@@ -16,7 +16,7 @@
 //! (`Pendulum::advance`); the kicks whose sampled times fall in a step (t_n, t_n + dt] are applied
 //! at its end, in time order, with theta frozen (kicks are impulsive and change x only). So a kick
 //! acts on the libration phase it would have met up to dt later: the step's only approximation,
-//! which `tests/montecarlo_dynamics.rs` shows is not measurable by halving dt. First passage
+//! which `tests/physics/montecarlo_dynamics.rs` shows is not measurable by halving dt. First passage
 //! (H > epsilon) is tested after every kick, and the escape time is that kick's sampled time.
 //!
 //! `mode = "free"`: no pendulum; x performs the pure kick random walk and the "separatrix" is the

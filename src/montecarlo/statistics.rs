@@ -213,7 +213,7 @@ pub fn effective_degrees_of_freedom(p: &PowerSums) -> f64 {
 /// [`ONE_SIGMA_TAIL`]. Asymmetric: with nu = 24 it is [0.778, 1.398] <x^2>, and a heavy tail
 /// (small nu) stretches it upwards. Needs 1 star (nu >= 1 > 0 then) and a kick (<x^2> > 0).
 ///
-/// Coverage, measured by simulation in `tests/montecarlo_statistics.rs` (seed 7; 20000 trials at
+/// Coverage, measured by simulation in `tests/physics/montecarlo_statistics.rs` (seed 7; 20000 trials at
 /// N = 24, 2000 at N = 1000):
 /// - Gaussian x, N = 24 and 1000: each tail 0.147-0.152 (coverage 0.70; slightly conservative,
 ///   because the estimated nu, capped at N, can only widen the exact nu = N interval);
@@ -246,7 +246,7 @@ pub fn mean_square_ci68(p: &PowerSums) -> Stat<Interval> {
 /// Gaussian sample, sqrt(24 N (N - 1)^2 / ((N - 3)(N - 2)(N + 3)(N + 5))) (~ sqrt(24/N)).
 /// G2 is unbiased for Gaussian samples (tested: mean 0.0035, sd 0.919 against the quoted 0.918 at
 /// N = 24). For heavy-tailed ones it is biased low (it cannot exceed a bound of order N) and
-/// spreads far more than the quoted error (`tests/montecarlo_statistics.rs`, seed 13): Student t5
+/// spreads far more than the quoted error (`tests/physics/montecarlo_statistics.rs`, seed 13): Student t5
 /// (kappa = 6) gives mean 1.3, sd 2.3 at N = 24 and mean 4.4, sd 9.7 at N = 1000; a 5% component
 /// of 20 times the variance (kappa = 13.5) gives mean 2.8, sd 4.3 at N = 24 and 12.7, 4.2 at
 /// N = 1000. So read it as a diagnostic, not a measurement of kappa: 0 for a Gaussian; several
@@ -304,12 +304,12 @@ pub fn fraction(k: u64, n: u64, of: Counted) -> Stat<Estimate> {
 ///
 /// Why Clopper-Pearson and not Wilson: each end is an exact one-sided 84% confidence bound, so
 /// the coverage is at least 68% for every true p and every N (tested exactly in
-/// `tests/montecarlo_statistics.rs`), including where this program needs it most, at 0/N or
+/// `tests/physics/montecarlo_statistics.rs`), including where this program needs it most, at 0/N or
 /// N/N (e.g. "no star of 24 escaped": hi = 1 - 0.1587^(1/24) = 0.0738). Wilson's score interval
 /// has coverage closer to 68% on average, but dips well below it for p just above its upper end
 /// at k = 0 (its upper end there, z^2 / (N + z^2) = 0.040 at N = 24, excludes values of p under
 /// which 0/24 happens 38% of the time). The price is conservatism: the average coverage is above
-/// 68%: computed exactly (in `tests/montecarlo_statistics.rs`) over 400 values of p, the minimum
+/// 68%: computed exactly (in `tests/physics/montecarlo_statistics.rs`) over 400 values of p, the minimum
 /// and mean coverage are 0.6925 and 0.835 at N = 24, 0.6845 and 0.724 at N = 1000.
 pub fn clopper_pearson_ci68(k: u64, n: u64, of: Counted) -> Stat<Interval> {
     if n == 0 || k > n {

@@ -12,7 +12,7 @@
 //!     G = integral_{|b| < b_max} (F(b) . e_phi)^2 d^2b,
 //! with u_hat = (sqrt(1-mu^2) cos alpha, -mu, sqrt(1-mu^2) sin alpha). For the fixed centre
 //! (F = g) G = (1 - mu^2)(pi/2) B(M) and this reduces to eq. `eq:diffusion`: the test
-//! `outer_quadrature_reproduces_the_closed_form_fixed_centre_d` (tests/montecarlo_diffusion.rs)
+//! `outer_quadrature_reproduces_the_closed_form_fixed_centre_d` (tests/physics/montecarlo_diffusion.rs)
 //! checks exactly that.
 //!
 //! The closed form no longer applies: F falls as r/b^2 for b >> r (the tidal field), so the

@@ -30,7 +30,7 @@
 //!   sequence), not by rounding, and the flyby results are pinned by tests and docs/findings.md.
 //!
 //! So this module stays, tested against Kepler orbits and convergence order
-//! (tests/orbit_integrator.rs).
+//! (tests/physics/orbit_integrator.rs).
 
 // The coefficients are quoted with Hairer's digits; index loops over the N components read
 // like the formulas.

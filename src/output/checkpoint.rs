@@ -383,7 +383,7 @@ pub fn read_checkpoint(path: &Path) -> Result<Checkpoint, CheckpointError> {
     }
     for (name, what, program) in [
         ("version", "version", crate::provenance::VERSION),
-        ("git_commit", "git commit", crate::provenance::GIT_COMMIT),
+        ("git_commit", "git commit", crate::provenance::git_commit()),
     ] {
         let value = text_attr(name)?;
         if value != program {

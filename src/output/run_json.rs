@@ -214,7 +214,7 @@ pub fn run_json(s: &RunSummary, threads: usize, scenario: Value) -> Value {
     let hybrid = serde_json::to_value(&s.hybrid).unwrap_or(Value::Null);
     o.insert("hybrid".into(), hybrid);
     o.insert("version".into(), crate::provenance::VERSION.into());
-    o.insert("git_commit".into(), crate::provenance::GIT_COMMIT.into());
+    o.insert("git_commit".into(), crate::provenance::git_commit().into());
     o.insert("scenario".into(), scenario);
     Value::Object(o)
 }

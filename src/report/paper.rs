@@ -26,7 +26,7 @@ pub const TABLE1_RESONANCES: [(&str, ResonanceOrder); 4] = [
 
 /// Table `tab:resonances` as printed: Omega_p (km/s/kpc), then Delta I_half / Delta I_CR for
 /// the resonances of [`TABLE1_RESONANCES`] (n_r = 0..3). The OLR at 40 km/s/kpc (printed 0.75)
-/// computes to 0.742: see `tests/analytic_command.rs`.
+/// computes to 0.742: see `cli/tests/cli/analytic_command.rs`.
 pub const TABLE1_HALF_WIDTH_RATIOS: [(f64, [f64; 4]); 3] = [
     (35.0, [1.00, 0.72, 0.56, 0.46]),
     (40.0, [1.00, 0.75, 0.58, 0.48]),

@@ -25,7 +25,7 @@
 //! b=x,y` the points are (a=1, b=x), (a=1, b=y), (a=2, b=x), (a=2, b=y). The overrides of a
 //! point are applied on top of the base scenario (which already has the command's `--set`
 //! overrides), so a point's run is the run `erasure run --set ... --set k_1=v_1 ...` would
-//! make, bit for bit (`tests/scan.rs`).
+//! make, bit for bit (`cli/tests/cli/scan.rs`).
 //!
 //! # Distributing points (MPI)
 //! Points are independent: [`ScanPlan::run_point`] runs point `i` alone (all threads, the

@@ -1,6 +1,6 @@
 //! The scenario variants the figures and `validation/REPORT.md` are computed for, as data: each
 //! a list of overrides of the base scenario (`section.key`, TOML value) that the figure code
-//! applies with `Scenario::with_override`, and that `tests/dependent_defaults.rs` applies to the
+//! applies with `Scenario::with_override`, and that `tests/physics/dependent_defaults.rs` applies to the
 //! shipped scenario's text, so that every variant is the scenario a user gets by the same edit of
 //! the file (a default that follows an edited key, r_s following the profile, follows it in the
 //! figures too).

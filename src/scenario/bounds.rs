@@ -3,7 +3,7 @@
 //! every observed or simulated value), **numerical** when it is where a computation leaves
 //! double precision or its quadrature's accuracy; the refusal says which, and this module says
 //! where the number comes from. Each was found, or confirmed, by the scenario fuzzer
-//! (`tests/scenario_fuzz.rs`): inside these bounds every command's output is finite.
+//! (`tests/physics/scenario_fuzz.rs`): inside these bounds every command's output is finite.
 //! Bounds that need several keys at once are in `limits`.
 
 use super::error::KeyError;

@@ -83,6 +83,20 @@ fn shown(value: &serde_json::Value) -> String {
     }
 }
 
+/// Of the keys a speed bound depends on, the one to name: sigma if it was changed, else the first
+/// galaxy, bar or resonance key changed (v_* = v_c(r_res) follows them), else v_* itself; with
+/// its resolved value.
+fn speed_culprit(s: &Scenario) -> (&'static str, String) {
+    let resolved = serde_json::to_value(&s.resolved).unwrap_or_default();
+    let defaults = serde_json::to_value(RawScenario::default().with_defaults()).unwrap_or_default();
+    let changed = |k: &str| value_of(&resolved, k) != value_of(&defaults, k);
+    let key = std::iter::once("subhaloes.velocity_dispersion_km_s")
+        .chain(GALAXY_BAR)
+        .find(|k| changed(k))
+        .unwrap_or("subhaloes.star_speed_km_s");
+    (key, shown(&value_of(&resolved, key)))
+}
+
 /// The error for a derived `quantity` that came out `value`, depending on `keys`.
 fn derived_error(s: &Scenario, quantity: &str, value: f64, keys: &[&str]) -> KeyError {
     let resolved = serde_json::to_value(&s.resolved).unwrap_or_default();
@@ -206,12 +220,15 @@ pub fn check_derived(s: &Scenario) -> Result<(), KeyError> {
     let v = &pop.velocities;
     let panels = 2.0 * v.star_speed / v.sigma + 28.0;
     if panels.is_nan() || panels > MAX_SPEED_PANELS {
+        let (key, value) = speed_culprit(s);
         return Err(KeyError::new(
-            "subhaloes.velocity_dispersion_km_s",
-            v.sigma,
+            key,
+            value,
             format!(
-                "at least v_*/{:.0} = {:.3e} km/s with subhaloes.star_speed_km_s = {}: the speed integral \
-                 V takes 2 v_*/sigma + 28 panels, at most {MAX_SPEED_PANELS:e}",
+                "a subhaloes.velocity_dispersion_km_s (now {}) of at least v_*/{:.0} = {:.3e} km/s \
+                 with subhaloes.star_speed_km_s = {}: the speed integral V takes \
+                 2 v_*/sigma + 28 panels, at most {MAX_SPEED_PANELS:e}",
+                v.sigma,
                 (MAX_SPEED_PANELS - 28.0) / 2.0,
                 2.0 * v.star_speed / (MAX_SPEED_PANELS - 28.0),
                 v.star_speed
@@ -220,14 +237,17 @@ pub fn check_derived(s: &Scenario) -> Result<(), KeyError> {
     }
     let a2 = (v.star_speed / v.sigma).powi(2);
     if a2.is_nan() || a2 > MAX_SPEED_RATIO_SQUARED {
+        let (key, value) = speed_culprit(s);
         return Err(KeyError::new(
-            "subhaloes.velocity_dispersion_km_s",
-            v.sigma,
+            key,
+            value,
             format!(
-                "at least v_*/{:.1} = {:.4} km/s with subhaloes.star_speed_km_s = {} (numerical: the \
+                "a subhaloes.velocity_dispersion_km_s (now {}) of at least v_*/{:.1} = {:.4} km/s \
+                 with subhaloes.star_speed_km_s = {} (numerical: the \
                  encounter speeds' mixture weights sum to ~exp((v_*/sigma)^2), which leaves \
                  double precision beyond (v_*/sigma)^2 = 709; physical: a host's subhaloes \
                  move at ~100-300 km/s)",
+                v.sigma,
                 MAX_SPEED_RATIO_SQUARED.sqrt(),
                 v.star_speed / MAX_SPEED_RATIO_SQUARED.sqrt(),
                 v.star_speed

@@ -65,7 +65,7 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
             (
                 "git commit",
                 &part.git_commit,
-                crate::provenance::GIT_COMMIT,
+                crate::provenance::git_commit(),
             ),
         ] {
             anyhow::ensure!(

@@ -82,6 +82,7 @@ fn limit_malloc_arenas() {
 }
 
 fn main() -> ExitCode {
+    erasure::provenance::record_git_commit(env!("ERASURE_GIT_COMMIT"));
     // Rust ignores SIGPIPE, so printing into a closed pipe (`erasure analytic | head`) would
     // fail; a command-line tool should stop quietly as other Unix tools do.
     #[cfg(unix)]

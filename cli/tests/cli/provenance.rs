@@ -11,7 +11,7 @@ use std::sync::{RwLock, RwLockReadGuard, RwLockWriteGuard};
 
 /// HDF5 opens files without close-on-exec and flocks them: a child forked while this process
 /// holds a file open inherits the lock, and the child (or a later one) that opens that file
-/// fails with "unable to lock file" (`FORK_GUARD` in tests/job_arrays.rs). The tests here run
+/// fails with "unable to lock file" (`FORK_GUARD` in cli/tests/cli/job_arrays.rs). The tests here run
 /// in parallel threads, so spawning a child (shared) and opening a file in-process (exclusive)
 /// never overlap, and each test opens its files only after every child that touches them exited.
 static FORK_GUARD: RwLock<()> = RwLock::new(());
@@ -129,11 +129,7 @@ fn every_json_carries_the_provenance_and_its_scenario_reproduces_the_result() {
             "{command}: {line}"
         );
         assert_eq!(p["version"], erasure::provenance::VERSION, "{command}");
-        assert_eq!(
-            p["git_commit"],
-            erasure::provenance::GIT_COMMIT,
-            "{command}"
-        );
+        assert_eq!(p["git_commit"], env!("ERASURE_GIT_COMMIT"), "{command}");
         assert_eq!(p["seed"], 97531, "{command}");
         let toml = p["scenario_toml"].as_str().unwrap();
         assert_eq!(toml, scenario.resolved_toml(), "{command}");

@@ -1,6 +1,6 @@
 //! The scenario key tables of `docs/scenario_keys.md` state the defaults the program uses
 //! (defaults from one source). The source is `RawScenario::with_defaults` (an empty file); the
-//! key tables and `scenarios/fiducial.toml` (checked in `tests/scenario_files.rs`) must say the same.
+//! key tables and `scenarios/fiducial.toml` (checked in `tests/physics/scenario_files.rs`) must say the same.
 //! Every row of every key table is checked: a default written as a number, a `10^x` or `a/b`, a
 //! quoted string or a list must equal the resolved value; "absent ..." must be a key without a
 //! value; the two defaults that follow other keys are named here and checked by what they say.

@@ -1,12 +1,9 @@
 //! What the tests that run the `erasure` binary and compare its HDF5 files bit for bit share
-//! (tests/job_arrays.rs, scan.rs, checkpoints.rs, mpi.rs): the fork guard, a scratch directory
+//! (cli/tests/cli/job_arrays.rs, scan.rs, checkpoints.rs, mpi.rs): the fork guard, a scratch directory
 //! with a scenario, the child process, and the files' contents as exact bits.
 //!
 //! Each test file uses only part of this module, hence the `dead_code` allowance.
 #![allow(dead_code)]
-
-/// Non-finite floats in reports, tables and debug dumps (tests/scenario_fuzz.rs).
-pub mod finite;
 
 use hdf5::types::{IntSize, TypeDescriptor, VarLenUnicode};
 use std::path::{Path, PathBuf};

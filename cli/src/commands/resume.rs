@@ -7,7 +7,7 @@
 //! output time), and once more when every star has reached the end. `erasure resume FILE.h5
 //! [--threads N]` continues from the saved state with the scenario and flags the run was started
 //! with; the table, the JSON and RUN.h5 are then those of the uninterrupted run bit for bit
-//! (provenance's command line aside; `tests/checkpoints.rs` kills a run with SIGKILL and checks).
+//! (provenance's command line aside; `cli/tests/cli/checkpoints.rs` kills a run with SIGKILL and checks).
 //! Once the outputs are written the checkpoint is removed (the run is complete; it holds nothing
 //! the outputs do not).
 //!

@@ -221,7 +221,7 @@ fn json_numbers_are_the_librarys_for_the_fiducial_scenario() {
 
 #[test]
 fn json_numbers_are_the_librarys_for_every_shipped_scenario() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
     let mut paths: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -483,7 +483,7 @@ fn assert_row_is_resonance_block(row: &Value, res: &Value) {
 
 fn scenario_path(name: &str) -> String {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
+        .join("../scenarios")
         .join(name)
         .to_string_lossy()
         .into_owned()

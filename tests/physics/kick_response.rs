@@ -205,7 +205,7 @@ fn json_carries_the_provenance() {
     assert_eq!(p["seed"], 7);
     assert!(p["command"].is_string());
     assert_eq!(p["version"], erasure::provenance::VERSION);
-    assert_eq!(p["git_commit"], erasure::provenance::GIT_COMMIT);
+    assert_eq!(p["git_commit"], erasure::provenance::git_commit());
     let again = erasure::scenario::parse(p["scenario_toml"].as_str().unwrap(), "again").unwrap();
     assert_eq!(again.kick_response, s.kick_response);
     assert_eq!(v["inertial"]["cells"].as_array().unwrap().len(), 1);
@@ -476,7 +476,7 @@ fn calibrated_sampler_scales_each_kick_by_the_root_of_the_response() {
 
 /// `response = "calibrated"` loads with the default hybrid sampler (fixed-centre kicks: its
 /// calibrated split, `montecarlo::hybrid` "Calibrated response") and with the exact one; the
-/// pairs the hybrid still refuses are in `tests/scenario_errors.rs`.
+/// pairs the hybrid still refuses are in `tests/physics/scenario_errors.rs`.
 #[test]
 fn calibrated_response_loads_with_either_sampler() {
     let text = "[subhaloes]\nresponse = \"calibrated\"\n";

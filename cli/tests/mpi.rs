@@ -1,5 +1,6 @@
-//! MPI ensembles, only with `--features mpi` (`cargo test --features mpi
-//! --test mpi`; needs Open MPI's `mpirun`, installed by `.ci/install-deps`): `mpirun -n K
+//! MPI ensembles, only with `--features mpi` (`cargo test --workspace --features
+//! erasure-cli/mpi --test mpi`; needs Open MPI's `mpirun`, installed by
+//! `.ci/install-deps --mpi`): `mpirun -n K
 //! erasure run` must give, for K = 1, 2, 3, the bits of the one-process run: every HDF5
 //! dataset and attribute (provenance's `command` aside, which is the same argv here
 //! anyway), the JSON, the table, and with `--per-star` the `/stars/` group; the ranks > 0 print

@@ -1,4 +1,4 @@
-//! The fuzzer's draws (`tests/scenario_fuzz.rs`, module docs): the cheap base, the keys and
+//! The fuzzer's draws (`tests/physics/scenario_fuzz.rs`, module docs): the cheap base, the keys and
 //! how their values are drawn, the commands and their weights, and one case.
 
 use erasure::scenario::{self, Scenario};

@@ -9,7 +9,7 @@ use hdf5::types::VarLenUnicode;
 use serde_json::Value;
 use std::path::PathBuf;
 
-mod common;
+use crate::common;
 use common::{dataset_bits, ok, opening_in_process, refused, text_attr};
 
 fn tmpdir(name: &str) -> PathBuf {

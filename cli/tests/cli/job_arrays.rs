@@ -8,7 +8,7 @@
 use hdf5::types::VarLenUnicode;
 use std::path::{Path, PathBuf};
 
-mod common;
+use crate::common;
 use common::{contents, json_without_command, ok, opening_in_process, refused};
 
 fn tmpdir(name: &str) -> PathBuf {

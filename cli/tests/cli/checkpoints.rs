@@ -19,7 +19,7 @@ use std::process::{Child, Command, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
-mod common;
+use crate::common;
 use common::{contents, erasure, json_without_command, opening_in_process, refused, spawning};
 
 fn tmpdir(name: &str) -> PathBuf {

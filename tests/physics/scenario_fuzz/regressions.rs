@@ -1,5 +1,5 @@
 //! The scenarios that failed before their bound or fix, as one regression table
-//! (`tests/scenario_fuzz.rs`, `reproduced_and_fuzzer_found_...`).
+//! (`tests/physics/scenario_fuzz.rs`, `reproduced_and_fuzzer_found_...`).
 
 use super::draw::Command;
 
@@ -276,6 +276,13 @@ pub const REGRESSIONS: &[Regression] = {
             &[("subhaloes.mass_function_amplitude_per_msun", "2.2e-308")],
             None,
             Refused("subhaloes.mass_function_amplitude_per_msun"),
+        ),
+        // a speed bound named sigma, at its default, when v0 (and so v_* = v_c(r_res)) was set
+        (
+            FerrersFit,
+            &[("galaxy.circular_velocity_km_s", "299792.4579999999")],
+            None,
+            Refused("galaxy.circular_velocity_km_s"),
         ),
         // the same scale through the density stays finite on every row (t_diff(<1e6) ~ 2e306 Gyr)
         (

@@ -31,7 +31,7 @@
 //!   what it says is allowed (a bound on several keys names the others there); for an error of
 //!   a report after validation, its text;
 //! - an accepted scenario's report has no NaN or infinity anywhere: the report is walked by a
-//!   checking `serde::Serializer` (`common::finite`), which records the path of every
+//!   checking `serde::Serializer` (`finite`), which records the path of every
 //!   non-finite float (checking the JSON would not do: serde_json writes NaN as null); the run
 //!   summary, which is not `Serialize`, by its `{:#?}` dump (a statistic the sample does not
 //!   define is a reason there, never a NaN); and the text table each command prints
@@ -58,9 +58,7 @@
 //! (`scenario_fuzz/regressions.rs`), with what must happen: refused naming a given key, or
 //! finite output.
 
-mod common;
-
-use common::finite::{non_finite_debug_fields, non_finite_lines, non_finite_paths};
+use crate::finite::{non_finite_debug_fields, non_finite_lines, non_finite_paths};
 use erasure::report::{self, ferrers_fit::FitOptions, scan};
 use erasure::scenario::{self, Scenario, ScenarioError};
 use std::panic::{AssertUnwindSafe, catch_unwind};

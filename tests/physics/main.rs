@@ -1,0 +1,24 @@
+//! In-process tests: the physics, samplers, statistics, scenario loading and the report layer,
+//! called through the library. One test binary, so the suite links once.
+
+mod analytic_model;
+mod dependent_defaults;
+mod figures;
+mod finite;
+mod flyby_frames;
+mod impact_bands;
+mod kick_response;
+mod montecarlo_diffusion;
+mod montecarlo_dynamics;
+mod montecarlo_hybrid;
+mod montecarlo_samplers;
+mod montecarlo_statistics;
+mod orbit_flyby;
+mod orbit_integrator;
+mod orbit_potentials;
+mod plot_output;
+mod readme_defaults;
+mod scenario_errors;
+mod scenario_files;
+mod scenario_fuzz;
+mod small_samples;

@@ -271,7 +271,7 @@ fn hdf5_file_reads_back_with_units_descriptions_and_provenance() {
 /// The fiducial CDM t_diff(<1e10 M_sun) and erasure mass (t_diff(<M) = 8 Gyr) for impulse and
 /// calibrated kicks in both frames, for the three bars (validation/README_kicks.md). Minutes
 /// (the tidal quadratures and 20 replicas of the table per calibrated value):
-/// `cargo test --release --test kick_response -- --ignored --nocapture`.
+/// `cargo test --release --test physics kick_response -- --ignored --nocapture`.
 /// Check: the calibrated fixed-centre D_II is below the impulse one (the distant encounters that
 /// carry 94% of it respond with R << 1) and the replicas' mean is within 3 sigma of the central
 /// value.

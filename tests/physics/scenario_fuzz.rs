@@ -45,7 +45,7 @@
 //! this project's two cores shared at load average ~9, so ~12 s on two idle cores). The long
 //! run is the same test with
 //! more cases and another seed (`validation/README.md`):
-//! `ERASURE_FUZZ_CASES=5000 ERASURE_FUZZ_SEED=7 cargo test --locked --test scenario_fuzz -- --nocapture`;
+//! `ERASURE_FUZZ_CASES=5000 ERASURE_FUZZ_SEED=7 cargo test --locked --test physics scenario_fuzz -- --nocapture`;
 //! run once at seed 7 with 3000 cases, it hung (the encounter speed sampler at
 //! (v_*/sigma)^2 > 709, now refused); with 2000 cases (226 s of wall time) it found 20
 //! failures: speed offsets up to 1e308 km/s (now bounded by c), refusals citing the star speed

@@ -41,17 +41,19 @@
 //! or kick-response grid larger than the cheap base's, is validated but not run, and counted.
 //!
 //! # How many cases
-//! In CI: [`CI_CASES`] cases at the fixed seed: 24 s of CPU (measured; 33-52 s of wall time on
-//! this project's two cores shared at load average ~9, so ~12 s on two idle cores). The long
-//! run is the same test with
-//! more cases and another seed (`validation/README.md`):
-//! `ERASURE_FUZZ_CASES=5000 ERASURE_FUZZ_SEED=7 cargo test --locked --test physics scenario_fuzz -- --nocapture`;
-//! run once at seed 7 with 3000 cases, it hung (the encounter speed sampler at
-//! (v_*/sigma)^2 > 709, now refused); with 2000 cases (226 s of wall time) it found 20
-//! failures: speed offsets up to 1e308 km/s (now bounded by c), refusals citing the star speed
-//! without its section (now named), one 1-star run (the small-sample statistics' NaN, now
-//! not drawn) and a cumulative t_diff printed as inf for a mass-function amplitude of 2e-308
-//! (not yet bounded).
+//! In CI: [`CI_CASES`] cases at the fixed seed, 11-13 s of wall time on this project's two
+//! cores. The long run is the same test with more cases and another seed
+//! (`validation/README.md`):
+//! `ERASURE_FUZZ_CASES=5000 ERASURE_FUZZ_SEED=7 cargo test --locked --test physics scenario_fuzz -- --nocapture`.
+//! Its history at seed 7: 3000 cases hung (the encounter speed sampler at (v_*/sigma)^2 > 709,
+//! now refused); 2000 cases (226 s of wall time) found 20 failures: speed offsets up to 1e308
+//! km/s (now bounded by c), refusals citing the star speed without its section (now named), a
+//! 1-star run's NaN statistics (now reasons) and a cumulative t_diff of inf for a
+//! mass-function amplitude of 2.2e-308 (now refused: t_diff is checked on the cumulative
+//! table's first row); 1500 cases then found a speed bound naming sigma, at its default, when
+//! v0 had been set (now the key that was set). On the current code 2000 cases at seed 7 take
+//! 114 s of wall time and find nothing (798 finite, 1176 refused naming their key, 26 too
+//! costly to run here), and 2000 at seed 11 neither (95 s).
 //!
 //! Every failure the fuzzer found became a case of
 //! `reproduced_and_fuzzer_found_scenarios_are_refused_naming_the_key_or_finite`

@@ -1,4 +1,4 @@
-//! The `[ensemble]` section (the Monte Carlo run, `erasure run`). Owned by the Monte Carlo work.
+//! The `[ensemble]` section (the Monte Carlo run, `erasure run`).
 
 use super::error::{KeyError, positive};
 use crate::units;

@@ -1,5 +1,5 @@
 //! The `[flyby]` section (test-particle flybys, `erasure flyby`, `flyby-grid`, `flyby-map`;
-//! docs/design.md 2.6). Owned by the flyby work.
+//! docs/design.md 2.6).
 //!
 //! The subhalo profile and its r_s(M) relation come from `[subhaloes]`; the bar from `[bar]`.
 

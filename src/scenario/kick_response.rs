@@ -1,6 +1,5 @@
 //! The `[kick_response]` section: the grid of `erasure kick-response`
-//! (docs/design.md 2.7), the impulse calibrated from test-particle flybys. Owned by the calibration
-//! work (H5).
+//! (docs/design.md 2.7), the impulse calibrated from test-particle flybys.
 //!
 //! The star, host and bar come from `[galaxy]`, `[bar]` (the flyby star of docs/design.md 2.6); the
 //! subhalo profile, r_s(M), the speed law and b_max from `[subhaloes]`.

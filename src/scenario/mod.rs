@@ -14,18 +14,19 @@ pub mod kick_response;
 pub mod limits;
 mod overrides;
 pub mod rare_events;
+mod reading;
 
 pub use ensemble::{EnsembleConfig, EnsembleMode, InitialCondition, SamplerKind};
 pub use error::{KeyError, ScenarioError};
 pub use file::{
-    DEFAULT_SEED, FIDUCIAL_SOURCE, FIDUCIAL_TOML, HERNQUIST_SCALE_RADIUS_AT_1E8, LoadedFile,
-    MASS_RANGE, MAX_SCENARIO_BYTES, PLUMMER_SCALE_RADIUS_AT_1E8, RawBar, RawGalaxy, RawResonance,
-    RawScenario, RawSubhaloes, load, loaded_files, parse,
+    DEFAULT_SEED, FIDUCIAL_SOURCE, FIDUCIAL_TOML, HERNQUIST_SCALE_RADIUS_AT_1E8, MASS_RANGE,
+    PLUMMER_SCALE_RADIUS_AT_1E8, RawBar, RawGalaxy, RawResonance, RawScenario, RawSubhaloes, parse,
 };
 pub use flyby::FlybyConfig;
 pub use kick_response::KickResponseConfig;
 pub use overrides::{Override, parse_assignment};
 pub use rare_events::RareEventsConfig;
+pub use reading::{LoadedFile, MAX_SCENARIO_BYTES, load, loaded_files};
 
 use crate::galaxy::{AnalyticBar, BarNormalisation, CoredLogHalo};
 use crate::orbit::bar_fourier::bar_resonance;

@@ -60,7 +60,7 @@ fn measured_d(kick: KickModel, stars: u64, duration_gyr: f64, seed: u64) -> (f64
 #[test]
 fn outer_quadrature_reproduces_the_closed_form_fixed_centre_d() {
     // the tidal integral's mass/direction/speed quadrature, run with the star's impulse alone,
-    // must give eq. `eq:diffusion` (H1's closed-form-in-b D_II), with and without a speed cut
+    // must give eq. `eq:diffusion` (the closed form in b of D_II), with and without a speed cut
     let (res, pop) = fiducial(1e5, 1e10);
     let m = pop.mass_function;
     for u_min in [0.0, U_MIN] {

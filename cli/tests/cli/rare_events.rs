@@ -22,7 +22,7 @@ use erasure::report::run::{run_scenario, setup};
 use erasure::scenario::{RareEventsConfig, Scenario, parse};
 use std::sync::OnceLock;
 
-/// k sigma of every statistical check (STYLE.md: 5..6).
+/// k sigma of every statistical check (5..6, so that a correct sampler passes for almost any seed).
 const K_SIGMA: f64 = 5.0;
 
 /// Stars per ensemble.

@@ -8,10 +8,10 @@
 //! 1. the mass M from dN/dM S(M) on [mass_min, mass_max] ([`MassSampler`]);
 //! 2. the speed u from the flux-weighted law u f(u) / <u> ([`FluxSpeedSampler`]);
 //! 3. the cosine mu of the angle between u_hat and -e_phi from the von Mises-Fisher law with
-//!    concentration xi(u) = u v_* / sigma^2 (as 1 - y, [`fisher_gap`]), then (tidal kicks only)
-//!    the azimuth of u_hat about e_phi, uniform ([`unit_disc_point`], normalised);
+//!    concentration xi(u) = u v_* / sigma^2 (as 1 - y, [`fisher_gap`](crate::subhalo::velocity::fisher_gap)), then (tidal kicks only)
+//!    the azimuth of u_hat about e_phi, uniform ([`unit_disc_point`](crate::math::geometry::unit_disc_point), normalised);
 //! 4. the impact vector b uniform on the disc of radius b_max perpendicular to u
-//!    ([`unit_disc_point`] in an orthonormal basis of the plane perpendicular to u_hat; for
+//!    ([`unit_disc_point`](crate::math::geometry::unit_disc_point) in an orthonormal basis of the plane perpendicular to u_hat; for
 //!    fixed-centre kicks only its component along the projection of e_phi is used, so the
 //!    azimuth of step 3 is not drawn: one disc point per encounter, not two).
 //!
@@ -50,8 +50,12 @@
 //! one's distribution is tested by chi-square / KS in `tests/physics/montecarlo_samplers.rs`.
 
 use crate::diffusion::calibrated::ResponseTable;
+use crate::math::geometry::{perpendicular_basis, unit_disc_point};
 use crate::orbit::flyby::Frame;
 use crate::resonance::Resonance;
+use crate::subhalo::velocity::{
+    direction_with_cosine, fisher_cosine, fisher_gap_given_inverse, relative_velocity_direction,
+};
 use crate::subhalo::{MassFunction, ProfileKind, SubhaloPopulation, SubhaloProfile};
 use crate::units::G;
 use nalgebra::Vector3;
@@ -290,7 +294,7 @@ impl MassSampler {
     ///
     /// Folding: Z = ln(M/lo) has density proportional to e^(q Z) on [0, W], W = ln(hi/lo), the
     /// law of (E/|q|) mod W measured from lo (q < 0) or from hi (q > 0), E ~ Exp(1)
-    /// (memorylessness, as in [`fisher_gap`]); M = lo e^Z or hi e^(-Z), one exponential.
+    /// (memorylessness, as in [`fisher_gap`](crate::subhalo::velocity::fisher_gap)); M = lo e^Z or hi e^(-Z), one exponential.
     /// Rounding, with t = fl(E/|q|): K = trunc(t/W) can be off by one only where t/W is within
     /// 2^-52 of an integer (then z < 0 is wrapped; z just below W is left, a set of probability
     /// ~1e-16 moved by <= W); otherwise z = t - fl(K W) is exact by Sterbenz (K W in [t/2, t]
@@ -450,102 +454,6 @@ impl FluxSpeedSampler {
     }
 }
 
-/// mu = cos(angle to the mean direction) from the von Mises-Fisher law on the sphere with
-/// concentration `xi` >= 0, density xi exp(xi mu) / (2 sinh xi) on [-1, 1] (Fisher 1953).
-/// Exact inversion of its CDF (Wood 1994): mu = 1 + ln(U + (1 - U) e^(-2 xi)) / xi, written as
-/// 1 + ln1p(W expm1(-2 xi)) / xi with W = 1 - U in (0, 1], which stays accurate as xi -> 0
-/// (where it tends to 1 - 2W, the uniform law) and does not overflow for large xi.
-///
-/// For xi >= 1e-3 the plain ln(1 - W (1 - e^{-2 xi})) is used (faster than expm1/ln1p; its
-/// absolute error in mu is ~1e-16/xi <= 1e-13).
-#[inline]
-pub fn fisher_cosine<R: Rng + ?Sized>(rng: &mut R, xi: f64) -> f64 {
-    let w = 1.0 - rng.random::<f64>();
-    if xi < 1e-8 {
-        return 1.0 - 2.0 * w;
-    }
-    let mu = if xi < 1e-3 {
-        1.0 + (w * (-2.0 * xi).exp_m1()).ln_1p() / xi
-    } else {
-        1.0 + (1.0 - w * (1.0 - (-2.0 * xi).exp())).ln() / xi
-    };
-    mu.clamp(-1.0, 1.0)
-}
-
-/// Below this concentration [`fisher_gap`] inverts the CDF instead of folding an exponential.
-pub const FISHER_FOLD_MIN_CONCENTRATION: f64 = 1e-3;
-
-/// y = 1 - mu of the von Mises-Fisher law of concentration `xi` >= 0 (the law of
-/// [`fisher_cosine`]): density xi e^(-xi y) / (1 - e^(-2 xi)) on [0, 2], an exponential of rate
-/// xi truncated to [0, 2]. Drawn without a transcendental function by folding: if E ~ Exp(1),
-/// then E/xi mod 2 has exactly that law (the exponential is memoryless: with E/xi = 2K + Y, the
-/// remainder Y is independent of the integer K and has density proportional to e^(-xi y) on
-/// [0, 2)). One `Exp1` draw (ziggurat) replaces the uniform, the exponential and the logarithm of
-/// the inversion.
-///
-/// Rounding: t = E x fl(1/xi) (or, in the exact sampler, E x fl(fl(1/u) fl(sigma^2/v_*))) has
-/// relative error <= 3 x 2^-53 (three roundings); K = floor(t/2) is exact (t/2 is), and t - 2K
-/// is exact (2K is a multiple of ulp(t) and |t - 2K| < 2 <= t when K >= 1), so the only error
-/// is that of t, |Delta y| <= 3 x 2^-53 E/xi. For xi >= 1e-3 ([`FISHER_FOLD_MIN_CONCENTRATION`])
-/// and E <= 40 (P(E > 40) = e^-40 = 4e-18) that is <= 1.4e-11, a shift of the sampled CDF by at
-/// most sup density x 1.4e-11 <= 1.4e-11 at xi = 1e-3, and less at larger xi, where the shift,
-/// 3 x 2^-53 E/xi, is that fraction of the law's own scale 1/xi. The test
-/// `fisher_gap_fold_is_exact_after_the_product` checks the exactness of the fold on a dense
-/// grid. Below 1e-3 (u < 0.17 km/s for the fiducial star, probability ~1e-12 per encounter) the
-/// fold would lose 2^-53 E/xi absolute, so the CDF is inverted as in [`fisher_cosine`] (one U,
-/// `1 - fisher_cosine`). An infinite E (ln 0 in the ziggurat's tail, probability ~5e-20) gives
-/// y = 2.
-#[inline]
-pub fn fisher_gap<R: Rng + ?Sized>(rng: &mut R, xi: f64) -> f64 {
-    fisher_gap_given_inverse(rng, xi, 1.0 / xi)
-}
-
-/// [`fisher_gap`] with 1/xi computed by the caller (`inverse` = 1/xi to a few roundings).
-#[inline]
-fn fisher_gap_given_inverse<R: Rng + ?Sized>(rng: &mut R, xi: f64, inverse: f64) -> f64 {
-    if xi < FISHER_FOLD_MIN_CONCENTRATION {
-        return 1.0 - fisher_cosine(rng, xi);
-    }
-    let e: f64 = Exp1.sample(rng);
-    fold_by_two(e * inverse)
-}
-
-/// t mod 2 for 0 <= t < 2^53, exactly (see [`fisher_gap`]); 2 for t = +inf. The truncating
-/// conversion is the floor for t >= 0 and, unlike `f64::floor` on baseline x86-64, one
-/// instruction.
-#[inline]
-pub fn fold_by_two(t: f64) -> f64 {
-    (t - 2.0 * ((0.5 * t) as i64) as f64).min(2.0)
-}
-
-/// A point uniform on the unit disc by rejection from the square [-1, 1]^2 (acceptance pi/4,
-/// exact): gives the radius sqrt(U) law and the uniform angle without trigonometry.
-/// Returns (x, y, rho^2).
-#[inline]
-pub fn unit_disc_point<R: Rng + ?Sized>(rng: &mut R) -> (f64, f64, f64) {
-    loop {
-        let x = 2.0 * rng.random::<f64>() - 1.0;
-        let y = 2.0 * rng.random::<f64>() - 1.0;
-        let r2 = x * x + y * y;
-        if r2 < 1.0 && r2 > 0.0 {
-            return (x, y, r2);
-        }
-    }
-}
-
-/// An orthonormal pair perpendicular to the unit vector n, branch-free and without trigonometry
-/// (Duff, Burgess, Christensen, Hery, Kensler, Liani & Villemin 2017, Listing 3).
-#[inline]
-pub fn perpendicular_basis(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    let sign = 1.0_f64.copysign(n.z);
-    let a = -1.0 / (sign + n.z);
-    let b = n.x * n.y * a;
-    (
-        Vector3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x),
-        Vector3::new(b, sign + n.y * n.y * a, -n.y),
-    )
-}
-
 /// The exact encounter sampler: every draw from its true law (no histograms, no tables).
 #[derive(Clone, Debug)]
 pub struct ExactSampler {
@@ -634,24 +542,6 @@ impl ExactSampler {
     }
 }
 
-/// The unit direction of u in the local frame (e_R, e_phi, e_z): cosine mu about -e_phi from the
-/// Fisher law of concentration `xi`, azimuth about e_phi uniform (from a uniform disc point,
-/// normalised: no trigonometry).
-#[inline]
-pub fn relative_velocity_direction<R: Rng + ?Sized>(rng: &mut R, xi: f64) -> Vector3<f64> {
-    let mu = fisher_cosine(rng, xi);
-    direction_with_cosine(rng, mu)
-}
-
-/// The unit direction of u with cosine `mu` about -e_phi and its azimuth about e_phi uniform,
-/// from one uniform disc point (normalised: no trigonometry).
-#[inline]
-pub fn direction_with_cosine<R: Rng + ?Sized>(rng: &mut R, mu: f64) -> Vector3<f64> {
-    let (cx, cy, r2) = unit_disc_point(rng);
-    let s = ((1.0 - mu * mu).max(0.0) / r2).sqrt();
-    Vector3::new(s * cx, -mu, s * cy)
-}
-
 impl EncounterSampler for ExactSampler {
     fn rate(&self) -> f64 {
         self.rate
@@ -661,7 +551,7 @@ impl EncounterSampler for ExactSampler {
         &self.mass_edges
     }
 
-    /// Steps 1-4 of the module's draw order, with the Fisher cosine as 1 - [`fisher_gap`] (no
+    /// Steps 1-4 of the module's draw order, with the Fisher cosine as 1 - [`fisher_gap`](crate::subhalo::velocity::fisher_gap) (no
     /// transcendental function) and, for the Plummer profile, the shapes in closed form without
     /// a square root: fixed centre h(b) p_x/rho = b_max p_x / (b_max^2 rho^2 + r_s^2), r_s^2 = c M;
     /// tidal b_y/(b^2 + r_s^2) - c_y/(|c_perp|^2 + r_s^2) over one common denominator.
@@ -898,8 +788,6 @@ pub fn mass_bin(edges: &[f64], m: f64) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::star_stream;
-    use rand_distr::{Distribution, StandardNormal};
 
     #[test]
     fn decade_edges_cover_the_range() {
@@ -909,42 +797,5 @@ mod tests {
         assert_eq!(mass_bin(&e, 1e5), 0);
         assert_eq!(mass_bin(&e, 5e6), 1);
         assert_eq!(mass_bin(&e, 1e8), 2);
-    }
-
-    #[test]
-    fn perpendicular_basis_is_orthonormal() {
-        let mut rng = star_stream(1, 0);
-        for _ in 0..1000 {
-            let v = Vector3::new(
-                StandardNormal.sample(&mut rng),
-                StandardNormal.sample(&mut rng),
-                StandardNormal.sample(&mut rng),
-            )
-            .normalize();
-            let (a, b) = perpendicular_basis(&v);
-            for (p, q, want) in [
-                (a, a, 1.0),
-                (b, b, 1.0),
-                (a, b, 0.0),
-                (a, v, 0.0),
-                (b, v, 0.0),
-            ] {
-                assert!((p.dot(&q) - want).abs() < 1e-12);
-            }
-        }
-    }
-
-    #[test]
-    fn fisher_cosine_is_stable_at_extreme_concentrations() {
-        let mut rng = star_stream(2, 0);
-        for &xi in &[0.0, 1e-12, 1e-6, 1.0, 50.0, 1e4] {
-            for _ in 0..1000 {
-                let mu = fisher_cosine(&mut rng, xi);
-                assert!(
-                    mu.is_finite() && (-1.0..=1.0).contains(&mu),
-                    "xi {xi}: {mu}"
-                );
-            }
-        }
     }
 }

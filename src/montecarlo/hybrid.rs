@@ -164,12 +164,12 @@
 
 use super::encounter::{
     Encounter, EncounterSampler, ExactSampler, KickModel, MassSampler, decade_edges,
-    perpendicular_basis,
 };
 use crate::diffusion;
 use crate::diffusion::calibrated::{
     ResponseEnvelope, ResponseTable, calibrated_diffusion_coefficient,
 };
+use crate::math::geometry::perpendicular_basis;
 use crate::orbit::flyby::Frame;
 use crate::resonance::Resonance;
 use crate::subhalo::velocity::{fisher_cosine_density, lambda};

@@ -12,7 +12,7 @@
 //! # One encounter
 //!
 //! Draws, in this order, from the cell's stream (below): the direction of u from the Fisher law
-//! about -e_phi with xi = u v_*/sigma^2 (`montecarlo::encounter::relative_velocity_direction`:
+//! about -e_phi with xi = u v_*/sigma^2 (`subhalo::velocity::relative_velocity_direction`:
 //! U, then pairs (U, U) until a point of the unit disc), the impact azimuth in the plane
 //! perpendicular to u (pairs (U, U) until a point of the unit disc, normalised; basis
 //! `perpendicular_basis(u_hat)`), and the phase U of the encounter within one libration
@@ -121,11 +121,10 @@ use super::potential::{
     CentreFrame, HostGalaxy, MovingSubhalo, Potential, Sum, equations_of_motion,
 };
 use crate::diffusion::calibrated::ResponseTable;
-use crate::montecarlo::encounter::{
-    perpendicular_basis, relative_velocity_direction, unit_disc_point,
-};
+use crate::math::geometry::{perpendicular_basis, unit_disc_point};
 use crate::resonance::Resonance;
 use crate::rng::{splitmix64, star_stream};
+use crate::subhalo::velocity::relative_velocity_direction;
 use crate::subhalo::{RelativeVelocityLaw, SubhaloProfile};
 use crate::units;
 use nalgebra::Vector3;

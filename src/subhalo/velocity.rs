@@ -7,8 +7,12 @@
 //! backwards; the paper's Appendix C says +v, which does not change D_II since only cos^2 enters).
 //! Its density in mu = cos(angle from -e_phi) is xi exp(xi mu)/(2 sinh xi).
 
+use crate::math::geometry::unit_disc_point;
 use crate::math::quad::{gauss_legendre, tanh_sinh, tanh_sinh_to_infinity};
 use crate::math::special::{erf, erf_over_x};
+use nalgebra::Vector3;
+use rand::{Rng, RngExt};
+use rand_distr::{Distribution, Exp1};
 use std::f64::consts::{PI, SQRT_2};
 
 /// The relative-velocity law. `sigma` and `star_speed` (v_*) in km/s.
@@ -238,10 +242,97 @@ pub fn fisher_cosine_cdf(mu: f64, xi: f64) -> f64 {
     (num / denom).clamp(0.0, 1.0)
 }
 
+/// mu = cos(angle to the mean direction) from the von Mises-Fisher law on the sphere with
+/// concentration `xi` >= 0, density xi exp(xi mu) / (2 sinh xi) on [-1, 1] (Fisher 1953).
+/// Exact inversion of its CDF (Wood 1994): mu = 1 + ln(U + (1 - U) e^(-2 xi)) / xi, written as
+/// 1 + ln1p(W expm1(-2 xi)) / xi with W = 1 - U in (0, 1], which stays accurate as xi -> 0
+/// (where it tends to 1 - 2W, the uniform law) and does not overflow for large xi.
+///
+/// For xi >= 1e-3 the plain ln(1 - W (1 - e^{-2 xi})) is used (faster than expm1/ln1p; its
+/// absolute error in mu is ~1e-16/xi <= 1e-13).
+#[inline]
+pub fn fisher_cosine<R: Rng + ?Sized>(rng: &mut R, xi: f64) -> f64 {
+    let w = 1.0 - rng.random::<f64>();
+    if xi < 1e-8 {
+        return 1.0 - 2.0 * w;
+    }
+    let mu = if xi < 1e-3 {
+        1.0 + (w * (-2.0 * xi).exp_m1()).ln_1p() / xi
+    } else {
+        1.0 + (1.0 - w * (1.0 - (-2.0 * xi).exp())).ln() / xi
+    };
+    mu.clamp(-1.0, 1.0)
+}
+
+/// Below this concentration [`fisher_gap`] inverts the CDF instead of folding an exponential.
+pub const FISHER_FOLD_MIN_CONCENTRATION: f64 = 1e-3;
+
+/// y = 1 - mu of the von Mises-Fisher law of concentration `xi` >= 0 (the law of
+/// [`fisher_cosine`]): density xi e^(-xi y) / (1 - e^(-2 xi)) on [0, 2], an exponential of rate
+/// xi truncated to [0, 2]. Drawn without a transcendental function by folding: if E ~ Exp(1),
+/// then E/xi mod 2 has exactly that law (the exponential is memoryless: with E/xi = 2K + Y, the
+/// remainder Y is independent of the integer K and has density proportional to e^(-xi y) on
+/// [0, 2)). One `Exp1` draw (ziggurat) replaces the uniform, the exponential and the logarithm of
+/// the inversion.
+///
+/// Rounding: t = E x fl(1/xi) (or, in the exact sampler, E x fl(fl(1/u) fl(sigma^2/v_*))) has
+/// relative error <= 3 x 2^-53 (three roundings); K = floor(t/2) is exact (t/2 is), and t - 2K
+/// is exact (2K is a multiple of ulp(t) and |t - 2K| < 2 <= t when K >= 1), so the only error
+/// is that of t, |Delta y| <= 3 x 2^-53 E/xi. For xi >= 1e-3 ([`FISHER_FOLD_MIN_CONCENTRATION`])
+/// and E <= 40 (P(E > 40) = e^-40 = 4e-18) that is <= 1.4e-11, a shift of the sampled CDF by at
+/// most sup density x 1.4e-11 <= 1.4e-11 at xi = 1e-3, and less at larger xi, where the shift,
+/// 3 x 2^-53 E/xi, is that fraction of the law's own scale 1/xi. The test
+/// `fisher_gap_fold_is_exact_after_the_product` checks the exactness of the fold on a dense
+/// grid. Below 1e-3 (u < 0.17 km/s for the fiducial star, probability ~1e-12 per encounter) the
+/// fold would lose 2^-53 E/xi absolute, so the CDF is inverted as in [`fisher_cosine`] (one U,
+/// `1 - fisher_cosine`). An infinite E (ln 0 in the ziggurat's tail, probability ~5e-20) gives
+/// y = 2.
+#[inline]
+pub fn fisher_gap<R: Rng + ?Sized>(rng: &mut R, xi: f64) -> f64 {
+    fisher_gap_given_inverse(rng, xi, 1.0 / xi)
+}
+
+/// [`fisher_gap`] with 1/xi computed by the caller (`inverse` = 1/xi to a few roundings).
+#[inline]
+pub(crate) fn fisher_gap_given_inverse<R: Rng + ?Sized>(rng: &mut R, xi: f64, inverse: f64) -> f64 {
+    if xi < FISHER_FOLD_MIN_CONCENTRATION {
+        return 1.0 - fisher_cosine(rng, xi);
+    }
+    let e: f64 = Exp1.sample(rng);
+    fold_by_two(e * inverse)
+}
+
+/// t mod 2 for 0 <= t < 2^53, exactly (see [`fisher_gap`]); 2 for t = +inf. The truncating
+/// conversion is the floor for t >= 0 and, unlike `f64::floor` on baseline x86-64, one
+/// instruction.
+#[inline]
+pub fn fold_by_two(t: f64) -> f64 {
+    (t - 2.0 * ((0.5 * t) as i64) as f64).min(2.0)
+}
+
+/// The unit direction of u in the local frame (e_R, e_phi, e_z): cosine mu about -e_phi from the
+/// Fisher law of concentration `xi`, azimuth about e_phi uniform (from a uniform disc point,
+/// normalised: no trigonometry).
+#[inline]
+pub fn relative_velocity_direction<R: Rng + ?Sized>(rng: &mut R, xi: f64) -> Vector3<f64> {
+    let mu = fisher_cosine(rng, xi);
+    direction_with_cosine(rng, mu)
+}
+
+/// The unit direction of u with cosine `mu` about -e_phi and its azimuth about e_phi uniform,
+/// from one uniform disc point (normalised: no trigonometry).
+#[inline]
+pub fn direction_with_cosine<R: Rng + ?Sized>(rng: &mut R, mu: f64) -> Vector3<f64> {
+    let (cx, cy, r2) = unit_disc_point(rng);
+    let s = ((1.0 - mu * mu).max(0.0) / r2).sqrt();
+    Vector3::new(s * cx, -mu, s * cy)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::math::quad::gauss_legendre;
+    use crate::rng::star_stream;
 
     fn fiducial() -> RelativeVelocityLaw {
         // sigma = 200 km/s, v_* = v_c(r_CR) of the fiducial halo, 229.97 km/s (docs/design.md 2.6)
@@ -444,6 +535,20 @@ mod tests {
         for &xi in &[0.05, 2.0, 40.0] {
             let m = gauss_legendre(|mu| mu * fisher_cosine_density(mu, xi), -1.0, 1.0, 32);
             assert!((m - langevin(xi)).abs() < 1e-14, "xi = {xi}");
+        }
+    }
+
+    #[test]
+    fn fisher_cosine_is_stable_at_extreme_concentrations() {
+        let mut rng = star_stream(2, 0);
+        for &xi in &[0.0, 1e-12, 1e-6, 1.0, 50.0, 1e4] {
+            for _ in 0..1000 {
+                let mu = fisher_cosine(&mut rng, xi);
+                assert!(
+                    mu.is_finite() && (-1.0..=1.0).contains(&mu),
+                    "xi {xi}: {mu}"
+                );
+            }
         }
     }
 }

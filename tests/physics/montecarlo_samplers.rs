@@ -6,12 +6,13 @@
 //! from the exact one larger than sup |Delta F| = 2.69 / sqrt(2e5) = 0.0060 (stated per test).
 //! With a correct sampler the test fails for one seed in a million.
 
-use erasure::montecarlo::encounter::{
-    FluxSpeedSampler, MassSampler, fisher_cosine, fisher_gap, fold_by_two, fold_power_law,
-    relative_velocity_direction, unit_disc_point,
-};
+use erasure::math::geometry::unit_disc_point;
+use erasure::montecarlo::encounter::{FluxSpeedSampler, MassSampler, fold_power_law};
 use erasure::rng::star_stream;
 use erasure::subhalo::MassFunction;
+use erasure::subhalo::velocity::{
+    fisher_cosine, fisher_gap, fold_by_two, relative_velocity_direction,
+};
 use rand_distr::{Distribution, Exp1};
 use statrs::function::erf::erf;
 use std::f64::consts::{PI, SQRT_2};
@@ -416,9 +417,8 @@ fn fixed_centre_kicks_equal_the_full_geometry_in_law() {
     // onto the encounter plane analytically; the full 3-D construction (direction, orthonormal
     // basis, impact vector, b_vec . e_phi) must give the same law of Delta I. Two-sample KS on
     // Delta I / (kick scale M / u): with N = M = 2e5 it detects |dF| > 2.69 sqrt(2/N) = 0.0085.
-    use erasure::montecarlo::encounter::{
-        EncounterSampler, ExactSampler, KickModel, perpendicular_basis,
-    };
+    use erasure::math::geometry::perpendicular_basis;
+    use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler, KickModel};
     let scenario = erasure::scenario::load(None).unwrap();
     let res = scenario.resonance().unwrap();
     let pop = scenario.population();

@@ -22,10 +22,12 @@
 //! reference iterations one star-Gyr costs), and the hybrid's one-off construction time (wall:
 //! its quadratures run on rayon's threads).
 
-use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler, KickModel};
+use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler};
+
 use erasure::montecarlo::hybrid::HybridSampler;
 use erasure::montecarlo::star::{Initial, Mode, StarDynamics, StarState, single_kick_threshold};
 use erasure::rng::star_stream;
+use erasure::subhalo::KickFrame;
 use rand::RngExt;
 use rand_distr::{Distribution, Exp1, StandardNormal};
 use std::hint::black_box;
@@ -72,7 +74,7 @@ fn main() {
     let reference = n as f64 / (cpu_seconds() - t);
     println!("reference loop (ten bare draws): {reference:.3e} iterations per CPU s per core");
 
-    for kick in [KickModel::FixedCentre, KickModel::Tidal] {
+    for kick in [KickFrame::FixedCentre, KickFrame::GalacticCentre] {
         let sampler = ExactSampler::new(&resonance, &population, kick);
         let mut rng = star_stream(1, 0);
         let t = cpu_seconds();
@@ -112,7 +114,7 @@ fn main() {
         black_box(acc);
         (cpu_seconds() - t) / stars as f64
     }
-    for kick in [KickModel::FixedCentre, KickModel::Tidal] {
+    for kick in [KickFrame::FixedCentre, KickFrame::GalacticCentre] {
         let exact = ExactSampler::new(&resonance, &population, kick);
         let cost = per_star_gyr(&exact, &dynamics, 4, gyr);
         println!(

@@ -8,9 +8,10 @@
 
 use erasure::galaxy::{AnalyticBar, BarNormalisation, CoredLogHalo};
 use erasure::orbit::bar_fourier::bar_resonance;
-use erasure::orbit::flyby::{Encounter, FlybySetup, Frame, Geometry};
+use erasure::orbit::flyby::{Encounter, FlybySetup, Geometry};
 use erasure::orbit::{AnalyticBar3d, Bar3d, FerrersBar, HostGalaxy};
 use erasure::resonance::ResonanceOrder;
+use erasure::subhalo::KickFrame;
 use erasure::subhalo::ProfileKind;
 use erasure::units;
 use std::time::Instant;
@@ -54,7 +55,7 @@ fn main() {
                 star_speed: halo.circular_velocity(r) + 10.0,
                 duration: units::from_gyr(8.0),
                 tolerance,
-                frame: Frame::Inertial,
+                frame: KickFrame::FixedCentre,
             };
             let orbit = setup
                 .unperturbed(units::from_gyr(2.0), 8, &[units::from_gyr(0.025)])

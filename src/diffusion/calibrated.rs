@@ -34,8 +34,8 @@
 use crate::math::quad::gauss_legendre;
 use crate::montecarlo::impact_bands::diffusion_by_band;
 use crate::montecarlo::tidal::TidalQuadrature;
-use crate::orbit::flyby::Frame;
 use crate::resonance::Resonance;
+use crate::subhalo::KickFrame;
 use crate::subhalo::SubhaloPopulation;
 use crate::subhalo::velocity::lambda;
 use crate::units::G;
@@ -162,20 +162,20 @@ impl ResponseTable {
         Ok(())
     }
 
-    fn values(&self, frame: Frame) -> &[f64] {
+    fn values(&self, frame: KickFrame) -> &[f64] {
         match frame {
-            Frame::Inertial => &self.response_inertial,
-            Frame::GalacticCentre => &self.response_galactic_centre,
+            KickFrame::FixedCentre => &self.response_inertial,
+            KickFrame::GalacticCentre => &self.response_galactic_centre,
         }
     }
 
-    fn at(&self, frame: Frame, i: usize, j: usize, k: usize) -> f64 {
+    fn at(&self, frame: KickFrame, i: usize, j: usize, k: usize) -> f64 {
         let (nb, nu) = (self.impact_parameters_kpc.len(), self.speeds_km_s.len());
         self.values(frame)[(i * nb + j) * nu + k]
     }
 
     /// R at speed node k, interpolated in (ln M, ln b) (held at the edges; b inside the table).
-    fn at_speed_node(&self, frame: Frame, mass: f64, b: f64, k: usize) -> f64 {
+    fn at_speed_node(&self, frame: KickFrame, mass: f64, b: f64, k: usize) -> f64 {
         let lm: Vec<f64> = self.masses_msun.iter().map(|m| m.ln()).collect();
         let lb: Vec<f64> = self.impact_parameters_kpc.iter().map(|b| b.ln()).collect();
         let (i0, i1, wm) = bracket(&lm, mass.ln());
@@ -187,7 +187,7 @@ impl ResponseTable {
 
     /// R(M, b, u) as used in D_II: trilinear in (ln M, ln b, u), held at the edges of the mass
     /// and speed ranges and beyond the largest b, 1 below the smallest b (module docs).
-    pub fn response(&self, frame: Frame, mass: f64, b: f64, u: f64) -> f64 {
+    pub fn response(&self, frame: KickFrame, mass: f64, b: f64, u: f64) -> f64 {
         if b < self.impact_parameters_kpc[0] {
             return 1.0;
         }
@@ -201,7 +201,7 @@ impl ResponseTable {
     /// R_k(M, b), k = 0..n_u: the response at each speed node, interpolated in (ln M, ln b) as
     /// [`Self::response`] does (held at the edges; 1 below the smallest b), so that
     /// R(M, b, u) = sum_k phi_k(u) R_k(M, b) with the hats of [`Self::speed_hat`].
-    pub fn speed_node_responses(&self, frame: Frame, mass: f64, b: f64) -> Vec<f64> {
+    pub fn speed_node_responses(&self, frame: KickFrame, mass: f64, b: f64) -> Vec<f64> {
         if b < self.impact_parameters_kpc[0] {
             return vec![1.0; self.speeds_km_s.len()];
         }
@@ -218,7 +218,7 @@ impl ResponseTable {
 
     /// An upper bound of R(M', b', u) over M' <= M, b' >= b and every u, in `frame`
     /// ([`ResponseEnvelope`]).
-    pub fn envelope(&self, frame: Frame) -> ResponseEnvelope {
+    pub fn envelope(&self, frame: KickFrame) -> ResponseEnvelope {
         let (nm, nb, nu) = (
             self.masses_msun.len(),
             self.impact_parameters_kpc.len(),
@@ -345,11 +345,11 @@ pub fn calibrated_diffusion_coefficient(
     resonance: &Resonance,
     population: &SubhaloPopulation,
     table: &ResponseTable,
-    frame: Frame,
+    frame: KickFrame,
 ) -> f64 {
     match frame {
-        Frame::Inertial => fixed_centre(resonance, population, table),
-        Frame::GalacticCentre => tidal(resonance, population, table),
+        KickFrame::FixedCentre => fixed_centre(resonance, population, table),
+        KickFrame::GalacticCentre => tidal(resonance, population, table),
     }
 }
 
@@ -363,7 +363,7 @@ pub fn calibrated_diffusion_spread(
     resonance: &Resonance,
     population: &SubhaloPopulation,
     table: &ResponseTable,
-    frame: Frame,
+    frame: KickFrame,
     replicas: usize,
     seed: u64,
 ) -> (f64, f64) {
@@ -434,7 +434,9 @@ fn fixed_centre(
                             let ru: f64 = weights
                                 .iter()
                                 .enumerate()
-                                .map(|(kk, wk)| wk * table.at_speed_node(Frame::Inertial, m, b, kk))
+                                .map(|(kk, wk)| {
+                                    wk * table.at_speed_node(KickFrame::FixedCentre, m, b, kk)
+                                })
                                 .sum();
                             2.0 * b * b * h * h * ru
                         },
@@ -508,7 +510,7 @@ fn tidal(resonance: &Resonance, population: &SubhaloPopulation, table: &Response
                 weights
                     .iter()
                     .enumerate()
-                    .map(|(k, w)| w * table.at_speed_node(Frame::GalacticCentre, m_c, b_c, k))
+                    .map(|(k, w)| w * table.at_speed_node(KickFrame::GalacticCentre, m_c, b_c, k))
                     .sum::<f64>()
                     / v_total
             };
@@ -533,7 +535,7 @@ mod tests {
                 }
             }
         }
-        let f = |b: f64, u: f64| t.response(Frame::Inertial, 1e9, b, u);
+        let f = |b: f64, u: f64| t.response(KickFrame::FixedCentre, 1e9, b, u);
         assert!((f(10.0, 200.0) - (0.5 + 0.2)).abs() < 1e-14);
         assert!((f(1000.0, 50.0) - (1.0 + 0.1)).abs() < 1e-14);
         assert_eq!(f(0.5, 200.0), 1.0);
@@ -546,7 +548,7 @@ mod tests {
         let t = ResponseTable::shipped().unwrap();
         for &m in &[3e7, 1e8, 4e8, 1e9, 7e9, 1e10, 3e10] {
             for &b in &[0.5, 1.0, 1.4, 3.2813211073591826, 50.0, 210.0, 400.0] {
-                let rk = t.speed_node_responses(Frame::Inertial, m, b);
+                let rk = t.speed_node_responses(KickFrame::FixedCentre, m, b);
                 for &u in &[
                     10.0,
                     206.85909053773892,
@@ -559,7 +561,7 @@ mod tests {
                     let hats: f64 = (0..rk.len()).map(|k| t.speed_hat(k, u)).sum();
                     assert!((hats - 1.0).abs() < 1e-15, "sum of hats {hats} at u {u}");
                     let sum: f64 = (0..rk.len()).map(|k| t.speed_hat(k, u) * rk[k]).sum();
-                    let r = t.response(Frame::Inertial, m, b, u);
+                    let r = t.response(KickFrame::FixedCentre, m, b, u);
                     assert!(
                         (sum - r).abs() <= 1e-14 * r.max(1.0),
                         "{m:e} {b} {u}: {sum} vs {r}"
@@ -578,7 +580,7 @@ mod tests {
         // every speed node), attained there.
         use rand::RngExt;
         let t = ResponseTable::shipped().unwrap();
-        let env = t.envelope(Frame::Inertial);
+        let env = t.envelope(KickFrame::FixedCentre);
         let mut rng = crate::rng::star_stream(3, 0);
         let log_uniform = |x: f64, lo: f64, hi: f64| lo * (hi / lo).powf(x);
         for _ in 0..20_000 {
@@ -587,7 +589,7 @@ mod tests {
             let m2 = log_uniform(rng.random(), 1e6, m);
             let b2 = log_uniform(rng.random(), b, 400.0);
             let u = 1000.0 * rng.random::<f64>();
-            let r = t.response(Frame::Inertial, m2, b2, u);
+            let r = t.response(KickFrame::FixedCentre, m2, b2, u);
             assert!(
                 r <= env.bound(m, b),
                 "R({m2:e}, {b2}, {u}) = {r} > E({m:e}, {b})"
@@ -604,7 +606,7 @@ mod tests {
             for j in 0..nb {
                 let want = (0..=i)
                     .flat_map(|ii| (j..nb).flat_map(move |jj| (0..nu).map(move |k| (ii, jj, k))))
-                    .map(|(ii, jj, k)| t.at(Frame::Inertial, ii, jj, k))
+                    .map(|(ii, jj, k)| t.at(KickFrame::FixedCentre, ii, jj, k))
                     .fold(0.0, f64::max);
                 let e = env.bound(t.masses_msun[i], t.impact_parameters_kpc[j]);
                 assert!(

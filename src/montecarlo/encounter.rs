@@ -39,8 +39,8 @@
 //! inversion, W = 1 - U), then (tidal only) the azimuth pairs; impact point as above.
 //!
 //! Then Delta v from the profile's impulse and Delta I = (r/n_phi) Delta v . e_phi
-//! (`KickModel::FixedCentre`), or with the impulse on the Galactic centre from the same straight
-//! line subtracted (`KickModel::Tidal`, docs/design.md 2.4).
+//! (`KickFrame::FixedCentre`), or with the impulse on the Galactic centre from the same straight
+//! line subtracted (`KickFrame::GalacticCentre`, docs/design.md 2.4).
 //!
 //! Local frame: e_R = (1, 0, 0), e_phi = (0, 1, 0), e_z = (0, 0, 1); the star moves with
 //! v_* e_phi, so u = w - v_* e_phi has mean direction -e_phi; the Galactic centre is at -r e_R.
@@ -51,8 +51,8 @@
 
 use crate::diffusion::calibrated::ResponseTable;
 use crate::math::geometry::{perpendicular_basis, unit_disc_point};
-use crate::orbit::flyby::Frame;
 use crate::resonance::Resonance;
+use crate::subhalo::KickFrame;
 use crate::subhalo::velocity::{
     direction_with_cosine, fisher_cosine, fisher_gap_given_inverse, relative_velocity_direction,
 };
@@ -61,15 +61,6 @@ use crate::units::G;
 use nalgebra::Vector3;
 use rand::{Rng, RngExt};
 use rand_distr::{Distribution, Exp1};
-
-/// In which frame the star is kicked (docs/design.md 2.4).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub enum KickModel {
-    /// The paper: the Galactic centre held fixed; Delta v is the star's impulse.
-    FixedCentre,
-    /// The star's impulse minus the Galactic centre's impulse from the same straight line.
-    Tidal,
-}
 
 /// One sampled encounter: mass M_sun, impact parameter |b| kpc, relative speed u km/s, and the
 /// slow-action kick Delta I, kpc km/s.
@@ -457,7 +448,7 @@ impl FluxSpeedSampler {
 /// The exact encounter sampler: every draw from its true law (no histograms, no tables).
 #[derive(Clone, Debug)]
 pub struct ExactSampler {
-    pub kick: KickModel,
+    pub kick: KickFrame,
     mass: MassSampler,
     speed: FluxSpeedSampler,
     profile: SubhaloProfile,
@@ -481,12 +472,12 @@ pub struct ExactSampler {
     /// `[subhaloes] response = "calibrated"`: every kick scaled by sqrt(R(M, b, u)) of the
     /// measured response table in the kick model's frame (`diffusion::calibrated`), so that the
     /// process's D is the calibrated D_II; None: the impulse as it is.
-    response: Option<std::sync::Arc<(ResponseTable, Frame)>>,
+    response: Option<std::sync::Arc<ResponseTable>>,
 }
 
 impl ExactSampler {
     /// The encounter process of `population` seen by a star at `resonance.radius`.
-    pub fn new(resonance: &Resonance, population: &SubhaloPopulation, kick: KickModel) -> Self {
+    pub fn new(resonance: &Resonance, population: &SubhaloPopulation, kick: KickFrame) -> Self {
         let v = &population.velocities;
         let mf = &population.mass_function;
         Self {
@@ -513,15 +504,10 @@ impl ExactSampler {
         }
     }
 
-    /// The same process with every kick scaled by sqrt(R(M, b, u)) from `table` (the frame
-    /// follows the kick model: fixed centre -> inertial, tidal -> Galactic centre). No extra
-    /// draws: the draw order is unchanged.
+    /// The same process with every kick scaled by sqrt(R(M, b, u)) from `table`, in the
+    /// sampler's own kick frame. No extra draws: the draw order is unchanged.
     pub fn with_response(mut self, table: ResponseTable) -> Self {
-        let frame = match self.kick {
-            KickModel::FixedCentre => Frame::Inertial,
-            KickModel::Tidal => Frame::GalacticCentre,
-        };
-        self.response = Some(std::sync::Arc::new((table, frame)));
+        self.response = Some(std::sync::Arc::new(table));
         self
     }
 
@@ -570,7 +556,7 @@ impl EncounterSampler for ExactSampler {
         );
         let b_max = self.max_impact_parameter;
         let (b, shape_phi) = match self.kick {
-            KickModel::FixedCentre => {
+            KickFrame::FixedCentre => {
                 // as in `kick_on_disc`: b_vec . e_phi = b_max p_x sqrt(1 - mu^2), and
                 // 1 - mu^2 = y (2 - y) without cancellation near mu = 1
                 let e_perp = (y * (2.0 - y)).sqrt();
@@ -585,7 +571,7 @@ impl EncounterSampler for ExactSampler {
                 };
                 (b, shape * e_perp)
             }
-            KickModel::Tidal => {
+            KickFrame::GalacticCentre => {
                 let mu = 1.0 - y;
                 let u_hat = direction_with_cosine(rng, mu);
                 match self.plummer_core_per_mass {
@@ -637,7 +623,7 @@ impl ExactSampler {
         let r_s = self.profile.scale_radius(mass);
         // Delta v = (2 G M / u) h(b) b_hat; only the e_phi (y) component matters.
         let (b, shape_phi) = match self.kick {
-            KickModel::FixedCentre => {
+            KickFrame::FixedCentre => {
                 // Only mu matters: in the encounter plane, take the first axis along the
                 // projection of e_phi (length sqrt(1 - mu^2)); the impact point is isotropic in
                 // the plane, so b_vec . e_phi = b_max p_x sqrt(1 - mu^2) exactly, and the
@@ -649,7 +635,7 @@ impl ExactSampler {
                 let e_perp = (1.0 - mu * mu).max(0.0).sqrt();
                 (b, self.profile.impulse_shape(b, r_s) * px / rho * e_perp)
             }
-            KickModel::Tidal => {
+            KickFrame::GalacticCentre => {
                 let u_hat = relative_velocity_direction(rng, xi);
                 self.tidal_shape(rng, &u_hat, r_s, b_max)
             }
@@ -690,7 +676,7 @@ impl ExactSampler {
     fn response_scale(&self, mass: f64, b: f64, u: f64) -> f64 {
         self.response
             .as_ref()
-            .map_or(1.0, |r| r.0.response(r.1, mass, b, u).max(0.0).sqrt())
+            .map_or(1.0, |r| r.response(self.kick, mass, b, u).max(0.0).sqrt())
     }
 
     /// The encounter with Delta I = K M/u x `shape_phi` (x sqrt(R) with a response table).

@@ -162,16 +162,15 @@
 //! D_II of the whole population to 1.2e-6. Building the calibrated split of the fiducial
 //! population takes 1.4-1.8 s (the impulse's 0.1 s).
 
-use super::encounter::{
-    Encounter, EncounterSampler, ExactSampler, KickModel, MassSampler, decade_edges,
-};
+use super::encounter::{Encounter, EncounterSampler, ExactSampler, MassSampler, decade_edges};
+
 use crate::diffusion;
 use crate::diffusion::calibrated::{
     ResponseEnvelope, ResponseTable, calibrated_diffusion_coefficient,
 };
 use crate::math::geometry::perpendicular_basis;
-use crate::orbit::flyby::Frame;
 use crate::resonance::Resonance;
+use crate::subhalo::KickFrame;
 use crate::subhalo::velocity::{fisher_cosine_density, lambda};
 use crate::subhalo::{ProfileKind, SubhaloPopulation, SubhaloProfile};
 use crate::units;
@@ -226,7 +225,7 @@ fn split_log_nodes(n: usize, efolds: f64, lo: f64, hi: f64, breaks: &[f64]) -> V
 /// The weak/strong boundary b*(M, u) and its inverse u*(M, rho) (module docs).
 #[derive(Clone, Debug, PartialEq)]
 pub struct WeakBoundary {
-    pub kick: KickModel,
+    pub kick: KickFrame,
     pub profile: SubhaloProfile,
     /// K = (r/n_phi) 2G, kpc (km/s)^2 / M_sun.
     pub kick_scale: f64,
@@ -247,7 +246,7 @@ pub struct WeakBoundary {
 
 impl WeakBoundary {
     pub fn new(
-        kick: KickModel,
+        kick: KickFrame,
         profile: SubhaloProfile,
         kick_scale: f64,
         limit: f64,
@@ -324,8 +323,8 @@ impl WeakBoundary {
     /// T(b): |Delta I| <= (K M/u) T(b) for every geometry at |b| = b >= B0, 1/kpc.
     pub fn shape_bound(&self, b: f64, r_s: f64) -> f64 {
         match self.kick {
-            KickModel::FixedCentre => self.shape(b, r_s),
-            KickModel::Tidal => {
+            KickFrame::FixedCentre => self.shape(b, r_s),
+            KickFrame::GalacticCentre => {
                 let r = self.radius;
                 let sum = self.shape(b, r_s) + self.shape_envelope(b - r, r_s);
                 sum.min(r * self.lipschitz(b - r, r_s))
@@ -338,8 +337,8 @@ impl WeakBoundary {
         let r_s = self.profile.scale_radius(mass);
         let b_pk = self.peak_x * r_s;
         match self.kick {
-            KickModel::FixedCentre => b_pk,
-            KickModel::Tidal => b_pk.max(2.0 * self.radius),
+            KickFrame::FixedCentre => b_pk,
+            KickFrame::GalacticCentre => b_pk.max(2.0 * self.radius),
         }
     }
 
@@ -347,8 +346,8 @@ impl WeakBoundary {
     pub fn all_weak_speed(&self, mass: f64) -> f64 {
         let h_max = self.peak_shape / self.profile.scale_radius(mass);
         let factor = match self.kick {
-            KickModel::FixedCentre => 1.0,
-            KickModel::Tidal => 2.0,
+            KickFrame::FixedCentre => 1.0,
+            KickFrame::GalacticCentre => 2.0,
         };
         match &self.response {
             None => self.kick_scale * mass * factor * h_max / self.limit,
@@ -425,7 +424,7 @@ impl WeakBoundary {
     /// The b in (lo, hi] where T falls to c (T(lo) > c >= T(hi), T decreasing), rounded up:
     /// Plummer fixed centre in closed form, else bisection keeping the upper end.
     fn root_between(&self, lo: f64, hi: f64, r_s: f64, c: f64) -> f64 {
-        if self.kick == KickModel::FixedCentre && self.profile.kind == ProfileKind::Plummer {
+        if self.kick == KickFrame::FixedCentre && self.profile.kind == ProfileKind::Plummer {
             // b^2 c - b + r_s^2 c = 0, larger root; 1e-12 up against rounding
             let disc = (1.0 - 4.0 * r_s * r_s * c * c).max(0.0);
             return ((1.0 + disc.sqrt()) / (2.0 * c) * (1.0 + 1e-12)).clamp(lo, hi);
@@ -649,7 +648,7 @@ impl HybridSampler {
     pub fn new(
         resonance: &Resonance,
         population: &SubhaloPopulation,
-        kick: KickModel,
+        kick: KickFrame,
         weak_kick_limit: f64,
         step: f64,
     ) -> Self {
@@ -665,13 +664,13 @@ impl HybridSampler {
     pub fn with_response(
         resonance: &Resonance,
         population: &SubhaloPopulation,
-        kick: KickModel,
+        kick: KickFrame,
         weak_kick_limit: f64,
         step: f64,
         response: Option<&ResponseTable>,
     ) -> Self {
         assert!(
-            response.is_none() || kick == KickModel::FixedCentre,
+            response.is_none() || kick == KickFrame::FixedCentre,
             "the hybrid sampler's calibrated response is for fixed-centre kicks only"
         );
         let mut exact = ExactSampler::new(resonance, population, kick);
@@ -686,7 +685,7 @@ impl HybridSampler {
         );
         if let Some(table) = response {
             exact = exact.with_response(table.clone());
-            boundary = boundary.with_response_envelope(table.envelope(Frame::Inertial));
+            boundary = boundary.with_response_envelope(table.envelope(KickFrame::FixedCentre));
         }
         let v = population.velocities;
         let mf = &population.mass_function;
@@ -1093,7 +1092,7 @@ impl<'a> WeakQuadrature<'a> {
         }
         let f_over_u = move |u: f64| if u > 0.0 { v.speed_density(u) / u } else { 0.0 };
         let (v2, v4, mu_nodes, w2, w4) = match boundary.kick {
-            KickModel::FixedCentre => (
+            KickFrame::FixedCentre => (
                 TailTable::new(&grid, &|u| lambda(v.concentration(u)) * f_over_u(u)),
                 TailTable::new(&grid, &|u| {
                     fourth_direction_factor(v.concentration(u)) * f_over_u(u) / (u * u)
@@ -1102,7 +1101,7 @@ impl<'a> WeakQuadrature<'a> {
                 Vec::new(),
                 Vec::new(),
             ),
-            KickModel::Tidal => {
+            KickFrame::GalacticCentre => {
                 let mu_nodes = gl_nodes(8, 2, -1.0, 1.0);
                 let w2 = mu_nodes
                     .par_iter()
@@ -1280,9 +1279,13 @@ impl<'a> WeakQuadrature<'a> {
             let mut decade = *self.population;
             decade.mass_function.mass_min = lo;
             decade.mass_function.mass_max = hi;
-            out.d_total =
-                calibrated_diffusion_coefficient(self.resonance, &decade, c.table, Frame::Inertial);
-        } else if self.boundary.kick == KickModel::FixedCentre {
+            out.d_total = calibrated_diffusion_coefficient(
+                self.resonance,
+                &decade,
+                c.table,
+                KickFrame::FixedCentre,
+            );
+        } else if self.boundary.kick == KickFrame::FixedCentre {
             // the closed-form decade D (eq. `eq:diffusion` restricted to the decade)
             out.d_total =
                 diffusion::diffusion_coefficient_between(self.resonance, self.population, lo, hi);
@@ -1290,8 +1293,8 @@ impl<'a> WeakQuadrature<'a> {
             out.d_total *= 0.5 * k * k * local;
         }
         let dprefactor = match self.boundary.kick {
-            KickModel::FixedCentre => 0.5 * PI * k * k * local,
-            KickModel::Tidal => 0.5 * k * k * local,
+            KickFrame::FixedCentre => 0.5 * PI * k * k * local,
+            KickFrame::GalacticCentre => 0.5 * k * k * local,
         };
         out.d_weak *= dprefactor;
         out.fourth *= k.powi(4) * local;
@@ -1325,7 +1328,7 @@ impl<'a> WeakQuadrature<'a> {
         let strong = self.strong_per_mass(mass, b0, u0, &outer);
         let profile = &self.population.profile;
         match b.kick {
-            KickModel::FixedCentre => {
+            KickFrame::FixedCentre => {
                 let inner2 = profile.impact_integral(mass, b0);
                 let inner4 = log_nodes(8, 1.0, 1e-6 * r_s, b0)
                     .iter()
@@ -1346,7 +1349,7 @@ impl<'a> WeakQuadrature<'a> {
                     strong_rate: strong,
                 }
             }
-            KickModel::Tidal => {
+            KickFrame::GalacticCentre => {
                 let alpha_nodes = gl_nodes(8, 1, 0.0, PI);
                 let radius = self.resonance.radius;
                 let speeds: Vec<f64> = outer
@@ -1406,7 +1409,7 @@ impl WeakQuadrature<'_> {
         let outer = split_log_nodes(8, 0.5, b0, b_max, nodes);
         let strong = self.strong_per_mass(mass, b0, u0, &outer);
         let profile = &self.population.profile;
-        let responses = |rho: f64| table.speed_node_responses(Frame::Inertial, mass, rho);
+        let responses = |rho: f64| table.speed_node_responses(KickFrame::FixedCentre, mass, rho);
         // inner disc rho < B0, weak for u > u0: R = 1 below b_min, the hats above
         let split = b0.min(b_min);
         let mut d = self.v2_above(u0) * profile.impact_integral(mass, split);
@@ -1559,7 +1562,7 @@ mod tests {
     #[test]
     fn hernquist_shape_is_unimodal_so_its_tail_root_is_the_boundary() {
         let b = WeakBoundary::new(
-            KickModel::FixedCentre,
+            KickFrame::FixedCentre,
             SubhaloProfile::hernquist(1.0),
             1.0,
             1.0,

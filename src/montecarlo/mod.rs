@@ -35,7 +35,7 @@ pub mod summary;
 pub mod tidal;
 
 pub use accumulate::EnsembleAccumulator;
-pub use encounter::{Encounter, EncounterSampler, ExactSampler, KickModel};
+pub use encounter::{Encounter, EncounterSampler, ExactSampler};
 pub use ensemble::{EnsembleSpec, StarRecord, StarRow};
 pub use star::{Initial, Mode, StarDynamics, StarState};
 pub use summary::{Predictions, RunSetup, RunSummary, run, run_with_stars, summarise};

@@ -220,7 +220,7 @@ pub fn class_stream(seed: u64, star: u64, k: u64) -> Pcg64 {
 pub fn strong_set_radius(
     resonance: &Resonance,
     population: &SubhaloPopulation,
-    kick: super::encounter::KickModel,
+    kick: crate::subhalo::KickFrame,
     weak_kick_limit: f64,
     class: &RareClass,
 ) -> f64 {

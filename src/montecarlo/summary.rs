@@ -13,7 +13,7 @@
 //! Internal units throughout.
 
 use super::accumulate::{EnsembleAccumulator, FreeSeries};
-use super::encounter::{Encounter, ExactSampler, KickModel, decade_edges};
+use super::encounter::{Encounter, ExactSampler, decade_edges};
 use super::ensemble::{self, EnsembleSpec, StarRow};
 use super::hybrid::{HybridDiagnostics, HybridSampler, RunSampler, SamplerChoice};
 use super::prediction::{InitialAction, libration_escaped_fraction};
@@ -22,8 +22,8 @@ use super::statistics::{self, Counted, Estimate, Interval, NotAvailable, Stat, T
 use super::tidal::{self, TidalQuadrature};
 use crate::diffusion;
 use crate::diffusion::calibrated::{ResponseTable, calibrated_diffusion_coefficient};
-use crate::orbit::flyby::Frame;
 use crate::resonance::Resonance;
+use crate::subhalo::KickFrame;
 use crate::subhalo::SubhaloPopulation;
 use std::ops::Range;
 
@@ -32,7 +32,7 @@ use std::ops::Range;
 pub struct RunSetup {
     pub resonance: Resonance,
     pub population: SubhaloPopulation,
-    pub kick: KickModel,
+    pub kick: KickFrame,
     pub mode: Mode,
     pub spec: EnsembleSpec,
     pub steps_per_libration: u64,
@@ -78,18 +78,12 @@ impl RunSetup {
     pub fn analytic_diffusion(&self, lo: f64, hi: f64) -> f64 {
         match &self.response {
             None => analytic_diffusion(&self.resonance, &self.population, self.kick, lo, hi),
-            Some(table) => {
-                let frame = match self.kick {
-                    KickModel::FixedCentre => Frame::Inertial,
-                    KickModel::Tidal => Frame::GalacticCentre,
-                };
-                calibrated_diffusion_coefficient(
-                    &self.resonance,
-                    &with_mass_range(&self.population, lo, hi),
-                    table,
-                    frame,
-                )
-            }
+            Some(table) => calibrated_diffusion_coefficient(
+                &self.resonance,
+                &with_mass_range(&self.population, lo, hi),
+                table,
+                self.kick,
+            ),
         }
     }
 
@@ -175,13 +169,13 @@ impl Predictions {
         let times = setup.spec.output_times();
         let d_fixed = diffusion::diffusion_coefficient(res, pop, mf.mass_max);
         let d_tidal = tidal::diffusion_coefficient(res, pop, true, &TidalQuadrature::STANDARD);
-        let d_tidal_error = (setup.kick == KickModel::Tidal).then(|| {
+        let d_tidal_error = (setup.kick == KickFrame::GalacticCentre).then(|| {
             (d_tidal - tidal::diffusion_coefficient(res, pop, true, &TidalQuadrature::FINE)).abs()
         });
         let d = match (&setup.response, setup.kick) {
             (Some(_), _) => setup.analytic_diffusion(mf.mass_min, mf.mass_max),
-            (None, KickModel::FixedCentre) => d_fixed,
-            (None, KickModel::Tidal) => d_tidal,
+            (None, KickFrame::FixedCentre) => d_fixed,
+            (None, KickFrame::GalacticCentre) => d_tidal,
         };
         let (libration, libration_numerical_error) = match setup.mode {
             Mode::Free => (None, 0.0),
@@ -240,7 +234,7 @@ pub struct RunSummary {
     pub seed: u64,
     pub stars: u64,
     pub mode: Mode,
-    pub kick: KickModel,
+    pub kick: KickFrame,
     pub encounters: u64,
     /// Gamma, per internal time.
     pub encounter_rate: f64,
@@ -290,16 +284,16 @@ fn with_mass_range(population: &SubhaloPopulation, lo: f64, hi: f64) -> SubhaloP
 pub fn analytic_diffusion(
     resonance: &Resonance,
     population: &SubhaloPopulation,
-    kick: KickModel,
+    kick: KickFrame,
     lo: f64,
     hi: f64,
 ) -> f64 {
     let p = with_mass_range(population, lo, hi);
     match kick {
-        KickModel::FixedCentre => {
+        KickFrame::FixedCentre => {
             diffusion::diffusion_coefficient(resonance, &p, p.mass_function.mass_max)
         }
-        KickModel::Tidal => {
+        KickFrame::GalacticCentre => {
             tidal::diffusion_coefficient(resonance, &p, true, &TidalQuadrature::STANDARD)
         }
     }

@@ -4,7 +4,8 @@
 //! not say which of thousands of orbits to change, or how.
 
 use super::dop853::IntegrationError;
-use super::flyby::{Encounter, Frame, Geometry};
+use super::flyby::{Encounter, Geometry};
+use crate::subhalo::KickFrame;
 use crate::units;
 
 /// An encounter whose perturbed orbit could not be integrated: which subhalo, at which slow
@@ -103,7 +104,7 @@ pub enum ResponseFailure {
 /// One flyby of a cell whose orbits could not be integrated: the cell, the sample, and why.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CellFailure {
-    pub frame: Frame,
+    pub frame: KickFrame,
     pub mass: f64,
     pub scale_radius: f64,
     pub impact_parameter: f64,
@@ -122,8 +123,8 @@ pub struct CellFailure {
 impl std::fmt::Display for CellFailure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let frame = match self.frame {
-            Frame::Inertial => "inertial",
-            Frame::GalacticCentre => "Galactic-centre",
+            KickFrame::FixedCentre => "inertial",
+            KickFrame::GalacticCentre => "Galactic-centre",
         };
         let angle = self
             .slow_angle

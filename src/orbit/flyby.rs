@@ -17,7 +17,7 @@
 //! linearly extrapolated position is b_vec + u (t - t_enc), u = w - v_star; b_vec is b e_phi
 //! projected perpendicular to u and rescaled to length b (as the authors' code does).
 //!
-//! Frames ([`Frame`], `[flyby] frame`): `Inertial` (the paper: the Galactic centre held fixed,
+//! Frames ([`KickFrame`](crate::subhalo::KickFrame), `[flyby] frame`): `FixedCentre`, spelt `inertial` (the paper: the Galactic centre held fixed,
 //! the star feels host + subhalo) or `GalacticCentre` (the rigid Galaxy falls freely towards the
 //! subhalo: the star feels host + a_sub(x) - a_sub(0), the frame in which the `tidal` kick of
 //! the Monte Carlo is defined; docs/design.md 2.7). In both the subhalo moves on the same straight
@@ -32,7 +32,7 @@ use super::potential::{
     CentreFrame, HostGalaxy, MovingSubhalo, Potential, Sum, equations_of_motion,
 };
 use crate::resonance::Resonance;
-use crate::subhalo::ProfileKind;
+use crate::subhalo::{KickFrame, ProfileKind};
 use nalgebra::Vector3;
 use std::f64::consts::PI;
 
@@ -95,17 +95,6 @@ pub enum Geometry {
     InPlane,
 }
 
-/// The frame the flyby is integrated in (module docs).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Frame {
-    /// The Galactic centre held fixed (the paper).
-    #[default]
-    Inertial,
-    /// The rigid Galaxy accelerated by the subhalo: the star feels a_sub(x) - a_sub(0).
-    GalacticCentre,
-}
-
 /// The star and its host: everything shared by all encounters.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FlybySetup {
@@ -121,7 +110,7 @@ pub struct FlybySetup {
     /// rtol = atol of DOP853.
     pub tolerance: f64,
     /// Inertial (Galactic centre fixed) or Galactic-centre frame.
-    pub frame: Frame,
+    pub frame: KickFrame,
 }
 
 /// One subhalo of the grid: mass M_sun, r_s kpc, b kpc, |w| km/s.
@@ -388,8 +377,8 @@ impl FlybySetup {
             )
         };
         let sol = match self.frame {
-            Frame::Inertial => integrate(&Sum(self.host.clone(), subhalo))?,
-            Frame::GalacticCentre => integrate(&Sum(self.host.clone(), CentreFrame(subhalo)))?,
+            KickFrame::FixedCentre => integrate(&Sum(self.host.clone(), subhalo))?,
+            KickFrame::GalacticCentre => integrate(&Sum(self.host.clone(), CentreFrame(subhalo)))?,
         };
         let delta_lz_sim = sol
             .outputs
@@ -399,8 +388,8 @@ impl FlybySetup {
             .collect();
         let x = Vector3::new(y_enc[0], y_enc[1], y_enc[2]);
         let dv = match self.frame {
-            Frame::Inertial => impulse(encounter, &b_vec, u_norm),
-            Frame::GalacticCentre => tidal_impulse(encounter, &x, &b_vec, &u),
+            KickFrame::FixedCentre => impulse(encounter, &b_vec, u_norm),
+            KickFrame::GalacticCentre => tidal_impulse(encounter, &x, &b_vec, &u),
         };
         Ok(FlybyOutcome {
             encounter_time: t_enc,
@@ -533,7 +522,7 @@ mod tests {
             star_speed,
             duration: crate::units::from_gyr(gyr),
             tolerance: 1e-12,
-            frame: Frame::Inertial,
+            frame: KickFrame::FixedCentre,
         }
     }
 

@@ -116,7 +116,7 @@
 pub use super::adiabatic_fit::{AdiabaticFit, adiabatic_fit};
 use super::dop853::{Dop853, IntegrationError, StepWindow};
 use super::failure::{CellFailure, ResponseFailure};
-use super::flyby::{Encounter, Frame, Geometry, impulse, libration, slow_angle, tidal_impulse};
+use super::flyby::{Encounter, Geometry, impulse, libration, slow_angle, tidal_impulse};
 use super::potential::{
     CentreFrame, HostGalaxy, MovingSubhalo, Potential, Sum, equations_of_motion,
 };
@@ -124,6 +124,7 @@ use crate::diffusion::calibrated::ResponseTable;
 use crate::math::geometry::{perpendicular_basis, unit_disc_point};
 use crate::resonance::Resonance;
 use crate::rng::{splitmix64, star_stream};
+use crate::subhalo::KickFrame;
 use crate::subhalo::velocity::relative_velocity_direction;
 use crate::subhalo::{RelativeVelocityLaw, SubhaloProfile};
 use crate::units;
@@ -216,7 +217,7 @@ pub struct CellResponse {
 /// All cells of one frame, row-major (M, b, u).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FrameResponse {
-    pub frame: Frame,
+    pub frame: KickFrame,
     pub cells: Vec<CellResponse>,
     pub adiabatic_fits: Vec<AdiabaticFit>,
     /// The samples of each cell (HDF5 only).
@@ -400,7 +401,7 @@ impl ResponseSpec {
     /// `error`, met measuring sample `sample` of cell (M, b, u) in `frame`, with that flyby.
     fn cell_failure(
         &self,
-        frame: Frame,
+        frame: KickFrame,
         (mass, b, u): (f64, f64, f64),
         sample: usize,
         draw: &Draw,
@@ -437,7 +438,7 @@ impl ResponseSpec {
     /// `libration_period` is the tau_lib of the back-propagation.
     pub fn measure(
         &self,
-        frame: Frame,
+        frame: KickFrame,
         mass: f64,
         b: f64,
         u: f64,
@@ -487,8 +488,8 @@ impl ResponseSpec {
             geometry: Geometry::Vertical,
         };
         let dv = match frame {
-            Frame::Inertial => impulse(&encounter, &b_vec, u),
-            Frame::GalacticCentre => tidal_impulse(&encounter, &x, &b_vec, &u_vec),
+            KickFrame::FixedCentre => impulse(&encounter, &b_vec, u),
+            KickFrame::GalacticCentre => tidal_impulse(&encounter, &x, &b_vec, &u_vec),
         };
         let n_phi = self.resonance.order.n_phi as f64;
         let delta_i_impulse = x.cross(&dv).z / n_phi;
@@ -537,8 +538,8 @@ impl ResponseSpec {
                 .integrate(f, t_enc, y, t_end, &[window], &outputs)
         };
         let sol = match frame {
-            Frame::Inertial => joint(&Sum(host.clone(), subhalo))?,
-            Frame::GalacticCentre => joint(&Sum(host.clone(), CentreFrame(subhalo)))?,
+            KickFrame::FixedCentre => joint(&Sum(host.clone(), subhalo))?,
+            KickFrame::GalacticCentre => joint(&Sum(host.clone(), CentreFrame(subhalo)))?,
         };
         let omega = 2.0 * PI / libration_period;
         let scale = omega / self.resonance.alpha.abs();
@@ -661,7 +662,7 @@ pub fn measure_response(
         })
         .collect();
     let draws: Vec<Vec<Draw>> = cells.iter().map(|&(m, b, u)| spec.draws(m, b, u)).collect();
-    let frames = [Frame::Inertial, Frame::GalacticCentre];
+    let frames = [KickFrame::FixedCentre, KickFrame::GalacticCentre];
     let ns = spec.samples;
     let tasks = frames.len() * cells.len() * ns;
     let results: Vec<Sample> = (0..tasks)

@@ -10,11 +10,11 @@
 //! stars, a share of 0 escapes) is null with a sibling `<key>_na_reason` (`report::na`); the
 //! sibling is there only when some value is not available.
 
-use crate::montecarlo::encounter::KickModel;
 use crate::montecarlo::star::Mode;
 use crate::montecarlo::statistics::{Interval, Stat, TimeSample};
 use crate::montecarlo::summary::RunSummary;
 use crate::report::na;
+use crate::subhalo::KickFrame;
 use crate::units;
 use serde_json::{Map, Value, json};
 
@@ -27,11 +27,8 @@ pub fn mode_name(mode: Mode) -> &'static str {
 }
 
 /// "fixed_centre" | "tidal".
-pub fn kick_name(kick: KickModel) -> &'static str {
-    match kick {
-        KickModel::FixedCentre => "fixed_centre",
-        KickModel::Tidal => "tidal",
-    }
+pub fn kick_name(kick: KickFrame) -> &'static str {
+    kick.as_kick_str()
 }
 
 /// A JSON number, or null for NaN/inf (JSON has no NaN).

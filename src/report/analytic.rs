@@ -29,10 +29,10 @@ use crate::galaxy::BarNormalisation;
 use crate::math::roots::bisect;
 use crate::montecarlo::impact_bands::{self, BandShare};
 use crate::montecarlo::tidal::{TidalQuadrature, diffusion_coefficient as by_quadrature};
-use crate::orbit::flyby::Frame;
 use crate::resonance::{Resonance, ResonanceError, ResonanceOrder};
 use crate::scenario::ResponseModel;
-use crate::scenario::{BarModel, KickFrame, RawScenario, Scenario};
+use crate::scenario::{BarModel, RawScenario, Scenario};
+use crate::subhalo::KickFrame;
 use crate::subhalo::{MassFunction, ProfileKind, RadialNormalisation, SubhaloPopulation};
 use crate::units;
 use serde::Serialize;
@@ -550,7 +550,7 @@ fn describe(scenario: &Scenario) -> Vec<String> {
                 .to_string(),
         );
     }
-    if h.kick == KickFrame::Tidal {
+    if h.kick == KickFrame::GalacticCentre {
         lines.push(
             "note: kick = \"tidal\": the paper's closed form (and so every D_II below but the \
              tidal line) is for the fixed centre; the tidal D_II is the numerical integral shown \
@@ -605,7 +605,7 @@ pub fn analytic(scenario: &Scenario) -> Result<AnalyticReport, ReportError> {
         Some(t) => {
             let mut p = population;
             p.mass_function.mass_max = mass_max;
-            calibrated_diffusion_coefficient(&resonance, &p, t, Frame::Inertial)
+            calibrated_diffusion_coefficient(&resonance, &p, t, KickFrame::FixedCentre)
         }
     };
     let cumulative = cumulative_masses(h.mass_min, h.mass_max)

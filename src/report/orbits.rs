@@ -15,10 +15,11 @@
 use super::ReportError;
 use super::flyby::{flyby_setup, geometry_name};
 use crate::orbit::dop853::{Dop853, StepWindow};
-use crate::orbit::flyby::{Encounter, FlybySetup, Frame, Geometry};
+use crate::orbit::flyby::{Encounter, FlybySetup, Geometry};
 use crate::orbit::potential::{CentreFrame, Potential, Sum, equations_of_motion, to_bar_frame};
 use crate::resonance::ResonanceOrder;
 use crate::scenario::Scenario;
+use crate::subhalo::KickFrame;
 use crate::units;
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -253,8 +254,10 @@ pub fn flyby_orbit(s: &Scenario, case: &OrbitCase) -> Result<FlybyOrbit, ReportE
     let near = units::from_gyr(0.1);
     let times = output_times(setup.duration, units::from_gyr(0.005), Some((t_enc, near)));
     let perturbed = match setup.frame {
-        Frame::Inertial => integrate(&setup, &Sum(setup.host.clone(), subhalo), &[window], &times)?,
-        Frame::GalacticCentre => integrate(
+        KickFrame::FixedCentre => {
+            integrate(&setup, &Sum(setup.host.clone(), subhalo), &[window], &times)?
+        }
+        KickFrame::GalacticCentre => integrate(
             &setup,
             &Sum(setup.host.clone(), CentreFrame(subhalo)),
             &[window],

@@ -458,10 +458,7 @@ impl ScanPlan {
                 .collect(),
             seed: summary.seed,
             stars: summary.stars,
-            kick: match summary.kick {
-                crate::montecarlo::encounter::KickModel::FixedCentre => "fixed_centre",
-                crate::montecarlo::encounter::KickModel::Tidal => "tidal",
-            },
+            kick: summary.kick.as_kick_str(),
             d_ii_analytic_kpc2_km2_s2_per_gyr: per_gyr(summary.d_analytic),
             t_diff_gyr: finite(units::to_gyr(summary.diffusion_time)),
             erasure_mass_msun,

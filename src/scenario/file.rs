@@ -17,12 +17,11 @@ use super::flyby::RawFlyby;
 use super::kick_response::RawKickResponse;
 use super::rare_events::RawRareEvents;
 use super::{
-    BarConfig, BarModel, GalaxyConfig, KickFrame, ResonanceConfig, ResponseModel, Scenario,
-    SubhaloConfig,
+    BarConfig, BarModel, GalaxyConfig, ResonanceConfig, ResponseModel, Scenario, SubhaloConfig,
 };
 use crate::galaxy::{AnalyticBar, BarNormalisation, CoredLogHalo};
 use crate::resonance::{Resonance, ResonanceError, ResonanceOrder, flat_curve_radius};
-use crate::subhalo::{ProfileKind, RadialNormalisation};
+use crate::subhalo::{KickFrame, ProfileKind, RadialNormalisation};
 use serde::{Deserialize, Serialize};
 
 /// Subhalo masses allowed, M_sun (see `resolve_subhaloes`).
@@ -358,7 +357,7 @@ impl RawScenario {
         if scenario.subhaloes.response == super::ResponseModel::Calibrated
             && matches!(scenario.ensemble.sampler, super::SamplerKind::Hybrid { .. })
         {
-            if scenario.subhaloes.kick == crate::montecarlo::KickModel::Tidal {
+            if scenario.subhaloes.kick == KickFrame::GalacticCentre {
                 return Err(KeyError::new(
                     "ensemble.sampler",
                     "\"hybrid\"",
@@ -587,17 +586,13 @@ fn resolve_subhaloes(s: &RawSubhaloes) -> Result<SubhaloConfig, KeyError> {
             ));
         }
     };
-    let kick = match text(&s.kick) {
-        "fixed_centre" => KickFrame::FixedCentre,
-        "tidal" => KickFrame::Tidal,
-        other => {
-            return Err(KeyError::new(
-                "subhaloes.kick",
-                format!("{other:?}"),
-                "\"fixed_centre\" or \"tidal\"",
-            ));
-        }
-    };
+    let kick = KickFrame::from_kick_str(text(&s.kick)).ok_or_else(|| {
+        KeyError::new(
+            "subhaloes.kick",
+            format!("{:?}", text(&s.kick)),
+            "\"fixed_centre\" or \"tidal\"",
+        )
+    })?;
     let response = match text(&s.response) {
         "impulse" => ResponseModel::Impulse,
         "calibrated" => ResponseModel::Calibrated,

@@ -4,7 +4,8 @@
 //! The subhalo profile and its r_s(M) relation come from `[subhaloes]`; the bar from `[bar]`.
 
 use super::error::{KeyError, non_negative, positive, shortened};
-use crate::orbit::flyby::{Frame, Geometry};
+use crate::orbit::flyby::Geometry;
+use crate::subhalo::KickFrame;
 use crate::units;
 use serde::{Deserialize, Serialize};
 
@@ -88,7 +89,7 @@ pub struct FlybyConfig {
     pub impact_parameter: f64,
     pub subhalo_speed: f64,
     pub geometry: Geometry,
-    pub frame: Frame,
+    pub frame: KickFrame,
     pub encounter_time: f64,
     pub speed_offset: f64,
     pub slow_angles: usize,
@@ -176,17 +177,14 @@ impl RawFlyby {
                 ));
             }
         };
-        let frame = match d.frame.as_deref().unwrap_or_default() {
-            "inertial" => Frame::Inertial,
-            "galactic_centre" => Frame::GalacticCentre,
-            other => {
-                return Err(KeyError::new(
-                    "flyby.frame",
-                    format!("{other:?}"),
-                    "\"inertial\" or \"galactic_centre\"",
-                ));
-            }
-        };
+        let frame_text = d.frame.as_deref().unwrap_or_default();
+        let frame = KickFrame::from_frame_str(frame_text).ok_or_else(|| {
+            KeyError::new(
+                "flyby.frame",
+                format!("{frame_text:?}"),
+                "\"inertial\" or \"galactic_centre\"",
+            )
+        })?;
         let duration = positive("flyby.duration_gyr", get(d.duration_gyr))?;
         // The orbit's cost grows with its length; 100 Gyr is seven Hubble times.
         if duration > MAX_DURATION_GYR {

@@ -33,13 +33,9 @@ use crate::orbit::bar_fourier::bar_resonance;
 use crate::orbit::{AnalyticBar3d, Bar3d, FerrersBar, FerrersError, HostGalaxy};
 use crate::resonance::{Resonance, ResonanceError, ResonanceOrder};
 use crate::subhalo::{
-    MassFunction, ProfileKind, RadialDistribution, RadialNormalisation, RelativeVelocityLaw,
-    SubhaloPopulation, SubhaloProfile,
+    KickFrame, MassFunction, ProfileKind, RadialDistribution, RadialNormalisation,
+    RelativeVelocityLaw, SubhaloPopulation, SubhaloProfile,
 };
-
-/// `[subhaloes] kick`: in which frame the impulse is taken (docs/design.md 2.4); the Monte Carlo's
-/// own type, so the scenario and the sampler share one enum (`"fixed_centre"`, `"tidal"`).
-pub use crate::montecarlo::encounter::KickModel as KickFrame;
 
 /// `[subhaloes] response`: the impulse as it is, or scaled by the response measured from orbits
 /// (`erasure kick-response`, the shipped table of `diffusion::calibrated`; docs/design.md 2.7).

@@ -7,9 +7,10 @@
 //! frame removes it, leaving only the tidal part, at most ~2 r/b of the field.
 
 use erasure::galaxy::{AnalyticBar, BarNormalisation, CoredLogHalo};
-use erasure::orbit::flyby::{Encounter, FlybyOutcome, FlybySetup, Frame, Geometry};
+use erasure::orbit::flyby::{Encounter, FlybyOutcome, FlybySetup, Geometry};
 use erasure::orbit::{AnalyticBar3d, Bar3d, HostGalaxy};
 use erasure::resonance::{Resonance, ResonanceOrder};
+use erasure::subhalo::KickFrame;
 use erasure::subhalo::ProfileKind;
 use erasure::units;
 
@@ -17,7 +18,7 @@ const DELAYS_GYR: [f64; 6] = [0.0, 0.01, 0.025, 0.1, 0.5, 1.0];
 
 /// The star of docs/design.md 2.6 in the A = 0.02 analytic bar (tapered, z_b = 1 kpc, since the
 /// encounters are vertical), 2 Gyr at rtol = atol = 1e-11.
-fn setup(frame: Frame) -> FlybySetup {
+fn setup(frame: KickFrame) -> FlybySetup {
     let halo = CoredLogHalo::new(230.0, 0.1);
     let bar = AnalyticBar::new(0.02, 1.6, 35.0, BarNormalisation::Corotation, &halo);
     let resonance = Resonance::new(ResonanceOrder::COROTATION, &halo, &bar).unwrap();
@@ -37,7 +38,7 @@ fn setup(frame: Frame) -> FlybySetup {
 }
 
 /// The encounter at two slow angles in one frame.
-fn outcomes(encounter: &Encounter, frame: Frame) -> Vec<FlybyOutcome> {
+fn outcomes(encounter: &Encounter, frame: KickFrame) -> Vec<FlybyOutcome> {
     let s = setup(frame);
     let delays: Vec<f64> = DELAYS_GYR.iter().map(|&d| units::from_gyr(d)).collect();
     let orbit = s.unperturbed(units::from_gyr(1.0), 2, &delays).unwrap();
@@ -63,8 +64,8 @@ fn each_frame_matches_its_own_impulse_for_a_fast_close_passage() {
     // b/u ~ 0.25 Myr, so at 10 Myr it is over and the bar has barely acted.
     let w = 2000.0;
     let e = vertical(1e8, 0.1, 0.5, w);
-    let inertial = outcomes(&e, Frame::Inertial);
-    let centre = outcomes(&e, Frame::GalacticCentre);
+    let inertial = outcomes(&e, KickFrame::FixedCentre);
+    let centre = outcomes(&e, KickFrame::GalacticCentre);
     let at = 1; // 0.01 Gyr
     for (i, c) in inertial.iter().zip(&centre) {
         for o in [i, c] {
@@ -95,8 +96,8 @@ fn galactic_centre_frame_removes_the_field_of_a_distant_subhalo() {
     // at most 2 r/b, is left.
     let b = 150.0;
     let e = vertical(1e10, 16.2, b, 5000.0);
-    let inertial = outcomes(&e, Frame::Inertial);
-    let centre = outcomes(&e, Frame::GalacticCentre);
+    let inertial = outcomes(&e, KickFrame::FixedCentre);
+    let centre = outcomes(&e, KickFrame::GalacticCentre);
     let max_abs = |o: &FlybyOutcome| o.delta_lz_sim.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let bound = 2.0 * 6.57 / b;
     for (i, c) in inertial.iter().zip(&centre) {

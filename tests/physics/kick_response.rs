@@ -5,10 +5,10 @@ use erasure::diffusion::calibrated::{ResponseTable, calibrated_diffusion_coeffic
 use erasure::diffusion::diffusion_coefficient;
 use erasure::montecarlo::impact_bands::diffusion_by_band;
 use erasure::montecarlo::tidal::TidalQuadrature;
-use erasure::orbit::flyby::Frame;
 use erasure::orbit::kick_response::{ResponseSpec, cell_statistics};
 use erasure::provenance::{Provenance, json_with_provenance};
 use erasure::report::kick_response::{kick_response as compute, spec};
+use erasure::subhalo::KickFrame;
 
 fn fiducial() -> erasure::scenario::Scenario {
     erasure::scenario::load(None).unwrap()
@@ -25,7 +25,7 @@ fn isotropic_spec(samples: usize) -> ResponseSpec {
 
 fn cell(
     sp: &ResponseSpec,
-    frame: Frame,
+    frame: KickFrame,
     m: f64,
     b: f64,
     u: f64,
@@ -52,7 +52,7 @@ fn cell(
 fn response_is_one_in_the_impulsive_corner_and_not_for_slow_encounters() {
     let sp = isotropic_spec(32);
     let bias = 4.0 / sp.crossing_times.powi(2) + 6e-3;
-    for frame in [Frame::Inertial, Frame::GalacticCentre] {
+    for frame in [KickFrame::FixedCentre, KickFrame::GalacticCentre] {
         let st = cell(&sp, frame, 1e8, 0.5, 20000.0);
         assert!(
             (st.response - 1.0).abs() < 5.0 * st.response_error + bias,
@@ -88,7 +88,7 @@ fn response_is_one_in_the_impulsive_corner_and_not_for_slow_encounters() {
 #[test]
 fn measured_delta_i_of_an_exact_impulse_is_the_impulse() {
     let sp = isotropic_spec(24);
-    for frame in [Frame::Inertial, Frame::GalacticCentre] {
+    for frame in [KickFrame::FixedCentre, KickFrame::GalacticCentre] {
         let st = cell(&sp, frame, 1e8, 0.5, 20000.0);
         assert!(
             (st.measurement_slope - 1.0).abs() < 0.1 + 5.0 * st.measurement_slope_error,
@@ -110,13 +110,13 @@ fn unit_response_gives_the_impulse_diffusion_coefficient() {
         vec![200.0, 400.0, 700.0],
     );
     let d = diffusion_coefficient(&res, &pop, pop.mass_function.mass_max);
-    let dc = calibrated_diffusion_coefficient(&res, &pop, &table, Frame::Inertial);
+    let dc = calibrated_diffusion_coefficient(&res, &pop, &table, KickFrame::FixedCentre);
     assert!(((dc - d) / d).abs() < 1e-9, "{dc} vs {d}");
     let edges = [0.0, pop.max_impact_parameter];
     let dt: f64 = diffusion_by_band(&res, &pop, &edges, true, &TidalQuadrature::STANDARD)
         .iter()
         .sum();
-    let dct = calibrated_diffusion_coefficient(&res, &pop, &table, Frame::GalacticCentre);
+    let dct = calibrated_diffusion_coefficient(&res, &pop, &table, KickFrame::GalacticCentre);
     // the per-band mass quadrature splits the 1-per-decade panels at the band edges: ~3e-6
     assert!(((dct - dt) / dt).abs() < 2e-5, "{dct} vs {dt}");
     // and a response of 1/2 everywhere halves both (not a tautology of the unit table)
@@ -127,7 +127,7 @@ fn unit_response_gives_the_impulse_diffusion_coefficient() {
         .for_each(|r| *r = 0.5);
     let b_min_part = |frame| calibrated_diffusion_coefficient(&res, &pop, &half, frame);
     // below b_min = 1 kpc R = 1, so the result lies strictly between D/2 and D
-    let h = b_min_part(Frame::Inertial);
+    let h = b_min_part(KickFrame::FixedCentre);
     assert!(h > 0.5 * d && h < 0.52 * d, "{h} vs {d}");
 }
 
@@ -305,8 +305,10 @@ fn calibrated_diffusion_times_of_the_three_bars() {
             match which {
                 0 => diffusion_coefficient(&res, &pop, m_max),
                 1 => tidal_d(&res, &pop, true, &TidalQuadrature::STANDARD),
-                2 => calibrated_diffusion_coefficient(&res, &pop, &table, Frame::Inertial),
-                _ => calibrated_diffusion_coefficient(&res, &pop, &table, Frame::GalacticCentre),
+                2 => calibrated_diffusion_coefficient(&res, &pop, &table, KickFrame::FixedCentre),
+                _ => {
+                    calibrated_diffusion_coefficient(&res, &pop, &table, KickFrame::GalacticCentre)
+                }
             }
         };
         let t_gyr = |d: f64| units::to_gyr(diffusion_time(hw, d));
@@ -336,9 +338,9 @@ fn calibrated_diffusion_times_of_the_three_bars() {
             });
             let spread = if w >= 2 {
                 let frame = if w == 2 {
-                    Frame::Inertial
+                    KickFrame::FixedCentre
                 } else {
-                    Frame::GalacticCentre
+                    KickFrame::GalacticCentre
                 };
                 let (m, sd) =
                     calibrated_diffusion_spread(&res, &s.population(), &table, frame, 20, 1);
@@ -398,7 +400,7 @@ fn response_key_parses_and_a_bad_value_names_it() {
 #[test]
 fn analytic_report_uses_the_calibrated_response_when_asked() {
     use erasure::diffusion::calibrated::{ResponseTable, calibrated_diffusion_coefficient};
-    use erasure::orbit::flyby::Frame;
+    use erasure::subhalo::KickFrame;
     let impulse = fiducial();
     let calibrated = impulse
         .with_overrides(&[
@@ -425,7 +427,7 @@ fn analytic_report_uses_the_calibrated_response_when_asked() {
         &res,
         &calibrated.population(),
         &ResponseTable::shipped().unwrap(),
-        Frame::Inertial,
+        KickFrame::FixedCentre,
     ));
     assert!((last(&calibrated) / want - 1.0).abs() < 1e-12);
     let paper = erasure::units::per_time_unit_to_per_gyr(
@@ -441,15 +443,15 @@ fn analytic_report_uses_the_calibrated_response_when_asked() {
 #[test]
 fn calibrated_sampler_scales_each_kick_by_the_root_of_the_response() {
     use erasure::diffusion::calibrated::ResponseTable;
-    use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler, KickModel};
-    use erasure::orbit::flyby::Frame;
+    use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler};
+    use erasure::subhalo::KickFrame;
     let s = fiducial();
     let res = s.resonance().unwrap();
     let pop = s.population();
     let table = ResponseTable::shipped().unwrap();
     for (kick, frame) in [
-        (KickModel::FixedCentre, Frame::Inertial),
-        (KickModel::Tidal, Frame::GalacticCentre),
+        (KickFrame::FixedCentre, KickFrame::FixedCentre),
+        (KickFrame::GalacticCentre, KickFrame::GalacticCentre),
     ] {
         let plain = ExactSampler::new(&res, &pop, kick);
         let calibrated = plain.clone().with_response(table.clone());

@@ -8,12 +8,14 @@
 //! converges; the lower decade is dropped only to keep the test fast: D(1e5..1e6) is 1% of D).
 //! Then |D_measured - D_analytic| < 5 stderr: with 300 stars the stderr is ~8% of D.
 
-use erasure::montecarlo::encounter::{ExactSampler, KickModel};
+use erasure::montecarlo::encounter::ExactSampler;
+
 use erasure::montecarlo::ensemble::{self, EnsembleSpec};
 use erasure::montecarlo::star::{Initial, Mode, StarDynamics, single_kick_threshold};
 use erasure::montecarlo::statistics::time_series;
 use erasure::montecarlo::tidal::{self, TidalQuadrature};
 use erasure::resonance::Resonance;
+use erasure::subhalo::KickFrame;
 use erasure::subhalo::SubhaloPopulation;
 use erasure::units;
 
@@ -29,7 +31,7 @@ fn fiducial(m_lo: f64, m_hi: f64) -> (Resonance, SubhaloPopulation) {
 }
 
 /// D_measured and its stderr at t = duration for a free-mode ensemble (internal units).
-fn measured_d(kick: KickModel, stars: u64, duration_gyr: f64, seed: u64) -> (f64, f64, u64) {
+fn measured_d(kick: KickFrame, stars: u64, duration_gyr: f64, seed: u64) -> (f64, f64, u64) {
     let (res, pop) = fiducial(1e6, 1e8);
     let sampler = ExactSampler::new(&res, &pop, kick).with_speed_cut(&pop, U_MIN);
     let dynamics = StarDynamics {
@@ -94,7 +96,7 @@ fn free_mode_diffusion_matches_analytic_d_ii_below_1e8() {
     let (res, pop) = fiducial(1e6, 1e8);
     let analytic =
         erasure::diffusion::diffusion_coefficient_with_speed_cut(&res, &pop, 1e6, 1e8, U_MIN);
-    let (d, se, encounters) = measured_d(KickModel::FixedCentre, 300, 0.5, 101);
+    let (d, se, encounters) = measured_d(KickFrame::FixedCentre, 300, 0.5, 101);
     assert!(encounters > 300 * 100_000, "{encounters} encounters");
     let z = (d - analytic) / se;
     let g = units::per_time_unit_to_per_gyr;
@@ -122,7 +124,7 @@ fn tidal_mode_diffusion_matches_tidal_analytic_d() {
         &TidalQuadrature::STANDARD,
         U_MIN,
     );
-    let (d, se, _) = measured_d(KickModel::Tidal, 300, 0.5, 202);
+    let (d, se, _) = measured_d(KickFrame::GalacticCentre, 300, 0.5, 202);
     let z = (d - analytic) / se;
     let g = units::per_time_unit_to_per_gyr;
     eprintln!(

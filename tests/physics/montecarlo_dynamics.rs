@@ -4,12 +4,14 @@
 //! process (`GaussianKicks`) through the same `EncounterSampler` boundary as the exact sampler:
 //! its D = Gamma sigma^2 / 2 is known exactly and its kicks have no heavy tail.
 
-use erasure::montecarlo::encounter::{ExactSampler, GaussianKicks, KickModel};
+use erasure::montecarlo::encounter::{ExactSampler, GaussianKicks};
+
 use erasure::montecarlo::ensemble::{self, EnsembleSpec, StarRecord};
 use erasure::montecarlo::prediction::free_survival;
 use erasure::montecarlo::star::{Initial, Mode, StarDynamics, StarState};
 use erasure::montecarlo::statistics::time_series;
 use erasure::resonance::Pendulum;
+use erasure::subhalo::KickFrame;
 use erasure::units;
 
 fn dynamics(mode: Mode, pendulum: Pendulum, steps_per_libration: f64) -> StarDynamics {
@@ -141,7 +143,7 @@ fn real_run(seed: u64, threads: usize) -> Vec<StarRecord> {
     let res = scenario.resonance().unwrap();
     let mut pop = scenario.population();
     pop.mass_function.mass_min = 1e7; // ~30 encounters per Myr: fast
-    let sampler = ExactSampler::new(&res, &pop, KickModel::Tidal);
+    let sampler = ExactSampler::new(&res, &pop, KickFrame::GalacticCentre);
     let dynamics = dynamics(Mode::Pendulum, res.pendulum(), 64.0);
     let spec = EnsembleSpec {
         seed,
@@ -183,7 +185,7 @@ fn checkpoint_restart_is_bit_identical() {
     let res = scenario.resonance().unwrap();
     let mut pop = scenario.population();
     pop.mass_function.mass_min = 1e7;
-    let sampler = ExactSampler::new(&res, &pop, KickModel::FixedCentre);
+    let sampler = ExactSampler::new(&res, &pop, KickFrame::FixedCentre);
     let dynamics = dynamics(Mode::Pendulum, res.pendulum(), 64.0);
     let (t1, t2) = (units::from_gyr(0.13), units::from_gyr(0.4));
     let mut continuous = StarState::new(4, 2, Initial::Island, &dynamics, &sampler);
@@ -205,7 +207,7 @@ fn a_star_range_run_alone_matches_the_whole_run() {
     let res = scenario.resonance().unwrap();
     let mut pop = scenario.population();
     pop.mass_function.mass_min = 1e8;
-    let sampler = ExactSampler::new(&res, &pop, KickModel::FixedCentre);
+    let sampler = ExactSampler::new(&res, &pop, KickFrame::FixedCentre);
     let dynamics = dynamics(Mode::Pendulum, res.pendulum(), 64.0);
     let spec = EnsembleSpec {
         seed: 1,

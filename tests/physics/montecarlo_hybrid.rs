@@ -30,13 +30,13 @@
 //! they are in the strong-sampler tests).
 
 use erasure::diffusion::calibrated::{ResponseTable, calibrated_diffusion_coefficient};
-use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler, KickModel};
+use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler};
 use erasure::montecarlo::hybrid::{HybridSampler, RunSampler, WeakBoundary};
 use erasure::montecarlo::star::{Initial, Mode, StarDynamics, StarState, single_kick_threshold};
 use erasure::montecarlo::{ensemble, ensemble::EnsembleSpec};
-use erasure::orbit::flyby::Frame;
 use erasure::resonance::Resonance;
 use erasure::rng::star_stream;
+use erasure::subhalo::KickFrame;
 use erasure::subhalo::{SubhaloPopulation, SubhaloProfile};
 use erasure::{diffusion, scenario};
 use rand::RngExt;
@@ -58,11 +58,11 @@ fn fiducial() -> (Resonance, SubhaloPopulation) {
 /// The reduced ensemble scenario of `kick` (module docs): the fiducial resonance with a bar
 /// weaker by `bar_factor` in epsilon, the population restricted to [1e8, 1e10] M_sun, and the
 /// run's duration (internal time).
-fn reduced(kick: KickModel) -> (Resonance, SubhaloPopulation, f64) {
+fn reduced(kick: KickFrame) -> (Resonance, SubhaloPopulation, f64) {
     let (mut res, mut pop) = fiducial();
     let (bar_factor, duration_gyr) = match kick {
-        KickModel::FixedCentre => (25.0, 1.0),
-        KickModel::Tidal => (100.0, 2.0),
+        KickFrame::FixedCentre => (25.0, 1.0),
+        KickFrame::GalacticCentre => (100.0, 2.0),
     };
     res.epsilon /= bar_factor;
     pop.mass_function.mass_min = 1e8;
@@ -121,7 +121,7 @@ fn boundaries() -> Vec<(String, ExactSampler, WeakBoundary, f64)> {
         ("plummer", SubhaloProfile::plummer(1.0)),
         ("hernquist", SubhaloProfile::hernquist(1.0)),
     ] {
-        for kick in [KickModel::FixedCentre, KickModel::Tidal] {
+        for kick in [KickFrame::FixedCentre, KickFrame::GalacticCentre] {
             let mut p = pop;
             p.profile = profile;
             let exact = ExactSampler::new(&res, &p, kick);
@@ -178,7 +178,7 @@ fn no_weak_encounter_exceeds_the_kick_limit() {
         assert!(worst <= 1.0 + 1e-9, "{name}: a weak kick of {worst} L");
         // the fixed-centre bound is attained for u_hat perpendicular to e_phi and b_vec along
         // e_phi: random geometries come close to it (the bound is not vacuous)
-        if exact.kick == KickModel::FixedCentre {
+        if exact.kick == KickFrame::FixedCentre {
             assert!(worst > 0.9, "{name}: largest weak kick only {worst} L");
         }
         // control: a boundary 20% too small lets kicks above L through, and the brute force
@@ -228,7 +228,7 @@ fn weak_kicks_have_zero_mean() {
     // error (the weak kicks are bounded by L, so the sample variance is a reliable error);
     // 5 sigma, N = 4e5 per kick model.
     let (res, pop) = fiducial();
-    for kick in [KickModel::FixedCentre, KickModel::Tidal] {
+    for kick in [KickFrame::FixedCentre, KickFrame::GalacticCentre] {
         let exact = ExactSampler::new(&res, &pop, kick);
         let hybrid = HybridSampler::new(&res, &pop, kick, 0.05, res.libration_period() / 256.0);
         let b = hybrid.boundary();
@@ -292,7 +292,7 @@ fn strong_and_weak_diffusion_add_up_to_the_analytic_d() {
         let h = HybridSampler::new(
             &res,
             &pop,
-            KickModel::FixedCentre,
+            KickFrame::FixedCentre,
             limit,
             res.libration_period() / 256.0,
         );
@@ -319,7 +319,7 @@ fn strong_and_weak_diffusion_add_up_to_the_analytic_d() {
     let h = HybridSampler::new(
         &res,
         &pop,
-        KickModel::Tidal,
+        KickFrame::GalacticCentre,
         0.05,
         res.libration_period() / 256.0,
     );
@@ -347,7 +347,7 @@ fn weak_diffusion_matches_a_monte_carlo_of_the_weak_encounters() {
     // (kappa_step dt Gamma ~ 10-200 for the two top decades: relative errors of 1-3% with
     // N = 4e5); an independent check of the (M, rho) quadratures, tidal ones above all.
     let (res, fid) = fiducial();
-    for kick in [KickModel::FixedCentre, KickModel::Tidal] {
+    for kick in [KickFrame::FixedCentre, KickFrame::GalacticCentre] {
         let hybrid = HybridSampler::new(&res, &fid, kick, 0.05, res.libration_period() / 256.0);
         let weak = hybrid.weak_diffusion();
         let edges = hybrid.mass_bin_edges().to_vec();
@@ -397,10 +397,10 @@ fn strong_sampler_draws_the_exact_strong_encounters() {
     // from the proposals, and against the quadrature, each within 5 binomial sigma.
     let (res, fid) = fiducial();
     for (case, (profile, kick)) in [
-        (SubhaloProfile::plummer(1.0), KickModel::FixedCentre),
-        (SubhaloProfile::plummer(1.0), KickModel::Tidal),
-        (SubhaloProfile::hernquist(1.0), KickModel::FixedCentre),
-        (SubhaloProfile::plummer(1.0), KickModel::Tidal),
+        (SubhaloProfile::plummer(1.0), KickFrame::FixedCentre),
+        (SubhaloProfile::plummer(1.0), KickFrame::GalacticCentre),
+        (SubhaloProfile::hernquist(1.0), KickFrame::FixedCentre),
+        (SubhaloProfile::plummer(1.0), KickFrame::GalacticCentre),
     ]
     .into_iter()
     .enumerate()
@@ -592,7 +592,7 @@ fn agrees(c: &(f64, f64, String)) -> bool {
 
 /// One exact run and hybrid runs at `limits`, compared; returns the comparisons.
 fn ensemble_case(
-    kick: KickModel,
+    kick: KickFrame,
     mode: Mode,
     seed: u64,
     limits: &[f64],
@@ -602,7 +602,7 @@ fn ensemble_case(
 
 /// [`ensemble_case`] with `stars` stars per run.
 fn ensemble_case_with_stars(
-    kick: KickModel,
+    kick: KickFrame,
     mode: Mode,
     seed: u64,
     limits: &[f64],
@@ -611,8 +611,8 @@ fn ensemble_case_with_stars(
     let (res, pop, duration) = reduced(kick);
     let dyn_ = dynamics(&res, mode);
     let d = match kick {
-        KickModel::FixedCentre => diffusion::diffusion_coefficient(&res, &pop, 1e10),
-        KickModel::Tidal => erasure::montecarlo::tidal::diffusion_coefficient(
+        KickFrame::FixedCentre => diffusion::diffusion_coefficient(&res, &pop, 1e10),
+        KickFrame::GalacticCentre => erasure::montecarlo::tidal::diffusion_coefficient(
             &res,
             &pop,
             true,
@@ -666,7 +666,7 @@ fn check(cases: &[(f64, (f64, f64, String))], what: &str) {
 fn hybrid_equals_exact_fixed_centre_pendulum() {
     check(
         &ensemble_case(
-            KickModel::FixedCentre,
+            KickFrame::FixedCentre,
             Mode::Pendulum,
             1,
             &[0.05, 0.1, 0.25, 1e3],
@@ -674,7 +674,7 @@ fn hybrid_equals_exact_fixed_centre_pendulum() {
         "fixed centre, pendulum, seed 1",
     );
     check(
-        &ensemble_case(KickModel::FixedCentre, Mode::Pendulum, 2, &[0.1]),
+        &ensemble_case(KickFrame::FixedCentre, Mode::Pendulum, 2, &[0.1]),
         "fixed centre, pendulum, seed 2",
     );
 }
@@ -682,7 +682,7 @@ fn hybrid_equals_exact_fixed_centre_pendulum() {
 #[test]
 fn hybrid_equals_exact_fixed_centre_free() {
     check(
-        &ensemble_case(KickModel::FixedCentre, Mode::Free, 3, &[0.1, 1e3]),
+        &ensemble_case(KickFrame::FixedCentre, Mode::Free, 3, &[0.1, 1e3]),
         "fixed centre, free, seed 3",
     );
 }
@@ -690,14 +690,25 @@ fn hybrid_equals_exact_fixed_centre_free() {
 #[test]
 fn hybrid_equals_exact_tidal() {
     check(
-        &ensemble_case(KickModel::Tidal, Mode::Pendulum, 4, &[0.05, 0.1, 0.25]),
+        &ensemble_case(
+            KickFrame::GalacticCentre,
+            Mode::Pendulum,
+            4,
+            &[0.05, 0.1, 0.25],
+        ),
         "tidal, pendulum, seed 4",
     );
     // The tidal control has less power than the fixed-centre ones: at 5000 stars its largest
     // |z| was 3.4-4.5 over five seeds (the escaped fractions at the first and last times, of
     // opposite signs), below k = 5. Four times the stars doubles the expected z (~7-9).
     check(
-        &ensemble_case_with_stars(KickModel::Tidal, Mode::Free, 5, &[0.1, 1e3], 4 * STARS),
+        &ensemble_case_with_stars(
+            KickFrame::GalacticCentre,
+            Mode::Free,
+            5,
+            &[0.1, 1e3],
+            4 * STARS,
+        ),
         "tidal, free, seed 5, 20000 stars",
     );
 }
@@ -712,10 +723,10 @@ fn brownian_bridge_makes_coarse_weak_steps_exact_in_free_mode() {
     // out by 0.58 of that (Broadie, Glasserman & Kou 1997). N = 20000 stars: 5 binomial sigma
     // = 0.017 at p ~ 0.4; the control (the walls shifted by 0.5826 sqrt(2 D dt), what the
     // endpoint test alone would give) must be rejected.
-    let (res, pop, _) = reduced(KickModel::FixedCentre);
+    let (res, pop, _) = reduced(KickFrame::FixedCentre);
     let mut dyn_ = dynamics(&res, Mode::Free);
     dyn_.max_step = erasure::units::from_myr(100.0);
-    let h = HybridSampler::new(&res, &pop, KickModel::FixedCentre, 1e3, dyn_.max_step);
+    let h = HybridSampler::new(&res, &pop, KickFrame::FixedCentre, 1e3, dyn_.max_step);
     assert!(h.diagnostics().strong_share_of_d < 1e-6);
     let d: f64 = h.weak_diffusion().iter().sum();
     let a = res.half_width();
@@ -746,12 +757,12 @@ fn brownian_bridge_makes_coarse_weak_steps_exact_in_free_mode() {
 
 #[test]
 fn hybrid_runs_are_bit_identical_across_thread_counts() {
-    let (res, pop, _) = reduced(KickModel::FixedCentre);
+    let (res, pop, _) = reduced(KickFrame::FixedCentre);
     let dyn_ = dynamics(&res, Mode::Pendulum);
     let sampler = RunSampler::Hybrid(Box::new(HybridSampler::new(
         &res,
         &pop,
-        KickModel::FixedCentre,
+        KickFrame::FixedCentre,
         0.02,
         dyn_.max_step,
     )));
@@ -778,10 +789,10 @@ fn shipped_table() -> ResponseTable {
 /// Plummer and Hernquist, and the uncalibrated split of the same kicks (the control).
 fn calibrated_boundaries() -> Vec<(String, ExactSampler, WeakBoundary, WeakBoundary, f64)> {
     let table = shipped_table();
-    let envelope = table.envelope(Frame::Inertial);
+    let envelope = table.envelope(KickFrame::FixedCentre);
     boundaries()
         .into_iter()
-        .filter(|(_, exact, _, _)| exact.kick == KickModel::FixedCentre)
+        .filter(|(_, exact, _, _)| exact.kick == KickFrame::FixedCentre)
         .map(|(name, exact, impulse, limit)| {
             let calibrated = impulse.clone().with_response_envelope(envelope.clone());
             let exact = exact.with_response(table.clone());
@@ -847,7 +858,7 @@ fn calibrated_weak_diffusion_matches_a_monte_carlo_of_the_weak_encounters() {
     // can fail).
     let (res, fid) = fiducial();
     let table = shipped_table();
-    let kick = KickModel::FixedCentre;
+    let kick = KickFrame::FixedCentre;
     for limit in [0.05, 0.25] {
         let step = res.libration_period() / 256.0;
         let hybrid = HybridSampler::with_response(&res, &fid, kick, limit, step, Some(&table));
@@ -911,7 +922,7 @@ fn calibrated_weak_diffusion_matches_a_monte_carlo_of_the_weak_encounters() {
         let total = erasure::units::per_gyr_to_per_time_unit(
             hybrid.diagnostics().d_total_kpc2_km2_s2_per_gyr,
         );
-        let d_cal = calibrated_diffusion_coefficient(&res, &fid, &table, Frame::Inertial);
+        let d_cal = calibrated_diffusion_coefficient(&res, &fid, &table, KickFrame::FixedCentre);
         assert!(
             (total / d_cal - 1.0).abs() < 1e-5,
             "limit {limit}: total {total} vs calibrated D {d_cal}"
@@ -928,7 +939,7 @@ fn calibrated_strong_sampler_draws_the_exact_strong_encounters() {
     let table = shipped_table();
     let mut pop = fid;
     pop.mass_function.mass_min = 1e8;
-    let kick = KickModel::FixedCentre;
+    let kick = KickFrame::FixedCentre;
     let exact = ExactSampler::new(&res, &pop, kick).with_response(table.clone());
     let step = res.libration_period() / 256.0;
     let hybrid = HybridSampler::with_response(&res, &pop, kick, 0.05, step, Some(&table));
@@ -981,8 +992,8 @@ fn calibrated_case(
     let (res, pop, duration) = reduced_calibrated();
     let table = shipped_table();
     let dyn_ = dynamics(&res, mode);
-    let d = calibrated_diffusion_coefficient(&res, &pop, &table, Frame::Inertial);
-    let kick = KickModel::FixedCentre;
+    let d = calibrated_diffusion_coefficient(&res, &pop, &table, KickFrame::FixedCentre);
+    let kick = KickFrame::FixedCentre;
     let exact = ExactSampler::new(&res, &pop, kick).with_response(table.clone());
     let hybrid = |limit: f64| {
         if limit < 0.0 {

@@ -418,11 +418,12 @@ fn fixed_centre_kicks_equal_the_full_geometry_in_law() {
     // basis, impact vector, b_vec . e_phi) must give the same law of Delta I. Two-sample KS on
     // Delta I / (kick scale M / u): with N = M = 2e5 it detects |dF| > 2.69 sqrt(2/N) = 0.0085.
     use erasure::math::geometry::perpendicular_basis;
-    use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler, KickModel};
+    use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler};
+    use erasure::subhalo::KickFrame;
     let scenario = erasure::scenario::load(None).unwrap();
     let res = scenario.resonance().unwrap();
     let pop = scenario.population();
-    let sampler = ExactSampler::new(&res, &pop, KickModel::FixedCentre);
+    let sampler = ExactSampler::new(&res, &pop, KickFrame::FixedCentre);
     let mut rng = star_stream(18, 0);
     let scale = res.radius / res.order.n_phi as f64 * 2.0 * erasure::units::G;
     let reduced: Vec<f64> = (0..N)
@@ -489,7 +490,8 @@ fn exact_sample_and_the_hybrids_kick_path_give_the_same_kick_law() {
     // reduced kick Delta I / (K M/u), of ln M and of |b|, for both kick models and both profiles
     // (Hernquist takes the generic shape). Two-sample KS with N = M = 2e5: detects
     // |dF| > 2.69 sqrt(2/N) = 0.0085; the Kolmogorov p-value of n_eff = N/2 > 1e-6.
-    use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler, KickModel};
+    use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler};
+    use erasure::subhalo::KickFrame;
     let fiducial = erasure::scenario::load(None).unwrap();
     let hernquist = fiducial
         .with_override("subhaloes.profile", toml::Value::String("hernquist".into()))
@@ -500,7 +502,7 @@ fn exact_sample_and_the_hybrids_kick_path_give_the_same_kick_law() {
         let scale = res.radius / res.order.n_phi as f64 * 2.0 * erasure::units::G;
         let speed = FluxSpeedSampler::new(pop.velocities.star_speed, pop.velocities.sigma);
         let mass = MassSampler::new(&pop.mass_function);
-        for kick in [KickModel::FixedCentre, KickModel::Tidal] {
+        for kick in [KickFrame::FixedCentre, KickFrame::GalacticCentre] {
             let sampler = ExactSampler::new(&res, &pop, kick);
             let mut rng = star_stream(21, 0);
             let fast: Vec<_> = (0..N).map(|_| sampler.sample(&mut rng)).collect();

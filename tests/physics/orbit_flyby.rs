@@ -3,10 +3,11 @@
 
 use erasure::galaxy::{AnalyticBar, BarNormalisation, CoredLogHalo};
 use erasure::orbit::bar_fourier::bar_resonance;
-use erasure::orbit::flyby::{Encounter, FlybySetup, Frame, Geometry};
+use erasure::orbit::flyby::{Encounter, FlybySetup, Geometry};
 use erasure::orbit::grid::{GridAxes, run_grid};
 use erasure::orbit::{AnalyticBar3d, Bar3d, FerrersBar, HostGalaxy};
 use erasure::resonance::{Resonance, ResonanceOrder};
+use erasure::subhalo::KickFrame;
 use erasure::subhalo::{ProfileKind, SubhaloProfile};
 use erasure::units;
 
@@ -35,7 +36,7 @@ fn setup(bar: Bar3d, tolerance: f64) -> FlybySetup {
         star_speed: halo().circular_velocity(r) + 10.0,
         duration: units::from_gyr(8.0),
         tolerance,
-        frame: Frame::Inertial,
+        frame: KickFrame::FixedCentre,
     }
 }
 

@@ -5,8 +5,9 @@ use erasure::galaxy::BarNormalisation;
 use erasure::orbit::bar_fourier::{circular_velocity, m2_amplitude};
 use erasure::resonance::flat_curve_radius;
 use erasure::scenario::{
-    BarModel, DEFAULT_SEED, FIDUCIAL_SOURCE, FIDUCIAL_TOML, KickFrame, Scenario, load, parse,
+    BarModel, DEFAULT_SEED, FIDUCIAL_SOURCE, FIDUCIAL_TOML, Scenario, load, parse,
 };
+use erasure::subhalo::KickFrame;
 use erasure::subhalo::{ProfileKind, RadialNormalisation};
 use std::path::{Path, PathBuf};
 

@@ -53,10 +53,11 @@ use crate::diffusion::calibrated::ResponseTable;
 use crate::math::geometry::{perpendicular_basis, unit_disc_point};
 use crate::resonance::Resonance;
 use crate::subhalo::KickFrame;
+use crate::subhalo::impulse::{centre_impact_vector, plummer_star_shape, plummer_tidal_shape};
 use crate::subhalo::velocity::{
     direction_with_cosine, fisher_cosine, fisher_gap_given_inverse, relative_velocity_direction,
 };
-use crate::subhalo::{MassFunction, ProfileKind, SubhaloPopulation, SubhaloProfile};
+use crate::subhalo::{MassFunction, SubhaloPopulation, SubhaloProfile};
 use crate::units::G;
 use nalgebra::Vector3;
 use rand::{Rng, RngExt};
@@ -485,13 +486,7 @@ impl ExactSampler {
             mass: MassSampler::new(mf),
             speed: FluxSpeedSampler::new(v.star_speed, v.sigma),
             profile: population.profile,
-            plummer_core_per_mass: match population.profile.kind {
-                ProfileKind::Plummer => {
-                    let p = &population.profile;
-                    Some((p.scale_radius_factor * p.scale_radius_at_1e8).powi(2) / 1e8)
-                }
-                ProfileKind::Hernquist => None,
-            },
+            plummer_core_per_mass: population.profile.plummer_core_per_mass(),
             concentration_per_speed: v.star_speed / (v.sigma * v.sigma),
             speed_per_concentration: v.sigma * v.sigma / v.star_speed,
             max_impact_parameter: population.max_impact_parameter,
@@ -563,7 +558,7 @@ impl EncounterSampler for ExactSampler {
                 let (px, _, rho2) = unit_disc_point(rng);
                 let b = b_max * rho2.sqrt();
                 let shape = match self.plummer_core_per_mass {
-                    Some(c) => b_max * px / (b_max * b_max * rho2 + c * mass),
+                    Some(c) => plummer_star_shape(b_max, px, rho2, c * mass),
                     None => {
                         let r_s = self.profile.scale_radius(mass);
                         self.profile.impulse_shape(b, r_s) * px / rho2.sqrt()
@@ -583,13 +578,10 @@ impl EncounterSampler for ExactSampler {
                         let b_vec = (e1 * px + e2 * py) * b_max;
                         let mut cv = b_vec;
                         cv.x += self.radius;
-                        let c_perp = cv - u_hat * cv.dot(&u_hat);
-                        let r_s2 = c * mass;
-                        let d_star = b_max * b_max * rho2 + r_s2;
-                        let d_centre = c_perp.norm_squared() + r_s2;
+                        let c_perp = centre_impact_vector(&cv, &u_hat);
                         (
                             b_max * rho2.sqrt(),
-                            (b_vec.y * d_centre - c_perp.y * d_star) / (d_star * d_centre),
+                            plummer_tidal_shape(b_vec.y, &c_perp, b_max, rho2, c * mass),
                         )
                     }
                     None => self.tidal_shape(rng, &u_hat, self.profile.scale_radius(mass), b_max),
@@ -662,12 +654,10 @@ impl ExactSampler {
         // perpendicular part is the centre's impact vector.
         let mut c = b_vec;
         c.x += self.radius;
-        let c_perp = c - u_hat * c.dot(u_hat);
-        let b_c = c_perp.norm();
-        let star = self.profile.impulse_shape(b, r_s) * b_vec.y / b;
+        let c_perp = centre_impact_vector(&c, u_hat);
         (
             b,
-            star - self.profile.impulse_shape(b_c, r_s) * c_perp.y / b_c,
+            self.profile.kind.tidal_shape_phi(r_s, &b_vec, b, &c_perp),
         )
     }
 

@@ -168,9 +168,9 @@ use crate::diffusion;
 use crate::diffusion::calibrated::{
     ResponseEnvelope, ResponseTable, calibrated_diffusion_coefficient,
 };
-use crate::math::geometry::perpendicular_basis;
 use crate::resonance::Resonance;
 use crate::subhalo::KickFrame;
+use crate::subhalo::impulse::TidalPlane;
 use crate::subhalo::velocity::{fisher_cosine_density, lambda};
 use crate::subhalo::{ProfileKind, SubhaloPopulation, SubhaloProfile};
 use crate::units;
@@ -1448,33 +1448,23 @@ impl WeakQuadrature<'_> {
 /// The tidal kick shape F(b) . e_phi = [g(b) - g(b + d)] . e_phi in the plane perpendicular to
 /// u_hat (coordinates in the basis of `perpendicular_basis`), as in `tidal.rs`.
 struct TidalGeometry<'a> {
-    profile: &'a SubhaloProfile,
+    plane: TidalPlane<'a>,
     r_s: f64,
-    e: (f64, f64),
     d: (f64, f64),
 }
 
 impl<'a> TidalGeometry<'a> {
     fn new(profile: &'a SubhaloProfile, mass: f64, u_hat: &Vector3<f64>, radius: f64) -> Self {
-        let (p1, p2) = perpendicular_basis(u_hat);
+        let plane = TidalPlane::new(profile, mass, u_hat, radius);
         Self {
-            profile,
-            r_s: profile.scale_radius(mass),
-            e: (p1.y, p2.y),
-            d: (radius * p1.x, radius * p2.x),
+            plane,
+            r_s: plane.scale_radius(),
+            d: plane.centre_offset(),
         }
-    }
-
-    fn g_dot_e(&self, bx: f64, by: f64) -> f64 {
-        let b = (bx * bx + by * by).sqrt();
-        if b == 0.0 {
-            return 0.0;
-        }
-        self.profile.impulse_shape(b, self.r_s) * (bx * self.e.0 + by * self.e.1) / b
     }
 
     fn f(&self, bx: f64, by: f64) -> f64 {
-        self.g_dot_e(bx, by) - self.g_dot_e(bx + self.d.0, by + self.d.1)
+        self.plane.tidal(bx, by)
     }
 
     /// integral_0^{2 pi} (F . e)^2 and ^4 dpsi at |b| = rho >= 2r: 64-point trapezoid (periodic,

@@ -19,8 +19,8 @@
 
 use super::tidal::{COINCIDENT_CENTRES, INNER_DISC, TidalQuadrature, speed_weight};
 use crate::math::gauss::{panel_nodes as nodes, weighted_sum as integrate};
-use crate::math::geometry::perpendicular_basis;
 use crate::resonance::Resonance;
+use crate::subhalo::impulse::TidalPlane;
 use crate::subhalo::{SubhaloPopulation, SubhaloProfile};
 use crate::units::G;
 use nalgebra::Vector3;
@@ -100,18 +100,9 @@ pub fn geometric_factor_by_band(
     q: &TidalQuadrature,
 ) -> Vec<f64> {
     let r_s = profile.scale_radius(mass);
-    let (p1, p2) = perpendicular_basis(u_hat);
-    let e_phi = Vector3::new(0.0, 1.0, 0.0);
-    let e = (e_phi.dot(&p1), e_phi.dot(&p2));
-    let r_vec = Vector3::new(radius, 0.0, 0.0);
-    let d = (r_vec.dot(&p1), r_vec.dot(&p2));
-    let g_dot_e = |bx: f64, by: f64| {
-        let b = (bx * bx + by * by).sqrt();
-        if b == 0.0 {
-            return 0.0;
-        }
-        profile.impulse_shape(b, r_s) * (bx * e.0 + by * e.1) / b
-    };
+    let plane = TidalPlane::new(profile, mass, u_hat, radius);
+    let d = plane.centre_offset();
+    let g_dot_e = |bx: f64, by: f64| plane.star(bx, by);
     let dn = (d.0 * d.0 + d.1 * d.1).sqrt();
     let f_sq = |bx: f64, by: f64| {
         if tidal {

@@ -25,9 +25,9 @@
 //! at |b| < b_max about the star; F^2 ~ r^2/b^4 there, so the relative error is ~(r/b_max)^3.
 
 use crate::math::gauss::{panel_nodes as nodes, weighted_sum as integrate};
-use crate::math::geometry::perpendicular_basis;
 use crate::math::quad::gauss_legendre;
 use crate::resonance::Resonance;
+use crate::subhalo::impulse::TidalPlane;
 use crate::subhalo::velocity::fisher_cosine_density;
 use crate::subhalo::{SubhaloPopulation, SubhaloProfile};
 use crate::units::G;
@@ -104,18 +104,9 @@ pub fn geometric_factor(
     q: &TidalQuadrature,
 ) -> f64 {
     let r_s = profile.scale_radius(mass);
-    let (p1, p2) = perpendicular_basis(u_hat);
-    let e_phi = Vector3::new(0.0, 1.0, 0.0);
-    let e = (e_phi.dot(&p1), e_phi.dot(&p2));
-    let r_vec = Vector3::new(radius, 0.0, 0.0);
-    let d = (r_vec.dot(&p1), r_vec.dot(&p2));
-    let g_dot_e = |bx: f64, by: f64| {
-        let b = (bx * bx + by * by).sqrt();
-        if b == 0.0 {
-            return 0.0;
-        }
-        profile.impulse_shape(b, r_s) * (bx * e.0 + by * e.1) / b
-    };
+    let plane = TidalPlane::new(profile, mass, u_hat, radius);
+    let d = plane.centre_offset();
+    let g_dot_e = |bx: f64, by: f64| plane.star(bx, by);
     // (F . e)^2 ~ rho^2 / r_s^4 below r_s, so the disc rho < 1e-3 r_s adds ~1e-12 of G
     let rho_min = INNER_DISC * r_s;
     let radial = |rho_max: f64, f: &dyn Fn(f64) -> f64| -> f64 {

@@ -415,19 +415,17 @@ pub fn impulse(encounter: &Encounter, b_vec: &Vector3<f64>, u: f64) -> Vector3<f
 
 /// The star's straight-line impulse minus the Galactic centre's (at the origin) from the same
 /// line, both seeing the relative velocity `u` (the rigid-pair tidal kick of
-/// `montecarlo::encounter`, docs/design.md 2.4): the subhalo passes the star at b_vec + u t and the
-/// centre at x + b_vec + u t, whose part perpendicular to u is the centre's impact vector. km/s.
+/// `montecarlo::encounter`, docs/design.md 2.4), km/s: [`ProfileKind::tidal_impulse`] with the
+/// encounter's mass and r_s.
 pub fn tidal_impulse(
     encounter: &Encounter,
     x: &Vector3<f64>,
     b_vec: &Vector3<f64>,
     u: &Vector3<f64>,
 ) -> Vector3<f64> {
-    let u_norm = u.norm();
-    let u_hat = u / u_norm;
-    let c = x + b_vec;
-    let c_perp = c - u_hat * c.dot(&u_hat);
-    impulse(encounter, b_vec, u_norm) - impulse(encounter, &c_perp, u_norm)
+    encounter
+        .kind
+        .tidal_impulse(encounter.mass, encounter.scale_radius, x, b_vec, u)
 }
 
 /// Libration of a sampled L_z(t): (period, half peak-to-peak, mean). Crossings are detected

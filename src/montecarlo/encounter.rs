@@ -49,11 +49,11 @@
 //! proven in its doc comment; the rounding of each fold is bounded in its doc comment); each
 //! one's distribution is tested by chi-square / KS in `tests/physics/montecarlo_samplers.rs`.
 
-use crate::diffusion::calibrated::ResponseTable;
 use crate::math::geometry::{perpendicular_basis, unit_disc_point};
 use crate::resonance::Resonance;
 use crate::subhalo::KickFrame;
 use crate::subhalo::impulse::{centre_impact_vector, plummer_star_shape, plummer_tidal_shape};
+use crate::subhalo::response::ResponseTable;
 use crate::subhalo::velocity::{
     direction_with_cosine, fisher_cosine, fisher_gap_given_inverse, relative_velocity_direction,
 };

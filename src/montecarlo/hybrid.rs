@@ -165,12 +165,11 @@
 use super::encounter::{Encounter, EncounterSampler, ExactSampler, MassSampler, decade_edges};
 
 use crate::diffusion;
-use crate::diffusion::calibrated::{
-    ResponseEnvelope, ResponseTable, calibrated_diffusion_coefficient,
-};
+use crate::diffusion::calibrated::calibrated_diffusion_coefficient;
 use crate::resonance::Resonance;
 use crate::subhalo::KickFrame;
 use crate::subhalo::impulse::TidalPlane;
+use crate::subhalo::response::{ResponseEnvelope, ResponseTable};
 use crate::subhalo::velocity::{fisher_cosine_density, lambda};
 use crate::subhalo::{ProfileKind, SubhaloPopulation, SubhaloProfile};
 use crate::units;

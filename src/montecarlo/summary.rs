@@ -21,10 +21,11 @@ use super::star::{Initial, Mode, StarDynamics, single_kick_threshold};
 use super::statistics::{self, Counted, Estimate, Interval, NotAvailable, Stat, TimeSample};
 use super::tidal::{self, TidalQuadrature};
 use crate::diffusion;
-use crate::diffusion::calibrated::{ResponseTable, calibrated_diffusion_coefficient};
+use crate::diffusion::calibrated::calibrated_diffusion_coefficient;
 use crate::resonance::Resonance;
 use crate::subhalo::KickFrame;
 use crate::subhalo::SubhaloPopulation;
+use crate::subhalo::response::ResponseTable;
 use std::ops::Range;
 
 /// Everything that defines a run, in internal units.

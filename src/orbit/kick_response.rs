@@ -120,11 +120,11 @@ use super::flyby::{Encounter, Geometry, impulse, libration, slow_angle, tidal_im
 use super::potential::{
     CentreFrame, HostGalaxy, MovingSubhalo, Potential, Sum, equations_of_motion,
 };
-use crate::diffusion::calibrated::ResponseTable;
 use crate::math::geometry::{perpendicular_basis, unit_disc_point};
 use crate::resonance::Resonance;
 use crate::rng::{splitmix64, star_stream};
 use crate::subhalo::KickFrame;
+use crate::subhalo::response::ResponseTable;
 use crate::subhalo::velocity::relative_velocity_direction;
 use crate::subhalo::{RelativeVelocityLaw, SubhaloProfile};
 use crate::units;

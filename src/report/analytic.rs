@@ -21,7 +21,7 @@
 
 use super::paper::{BAR_AGE_GYR, TABLE1_RESONANCES};
 use super::{ReportError, finite};
-use crate::diffusion::calibrated::{ResponseTable, calibrated_diffusion_coefficient};
+use crate::diffusion::calibrated::calibrated_diffusion_coefficient;
 use crate::diffusion::{
     diffusion_coefficient, diffusion_strength, diffusion_time, rms_action_change,
 };
@@ -33,6 +33,7 @@ use crate::resonance::{Resonance, ResonanceError, ResonanceOrder};
 use crate::scenario::ResponseModel;
 use crate::scenario::{BarModel, RawScenario, Scenario};
 use crate::subhalo::KickFrame;
+use crate::subhalo::response::ResponseTable;
 use crate::subhalo::{MassFunction, ProfileKind, RadialNormalisation, SubhaloPopulation};
 use crate::units;
 use serde::Serialize;

@@ -336,12 +336,12 @@ pub struct ShippedFit {
 /// is refitted here).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct KickResponseFigure {
-    pub table: crate::diffusion::calibrated::ResponseTable,
+    pub table: crate::subhalo::response::ResponseTable,
     pub fits: Vec<ShippedFit>,
 }
 
 pub fn kick_response_shipped() -> Result<KickResponseFigure, FigureDataError> {
-    use crate::diffusion::calibrated::{ResponseTable, SHIPPED_JSON};
+    use crate::subhalo::response::{ResponseTable, SHIPPED_JSON};
     let invalid = |m: String| FigureDataError::Report(ReportError::Invalid(m));
     let table = ResponseTable::shipped().map_err(|e| invalid(e.to_string()))?;
     let json: serde_json::Value =

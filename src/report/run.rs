@@ -2,11 +2,11 @@
 //! `montecarlo::summary::RunSummary` (the run's report), built by `summarise`.
 
 use super::ReportError;
-use crate::diffusion::calibrated::ResponseTable;
 use crate::montecarlo::accumulate::EnsembleAccumulator;
 use crate::montecarlo::ensemble::{EnsembleSpec, StarRow};
 use crate::montecarlo::summary::{self, Predictions, RunSetup, RunSummary, summarise};
 use crate::scenario::{ResponseModel, Scenario};
+use crate::subhalo::response::ResponseTable;
 
 /// The run's setup from a validated scenario (internal units).
 pub fn setup(scenario: &Scenario) -> Result<RunSetup, ReportError> {

@@ -518,7 +518,7 @@ pub fn check_size(s: &Scenario) -> Result<(), KeyError> {
         let table = match s.subhaloes.response {
             super::ResponseModel::Impulse => None,
             super::ResponseModel::Calibrated => Some(
-                crate::diffusion::calibrated::ResponseTable::shipped().map_err(|err| {
+                crate::subhalo::response::ResponseTable::shipped().map_err(|err| {
                     KeyError::new("subhaloes.response", "\"calibrated\"", err.to_string())
                 })?,
             ),

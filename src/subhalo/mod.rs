@@ -1,10 +1,11 @@
 //! Subhaloes: density profiles and their impulses, the frame a kick is taken in, the relative-velocity laws, and the population
-//! (mass function, radial distribution). Paper `sec:single_subhalo`, `sec:many_subhaloes`,
+//! (mass function, radial distribution), and the response table measured from orbits. Paper `sec:single_subhalo`, `sec:many_subhaloes`,
 //! appendices; docs/design.md 2.3-2.4.
 
 pub mod impulse;
 pub mod population;
 pub mod profile;
+pub mod response;
 pub mod velocity;
 
 pub use impulse::KickFrame;

@@ -1,7 +1,7 @@
 //! The impulse calibrated from orbits (`orbit::kick_response`,
 //! `diffusion::calibrated`, `erasure kick-response`).
 
-use erasure::diffusion::calibrated::{ResponseTable, calibrated_diffusion_coefficient};
+use erasure::diffusion::calibrated::calibrated_diffusion_coefficient;
 use erasure::diffusion::diffusion_coefficient;
 use erasure::montecarlo::impact_bands::diffusion_by_band;
 use erasure::montecarlo::tidal::TidalQuadrature;
@@ -9,6 +9,7 @@ use erasure::orbit::kick_response::{ResponseSpec, cell_statistics};
 use erasure::provenance::{Provenance, json_with_provenance};
 use erasure::report::kick_response::{kick_response as compute, spec};
 use erasure::subhalo::KickFrame;
+use erasure::subhalo::response::ResponseTable;
 
 fn fiducial() -> erasure::scenario::Scenario {
     erasure::scenario::load(None).unwrap()
@@ -139,7 +140,7 @@ fn unit_response_gives_the_impulse_diffusion_coefficient() {
 #[test]
 fn shipped_table_is_what_the_command_computes() {
     let shipped = ResponseTable::shipped().unwrap();
-    let text = erasure::diffusion::calibrated::SHIPPED_JSON;
+    let text = erasure::subhalo::response::SHIPPED_JSON;
     let json: serde_json::Value = serde_json::from_str(text).unwrap();
     assert_eq!(json["provenance"]["scenario_source"], "<embedded fiducial>");
     let reduced = erasure::scenario::parse(
@@ -399,8 +400,9 @@ fn response_key_parses_and_a_bad_value_names_it() {
 /// calibrated integral of the shipped table (and the impulse one otherwise).
 #[test]
 fn analytic_report_uses_the_calibrated_response_when_asked() {
-    use erasure::diffusion::calibrated::{ResponseTable, calibrated_diffusion_coefficient};
+    use erasure::diffusion::calibrated::calibrated_diffusion_coefficient;
     use erasure::subhalo::KickFrame;
+    use erasure::subhalo::response::ResponseTable;
     let impulse = fiducial();
     let calibrated = impulse
         .with_overrides(&[
@@ -442,9 +444,9 @@ fn analytic_report_uses_the_calibrated_response_when_asked() {
 /// and scales each kick by sqrt(R(M, b, u)) of the shipped table: two code paths that must agree.
 #[test]
 fn calibrated_sampler_scales_each_kick_by_the_root_of_the_response() {
-    use erasure::diffusion::calibrated::ResponseTable;
     use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler};
     use erasure::subhalo::KickFrame;
+    use erasure::subhalo::response::ResponseTable;
     let s = fiducial();
     let res = s.resonance().unwrap();
     let pop = s.population();

@@ -29,7 +29,7 @@
 //! left out here, only add weak variance, whose value is checked by quadrature in test 1 (and
 //! they are in the strong-sampler tests).
 
-use erasure::diffusion::calibrated::{ResponseTable, calibrated_diffusion_coefficient};
+use erasure::diffusion::calibrated::calibrated_diffusion_coefficient;
 use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler};
 use erasure::montecarlo::hybrid::{HybridSampler, RunSampler, WeakBoundary};
 use erasure::montecarlo::star::{Initial, Mode, StarDynamics, StarState, single_kick_threshold};
@@ -37,6 +37,7 @@ use erasure::montecarlo::{ensemble, ensemble::EnsembleSpec};
 use erasure::resonance::Resonance;
 use erasure::rng::star_stream;
 use erasure::subhalo::KickFrame;
+use erasure::subhalo::response::ResponseTable;
 use erasure::subhalo::{SubhaloPopulation, SubhaloProfile};
 use erasure::{diffusion, scenario};
 use rand::RngExt;

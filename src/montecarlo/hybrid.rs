@@ -162,7 +162,8 @@
 //! D_II of the whole population to 1.2e-6. Building the calibrated split of the fiducial
 //! population takes 1.4-1.8 s (the impulse's 0.1 s).
 
-use super::encounter::{Encounter, EncounterSampler, ExactSampler, MassSampler, decade_edges};
+use super::encounter::{Encounter, EncounterSampler, ExactSampler, decade_edges};
+use crate::subhalo::samplers::MassSampler;
 
 use crate::diffusion;
 use crate::diffusion::calibrated::calibrated_diffusion_coefficient;

@@ -2,8 +2,8 @@
 //! meets, kick an ensemble of stars librating in the resonance pendulum, and measure their
 //! diffusion and escape with standard errors, beside the analytic predictions.
 //!
-//! - `encounter`: exact samplers of one encounter and its slow-action kick, behind the
-//!   [`EncounterSampler`] trait (so a faster sampler can stand beside the exact one);
+//! - `encounter`: the [`EncounterSampler`] trait (so a faster sampler can stand beside the exact
+//!   one), the exact sampler of one encounter and its slow-action kick, and Gaussian kicks;
 //! - `hybrid`: the hybrid sampler, strong encounters exact and weak ones as Gaussian sums;
 //! - `star`: per-star state (serialisable), initial conditions, stepping and first passage;
 //! - `ensemble`: stars in parallel, star ranges, results in star order;
@@ -18,7 +18,7 @@
 //! - `tidal`: the analytic D_II of tidal kicks (a numerical integral over encounters).
 //!
 //! Reproducibility: star i of a run with seed s draws only from `crate::rng::star_stream(s, i)`,
-//! in the order documented in `star.rs` and `encounter.rs`.
+//! in the order documented in `star.rs` and `encounter/mod.rs`.
 
 pub mod accumulate;
 pub mod checkpoint;

@@ -6,7 +6,7 @@
 //!
 //! # The decomposition (exact)
 //! The encounters form a Poisson process on time x (M, u, direction, b_vec) with the intensity of
-//! `encounter.rs`. Restricted to C it is a Poisson process of rate
+//! `encounter/mod.rs`. Restricted to C it is a Poisson process of rate
 //! lambda = Gamma(mass_min <= M <= mass_max) (b_max,C^2 - b_min,C^2) / b_max^2
 //! ([`RareClass::rate`]; b_vec is uniform on the disc of radius b_max independently of M and u,
 //! eq. `eq:dGamma`), independent of the process on the complement of C. So, with
@@ -61,7 +61,7 @@
 //! sqrt(N), computed from the joint counts n_kk' (stars escaped in both ensembles k and k'),
 //! sum_i Y_i^2 = sum_kk' w_k w_k' n_kk' ([`RareAccumulator`] keeps them per output time).
 
-use super::encounter::{Encounter, EncounterSampler, ExactSampler, FluxSpeedSampler, MassSampler};
+use super::encounter::{Encounter, EncounterSampler, ExactSampler};
 use super::ensemble::EnsembleSpec;
 use super::hybrid::WeakBoundary;
 use super::star::{StarDynamics, StarState};
@@ -69,6 +69,7 @@ use super::statistics::{Counted, Estimate, NotAvailable};
 use crate::resonance::Resonance;
 use crate::rng::{Pcg64, splitmix64, star_stream};
 use crate::subhalo::SubhaloPopulation;
+use crate::subhalo::samplers::{FluxSpeedSampler, MassSampler};
 use rand::{Rng, RngExt};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};

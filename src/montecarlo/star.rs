@@ -5,7 +5,7 @@
 //! 1. the initial condition (`centre`: none; `island`: pairs (U_theta, U_x) until one is inside
 //!    the separatrix; `orbit`: one U for the phase);
 //! 2. the first waiting time E_1 ~ Exp(1), t_1 = E_1 / Gamma;
-//! 3. at each encounter, the encounter's draws (`encounter.rs`), then the next waiting time.
+//! 3. at each encounter, the encounter's draws (`encounter/mod.rs`), then the next waiting time.
 //!
 //! Encounters imposed at given times (`StarState::force_encounters`, the rare-event
 //! conditioning of `rare.rs`) draw nothing from this stream: they are merged in time order with

@@ -17,7 +17,7 @@
 //! linearly extrapolated position is b_vec + u (t - t_enc), u = w - v_star; b_vec is b e_phi
 //! projected perpendicular to u and rescaled to length b (as the authors' code does).
 //!
-//! Frames ([`KickFrame`](crate::subhalo::KickFrame), `[flyby] frame`): `FixedCentre`, spelt `inertial` (the paper: the Galactic centre held fixed,
+//! Frames ([`KickFrame`], `[flyby] frame`): `FixedCentre`, spelt `inertial` (the paper: the Galactic centre held fixed,
 //! the star feels host + subhalo) or `GalacticCentre` (the rigid Galaxy falls freely towards the
 //! subhalo: the star feels host + a_sub(x) - a_sub(0), the frame in which the `tidal` kick of
 //! the Monte Carlo is defined; docs/design.md 2.7). In both the subhalo moves on the same straight

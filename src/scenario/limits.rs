@@ -36,7 +36,7 @@ use crate::units;
 pub const MAX_SPEED_PANELS: f64 = 1e5;
 
 /// At most this (v_*/sigma)^2. The Monte Carlo's encounter speeds are drawn from a mixture
-/// whose weights w_k (`montecarlo::encounter::FluxSpeedSampler`) sum to ~exp((v_*/sigma)^2);
+/// whose weights w_k (`subhalo::samplers::FluxSpeedSampler`) sum to ~exp((v_*/sigma)^2);
 /// beyond (v_*/sigma)^2 ~ 709 the sum overflows and its construction never ends (the fuzzer's
 /// long run hung there at sigma ~ 8 km/s). 600 keeps the sum below ~1e261.
 pub const MAX_SPEED_RATIO_SQUARED: f64 = 600.0;

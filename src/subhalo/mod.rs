@@ -6,6 +6,7 @@ pub mod impulse;
 pub mod population;
 pub mod profile;
 pub mod response;
+pub mod samplers;
 pub mod velocity;
 
 pub use impulse::KickFrame;

@@ -7,9 +7,9 @@
 //! With a correct sampler the test fails for one seed in a million.
 
 use erasure::math::geometry::unit_disc_point;
-use erasure::montecarlo::encounter::{FluxSpeedSampler, MassSampler, fold_power_law};
 use erasure::rng::star_stream;
 use erasure::subhalo::MassFunction;
+use erasure::subhalo::samplers::{FluxSpeedSampler, MassSampler, fold_power_law};
 use erasure::subhalo::velocity::{
     fisher_cosine, fisher_gap, fold_by_two, relative_velocity_direction,
 };

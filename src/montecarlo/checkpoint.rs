@@ -50,7 +50,8 @@ use super::star::{StarDynamics, StarState};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-/// One star of a time-major run.
+/// One star in flight in a time-major (checkpointed) run: its [`StarState`] between output
+/// times, with what the run needs to resume it; a checkpoint stores one per star.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Flight {
     /// Initial (theta, x), kept for the free-survival average and the per-star row.

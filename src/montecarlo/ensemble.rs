@@ -53,7 +53,8 @@ pub fn output_times(duration: f64, interval: f64) -> Vec<f64> {
     times
 }
 
-/// A star's state at one output time.
+/// One star sampled at one output time: an entry of a [`StarRecord`]'s history, from which the
+/// time series of the run's statistics are built.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Snapshot {
     pub kick_sum: f64,
@@ -64,7 +65,9 @@ pub struct Snapshot {
     pub untrapped: bool,
 }
 
-/// One star's history at the output times and its final state.
+/// The record kept per star by a star-major run ([`run_star`]): its history at the output times
+/// ([`Snapshot`]s and per-bin kick sums) and its final [`StarState`], reduced into the run's
+/// accumulator in star order.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StarRecord {
     /// Initial (theta, x).
@@ -106,8 +109,8 @@ pub fn run_star<S: EncounterSampler>(
     }
 }
 
-/// A star's final state, as written to the HDF5 `/stars/` group by `erasure run --per-star`
-/// (internal units).
+/// The row written per star: a star's final state as the HDF5 `/stars/` group of
+/// `erasure run --per-star` holds it (internal units), made from its final [`StarState`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StarRow {
     pub index: u64,

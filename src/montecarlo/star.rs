@@ -75,7 +75,9 @@ pub fn single_kick_threshold(half_width: f64) -> f64 {
     0.5 * half_width
 }
 
-/// The per-star state. Times internal, x and sums kpc km/s.
+/// The state of one star being stepped: what `advance_to` changes, encounter by encounter, and
+/// what a checkpoint stores per star (inside a [`Flight`](super::checkpoint::Flight)). Times
+/// internal, x and sums kpc km/s.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StarState {
     pub index: u64,

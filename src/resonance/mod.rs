@@ -170,14 +170,16 @@ impl Resonance {
         self.angular_momentum / self.order.n_phi as f64
     }
 
-    /// Delta I_half = sqrt(4 epsilon / |alpha|), kpc km/s.
+    /// Delta I_half = sqrt(4 epsilon / |alpha|), kpc km/s: the pendulum's
+    /// ([`Pendulum::half_width`]).
     pub fn half_width(&self) -> f64 {
-        (4.0 * self.epsilon / self.alpha.abs()).sqrt()
+        self.pendulum().half_width()
     }
 
-    /// omega_lib = sqrt(|alpha epsilon|), small-amplitude libration frequency, per internal time.
+    /// omega_lib = sqrt(|alpha epsilon|), small-amplitude libration frequency, per internal time:
+    /// the pendulum's ([`Pendulum::small_oscillation_frequency`]).
     pub fn libration_frequency(&self) -> f64 {
-        (self.alpha.abs() * self.epsilon).sqrt()
+        self.pendulum().small_oscillation_frequency()
     }
 
     /// tau_lib = 2 pi / sqrt(|alpha epsilon|), internal time.

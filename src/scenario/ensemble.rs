@@ -1,6 +1,8 @@
 //! The `[ensemble]` section (the Monte Carlo run, `erasure run`).
 
 use super::error::{KeyError, positive};
+use crate::montecarlo::hybrid::SamplerChoice;
+use crate::montecarlo::star::{Initial, Mode};
 use crate::units;
 use serde::{Deserialize, Serialize};
 
@@ -39,29 +41,21 @@ pub struct RawEnsemble {
     pub weak_kick_limit: Option<f64>,
 }
 
-/// `[ensemble] mode` (`"pendulum"`, `"free"`): the Monte Carlo's own type, one enum for both.
-pub use crate::montecarlo::star::Mode as EnsembleMode;
-
-/// `[ensemble] sampler` with its `weak_kick_limit`: the Monte Carlo's own type
-/// (`montecarlo::hybrid::SamplerChoice`), one enum for both (no mirror copy joined by a match).
-pub use crate::montecarlo::hybrid::SamplerChoice as SamplerKind;
-
-/// `[ensemble] initial` with its `libration_amplitude`: the Monte Carlo's own type
-/// (`montecarlo::star::Initial`; `"orbit"` carries the amplitude), one enum for both.
-pub use crate::montecarlo::star::Initial as InitialCondition;
-
 /// Validated `[ensemble]`, internal units (times in kpc/(km/s)).
 #[derive(Clone, Debug, PartialEq)]
 pub struct EnsembleConfig {
     pub stars: u64,
-    pub mode: EnsembleMode,
-    /// Where the stars start; `Orbit` holds `libration_amplitude` (fraction of J_sep).
-    pub initial: InitialCondition,
+    /// `[ensemble] mode` (`"pendulum"`, `"free"`), the Monte Carlo's own type.
+    pub mode: Mode,
+    /// `[ensemble] initial`, where the stars start, the Monte Carlo's own type; `Orbit` holds
+    /// `libration_amplitude` (fraction of J_sep).
+    pub initial: Initial,
     pub duration: f64,
     pub output_interval: f64,
     pub steps_per_libration: u64,
-    /// The sampler; `Hybrid` holds `weak_kick_limit`, L / Delta I_half of its weak set.
-    pub sampler: SamplerKind,
+    /// `[ensemble] sampler`, the Monte Carlo's own type; `Hybrid` holds `weak_kick_limit`,
+    /// L / Delta I_half of its weak set.
+    pub sampler: SamplerChoice,
 }
 
 impl RawEnsemble {
@@ -103,8 +97,8 @@ impl RawEnsemble {
             return Err(KeyError::new("ensemble.stars", stars, "an integer >= 1"));
         }
         let mode = match d.mode.as_deref().unwrap_or_default() {
-            "pendulum" => EnsembleMode::Pendulum,
-            "free" => EnsembleMode::Free,
+            "pendulum" => Mode::Pendulum,
+            "free" => Mode::Free,
             other => {
                 return Err(KeyError::new(
                     "ensemble.mode",
@@ -122,9 +116,9 @@ impl RawEnsemble {
             ));
         }
         let initial = match d.initial.as_deref().unwrap_or_default() {
-            "centre" => InitialCondition::Centre,
-            "island" => InitialCondition::Island,
-            "orbit" => InitialCondition::Orbit { amplitude },
+            "centre" => Initial::Centre,
+            "island" => Initial::Island,
+            "orbit" => Initial::Orbit { amplitude },
             other => {
                 return Err(KeyError::new(
                     "ensemble.initial",
@@ -200,8 +194,8 @@ impl RawEnsemble {
             ));
         }
         let sampler = match d.sampler.as_deref().unwrap_or_default() {
-            "exact" => SamplerKind::Exact,
-            "hybrid" => SamplerKind::Hybrid {
+            "exact" => SamplerChoice::Exact,
+            "hybrid" => SamplerChoice::Hybrid {
                 weak_kick_limit: limit,
             },
             other => {

@@ -355,7 +355,10 @@ impl RawScenario {
         // is built for fixed-centre kicks only; and a [rare_events] class is checked against
         // the uncalibrated split (`rare_events::check_sampler`), so that pair is refused too.
         if scenario.subhaloes.response == super::ResponseModel::Calibrated
-            && matches!(scenario.ensemble.sampler, super::SamplerKind::Hybrid { .. })
+            && matches!(
+                scenario.ensemble.sampler,
+                crate::montecarlo::hybrid::SamplerChoice::Hybrid { .. }
+            )
         {
             if scenario.subhaloes.kick == KickFrame::GalacticCentre {
                 return Err(KeyError::new(

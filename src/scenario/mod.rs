@@ -16,7 +16,7 @@ mod overrides;
 pub mod rare_events;
 mod reading;
 
-pub use ensemble::{EnsembleConfig, EnsembleMode, InitialCondition, SamplerKind};
+pub use ensemble::EnsembleConfig;
 pub use error::{KeyError, ScenarioError};
 pub use file::{
     DEFAULT_SEED, FIDUCIAL_SOURCE, FIDUCIAL_TOML, HERNQUIST_SCALE_RADIUS_AT_1E8, MASS_RANGE,

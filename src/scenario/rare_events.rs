@@ -156,7 +156,9 @@ pub fn check_sampler(scenario: &Scenario) -> Result<(), KeyError> {
     let Some(rare) = &scenario.rare_events else {
         return Ok(());
     };
-    let super::SamplerKind::Hybrid { weak_kick_limit } = scenario.ensemble.sampler else {
+    let crate::montecarlo::hybrid::SamplerChoice::Hybrid { weak_kick_limit } =
+        scenario.ensemble.sampler
+    else {
         return Ok(());
     };
     let Ok(resonance) = scenario.resonance() else {

@@ -23,7 +23,6 @@
 //! its quadratures run on rayon's threads).
 
 use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler};
-
 use erasure::montecarlo::hybrid::HybridSampler;
 use erasure::montecarlo::star::{Initial, Mode, StarDynamics, StarState, single_kick_threshold};
 use erasure::rng::star_stream;

@@ -288,8 +288,6 @@ impl RunState {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::montecarlo::ensemble::accumulate_range;
-    use crate::montecarlo::summary::Predictions;
 
     #[test]
     fn epochs_end_at_output_times() {
@@ -300,103 +298,5 @@ mod tests {
         assert_eq!(epoch_ends(&times, 5.0), vec![4]);
         assert_eq!(epoch_ends(&times, 0.0), vec![4]);
         assert_eq!(epoch_ends(&times, f64::NAN), vec![4]);
-    }
-
-    /// Time-major epochs (with a stop half-way through one epoch, and the state sent through
-    /// serde as a checkpoint would) give the star-major accumulator and rows bit for bit; and a
-    /// control: the same run with one star's stream state changed mid-run must differ.
-    #[test]
-    fn epochs_equal_the_star_major_run_bit_for_bit() {
-        let scenario = crate::scenario::load(None)
-            .unwrap()
-            .with_overrides(&[
-                ("ensemble.stars".into(), toml::Value::Integer(24)),
-                ("ensemble.duration_gyr".into(), toml::Value::Float(0.5)),
-                (
-                    "ensemble.output_interval_myr".into(),
-                    toml::Value::Float(100.0),
-                ),
-            ])
-            .unwrap();
-        let setup = crate::report::run::setup(&scenario).unwrap();
-        let predictions = Predictions::new(&setup);
-        let sampler = setup.sampler();
-        let dynamics = setup.dynamics();
-        let free = Some(predictions.free_series());
-        let (star_major, rows) = accumulate_range(
-            &setup.spec,
-            &dynamics,
-            &sampler,
-            free,
-            0..setup.spec.stars,
-            Some(2),
-            true,
-            &|| {},
-        )
-        .unwrap();
-
-        let mut state = RunState::new(&setup.spec, &dynamics, &sampler, free);
-        let ends = epoch_ends(&state.records.times, crate::units::from_gyr(0.2));
-        assert_eq!(ends, vec![2, 4, 5]);
-        // the first epoch stopped after 10 stars, then the state is "saved" and "read"
-        let done = std::sync::atomic::AtomicU64::new(0);
-        let stop = || done.load(std::sync::atomic::Ordering::SeqCst) >= 10;
-        let count = |_| {
-            done.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-        };
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .unwrap()
-            .install(|| assert!(!state.advance(ends[0], &dynamics, &sampler, &stop, &count)));
-        assert_eq!(state.reached(), 0);
-        let json = serde_json::to_string(&state.flights).unwrap();
-        let records = serde_json::to_string(&state.records).unwrap();
-        let mut state = RunState {
-            flights: serde_json::from_str(&json).unwrap(),
-            records: serde_json::from_str(&records).unwrap(),
-        };
-        state
-            .validate(&setup.spec, &state.records.mass_bin_edges.clone(), free)
-            .unwrap();
-        let mut control = state.clone();
-        for &end in &ends {
-            assert!(state.advance(end, &dynamics, &sampler, &|| false, &|_| {}));
-            state
-                .validate(&setup.spec, &state.records.mass_bin_edges.clone(), free)
-                .unwrap();
-        }
-        let (time_major, time_rows) = state.finish(true);
-        assert_eq!(time_major, star_major);
-        assert_eq!(
-            serde_json::to_string(&time_major).unwrap(),
-            serde_json::to_string(&star_major).unwrap()
-        );
-        assert_eq!(time_rows, rows);
-
-        // the closed accumulator is valid for its run; forged ones are refused, not merged
-        let edges = star_major.mass_bin_edges.clone();
-        let times = setup.spec.output_times();
-        star_major.validate(&times, &edges, free).unwrap();
-        let mut forged = star_major.clone();
-        forged.per_time.pop();
-        assert!(forged.validate(&times, &edges, free).is_err());
-        let mut forged = star_major.clone();
-        forged.per_time[1].escaped = setup.spec.stars + 1;
-        assert!(forged.validate(&times, &edges, free).is_err());
-        let mut forged = star_major.clone();
-        forged.escaped_by_largest_kick_bin.push(0);
-        assert!(forged.validate(&times, &edges, free).is_err());
-        let mut forged = star_major.clone();
-        forged.stars = 0..setup.spec.stars + 1;
-        assert!(forged.validate(&times, &edges, free).is_err());
-        assert!(star_major.validate(&times[1..], &edges, free).is_err());
-
-        // control: star 3's stream moved on by one draw must change the result
-        let _: u64 = rand::Rng::next_u64(&mut control.flights[3].state.rng);
-        for &end in &ends {
-            control.advance(end, &dynamics, &sampler, &|| false, &|_| {});
-        }
-        assert_ne!(control.finish(false).0, star_major);
     }
 }

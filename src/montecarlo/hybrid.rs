@@ -163,14 +163,13 @@
 //! population takes 1.4-1.8 s (the impulse's 0.1 s).
 
 use super::encounter::{Encounter, EncounterSampler, ExactSampler, decade_edges};
-use crate::subhalo::samplers::MassSampler;
-
 use crate::diffusion;
 use crate::diffusion::calibrated::calibrated_diffusion_coefficient;
 use crate::resonance::Resonance;
 use crate::subhalo::KickFrame;
 use crate::subhalo::impulse::TidalPlane;
 use crate::subhalo::response::{ResponseEnvelope, ResponseTable};
+use crate::subhalo::samplers::MassSampler;
 use crate::subhalo::velocity::{fisher_cosine_density, lambda};
 use crate::subhalo::{ProfileKind, SubhaloPopulation, SubhaloProfile};
 use crate::units;

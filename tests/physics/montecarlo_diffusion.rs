@@ -9,7 +9,6 @@
 //! Then |D_measured - D_analytic| < 5 stderr: with 300 stars the stderr is ~8% of D.
 
 use erasure::montecarlo::encounter::ExactSampler;
-
 use erasure::montecarlo::ensemble::{self, EnsembleSpec};
 use erasure::montecarlo::star::{Initial, Mode, StarDynamics, single_kick_threshold};
 use erasure::montecarlo::statistics::time_series;

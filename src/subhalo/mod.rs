@@ -1,6 +1,7 @@
-//! Subhaloes: density profiles and their impulses, the frame a kick is taken in, the relative-velocity laws, and the population
-//! (mass function, radial distribution), and the response table measured from orbits. Paper `sec:single_subhalo`, `sec:many_subhaloes`,
-//! appendices; docs/design.md 2.3-2.4.
+//! Subhaloes: density profiles and their impulses, the frame a kick is taken in, the
+//! relative-velocity laws and their direction draws, the population (mass function, radial
+//! distribution) and the samplers of its laws, and the response table measured from orbits.
+//! Paper `sec:single_subhalo`, `sec:many_subhaloes`, appendices; docs/design.md 2.3-2.4.
 
 pub mod impulse;
 pub mod population;

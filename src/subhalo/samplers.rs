@@ -190,7 +190,7 @@ impl MassSampler {
     ///
     /// Folding: Z = ln(M/lo) has density proportional to e^(q Z) on [0, W], W = ln(hi/lo), the
     /// law of (E/|q|) mod W measured from lo (q < 0) or from hi (q > 0), E ~ Exp(1)
-    /// (memorylessness, as in [`fisher_gap`](crate::subhalo::velocity::fisher_gap)); M = lo e^Z or hi e^(-Z), one exponential.
+    /// (memorylessness, as in `fisher_gap`); M = lo e^Z or hi e^(-Z), one exponential.
     /// Rounding, with t = fl(E/|q|): K = trunc(t/W) can be off by one only where t/W is within
     /// 2^-52 of an integer (then z < 0 is wrapped; z just below W is left, a set of probability
     /// ~1e-16 moved by <= W); otherwise z = t - fl(K W) is exact by Sterbenz (K W in [t/2, t]

@@ -102,7 +102,7 @@ impl EncounterSampler for ExactSampler {
         &self.mass_edges
     }
 
-    /// Steps 1-4 of the module's draw order, with the Fisher cosine as 1 - [`fisher_gap`](crate::subhalo::velocity::fisher_gap) (no
+    /// Steps 1-4 of the module's draw order, with the Fisher cosine as 1 - `fisher_gap` (no
     /// transcendental function) and, for the Plummer profile, the shapes in closed form without
     /// a square root: fixed centre h(b) p_x/rho = b_max p_x / (b_max^2 rho^2 + r_s^2), r_s^2 = c M;
     /// tidal b_y/(b^2 + r_s^2) - c_y/(|c_perp|^2 + r_s^2) over one common denominator.

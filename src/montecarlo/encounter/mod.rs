@@ -3,15 +3,16 @@
 //!
 //! A star at the resonance radius r sees a compound Poisson process of encounters of total rate
 //! Gamma = N_loc <u> pi b_max^2 (`SubhaloPopulation::encounter_rate`). One encounter draws, in
-//! this order, from the star's stream:
+//! this order, from the star's stream (the mass and speed samplers are in `subhalo::samplers`,
+//! the direction draws in `subhalo::velocity`, the disc point in `math::geometry`):
 //!
-//! 1. the mass M from dN/dM S(M) on [mass_min, mass_max] ([`MassSampler`](crate::subhalo::samplers::MassSampler));
-//! 2. the speed u from the flux-weighted law u f(u) / <u> ([`FluxSpeedSampler`](crate::subhalo::samplers::FluxSpeedSampler));
+//! 1. the mass M from dN/dM S(M) on [mass_min, mass_max] (`MassSampler`);
+//! 2. the speed u from the flux-weighted law u f(u) / <u> (`FluxSpeedSampler`);
 //! 3. the cosine mu of the angle between u_hat and -e_phi from the von Mises-Fisher law with
-//!    concentration xi(u) = u v_* / sigma^2 (as 1 - y, [`fisher_gap`](crate::subhalo::velocity::fisher_gap)), then (tidal kicks only)
-//!    the azimuth of u_hat about e_phi, uniform ([`unit_disc_point`](crate::math::geometry::unit_disc_point), normalised);
+//!    concentration xi(u) = u v_* / sigma^2 (as 1 - y, `fisher_gap`), then (tidal kicks only)
+//!    the azimuth of u_hat about e_phi, uniform (`unit_disc_point`, normalised);
 //! 4. the impact vector b uniform on the disc of radius b_max perpendicular to u
-//!    ([`unit_disc_point`](crate::math::geometry::unit_disc_point) in an orthonormal basis of the plane perpendicular to u_hat; for
+//!    (`unit_disc_point` in an orthonormal basis of the plane perpendicular to u_hat; for
 //!    fixed-centre kicks only its component along the projection of e_phi is used, so the
 //!    azimuth of step 3 is not drawn: one disc point per encounter, not two).
 //!
@@ -24,7 +25,7 @@
 //! rand 0.10, i.e. (next_u64 >> 11) * 2^-53 in [0, 1), and every E (and the waiting times) is
 //! rand_distr 0.6's `Exp1` (ziggurat). The exact sampler ([`ExactSampler`]'s `sample`; these folds
 //! replaced the inversions, same laws):
-//! - mass ([`MassSampler::sample_by_exponential`](crate::subhalo::samplers::MassSampler::sample_by_exponential)): [U (choose the envelope piece; WDM with
+//! - mass (`MassSampler::sample_by_exponential`): [U (choose the envelope piece; WDM with
 //!   M_hm inside the range only)], E (folded into the piece; U instead for a piece nearly flat
 //!   in ln M), [U (accept; WDM only)], repeated until accepted;
 //! - speed: U (mixture index k), then three values E and, for k >= 2, k - 1 more (Gamma(k + 2)
@@ -34,7 +35,7 @@
 //!   only) pairs (U, U) until a point of the unit disc (azimuth);
 //! - impact point: pairs (U, U) until a point of the unit disc.
 //!
-//! The hybrid's strong encounters ([`MassSampler::sample`](crate::subhalo::samplers::MassSampler::sample), [`ExactSampler::kick_on_disc`]):
+//! The hybrid's strong encounters (`MassSampler::sample`, [`ExactSampler::kick_on_disc`]):
 //! mass as above but U (invert the piece) instead of E; direction U (Fisher cosine by
 //! inversion, W = 1 - U), then (tidal only) the azimuth pairs; impact point as above.
 //!

@@ -6,12 +6,13 @@
 //! from the exact one larger than sup |Delta F| = 2.69 / sqrt(2e5) = 0.0060 (stated per test).
 //! With a correct sampler the test fails for one seed in a million.
 
-use erasure::montecarlo::encounter::{
-    FluxSpeedSampler, MassSampler, fisher_cosine, fisher_gap, fold_by_two, fold_power_law,
-    relative_velocity_direction, unit_disc_point,
-};
+use erasure::math::geometry::unit_disc_point;
 use erasure::rng::star_stream;
 use erasure::subhalo::MassFunction;
+use erasure::subhalo::samplers::{FluxSpeedSampler, MassSampler, fold_power_law};
+use erasure::subhalo::velocity::{
+    fisher_cosine, fisher_gap, fold_by_two, relative_velocity_direction,
+};
 use rand_distr::{Distribution, Exp1};
 use statrs::function::erf::erf;
 use std::f64::consts::{PI, SQRT_2};
@@ -416,13 +417,13 @@ fn fixed_centre_kicks_equal_the_full_geometry_in_law() {
     // onto the encounter plane analytically; the full 3-D construction (direction, orthonormal
     // basis, impact vector, b_vec . e_phi) must give the same law of Delta I. Two-sample KS on
     // Delta I / (kick scale M / u): with N = M = 2e5 it detects |dF| > 2.69 sqrt(2/N) = 0.0085.
-    use erasure::montecarlo::encounter::{
-        EncounterSampler, ExactSampler, KickModel, perpendicular_basis,
-    };
+    use erasure::math::geometry::perpendicular_basis;
+    use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler};
+    use erasure::subhalo::KickFrame;
     let scenario = erasure::scenario::load(None).unwrap();
     let res = scenario.resonance().unwrap();
     let pop = scenario.population();
-    let sampler = ExactSampler::new(&res, &pop, KickModel::FixedCentre);
+    let sampler = ExactSampler::new(&res, &pop, KickFrame::FixedCentre);
     let mut rng = star_stream(18, 0);
     let scale = res.radius / res.order.n_phi as f64 * 2.0 * erasure::units::G;
     let reduced: Vec<f64> = (0..N)
@@ -489,7 +490,8 @@ fn exact_sample_and_the_hybrids_kick_path_give_the_same_kick_law() {
     // reduced kick Delta I / (K M/u), of ln M and of |b|, for both kick models and both profiles
     // (Hernquist takes the generic shape). Two-sample KS with N = M = 2e5: detects
     // |dF| > 2.69 sqrt(2/N) = 0.0085; the Kolmogorov p-value of n_eff = N/2 > 1e-6.
-    use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler, KickModel};
+    use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler};
+    use erasure::subhalo::KickFrame;
     let fiducial = erasure::scenario::load(None).unwrap();
     let hernquist = fiducial
         .with_override("subhaloes.profile", toml::Value::String("hernquist".into()))
@@ -500,7 +502,7 @@ fn exact_sample_and_the_hybrids_kick_path_give_the_same_kick_law() {
         let scale = res.radius / res.order.n_phi as f64 * 2.0 * erasure::units::G;
         let speed = FluxSpeedSampler::new(pop.velocities.star_speed, pop.velocities.sigma);
         let mass = MassSampler::new(&pop.mass_function);
-        for kick in [KickModel::FixedCentre, KickModel::Tidal] {
+        for kick in [KickFrame::FixedCentre, KickFrame::GalacticCentre] {
             let sampler = ExactSampler::new(&res, &pop, kick);
             let mut rng = star_stream(21, 0);
             let fast: Vec<_> = (0..N).map(|_| sampler.sample(&mut rng)).collect();

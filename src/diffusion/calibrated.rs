@@ -24,16 +24,16 @@
 //!
 //! Tidal frame (approximate): the tidal integrand does not factor into b and u, so D_cal is
 //! sum over (mass band, b band) of D_tidal(band) R_band, with D_tidal(band) from
-//! `montecarlo::impact_bands::diffusion_by_band` (standard quadrature) and R_band the response
+//! `diffusion::impact_bands::diffusion_by_band` (standard quadrature) and R_band the response
 //! at that band's (M, b) node averaged over u with the fixed-centre speed weight lambda f/u.
 //! Bands: masses split at the geometric midpoints between mass nodes, b at the geometric
 //! midpoints between b nodes, [0, b_min] with R = 1. This treats R as piecewise constant in M
 //! and b and ignores the coupling of the tidal kick's direction dependence with u, so it is
 //! good to the spread of R over a band, not to the table's error.
 
+use super::impact_bands::diffusion_by_band;
+use super::tidal::TidalQuadrature;
 use crate::math::quad::gauss_legendre;
-use crate::montecarlo::impact_bands::diffusion_by_band;
-use crate::montecarlo::tidal::TidalQuadrature;
 use crate::orbit::flyby::Frame;
 use crate::resonance::Resonance;
 use crate::subhalo::SubhaloPopulation;

@@ -22,6 +22,8 @@
 //! Poisson bath (questionable above ~1e9 M_sun, where few subhaloes exist).
 
 pub mod calibrated;
+pub mod impact_bands;
+pub mod tidal;
 
 use crate::resonance::Resonance;
 use crate::subhalo::SubhaloPopulation;

@@ -14,8 +14,10 @@
 //!   ([`run`]) and its reduction to a [`RunSummary`] ([`summarise`]);
 //! - `rare`: rare events, the run conditioned on k encounters of a rare class and recombined
 //!   with Poisson weights;
-//! - `prediction`: free-diffusion survival series and the J Fokker-Planck slow-diffusion limit;
-//! - `tidal`: the analytic D_II of tidal kicks (a numerical integral over encounters).
+//! - `prediction`: the J Fokker-Planck slow-diffusion limit.
+//!
+//! The analytic quadratures the run sets beside its measurements (the tidal D_II, D_II by
+//! impact-parameter band, the free-diffusion survival) live in `crate::diffusion`.
 //!
 //! Reproducibility: star i of a run with seed s draws only from `crate::rng::star_stream(s, i)`,
 //! in the order documented in `star.rs` and `encounter.rs`.
@@ -26,13 +28,11 @@ pub mod encounter;
 pub mod ensemble;
 pub mod exact_sum;
 pub mod hybrid;
-pub mod impact_bands;
 pub mod prediction;
 pub mod rare;
 pub mod star;
 pub mod statistics;
 pub mod summary;
-pub mod tidal;
 
 pub use accumulate::EnsembleAccumulator;
 pub use encounter::{Encounter, EncounterSampler, ExactSampler, KickModel};

@@ -19,9 +19,9 @@ use super::hybrid::{HybridDiagnostics, HybridSampler, RunSampler, SamplerChoice}
 use super::prediction::{InitialAction, libration_escaped_fraction};
 use super::star::{Initial, Mode, StarDynamics, single_kick_threshold};
 use super::statistics::{self, Counted, Estimate, Interval, NotAvailable, Stat, TimeSample};
-use super::tidal::{self, TidalQuadrature};
 use crate::diffusion;
 use crate::diffusion::calibrated::{ResponseTable, calibrated_diffusion_coefficient};
+use crate::diffusion::tidal::{self, TidalQuadrature};
 use crate::orbit::flyby::Frame;
 use crate::resonance::Resonance;
 use crate::subhalo::SubhaloPopulation;

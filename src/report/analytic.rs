@@ -22,13 +22,13 @@
 use super::paper::{BAR_AGE_GYR, TABLE1_RESONANCES};
 use super::{ReportError, finite};
 use crate::diffusion::calibrated::{ResponseTable, calibrated_diffusion_coefficient};
+use crate::diffusion::impact_bands::{self, BandShare};
+use crate::diffusion::tidal::{TidalQuadrature, diffusion_coefficient as by_quadrature};
 use crate::diffusion::{
     diffusion_coefficient, diffusion_strength, diffusion_time, rms_action_change,
 };
 use crate::galaxy::BarNormalisation;
 use crate::math::roots::bisect;
-use crate::montecarlo::impact_bands::{self, BandShare};
-use crate::montecarlo::tidal::{TidalQuadrature, diffusion_coefficient as by_quadrature};
 use crate::orbit::flyby::Frame;
 use crate::resonance::{Resonance, ResonanceError, ResonanceOrder};
 use crate::scenario::ResponseModel;
@@ -71,7 +71,7 @@ pub struct AnalyticReport {
     pub tidal: TidalBlock,
     /// Where D_II(<mass_max) comes from: its share by impact-parameter band [0, r_res],
     /// [r_res, 10], [10, 50], [50, b_max] kpc, fixed-centre (closed form) and tidal (quadrature),
-    /// each normalised by its own model's total (`montecarlo::impact_bands`, docs/design.md 2.7).
+    /// each normalised by its own model's total (`diffusion::impact_bands`, docs/design.md 2.7).
     pub d_ii_share_by_impact_parameter: Vec<BandShare>,
 }
 
@@ -164,7 +164,7 @@ pub struct CumulativePoint {
 
 /// The tidal D_II (`kick = "tidal"`: the star's impulse minus the Galactic centre's from the
 /// same straight line), a numerical integral over the encounter distribution
-/// (`montecarlo::tidal`, standard quadrature), beside the fixed-centre D_II, over
+/// (`diffusion::tidal`, standard quadrature), beside the fixed-centre D_II, over
 /// [mass_min, mass_max]. Its accuracy is shown by the same quadrature run on the fixed-centre
 /// kick, whose closed form is known: `quadrature_relative_check` is their relative difference.
 #[derive(Clone, Debug, PartialEq, Serialize)]

@@ -2,11 +2,11 @@
 //! tidal, checked against independent computations of the same integrals.
 
 use erasure::diffusion;
-use erasure::math::quad::gauss_legendre_log;
-use erasure::montecarlo::impact_bands::{
+use erasure::diffusion::impact_bands::{
     diffusion_by_band, fixed_centre_by_band, shares, standard_edges,
 };
-use erasure::montecarlo::tidal::{self, TidalQuadrature};
+use erasure::diffusion::tidal::{self, TidalQuadrature};
+use erasure::math::quad::gauss_legendre_log;
 use erasure::resonance::Resonance;
 use erasure::subhalo::SubhaloPopulation;
 

@@ -3,8 +3,8 @@
 
 use erasure::diffusion::calibrated::{ResponseTable, calibrated_diffusion_coefficient};
 use erasure::diffusion::diffusion_coefficient;
-use erasure::montecarlo::impact_bands::diffusion_by_band;
-use erasure::montecarlo::tidal::TidalQuadrature;
+use erasure::diffusion::impact_bands::diffusion_by_band;
+use erasure::diffusion::tidal::TidalQuadrature;
 use erasure::orbit::flyby::Frame;
 use erasure::orbit::kick_response::{ResponseSpec, cell_statistics};
 use erasure::provenance::{Provenance, json_with_provenance};
@@ -280,8 +280,8 @@ fn hdf5_file_reads_back_with_units_descriptions_and_provenance() {
 fn calibrated_diffusion_times_of_the_three_bars() {
     use erasure::diffusion::calibrated::calibrated_diffusion_spread;
     use erasure::diffusion::diffusion_time;
+    use erasure::diffusion::tidal::diffusion_coefficient as tidal_d;
     use erasure::galaxy::BarNormalisation;
-    use erasure::montecarlo::tidal::diffusion_coefficient as tidal_d;
     use erasure::scenario::BarModel;
     use erasure::units;
     let s0 = fiducial();

@@ -8,11 +8,11 @@
 //! converges; the lower decade is dropped only to keep the test fast: D(1e5..1e6) is 1% of D).
 //! Then |D_measured - D_analytic| < 5 stderr: with 300 stars the stderr is ~8% of D.
 
+use erasure::diffusion::tidal::{self, TidalQuadrature};
 use erasure::montecarlo::encounter::{ExactSampler, KickModel};
 use erasure::montecarlo::ensemble::{self, EnsembleSpec};
 use erasure::montecarlo::star::{Initial, Mode, StarDynamics, single_kick_threshold};
 use erasure::montecarlo::statistics::time_series;
-use erasure::montecarlo::tidal::{self, TidalQuadrature};
 use erasure::resonance::Resonance;
 use erasure::subhalo::SubhaloPopulation;
 use erasure::units;

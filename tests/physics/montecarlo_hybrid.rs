@@ -324,11 +324,11 @@ fn strong_and_weak_diffusion_add_up_to_the_analytic_d() {
         res.libration_period() / 256.0,
     );
     let d = h.diagnostics();
-    let tidal = erasure::montecarlo::tidal::diffusion_coefficient(
+    let tidal = erasure::diffusion::tidal::diffusion_coefficient(
         &res,
         &pop,
         true,
-        &erasure::montecarlo::tidal::TidalQuadrature::STANDARD,
+        &erasure::diffusion::tidal::TidalQuadrature::STANDARD,
     );
     let total = erasure::units::per_gyr_to_per_time_unit(d.d_total_kpc2_km2_s2_per_gyr);
     eprintln!("tidal D: hybrid quadrature {total:.6e}, tidal.rs STANDARD {tidal:.6e}");
@@ -612,11 +612,11 @@ fn ensemble_case_with_stars(
     let dyn_ = dynamics(&res, mode);
     let d = match kick {
         KickModel::FixedCentre => diffusion::diffusion_coefficient(&res, &pop, 1e10),
-        KickModel::Tidal => erasure::montecarlo::tidal::diffusion_coefficient(
+        KickModel::Tidal => erasure::diffusion::tidal::diffusion_coefficient(
             &res,
             &pop,
             true,
-            &erasure::montecarlo::tidal::TidalQuadrature::STANDARD,
+            &erasure::diffusion::tidal::TidalQuadrature::STANDARD,
         ),
     };
     let exact = ExactSampler::new(&res, &pop, kick);

@@ -607,7 +607,7 @@ fn ferrers_scenario_prints_where_epsilon_and_r_res_came_from() {
 
 #[test]
 fn tidal_block_is_the_tidal_quadrature_beside_the_closed_form_fixed_centre_d() {
-    use erasure::montecarlo::tidal::{TidalQuadrature, diffusion_coefficient};
+    use erasure::diffusion::tidal::{TidalQuadrature, diffusion_coefficient};
     use erasure::report::analytic::tidal_block;
     let json = analytic_json(&[]);
     let tidal = &json["tidal"];

@@ -24,9 +24,9 @@
 //! Approximation: the half about the centre is cut at rho < b_max about the centre rather than
 //! at |b| < b_max about the star; F^2 ~ r^2/b^4 there, so the relative error is ~(r/b_max)^3.
 
-use super::encounter::perpendicular_basis;
 use crate::math::gauss::{panel_nodes as nodes, weighted_sum as integrate};
 use crate::math::quad::gauss_legendre;
+use crate::montecarlo::encounter::perpendicular_basis;
 use crate::resonance::Resonance;
 use crate::subhalo::velocity::fisher_cosine_density;
 use crate::subhalo::{SubhaloPopulation, SubhaloProfile};

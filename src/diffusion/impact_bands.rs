@@ -17,9 +17,9 @@
 //!
 //! Shares are each band's D over the sum of the bands of the same kick model, so they add to 1.
 
-use super::encounter::perpendicular_basis;
 use super::tidal::{COINCIDENT_CENTRES, INNER_DISC, TidalQuadrature, speed_weight};
 use crate::math::gauss::{panel_nodes as nodes, weighted_sum as integrate};
+use crate::montecarlo::encounter::perpendicular_basis;
 use crate::resonance::Resonance;
 use crate::subhalo::{SubhaloPopulation, SubhaloProfile};
 use crate::units::G;

@@ -38,9 +38,7 @@ use crate::orbit::flyby::Frame;
 use crate::resonance::Resonance;
 use crate::subhalo::SubhaloPopulation;
 use crate::subhalo::velocity::lambda;
-use crate::units::G;
 use serde::{Deserialize, Serialize};
-use std::f64::consts::PI;
 
 /// The calibration table `erasure kick-response` produces, default scenario, as shipped in
 /// `data/kick_response_fiducial.json` (the command's `--json` output, with its provenance).
@@ -399,9 +397,7 @@ fn fixed_centre(
     population: &SubhaloPopulation,
     table: &ResponseTable,
 ) -> f64 {
-    let r = resonance.radius;
-    let k = r * G / resonance.order.n_phi as f64;
-    let prefactor = 2.0 * PI * k * k * population.radial.density(r) * population.density_scale;
+    let prefactor = super::diffusion_prefactor(resonance, population);
     let v_total = population.velocities.velocity_integral();
     let weights = speed_node_weights(population, &table.speeds_km_s);
     let b_max = population.max_impact_parameter;

@@ -34,14 +34,7 @@ pub fn fixed_centre_by_band(
     population: &SubhaloPopulation,
     edges: &[f64],
 ) -> Vec<f64> {
-    let r = resonance.radius;
-    let k = r * G / resonance.order.n_phi as f64;
-    let prefactor = 2.0
-        * PI
-        * k
-        * k
-        * population.radial.density(r)
-        * population.density_scale
+    let prefactor = super::diffusion_prefactor(resonance, population)
         * population.velocities.velocity_integral();
     let mf = &population.mass_function;
     let profile = &population.profile;

@@ -44,9 +44,16 @@ pub fn mass_integral_between(population: &SubhaloPopulation, m_lo: f64, m_hi: f6
     })
 }
 
-/// 2 pi (r G / n_phi)^2 P(r) density_scale, the geometric and spatial prefactor of D_II, with
-/// r = r_res: kpc^2 (km/s)^4 M_sun^-2 per kpc^3.
-fn prefactor(resonance: &Resonance, population: &SubhaloPopulation) -> f64 {
+/// 2 pi (r G / n_phi)^2 P(r) density_scale with r = r_res: the factor of eq. `eq:diffusion`
+/// outside the speed and mass integrals, D_II = prefactor V I(M). (r/n_phi)(2 G M/u) is the scale
+/// of the kick Delta I, and P(r) density_scale turns the mass function dN/dM into the local
+/// number density n(M) (the mean of (b_hat . e_phi)^2 over the encounter plane is lambda, inside
+/// V; the b integral is B, inside I). Units: kpc^4 (km/s)^4 M_sun^-2 times P's
+/// kpc^-3, i.e. kpc (km/s)^4 M_sun^-2, so that with V in (km/s)^-1 and I in M_sun^2, D_II is in
+/// kpc^2 (km/s)^2 per internal time unit. Every quadrature of D_II (closed form, calibrated, by
+/// band, the hybrid's weak part) takes its prefactor from here, so that they agree to the bit
+/// where they should.
+pub fn diffusion_prefactor(resonance: &Resonance, population: &SubhaloPopulation) -> f64 {
     let r = resonance.radius;
     let k = r * G / resonance.order.n_phi as f64;
     2.0 * PI * k * k * population.radial.density(r) * population.density_scale
@@ -75,7 +82,7 @@ pub fn diffusion_coefficient_between(
     m_lo: f64,
     m_hi: f64,
 ) -> f64 {
-    prefactor(resonance, population)
+    diffusion_prefactor(resonance, population)
         * population.velocities.velocity_integral()
         * mass_integral_between(population, m_lo, m_hi)
 }
@@ -90,7 +97,7 @@ pub fn diffusion_coefficient_with_speed_cut(
     m_hi: f64,
     u_min: f64,
 ) -> f64 {
-    prefactor(resonance, population)
+    diffusion_prefactor(resonance, population)
         * population.velocities.velocity_integral_above(u_min)
         * mass_integral_between(population, m_lo, m_hi)
 }

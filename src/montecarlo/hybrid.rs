@@ -1275,6 +1275,10 @@ impl<'a> WeakQuadrature<'a> {
         let local =
             self.population.radial.density(self.resonance.radius) * self.population.density_scale;
         let k = self.boundary.kick_scale;
+        // D_II's prefactor 2 pi (r G/n_phi)^2 P(r) density_scale; the tidal sums integrate over
+        // the encounter plane d^2b, which holds the pi that the fixed-centre B leaves outside.
+        let prefactor = diffusion::diffusion_prefactor(self.resonance, self.population);
+        let tidal_prefactor = prefactor / PI;
         if let Some(c) = &self.calibrated {
             // the calibrated decade D (`diffusion::calibrated`, its own quadrature)
             let mut decade = *self.population;
@@ -1287,13 +1291,12 @@ impl<'a> WeakQuadrature<'a> {
             out.d_total =
                 diffusion::diffusion_coefficient_between(self.resonance, self.population, lo, hi);
         } else {
-            out.d_total *= 0.5 * k * k * local;
+            out.d_total *= tidal_prefactor;
         }
-        let dprefactor = match self.boundary.kick {
-            KickModel::FixedCentre => 0.5 * PI * k * k * local,
-            KickModel::Tidal => 0.5 * k * k * local,
+        out.d_weak *= match self.boundary.kick {
+            KickModel::FixedCentre => prefactor,
+            KickModel::Tidal => tidal_prefactor,
         };
-        out.d_weak *= dprefactor;
         out.fourth *= k.powi(4) * local;
         out.strong_rate *= local * self.population.velocities.mean_speed();
         out

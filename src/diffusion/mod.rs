@@ -117,48 +117,53 @@ pub fn rms_action_change(d: f64, t: f64) -> f64 {
     (2.0 * d * t).sqrt()
 }
 
-/// Survival probability of free diffusion (coefficient D, no pendulum) started at I_res between
-/// absorbing walls at I_res +- L, L = Delta I_half (docs/design.md 2.5), dimensionless; 1 - S is the
-/// escaped fraction. With tau = D t / L^2, the eigenfunction series
+/// Survival probability S(t) of free diffusion (coefficient `d`, action^2 per time; no
+/// pendulum) of x = I - I_res started at `x0` between absorbing walls at x = +-L, L =
+/// `half_width` = Delta I_half (docs/design.md 2.5), t in the same time unit; dimensionless, and
+/// 1 - S is the escaped fraction. With rate = pi^2 D t / (4 L^2), the sine series
 ///
 /// ```text
-/// S = (4/pi) sum_{k>=0} (-1)^k/(2k+1) exp(-(2k+1)^2 pi^2 tau / 4)        (tau >= 1/4),
-/// S = erf(z) + sum_{n>=1} (-1)^n [erfc((2n-1) z) - erfc((2n+1) z)]      (tau < 1/4),
+/// S = sum_{n odd} (4 / (n pi)) sin(n pi (x0 + L) / (2L)) exp(-n^2 rate)        (rate > 0.05),
+/// S = sum_{k=-4}^{4} (-1)^k [Phi((L - x_k)/s) - Phi((-L - x_k)/s)]              (rate <= 0.05),
 /// ```
 ///
-/// z = 1/(2 sqrt(tau)): the second is the method of images (sources at 2nL with sign (-1)^n),
-/// the same function by Jacobi's theta transformation, and converges fast at early times where
-/// the first does not. Both are truncated where the next term is below 1e-100. At the paper's
-/// t_diff (tau = 2) S is already 0.0092.
-pub fn free_diffusion_survival(d: f64, half_width: f64, t: f64) -> f64 {
-    if t <= 0.0 {
+/// x_k = (-1)^k x0 + 2 k L, s = sqrt(2 D t), Phi the normal CDF: the second is the method of
+/// images, the same function by Jacobi's theta transformation, which converges fast at early
+/// times where the first does not (s < 0.2 L there, so images beyond |k| = 4 lie more than
+/// 35 s away). For x0 = 0 the first is docs/design.md's (4/pi) sum_k (-1)^k/(2k+1)
+/// exp(-(2k+1)^2 pi^2 D t/(4 L^2)). The series stops where exp(-n^2 rate) < 1e-18. At the
+/// paper's t_diff (D t / L^2 = 2) S is already 0.0092. Phi is built on `math::special::erf`
+/// (libm's, < 1 ulp), so the image sum is as accurate as its terms.
+pub fn free_diffusion_survival(d: f64, half_width: f64, x0: f64, t: f64) -> f64 {
+    let l = half_width;
+    if x0.abs() >= l {
+        return 0.0;
+    }
+    if t <= 0.0 || d <= 0.0 {
         return 1.0;
     }
-    let tau = d * t / (half_width * half_width);
-    if tau >= 0.25 {
-        // terms fall as exp(-(2k+1)^2 pi^2 tau / 4) <= exp(-0.6 (2k+1)^2): 10 terms reach 1e-100
+    let rate = PI * PI * d * t / (4.0 * l * l);
+    if rate > 0.05 {
         let mut s = 0.0;
-        for k in 0..10 {
-            let n = (2 * k + 1) as f64;
-            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
-            s += sign / n * (-n * n * PI * PI * tau / 4.0).exp();
+        let mut n = 1u64;
+        loop {
+            let nf = n as f64;
+            let decay = (-nf * nf * rate).exp();
+            if decay < 1e-18 {
+                break;
+            }
+            s += 4.0 / (nf * PI) * (nf * PI * (x0 + l) / (2.0 * l)).sin() * decay;
+            n += 2;
         }
-        (4.0 / PI * s).clamp(0.0, 1.0)
+        s.clamp(0.0, 1.0)
     } else {
-        // Images of the start at 2nL with sign (-1)^n, each a Gaussian of variance 2 D t;
-        // the probability still inside (-L, L):
-        // S = sum_n (-1)^n [Phi((L - 2nL)/s) - Phi((-L - 2nL)/s)], s = sqrt(2 D t).
-        // With z = L/(2 sqrt(D t)) >= 1, terms fall as erfc((2|n|-1) z): n up to 12 is plenty.
-        let z = half_width / (2.0 * (d * t).sqrt());
-        let mut s = crate::math::special::erf(z);
-        for n in 1..13 {
-            let sign = if n % 2 == 0 { 1.0 } else { -1.0 };
-            let m = n as f64;
-            // images at +-2nL contribute equally:
-            // [erf((2n+1) z) - erf((2n-1) z)] = erfc((2n-1) z) - erfc((2n+1) z)
-            let e = crate::math::special::erfc((2.0 * m - 1.0) * z)
-                - crate::math::special::erfc((2.0 * m + 1.0) * z);
-            s += sign * e;
+        let sigma = (2.0 * d * t).sqrt();
+        let cdf = |z: f64| 0.5 * (1.0 + crate::math::special::erf(z / std::f64::consts::SQRT_2));
+        let mut s = 0.0;
+        for k in -4i64..=4 {
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            let xk = sign * x0 + 2.0 * k as f64 * l;
+            s += sign * (cdf((l - xk) / sigma) - cdf((-l - xk) / sigma));
         }
         s.clamp(0.0, 1.0)
     }
@@ -239,11 +244,11 @@ mod tests {
     }
 
     #[test]
-    fn free_diffusion_survival_series_agree_where_they_hand_over() {
+    fn free_diffusion_survival_matches_the_eigen_series_on_both_sides_of_the_switch() {
         let (d, l) = (2.0, 3.0);
-        for &tau in &[0.01, 0.05, 0.2, 0.25, 0.3, 1.0] {
+        for &tau in &[0.01, 0.02, 0.03, 0.05, 0.2, 0.25, 0.3, 1.0] {
             let t = tau * l * l / d;
-            let s = free_diffusion_survival(d, l, t);
+            let s = free_diffusion_survival(d, l, 0.0, t);
             // reference: the eigen series summed to 2000 terms, valid (if slow) at every tau
             let mut e = 0.0;
             for k in 0..2000 {
@@ -254,9 +259,32 @@ mod tests {
             let e = 4.0 / PI * e;
             assert!((s - e).abs() < 1e-12, "tau = {tau}: {s} vs {e}");
         }
-        assert_eq!(free_diffusion_survival(d, l, 0.0), 1.0);
+        assert_eq!(free_diffusion_survival(d, l, 0.0, 0.0), 1.0);
+        assert_eq!(free_diffusion_survival(d, l, l, 1.0), 0.0);
         // at t_diff = (2L)^2/(2D), tau = 2: S = (4/pi) exp(-pi^2/2) + ... ~ 0.0092
-        let s = free_diffusion_survival(d, l, diffusion_time(l, d));
+        let s = free_diffusion_survival(d, l, 0.0, diffusion_time(l, d));
         assert!((s - 4.0 / PI * (-PI * PI / 2.0).exp()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn free_diffusion_series_and_images_agree_off_centre_where_both_converge() {
+        // at rate = 0.05 both forms are accurate; evaluate just either side of the switch
+        let (d, l) = (1.0, 1.0);
+        for &x0 in &[0.0, 0.3, -0.7] {
+            let t = 0.05 * 4.0 / (PI * PI);
+            let a = free_diffusion_survival(d, l, x0, t * (1.0 - 1e-9));
+            let b = free_diffusion_survival(d, l, x0, t * (1.0 + 1e-9));
+            assert!((a - b).abs() < 1e-8, "x0 {x0}: {a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn free_diffusion_survival_decays_with_the_slowest_mode() {
+        // late times: S -> (4/pi) exp(-pi^2 D t / (4 L^2))
+        let (d, l) = (2.0, 3.0);
+        let t = 20.0 * 4.0 * l * l / (PI * PI * d) / 10.0;
+        let s = free_diffusion_survival(d, l, 0.0, t);
+        let lead = 4.0 / PI * (-PI * PI * d * t / (4.0 * l * l)).exp();
+        assert!((s / lead - 1.0).abs() < 1e-6);
     }
 }

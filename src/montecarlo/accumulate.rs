@@ -23,9 +23,9 @@
 use super::encounter::{Encounter, mass_bin};
 use super::ensemble::StarRecord;
 use super::exact_sum::ExactSum;
-use super::prediction::free_survival;
 use super::star::StarState;
 use super::statistics::{PowerSums, TimeSample, larger_kick};
+use crate::diffusion::free_diffusion_survival;
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
 
@@ -143,8 +143,12 @@ impl EnsembleAccumulator {
         }
         if let Some(f) = self.free_series {
             for (acc, &t) in self.per_time.iter_mut().zip(&self.times) {
-                acc.free_survival
-                    .add(free_survival(f.diffusion, f.half_width, initial_x, t));
+                acc.free_survival.add(free_diffusion_survival(
+                    f.diffusion,
+                    f.half_width,
+                    initial_x,
+                    t,
+                ));
             }
         }
         if last.escaped {

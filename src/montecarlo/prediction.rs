@@ -1,10 +1,8 @@
 //! Predictions of the escaped fraction to set beside the Monte Carlo (docs/design.md 2.5).
 //!
-//! (a) Free diffusion of x = I - I_res with diffusion coefficient D between absorbing walls at
-//!     +-L (L = Delta I_half), from x0: the survival probability is the sine series
-//!     S(t) = sum_{n odd} (4 / (n pi)) sin(n pi (x0 + L) / (2L)) exp(-n^2 pi^2 D t / (4 L^2)),
-//!     which for x0 = 0 is docs/design.md's (4/pi) sum_k (-1)^k/(2k+1) exp(-(2k+1)^2 pi^2 D t/(4 L^2)).
-//!     For small D t the method of images is used instead (the series converges slowly there).
+//! (a) Free diffusion between absorbing walls at +-Delta I_half: the survival series of
+//!     `diffusion::free_diffusion_survival`, an analytic function, kept with the other analytic
+//!     predictions in `diffusion`; the solver below is checked against it.
 //!
 //! (b) Slow diffusion inside the pendulum (Delta = (4/pi) tau_lib / t_diff << 1: many librations
 //!     per diffusion time). Kicks change x by independent small amounts at rate D_II per unit
@@ -31,47 +29,6 @@
 //! [`libration_escaped_fraction`] runs it at two resolutions and reports their difference.
 
 use crate::resonance::Pendulum;
-use statrs::function::erf::erf;
-use std::f64::consts::PI;
-
-/// Free-diffusion survival S(t) between absorbing walls at +-`half_width`, from `x0`, diffusion
-/// coefficient `d` (action^2 per time; t in the same time unit).
-pub fn free_survival(d: f64, half_width: f64, x0: f64, t: f64) -> f64 {
-    let l = half_width;
-    if x0.abs() >= l {
-        return 0.0;
-    }
-    if t <= 0.0 || d <= 0.0 {
-        return 1.0;
-    }
-    let rate = PI * PI * d * t / (4.0 * l * l);
-    if rate > 0.05 {
-        // sine series: terms fall as exp(-n^2 rate); stop at exp(-40)
-        let mut s = 0.0;
-        let mut n = 1u64;
-        loop {
-            let nf = n as f64;
-            let decay = (-nf * nf * rate).exp();
-            if decay < 1e-18 {
-                break;
-            }
-            s += 4.0 / (nf * PI) * (nf * PI * (x0 + l) / (2.0 * l)).sin() * decay;
-            n += 2;
-        }
-        s.clamp(0.0, 1.0)
-    } else {
-        // images: x_k = (-1)^k x0 + 2 k L with sign (-1)^k; sigma = sqrt(2 D t) < 0.2 L here
-        let sigma = (2.0 * d * t).sqrt();
-        let cdf = |z: f64| 0.5 * (1.0 + erf(z / std::f64::consts::SQRT_2));
-        let mut s = 0.0;
-        for k in -4i64..=4 {
-            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
-            let xk = sign * x0 + 2.0 * k as f64 * l;
-            s += sign * (cdf((l - xk) / sigma) - cdf((-l - xk) / sigma));
-        }
-        s.clamp(0.0, 1.0)
-    }
-}
 
 /// The initial density of the J Fokker-Planck problem.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -227,28 +184,7 @@ pub fn libration_escaped_fraction(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn series_and_images_agree_where_both_converge() {
-        // at rate = 0.05 both forms are accurate; evaluate just either side of the switch
-        let (d, l) = (1.0, 1.0);
-        for &x0 in &[0.0, 0.3, -0.7] {
-            let t = 0.05 * 4.0 / (PI * PI);
-            let a = free_survival(d, l, x0, t * (1.0 - 1e-9));
-            let b = free_survival(d, l, x0, t * (1.0 + 1e-9));
-            assert!((a - b).abs() < 1e-8, "x0 {x0}: {a} vs {b}");
-        }
-    }
-
-    #[test]
-    fn free_survival_decays_with_the_slowest_mode() {
-        // late times: S -> (4/pi) exp(-pi^2 D t / (4 L^2))
-        let (d, l) = (2.0, 3.0);
-        let t = 20.0 * 4.0 * l * l / (PI * PI * d) / 10.0;
-        let s = free_survival(d, l, 0.0, t);
-        let lead = 4.0 / PI * (-PI * PI * d * t / (4.0 * l * l)).exp();
-        assert!((s / lead - 1.0).abs() < 1e-6);
-    }
+    use crate::diffusion::free_diffusion_survival;
 
     #[test]
     fn fokker_planck_solver_matches_free_series_for_constant_diffusion() {
@@ -258,7 +194,7 @@ mod tests {
         let times: Vec<f64> = (1..=10).map(|k| 0.1 * k as f64).collect();
         let fp = reflecting_absorbing_survival(|_| d, l, InitialAction::Centre, &times, 400, 4000);
         for (t, s) in times.iter().zip(&fp) {
-            let exact = free_survival(d, l, 0.0, *t);
+            let exact = free_diffusion_survival(d, l, 0.0, *t);
             assert!((s - exact).abs() < 2e-4, "t {t}: {s} vs {exact}");
         }
         // uniform start: average the series over x0 in [0, L) (midpoint rule, 2000 points)
@@ -266,7 +202,7 @@ mod tests {
         for (t, s) in times.iter().zip(&fp) {
             let m = 2000;
             let exact = (0..m)
-                .map(|i| free_survival(d, l, (i as f64 + 0.5) / m as f64 * l, *t))
+                .map(|i| free_diffusion_survival(d, l, (i as f64 + 0.5) / m as f64 * l, *t))
                 .sum::<f64>()
                 / m as f64;
             assert!((s - exact).abs() < 2e-4, "t {t}: {s} vs {exact}");
@@ -276,7 +212,7 @@ mod tests {
     #[test]
     fn fokker_planck_error_falls_at_second_order() {
         let times = [0.3];
-        let exact = free_survival(1.0, 1.0, 0.0, 0.3);
+        let exact = free_diffusion_survival(1.0, 1.0, 0.0, 0.3);
         let err = |n: usize| {
             (reflecting_absorbing_survival(|_| 1.0, 1.0, InitialAction::Centre, &times, n, 10 * n)
                 [0]

@@ -4,9 +4,9 @@
 //! process (`GaussianKicks`) through the same `EncounterSampler` boundary as the exact sampler:
 //! its D = Gamma sigma^2 / 2 is known exactly and its kicks have no heavy tail.
 
+use erasure::diffusion::free_diffusion_survival;
 use erasure::montecarlo::encounter::{ExactSampler, GaussianKicks, KickModel};
 use erasure::montecarlo::ensemble::{self, EnsembleSpec, StarRecord};
-use erasure::montecarlo::prediction::free_survival;
 use erasure::montecarlo::star::{Initial, Mode, StarDynamics, StarState};
 use erasure::montecarlo::statistics::time_series;
 use erasure::resonance::Pendulum;
@@ -42,7 +42,7 @@ fn free_mode_survival_matches_the_series() {
     let records = ensemble::run(&spec, &dynamics, &kicks, Some(2), &|| {}).unwrap();
     let series = time_series(&records, &spec.output_times());
     for p in &series {
-        let predicted = 1.0 - free_survival(kicks.diffusion(), 1.0, 0.0, p.time);
+        let predicted = 1.0 - free_diffusion_survival(kicks.diffusion(), 1.0, 0.0, p.time);
         let se = (predicted * (1.0 - predicted) / 2000.0)
             .sqrt()
             .max(1.0 / 2000.0);

@@ -725,8 +725,8 @@ fn brownian_bridge_makes_coarse_weak_steps_exact_in_free_mode() {
     for (k, &t) in o.times.iter().enumerate() {
         let n = o.escaped[k].len() as f64;
         let p = o.escaped[k].iter().filter(|&&e| e).count() as f64 / n;
-        let want = 1.0 - diffusion::free_diffusion_survival(d, a, t);
-        let shifted = 1.0 - diffusion::free_diffusion_survival(d, a + 0.5826 * sigma_step, t);
+        let want = 1.0 - diffusion::free_diffusion_survival(d, a, 0.0, t);
+        let shifted = 1.0 - diffusion::free_diffusion_survival(d, a + 0.5826 * sigma_step, 0.0, t);
         let se = (want * (1.0 - want) / n).sqrt();
         eprintln!(
             "t {t:.3}: escaped {p:.4}, series {want:.4} +- {se:.4}, discrete walls {shifted:.4}"

@@ -28,7 +28,7 @@
 //!   b* = 0 if 2 h_max <= c (then (i) bounds every b), else the root of T(b) = c if T(B0) > c,
 //!   else B0 (capped at b_max). The floor 2r keeps the weak annulus away from the centre's impulse
 //!   point (|d| <= r), so that its quadrature below is smooth; it costs almost nothing, because
-//!   b* > 0 only for M >~ 1e8 M_sun at typical u (`tests/physics/montecarlo_hybrid.rs` checks the bound by
+//!   b* > 0 only for M >~ 1e8 M_sun at typical u (`tests/physics/montecarlo_hybrid/` checks the bound by
 //!   brute force over random geometries).
 //!
 //! Monotonicity (needed by the strong sampler's table): h(b; r_s) = H(b/r_s)/r_s with
@@ -78,7 +78,7 @@
 //!
 //! The u-integrals V, W are tabulated once as tails from a grid (`TailTable`), the rho-integrals
 //! use 8-point Gauss-Legendre panels of 1/2 e-fold in ln rho from B0 to b_max, the mass integral 8
-//! points on panels of half a decade. Accuracy, measured in `tests/physics/montecarlo_hybrid.rs`: for the
+//! points on panels of half a decade. Accuracy, measured in `tests/physics/montecarlo_hybrid/`: for the
 //! fixed centre, D_weak plus D_strong by an independent quadrature in (M, u) reproduces the
 //! closed-form D of every decade to 3e-10; for tidal kicks the total reproduces
 //! `tidal::diffusion_coefficient` (STANDARD) to 5e-7, and D_weak of the two top decades agrees
@@ -156,7 +156,7 @@
 //!   still have zero mean; and |sqrt(R) Delta I| <= L on the weak set, so the kurtosis bound and
 //!   the overshoot scale above hold as they are.
 //!
-//! Accuracy, measured in `tests/physics/montecarlo_hybrid.rs`: D_weak of the two top decades against a
+//! Accuracy, measured in `tests/physics/montecarlo_hybrid/`: D_weak of the two top decades against a
 //! Monte Carlo of the calibrated weak encounters (2e6 draws per decade, errors 0.8-2.3%) within
 //! 1.5 sigma at L = 0.05 and 0.25 Delta I_half; the decades' totals reproduce the calibrated
 //! D_II of the whole population to 1.2e-6. Building the calibrated split of the fiducial

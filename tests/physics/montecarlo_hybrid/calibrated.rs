@@ -86,7 +86,13 @@ fn calibrated_weak_diffusion_matches_a_monte_carlo_of_the_weak_encounters() {
     for limit in [0.05, 0.25] {
         let step = res.libration_period() / 256.0;
         let hybrid = HybridSampler::with_response(&res, &fid, kick, limit, step, Some(&table));
-        let impulse = HybridSampler::new(&res, &fid, kick, limit, step);
+        let built;
+        let impulse = if limit == 0.05 {
+            fiducial_hybrid(kick)
+        } else {
+            built = HybridSampler::new(&res, &fid, kick, limit, step);
+            &built
+        };
         let weak = hybrid.weak_diffusion();
         let weak_impulse = impulse.weak_diffusion();
         let edges = hybrid.mass_bin_edges().to_vec();

@@ -46,6 +46,7 @@ use erasure::subhalo::{SubhaloPopulation, SubhaloProfile};
 use erasure::{diffusion, scenario};
 use rand::RngExt;
 use rayon::prelude::*;
+use std::sync::OnceLock;
 
 const K_SIGMA: f64 = 5.0;
 const P_MIN: f64 = 1e-6;
@@ -58,6 +59,22 @@ const STARS: u64 = 5000;
 fn fiducial() -> (Resonance, SubhaloPopulation) {
     let s = scenario::load(None).expect("the embedded fiducial scenario");
     (s.resonance().expect("a resonance"), s.population())
+}
+
+/// The fiducial population's hybrid sampler of `kick` at L = 0.05 Delta I_half and the pendulum
+/// step tau_lib/256, built once for the tests that read it (four for the fixed centre, three
+/// for tidal kicks, whose weak quadrature is the slow part of building one).
+fn fiducial_hybrid(kick: KickModel) -> &'static HybridSampler {
+    static FIXED_CENTRE: OnceLock<HybridSampler> = OnceLock::new();
+    static TIDAL: OnceLock<HybridSampler> = OnceLock::new();
+    let cell = match kick {
+        KickModel::FixedCentre => &FIXED_CENTRE,
+        KickModel::Tidal => &TIDAL,
+    };
+    cell.get_or_init(|| {
+        let (res, pop) = fiducial();
+        HybridSampler::new(&res, &pop, kick, 0.05, res.libration_period() / 256.0)
+    })
 }
 
 /// The reduced ensemble scenario of `kick` (module docs): the fiducial resonance with a bar

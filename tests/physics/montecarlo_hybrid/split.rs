@@ -123,8 +123,7 @@ fn weak_kicks_have_zero_mean() {
     let (res, pop) = fiducial();
     for kick in [KickModel::FixedCentre, KickModel::Tidal] {
         let exact = ExactSampler::new(&res, &pop, kick);
-        let hybrid = HybridSampler::new(&res, &pop, kick, 0.05, res.libration_period() / 256.0);
-        let b = hybrid.boundary();
+        let b = fiducial_hybrid(kick).boundary();
         let mut rng = star_stream(5, kick as u64);
         let (mut s1, mut s2, mut n) = (0.0, 0.0, 0.0);
         for _ in 0..400_000 {
@@ -182,13 +181,19 @@ fn strong_diffusion_by_speed(
 fn strong_and_weak_diffusion_add_up_to_the_analytic_d() {
     let (res, pop) = fiducial();
     for limit in [0.02, 0.05, 0.1] {
-        let h = HybridSampler::new(
-            &res,
-            &pop,
-            KickModel::FixedCentre,
-            limit,
-            res.libration_period() / 256.0,
-        );
+        let built;
+        let h = if limit == 0.05 {
+            fiducial_hybrid(KickModel::FixedCentre)
+        } else {
+            built = HybridSampler::new(
+                &res,
+                &pop,
+                KickModel::FixedCentre,
+                limit,
+                res.libration_period() / 256.0,
+            );
+            &built
+        };
         let weak = h.weak_diffusion();
         let edges = h.mass_bin_edges().to_vec();
         for (i, w) in edges.windows(2).enumerate() {
@@ -209,14 +214,7 @@ fn strong_and_weak_diffusion_add_up_to_the_analytic_d() {
     }
     // tidal: the hybrid's total (the quadrature its weak part is computed with, twice the mass
     // nodes) against the tidal module's D at the same STANDARD resolution (measured: 5e-7)
-    let h = HybridSampler::new(
-        &res,
-        &pop,
-        KickModel::Tidal,
-        0.05,
-        res.libration_period() / 256.0,
-    );
-    let d = h.diagnostics();
+    let d = fiducial_hybrid(KickModel::Tidal).diagnostics();
     let tidal = erasure::diffusion::tidal::diffusion_coefficient(
         &res,
         &pop,
@@ -241,7 +239,7 @@ fn weak_diffusion_matches_a_monte_carlo_of_the_weak_encounters() {
     // N = 4e5); an independent check of the (M, rho) quadratures, tidal ones above all.
     let (res, fid) = fiducial();
     for kick in [KickModel::FixedCentre, KickModel::Tidal] {
-        let hybrid = HybridSampler::new(&res, &fid, kick, 0.05, res.libration_period() / 256.0);
+        let hybrid = fiducial_hybrid(kick);
         let weak = hybrid.weak_diffusion();
         let edges = hybrid.mass_bin_edges().to_vec();
         for i in [3usize, 4] {

@@ -1,6 +1,7 @@
 //! 3. Whole ensembles: exact and hybrid runs of the same scenario agree, a bad setting does not.
 
 use super::*;
+use std::sync::Mutex;
 
 /// What the comparison reads from a run: X, escaped flags per output time, untrapped at the end.
 struct Outcome {
@@ -139,8 +140,24 @@ fn ensemble_case_with_stars(
         ),
     };
     let exact = ExactSampler::new(&res, &pop, kick);
-    let hybrid = |limit| HybridSampler::new(&res, &pop, kick, limit, dyn_.max_step);
+    let hybrid = |limit| reduced_hybrid(kick, limit, dyn_.max_step);
     compare_runs(&exact, &hybrid, &dyn_, d, duration, seed, limits, stars)
+}
+
+/// The hybrid sampler of the reduced scenario of `kick` at `limit`, built once per (kick, limit,
+/// step) and cloned: both tidal cases run L = 0.1 (as do three fixed-centre ones), and building
+/// a tidal sampler (its weak quadrature) takes seconds.
+fn reduced_hybrid(kick: KickModel, limit: f64, max_step: f64) -> HybridSampler {
+    type Key = (KickModel, u64, u64);
+    static BUILT: Mutex<Vec<(Key, HybridSampler)>> = Mutex::new(Vec::new());
+    let key = (kick, limit.to_bits(), max_step.to_bits());
+    if let Some((_, h)) = BUILT.lock().unwrap().iter().find(|(k, _)| *k == key) {
+        return h.clone();
+    }
+    let (res, pop, _) = reduced(kick);
+    let h = HybridSampler::new(&res, &pop, kick, limit, max_step);
+    BUILT.lock().unwrap().push((key, h.clone()));
+    h
 }
 
 /// The exact run of `exact` and the runs of `hybrid(limit)` at `limits` (seeds `seed` and

@@ -24,22 +24,20 @@
 //!
 //! Tidal frame (approximate): the tidal integrand does not factor into b and u, so D_cal is
 //! sum over (mass band, b band) of D_tidal(band) R_band, with D_tidal(band) from
-//! `montecarlo::impact_bands::diffusion_by_band` (standard quadrature) and R_band the response
+//! `diffusion::impact_bands::diffusion_by_band` (standard quadrature) and R_band the response
 //! at that band's (M, b) node averaged over u with the fixed-centre speed weight lambda f/u.
 //! Bands: masses split at the geometric midpoints between mass nodes, b at the geometric
 //! midpoints between b nodes, [0, b_min] with R = 1. This treats R as piecewise constant in M
 //! and b and ignores the coupling of the tidal kick's direction dependence with u, so it is
 //! good to the spread of R over a band, not to the table's error.
 
+use super::impact_bands::diffusion_by_band;
+use super::tidal::TidalQuadrature;
 use crate::math::quad::gauss_legendre;
-use crate::montecarlo::impact_bands::diffusion_by_band;
-use crate::montecarlo::tidal::TidalQuadrature;
 use crate::resonance::Resonance;
 use crate::subhalo::response::{ResponseTable, hat};
 use crate::subhalo::velocity::lambda;
 use crate::subhalo::{KickFrame, SubhaloPopulation};
-use crate::units::G;
-use std::f64::consts::PI;
 
 /// W_k = integral lambda(xi(u)) f(u)/u phi_k(u) du, s/km: the speed weight of each speed node's
 /// hat function phi_k (the first and last held at 1 beyond their node), on the panel rule of
@@ -128,9 +126,7 @@ fn fixed_centre(
     population: &SubhaloPopulation,
     table: &ResponseTable,
 ) -> f64 {
-    let r = resonance.radius;
-    let k = r * G / resonance.order.n_phi as f64;
-    let prefactor = 2.0 * PI * k * k * population.radial.density(r) * population.density_scale;
+    let prefactor = super::diffusion_prefactor(resonance, population);
     let v_total = population.velocities.velocity_integral();
     let weights = speed_node_weights(population, &table.speeds_km_s);
     let b_max = population.max_impact_parameter;

@@ -7,11 +7,12 @@
 //! Layers, each using only those above it in this list:
 //! `units`, `rng`, `math` -> `galaxy` -> `resonance` -> `subhalo` -> `diffusion`, `montecarlo`,
 //! `orbit` -> `scenario` -> `report` (one pure, serialisable result per command) -> `output`
-//! (JSON, text, HDF5) and `provenance`. The command line (clap, progress bars, printing) is the
+//! (JSON, text, HDF5) and `provenance` -> `drive` (runs that save as they go). The command line (clap, progress bars, printing) is the
 //! `erasure-cli` package (`cli/`), which only calls this library; validation, tests and benches
 //! reach results through `report`.
 
 pub mod diffusion;
+pub mod drive;
 pub mod galaxy;
 pub mod math;
 pub mod montecarlo;

@@ -15,7 +15,7 @@
 //!   what the file is.
 //! - **A checkpointed run replaces its own checkpoint** at every save without `--force`: when
 //!   it started it checked that the file there is its own checkpoint
-//!   (`commands::resume::start`), and its saves must replace it to be of any use.
+//!   (`drive::checkpointed::start`), and its saves must replace it to be of any use.
 //!
 //! `--force` is a process-wide setting because every command has at most one such flag and
 //! sets it once, before it checks any output; the writers then all apply the same rule.

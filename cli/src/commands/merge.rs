@@ -176,8 +176,8 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
     }
     let mut summary = crate::montecarlo::summary::summarise(&setup, &predictions, &accumulator);
     summary.hybrid = sampler.diagnostics().cloned();
-    super::run::hybrid_warning(&summary);
-    emit(&super::run::render(
+    super::common::hybrid_warning(&summary);
+    emit(&super::common::render(
         &summary, &scenario, threads, args.json,
     )?)?;
     crate::output::hdf5::write_run(&args.out, &summary, None, &scenario_toml)?;

@@ -1,6 +1,7 @@
 //! One file per command: load the scenario, call the library, hand results to a writer.
 
 pub mod analytic;
+pub mod common;
 pub mod figures;
 pub mod flyby;
 pub mod kick_response;
@@ -135,15 +136,4 @@ impl ForceArg {
     pub fn apply(&self) {
         crate::output::overwrite::allow_replacing(self.force);
     }
-}
-
-/// A failed start of worker threads in words: what failed and what to try, for an error
-/// that otherwise says only the OS's "Resource temporarily unavailable".
-pub fn threads_failed(threads: usize, error: impl std::fmt::Display) -> anyhow::Error {
-    anyhow::anyhow!(
-        "cannot start {threads} worker thread(s): the operating system refused ({error}); each \
-         thread needs memory and address space for its stack, so a memory limit (ulimit -v, a \
-         cgroup) or a process limit (ulimit -u) can be in the way: try fewer threads \
-         (--threads 1) or fewer stars, or raise the limit"
-    )
 }

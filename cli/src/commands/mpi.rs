@@ -82,6 +82,7 @@
 //! before the work (its universe kept for [`report_error`]), so a new early `Ok` return under
 //! MPI (a resumed checkpoint, say) must gather first.
 
+use super::common::{RunRequest, default_threads, hybrid_warning};
 use crate::montecarlo::ensemble::StarRow;
 use crate::montecarlo::summary::{self, Predictions, RunSetup};
 use crate::report::run::RunOutput;
@@ -149,7 +150,7 @@ pub struct Ranks {
 
 impl Ranks {
     /// Initialise MPI (funneled: rayon's threads never call MPI) and silence the ranks > 0.
-    pub fn start() -> anyhow::Result<Self> {
+    fn init() -> anyhow::Result<Self> {
         let (universe, _) = mpi::initialize_with_threading(mpi::Threading::Funneled)
             .ok_or_else(|| anyhow::anyhow!("MPI was already initialised in this process"))?;
         let world = universe.world();
@@ -173,13 +174,15 @@ impl Ranks {
         })
     }
 
-    /// [`Ranks::start`] for `erasure run`: refuse a job-array part and a checkpoint under K > 1
-    /// ranks and set the per-rank default of `--threads` (module docs).
-    pub fn start_run(args: &mut super::run::Args) -> anyhow::Result<Self> {
-        let ranks = Self::start()?;
+    /// [`Ranks::init`] for a command's `request` (`erasure run`, `erasure scan`): refuse a
+    /// job-array part and a checkpoint under K > 1 ranks and set the per-rank default of
+    /// `--threads` (module docs). The default is found without starting rayon's global pool
+    /// (`common::default_threads`), whose refused thread would be a panic rather than an error.
+    pub fn start(request: &mut RunRequest) -> anyhow::Result<Self> {
+        let ranks = Self::init()?;
         if ranks.size > 1 {
             anyhow::ensure!(
-                args.partial.is_none(),
+                !request.part,
                 "--star-range/--partial: a job-array part is one process; under mpirun with {} \
                  ranks leave them out (the ranks split the stars themselves) or run the part \
                  without mpirun",
@@ -187,25 +190,14 @@ impl Ranks {
             );
             // Every rank would hold, and save, the whole run state into the one file.
             anyhow::ensure!(
-                args.checkpoint.is_none(),
+                !request.checkpoint,
                 "--checkpoint: a checkpointed run is one process (its state is every star's); \
                  under mpirun with {} ranks leave it out, or checkpoint a run without mpirun",
                 ranks.size
             );
-            if args.threads.is_none() {
-                args.threads = Some((rayon::current_num_threads() / ranks.local).max(1) as u64);
+            if request.threads.is_none() {
+                request.threads = Some((default_threads() / ranks.local).max(1) as u64);
             }
-        }
-        Ok(ranks)
-    }
-
-    /// [`Ranks::start`] for `erasure scan`: the per-rank default of `--threads`, as for `erasure
-    /// run` (module docs). Nothing of a scan is refused under MPI: it has no one-process flag
-    /// (no job-array part, no checkpoint).
-    pub fn start_scan(args: &mut super::scan::Args) -> anyhow::Result<Self> {
-        let ranks = Self::start()?;
-        if ranks.size > 1 && args.threads.is_none() {
-            args.threads = Some((rayon::current_num_threads() / ranks.local).max(1) as u64);
         }
         Ok(ranks)
     }
@@ -420,7 +412,7 @@ impl Ranks {
                 let i = share.index;
                 let result = plan.point_result(share).map_err(anyhow::Error::msg)?;
                 // Said here for the points of other ranks (silenced), as rank 0 says its own.
-                super::run::hybrid_warning(&result.summary);
+                hybrid_warning(&result.summary);
                 slots[i] = Some(result);
             }
             Ok(())

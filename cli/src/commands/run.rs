@@ -6,7 +6,8 @@
 //! `erasure run [SCENARIO] --star-range A..B --partial PART.h5`: one part of a job array: only
 //! the stars [A, B) of the run (0 <= A < B <= `[ensemble] stars`; every star's
 //! random stream is the one it has in the whole run), their statistics written to PART.h5
-//! (`output::partial`) and no table; `erasure merge` (`commands::merge`) joins the parts.
+//! (`drive::part`, `output::partial`) and no table; `erasure merge` (`commands::merge`) joins
+//! the parts.
 //!
 //! Order: the output path is vetted (`output::h5file::check_output`: not the scenario
 //! file, not a special file, room for the estimated size) before the computation; the results
@@ -20,14 +21,13 @@
 //! and appends their section to the table, the key `rare_events` to the JSON and the group
 //! `/rare_events` to the HDF5 file; `--star-range` parts refuse such a scenario.
 //!
-//! [`render`] (the table or the JSON) is shared with `erasure merge`, which prints the same.
+//! The table or the JSON is `commands::common::render`, shared with `erasure merge` and
+//! `erasure resume`, which print the same.
 
+use super::common::{Counted, Terminal, capped_threads, clear, hybrid_warning, progress_bar, tick};
 use crate::montecarlo::ensemble::StarRow;
-use crate::montecarlo::summary::RunSummary;
-use crate::output::run_json::run_json;
 use crate::output::stdout::emit;
 use crate::scenario::Scenario;
-use std::io::IsTerminal;
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
@@ -97,7 +97,12 @@ use crate::report::run::{RunOutput, setup};
 pub fn execute(#[allow(unused_mut)] mut args: Args) -> anyhow::Result<()> {
     // Under MPI: which rank this is, ranks > 0 silenced, --threads per rank (`commands::mpi`).
     #[cfg(feature = "mpi")]
-    let mut ranks = super::mpi::Ranks::start_run(&mut args)?;
+    let mut ranks = {
+        let mut request = args.request();
+        let ranks = super::mpi::Ranks::start(&mut request)?;
+        args.threads = request.threads;
+        ranks
+    };
     args.force.apply();
     // `--seed` and `--stars` are shorthands for `--set`, applied after it.
     let integer = |flag: &str, n: u64| {
@@ -161,15 +166,12 @@ pub fn execute(#[allow(unused_mut)] mut args: Args) -> anyhow::Result<()> {
             json: args.json,
             every_gyr,
         };
-        return super::resume::start(&scenario, &setup, path, flags, threads);
+        let pending = crate::drive::checkpointed::start(&scenario, path, flags)?;
+        return super::common::drive_checkpointed(&scenario, &setup, pending, threads, args.json);
     }
 
-    let bar = progress_bar(setup.spec.stars);
-    let progress = || {
-        if let Some(b) = &bar {
-            b.inc(1);
-        }
-    };
+    let bar = progress_bar(setup.spec.stars, Counted::Stars);
+    let progress = || tick(&bar);
     #[cfg(not(feature = "mpi"))]
     let RunOutput { stars, summary, .. } =
         crate::report::run::run_scenario(&setup, Some(threads), args.per_star, &progress)?;
@@ -180,20 +182,17 @@ pub fn execute(#[allow(unused_mut)] mut args: Args) -> anyhow::Result<()> {
     else {
         return Ok(());
     };
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
+    clear(&bar);
     hybrid_warning(&summary);
     // `[rare_events]`: the conditioned ensembles, one per count k (`report::rare`).
     let rare = match &scenario.rare_events {
         None => None,
         Some(config) => {
-            let bar = progress_bar(setup.spec.stars * config.counts.len() as u64);
-            let progress = || {
-                if let Some(b) = &bar {
-                    b.inc(1);
-                }
-            };
+            let bar = progress_bar(
+                setup.spec.stars * config.counts.len() as u64,
+                Counted::Stars,
+            );
+            let progress = || tick(&bar);
             let report = crate::report::rare::rare_events(
                 &setup,
                 config,
@@ -201,26 +200,19 @@ pub fn execute(#[allow(unused_mut)] mut args: Args) -> anyhow::Result<()> {
                 Some(threads),
                 &progress,
             )?;
-            if let Some(b) = &bar {
-                b.finish_and_clear();
-            }
+            clear(&bar);
             Some(report)
         }
     };
 
     // Results first, whatever the file's fate.
-    let mut text = render(&summary, &scenario, threads, args.json)?;
-    if let Some(r) = &rare {
-        if args.json {
-            let mut value: serde_json::Value = serde_json::from_str(&text)?;
-            value["rare_events"] = serde_json::to_value(r)?;
-            text = format!("{}\n", serde_json::to_string_pretty(&value)?);
-        } else {
-            text.push('\n');
-            text.push_str(&crate::output::rare_events::table(r));
-        }
-    }
-    emit(&text)?;
+    emit(&printed(
+        &summary,
+        rare.as_ref(),
+        &scenario,
+        threads,
+        args.json,
+    )?)?;
     if let Some(out) = &args.out {
         crate::output::hdf5::write_run_with_rare_events(
             out,
@@ -236,35 +228,8 @@ pub fn execute(#[allow(unused_mut)] mut args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// A progress bar of `stars` stars on stderr when it is a terminal.
-pub(crate) fn progress_bar(stars: u64) -> Option<indicatif::ProgressBar> {
-    if !std::io::stderr().is_terminal() {
-        return None;
-    }
-    let bar = indicatif::ProgressBar::with_draw_target(
-        Some(stars),
-        indicatif::ProgressDrawTarget::stderr(),
-    );
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} stars {pos}/{len} [{elapsed_precise} < {eta_precise}] {wide_bar}",
-        )
-        .expect("a valid template"),
-    );
-    Some(bar)
-}
-
-/// The hybrid sampler's warning on stderr when its fourth-cumulant bound fails.
-pub(crate) fn hybrid_warning(summary: &RunSummary) {
-    if let Some(h) = summary.hybrid.as_ref().filter(|h| !h.kurtosis_ok) {
-        crate::output::stdout::notice(&format!(
-            "warning: hybrid sampler: the fourth cumulant of the weak sums changes the escape rate by {:.1e} (> {:.0e}); lower [ensemble] weak_kick_limit ({})",
-            h.escape_rate_correction, h.escape_rate_correction_bound, h.weak_kick_limit
-        ));
-    }
-}
-
-/// One part of a job array: the stars `range` of the run, written to `partial` (module docs).
+/// One part of a job array: the stars `range` of the run, written to `partial` (module docs;
+/// the part itself is the library's `drive::part`).
 fn run_part(
     scenario: &Scenario,
     setup: &crate::montecarlo::summary::RunSetup,
@@ -272,59 +237,14 @@ fn run_part(
     partial: &std::path::Path,
     threads: usize,
 ) -> anyhow::Result<()> {
-    let stars = setup.spec.stars;
-    anyhow::ensure!(
-        scenario.rare_events.is_none(),
-        "--star-range: a job-array part runs the ordinary ensemble only; the scenario's [rare_events] section needs a whole `erasure run` (remove the section for the parts)"
-    );
-    anyhow::ensure!(
-        range.start < range.end && range.end <= stars,
-        "--star-range {}..{}: allowed: 0 <= A < B <= [ensemble] stars = {stars} (stars A to B-1)",
-        range.start,
-        range.end
-    );
-    // The accumulator's JSON: per output time, (mass decades + 1) x 4 power sums of at most 67
-    // limbs of at most 20 digits, and a few hundred bytes of plain numbers.
-    let mass_function = &setup.population.mass_function;
-    let decades = (mass_function.mass_max / mass_function.mass_min)
-        .log10()
-        .ceil()
-        .max(1.0) as u64;
-    let times = setup.spec.output_times().len() as u64;
-    let json_bytes = times * (decades + 2) * 4 * 67 * 21 + 4096;
-    let estimate = crate::output::h5file::estimated_size(
-        0,
-        1,
-        json_bytes + scenario.resolved_toml().len() as u64,
-    );
-    crate::output::h5file::check_output_of(
-        partial,
-        estimate,
-        crate::output::h5file::OutputKind::Part,
-    )?;
-    let bar = progress_bar(range.end - range.start);
-    let progress = || {
-        if let Some(b) = &bar {
-            b.inc(1);
-        }
-    };
-    let accumulator =
-        crate::report::run::run_range(setup, range.clone(), Some(threads), &progress)?;
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
-    crate::output::partial::write_part(
-        partial,
-        &crate::provenance::Provenance::of(scenario),
-        &scenario.source,
-        stars,
-        threads as u64,
-        &accumulator,
-    )?;
+    let terminal = Terminal::default();
+    crate::drive::part::run_part(scenario, setup, range.clone(), partial, threads, &terminal)?;
+    clear(&terminal.into_bar());
     emit(&format!(
-        "part written: stars {}..{} of {stars} (star {} to {}) to {}\n",
+        "part written: stars {}..{} of {} (star {} to {}) to {}\n",
         range.start,
         range.end,
+        setup.spec.stars,
         range.start,
         range.end - 1,
         partial.display()
@@ -332,51 +252,39 @@ fn run_part(
     Ok(())
 }
 
-/// The run's summary as `erasure run` prints it: the table, or with `json` one JSON object
-/// (`output::run_json` with the scenario's resonance provenance and the output's provenance).
-/// `threads` is shown as given (it changes no other number).
-pub fn render(
-    summary: &RunSummary,
+/// What `erasure run` prints: the summary (`common::render`), and with `[rare_events]` their
+/// section of the table or their key `rare_events` in the one JSON object.
+fn printed(
+    summary: &crate::montecarlo::summary::RunSummary,
+    rare: Option<&crate::report::rare::RareEventsReport>,
     scenario: &Scenario,
     threads: usize,
     json: bool,
 ) -> anyhow::Result<String> {
-    Ok(if json {
-        let mut value = run_json(summary, threads, scenario.resolved_json());
-        value["resonance_provenance"] = scenario.resonance_provenance().into();
-        value["provenance"] = serde_json::to_value(crate::provenance::Provenance::of(scenario))?;
-        format!("{}\n", serde_json::to_string_pretty(&value)?)
-    } else {
-        table(summary, scenario, threads)
-    })
-}
-
-/// `--threads` (default: rayon's, the machine's cores), capped at the cores this process may
-/// use (`std::thread::available_parallelism`) with a notice: more threads than cores only
-/// slow the run (10000 threads turned a 3 s run into 133 s).
-pub(crate) fn capped_threads(requested: Option<u64>) -> usize {
-    let cores = std::thread::available_parallelism().map_or(1, usize::from);
-    match requested {
-        // rayon's default (RAYON_NUM_THREADS, else the cores), found without starting rayon's
-        // global pool: that would spawn its threads here, and a refused thread there is a
-        // panic, where the run's own pool reports it as an error saying what to try
-        None => std::env::var("RAYON_NUM_THREADS")
-            .ok()
-            .and_then(|v| v.trim().parse::<usize>().ok())
-            .filter(|&n| n > 0)
-            .unwrap_or(cores)
-            .clamp(1, cores),
-        Some(n) if n > cores as u64 => {
-            crate::output::stdout::notice(&format!(
-                "--threads {n} is more than the {cores} cores available to this process; using {cores}"
-            ));
-            cores
+    match (rare, json) {
+        (None, _) => super::common::render(summary, scenario, threads, json),
+        (Some(r), true) => {
+            let mut value = super::common::run_value(summary, scenario, threads)?;
+            value["rare_events"] = serde_json::to_value(r)?;
+            super::common::json_text(&value)
         }
-        Some(n) => n as usize,
+        (Some(r), false) => {
+            let mut text = super::common::render(summary, scenario, threads, false)?;
+            text.push('\n');
+            text.push_str(&crate::output::rare_events::table(r));
+            Ok(text)
+        }
     }
 }
 
-/// The text table (`output::run_table`).
-fn table(s: &RunSummary, scenario: &Scenario, threads: usize) -> String {
-    crate::output::run_table::run_text(s, scenario, threads)
+impl Args {
+    /// What `commands::mpi` needs of these arguments.
+    #[cfg(feature = "mpi")]
+    fn request(&self) -> super::common::RunRequest {
+        super::common::RunRequest {
+            threads: self.threads,
+            part: self.partial.is_some(),
+            checkpoint: self.checkpoint.is_some(),
+        }
+    }
 }

@@ -20,13 +20,13 @@
 //! "Scans", says why round-robin and what crosses ranks). A point that fails on any rank ends
 //! the scan with its error, said by rank 0, and no file.
 
+use super::common::{Counted, capped_threads, clear, hybrid_warning, progress_bar, tick};
 use crate::output::stdout::{emit, notice};
 use crate::provenance::{Provenance, json_with_provenance};
 use crate::report::scan::{
     MAX_POINTS_UNCONFIRMED, MAX_WORK_UNCONFIRMED, PointResult, ScanAxis, ScanDefinition, ScanError,
     ScanPlan, overrides_text,
 };
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -141,25 +141,6 @@ fn split_top_level(text: &str) -> Result<Vec<String>, String> {
     Ok(pieces)
 }
 
-/// A progress bar of one point's stars on stderr when it is a terminal.
-fn progress_bar(point: usize, count: usize, stars: u64) -> Option<indicatif::ProgressBar> {
-    if !std::io::stderr().is_terminal() {
-        return None;
-    }
-    let bar = indicatif::ProgressBar::with_draw_target(
-        Some(stars),
-        indicatif::ProgressDrawTarget::stderr(),
-    );
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} point {prefix} stars {pos}/{len} [{elapsed_precise} < {eta_precise}] {wide_bar}",
-        )
-        .expect("a valid template"),
-    );
-    bar.set_prefix(format!("{}/{count}", point + 1));
-    Some(bar)
-}
-
 /// Run the points `indices` of `plan` one after another, each on `threads` threads (the bits do
 /// not depend on the thread count), with a progress bar per point on a terminal, its hybrid
 /// sampler warning and a notice when it ends; the results in the order of `indices`. The
@@ -174,17 +155,15 @@ fn run_points(
     for (k, &i) in indices.iter().enumerate() {
         let point = &plan.points[i];
         let point_started = Instant::now();
-        let bar = progress_bar(i, plan.len(), point.setup.spec.stars);
-        let progress = || {
-            if let Some(b) = &bar {
-                b.inc(1);
-            }
+        let counted = Counted::ScanPoint {
+            point: i,
+            count: plan.len(),
         };
+        let bar = progress_bar(point.setup.spec.stars, counted);
+        let progress = || tick(&bar);
         let result = plan.run_point(i, Some(threads), &progress)?;
-        if let Some(b) = &bar {
-            b.finish_and_clear();
-        }
-        crate::commands::run::hybrid_warning(&result.summary);
+        clear(&bar);
+        hybrid_warning(&result.summary);
         // The mean time per point so far: the expected work is a poor clock for the hybrid
         // sampler, whose cost is mostly pendulum steps and the few strong encounters.
         let elapsed = started.elapsed().as_secs_f64();
@@ -211,7 +190,17 @@ fn run_points(
 pub fn execute(#[allow(unused_mut)] mut args: Args) -> anyhow::Result<()> {
     // Under MPI: which rank this is, ranks > 0 silenced, --threads per rank (`commands::mpi`).
     #[cfg(feature = "mpi")]
-    let mut ranks = super::mpi::Ranks::start_scan(&mut args)?;
+    let mut ranks = {
+        // a scan has no one-process flag (no job-array part, no checkpoint)
+        let mut request = super::common::RunRequest {
+            threads: args.threads,
+            part: false,
+            checkpoint: false,
+        };
+        let ranks = super::mpi::Ranks::start(&mut request)?;
+        args.threads = request.threads;
+        ranks
+    };
     args.force.apply();
     let base = args.scenario.load(&[])?;
     if let Some(axis) = args
@@ -266,7 +255,7 @@ pub fn execute(#[allow(unused_mut)] mut args: Args) -> anyhow::Result<()> {
         crate::output::h5file::estimated_size(values, datasets, text_bytes),
     )?;
 
-    let threads = super::run::capped_threads(args.threads);
+    let threads = capped_threads(args.threads);
     #[cfg(not(feature = "mpi"))]
     let results = run_points(&plan, &(0..plan.len()).collect::<Vec<_>>(), threads)?;
     // Under MPI the ranks deal the points among themselves and rank 0 goes on with all of them

@@ -484,3 +484,122 @@ impl Completed {
         Ok(path)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicBool, Ordering};
+
+    /// 2 stars for 50 Myr at 20 output times over one mass decade: a fraction of a second.
+    const TINY_RUN: &str = "seed = 7\n[subhaloes]\nmass_min_msun = 1e9\n[ensemble]\nstars = 2\nduration_gyr = 0.05\noutput_interval_myr = 2.5\n";
+
+    /// An observer that asks to stop once the first star has advanced (when `stop_early`),
+    /// as a signal arriving mid-epoch would.
+    struct StopEarly {
+        stop_early: bool,
+        advanced: AtomicBool,
+    }
+
+    impl Observer for StopEarly {
+        fn notice(&self, _: &str) {}
+        fn begin(&self, _: u64, _: u64) {}
+        fn advance(&self, _: u64) {
+            self.advanced.store(true, Ordering::SeqCst);
+        }
+        fn stop_requested(&self) -> bool {
+            self.stop_early && self.advanced.load(Ordering::SeqCst)
+        }
+    }
+
+    fn observer(stop_early: bool) -> StopEarly {
+        StopEarly {
+            stop_early,
+            advanced: AtomicBool::new(false),
+        }
+    }
+
+    /// The summary's JSON, every number of it.
+    fn numbers(summary: &RunSummary, scenario: &Scenario) -> String {
+        crate::output::run_json::run_json(summary, 1, scenario.resolved_json()).to_string()
+    }
+
+    #[test]
+    fn a_stopped_and_resumed_run_gives_the_bits_of_the_uninterrupted_run() {
+        let scenario = crate::scenario::parse(TINY_RUN, "tiny.toml").unwrap();
+        let setup = crate::report::run::setup(&scenario).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ck.h5");
+        let flags = RunFlags {
+            out: None,
+            per_star: false,
+            json: false,
+            every_gyr: 0.01,
+        };
+        let pending = start(&scenario, &path, flags).unwrap();
+        let Outcome::Stopped(stopped) =
+            drive(&scenario, &setup, pending, 1, &observer(true)).unwrap()
+        else {
+            panic!("a stop requested after the first star did not stop the run");
+        };
+        assert!(
+            stopped.reached < stopped.times,
+            "stopped at the end: {stopped:?}"
+        );
+        assert!(path.exists(), "the stopped run saved no checkpoint");
+
+        let resumed = resume(&path).unwrap();
+        let outcome = drive(
+            &resumed.scenario,
+            &resumed.setup,
+            resumed.pending,
+            2,
+            &observer(false),
+        )
+        .unwrap();
+        let Outcome::Complete(completed) = outcome else {
+            panic!("the resumed run stopped without being asked to");
+        };
+        let whole = crate::report::run::run_scenario(&setup, Some(1), false, &|| {}).unwrap();
+        assert_eq!(
+            numbers(&completed.summary, &scenario),
+            numbers(&whole.summary, &scenario)
+        );
+        assert_eq!(completed.write_outputs(&scenario).unwrap(), None);
+        completed.remove_checkpoint().unwrap();
+        assert!(
+            !path.exists(),
+            "the complete run's checkpoint was not removed"
+        );
+    }
+
+    #[test]
+    fn a_checkpoint_of_another_scenario_is_refused_and_left_alone() {
+        let scenario = crate::scenario::parse(TINY_RUN, "tiny.toml").unwrap();
+        let setup = crate::report::run::setup(&scenario).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ck.h5");
+        let flags = RunFlags {
+            out: None,
+            per_star: false,
+            json: false,
+            every_gyr: 0.01,
+        };
+        let pending = start(&scenario, &path, flags.clone()).unwrap();
+        let outcome = drive(&scenario, &setup, pending, 1, &observer(true)).unwrap();
+        assert!(matches!(outcome, Outcome::Stopped(_)));
+        let saved = std::fs::read(&path).unwrap();
+        let other = scenario.with_seed(8);
+        let refused = start(&other, &path, flags)
+            .err()
+            .expect("another run's checkpoint");
+        assert!(
+            refused.to_string().contains("another scenario"),
+            "{refused}"
+        );
+        assert_eq!(
+            std::fs::read(&path).unwrap(),
+            saved,
+            "the checkpoint changed"
+        );
+    }
+}

@@ -54,9 +54,9 @@ pub fn run_part(
     Ok(())
 }
 
-/// A bound on a part file's size, bytes. The accumulator's JSON: per output time, (mass decades
-/// + 1) x 4 power sums of at most 67 limbs of at most 20 digits, and a few hundred bytes of
-/// plain numbers; and the resolved scenario.
+/// A bound on a part file's size, bytes: the resolved scenario and the accumulator's JSON, per
+/// output time (mass decades + 1) x 4 power sums of at most 67 limbs of at most 20 digits, and
+/// a few hundred bytes of plain numbers.
 fn part_size_estimate(scenario: &Scenario, setup: &RunSetup) -> u64 {
     let mass_function = &setup.population.mass_function;
     let decades = (mass_function.mass_max / mass_function.mass_min)

@@ -156,13 +156,14 @@ pub struct RunRequest {
 /// (`output::h5file::defer_termination_signals`).
 #[derive(Default)]
 pub struct Terminal {
-    bar: std::sync::Mutex<Option<indicatif::ProgressBar>>,
+    /// Set once, when the drive begins (a lock-free read for every star's progress).
+    bar: std::sync::OnceLock<indicatif::ProgressBar>,
 }
 
 impl Terminal {
     /// The bar the drive began, if it began one on a terminal.
     pub fn into_bar(self) -> Option<indicatif::ProgressBar> {
-        self.bar.into_inner().unwrap_or_else(|e| e.into_inner())
+        self.bar.into_inner()
     }
 }
 
@@ -172,16 +173,16 @@ impl Observer for Terminal {
     }
 
     fn begin(&self, total: u64, done: u64) {
-        let bar = progress_bar(total, Counted::Stars);
-        if let Some(b) = &bar {
-            b.set_position(done);
+        if let Some(bar) = progress_bar(total, Counted::Stars) {
+            bar.set_position(done);
+            // a drive begins once; a second begin keeps the first bar
+            let _ = self.bar.set(bar);
         }
-        *self.bar.lock().unwrap_or_else(|e| e.into_inner()) = bar;
     }
 
     fn advance(&self, units: u64) {
-        if let Some(b) = self.bar.lock().unwrap_or_else(|e| e.into_inner()).as_ref() {
-            b.inc(units);
+        if let Some(bar) = self.bar.get() {
+            bar.inc(units);
         }
     }
 

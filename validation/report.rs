@@ -1,11 +1,11 @@
 //! `cargo run --release --example report -- [--quick]`: writes `validation/REPORT.md` and
 //! `validation/figures/*.png` (every figure of `erasure figures`, PNG only). The tables are built
-//! by `report::figures` (`validation_rows`, `table2_markdown`, `mc_verdicts`) from the analytic
-//! reports, the flyby grid and the Monte Carlo runs of the figures (quick: `FigureSizes::quick`,
+//! by `report::validation` (`validation_rows`, `table2_markdown`, `mc_verdicts`) from the analytic
+//! reports, the flyby grid and the Monte Carlo runs of the figures (`report::figures::all`) (quick: `FigureSizes::quick`,
 //! about a minute of CPU on 2 cores; full: `FigureSizes::full`).
 
-use erasure::output::figures::{FigureSizes, all_figures};
-use erasure::report::figures::{
+use erasure::report::figures::all::{FigureSizes, figure_data};
+use erasure::report::validation::{
     mc_verdict_markdown, mc_verdict_summary, mc_verdicts, rare_event_markdown, table2_markdown,
     validation_markdown, validation_rows,
 };
@@ -18,10 +18,11 @@ fn main() -> anyhow::Result<()> {
     let sizes = FigureSizes::of(quick);
     let stars = sizes.mc_stars;
     let started = std::time::Instant::now();
-    let all = all_figures(&base, &sizes, None, &|label, i, n| {
+    let all = figure_data(&base, &sizes, None, &|label, i, n| {
         eprintln!("report: stage {}/{n}: {label}", i + 1)
     })?;
-    let (figures, runs) = (&all.figures, &all.runs);
+    let figures = &erasure::output::figures::figures(&all)?;
+    let runs = &all.runs;
     let dir = Path::new("validation/figures");
     std::fs::create_dir_all(dir)?;
     for f in figures {
@@ -51,7 +52,7 @@ fn main() -> anyhow::Result<()> {
         "Every value in the column 'ours' is computed by the program; 'paper' is the printed value \
          or claim (`src/report/paper.rs`, the tex's labels) or, for the Monte Carlo rows, the \
          prediction the measurement is tested against. Verdicts are decided by the code in \
-         `report::figures::validation_rows` (tolerances stated in each verdict). The bar \
+         `report::validation::validation_rows` (tolerances stated in each verdict). The bar \
          normalisation, pivot m0 and P(r) volume are the choices of docs/design.md; rows are given for \
          both the paper's bar formula as printed and ours where they differ.\n"
     )?;
@@ -84,7 +85,7 @@ fn main() -> anyhow::Result<()> {
          against the J Fokker-Planck and free-series predictions; 'agrees' means the prediction \
          lies inside the interval (a 68% interval misses a correct prediction about a third of the \
          time, so isolated disagreements are expected; systematic ones over durations are the \
-         signal). Computed by `report::figures::mc_verdicts`.\n"
+         signal). Computed by `report::validation::mc_verdicts`.\n"
     )?;
     for line in mc_verdict_summary(&verdicts) {
         writeln!(md, "- {line}")?;
@@ -112,7 +113,7 @@ fn main() -> anyhow::Result<()> {
         "\n## Rare events: P(escape | k) (fig_mc_rare_events)\n\n\
          The rare-event run of `erasure run` with a `[rare_events]` section (the class and \
          `weak_kick_limit` of `scenarios/rare_events.toml` on the fiducial scenario: {}){}; \
-         computed by `report::rare::rare_events`, tabulated by `report::figures::rare_event_markdown`; \
+         computed by `report::rare::rare_events`, tabulated by `report::validation::rare_event_markdown`; \
          {:.0} s wall.\n",
         all.rare_events
             .overrides

@@ -15,6 +15,9 @@
 //! - [`rare`]: the rare-event conditioning of a run (`[rare_events]`);
 //! - [`orbits`]: sampled flyby orbits and the resonant orbit for the orbit figures;
 //! - [`ensemble_views`]: per-star views of ensembles (kick-sum distribution, (theta, x) snapshots);
+//! - [`figures`]: every figure's data, by family, and the runs behind them (`figures::all`);
+//! - [`validation`]: the tables of `validation/REPORT.md` (the paper's numbers beside ours, the
+//!   Monte Carlo's verdicts);
 //! - [`paper`]: the paper's tables and constants with their sources.
 //!
 //! [`Scenario`]: crate::scenario::Scenario
@@ -31,6 +34,7 @@ pub mod paper;
 pub mod rare;
 pub mod run;
 pub mod scan;
+pub mod validation;
 pub mod variants;
 
 pub use analytic::analytic;

@@ -70,7 +70,7 @@ pub const VALIDATION_WDM_KEV: [f64; 2] = [5.0, 3.0];
 pub const DENSITY_SCALINGS: [(f64, f64, &str); 2] =
     [(1.0 / 3.0, 1e8, "1/3"), (1.0 / 6.0, 1e9, "1/6")];
 
-/// Every variant `report::figures::validation_rows` computes (the base scenario itself aside).
+/// Every variant `report::validation::validation_rows` computes (the base scenario itself aside).
 pub fn validation_variant_sets() -> Vec<Vec<(&'static str, Value)>> {
     let mut out: Vec<Vec<(&'static str, Value)>> = paper::TABLE1_HALF_WIDTH_RATIOS
         .iter()
@@ -94,7 +94,7 @@ pub fn validation_variant_sets() -> Vec<Vec<(&'static str, Value)>> {
 /// One figure's scenario variants: (label, overrides of the base scenario).
 pub type VariantSets = Vec<(&'static str, Vec<(&'static str, Value)>)>;
 
-/// The scenario variants behind the analytic figures, as data: `output::figures::analytic_figures` builds each
+/// The scenario variants behind the analytic figures, as data: `report::figures::analytic` builds each
 /// with `Scenario::with_override`, and the tests check that each equals the scenario a user gets
 /// by the same edit of the scenario file (so a default that follows an edited key, e.g. r_s
 /// following the profile, follows it in the figures too).
@@ -191,4 +191,42 @@ impl Default for AnalyticVariantSets {
     fn default() -> Self {
         Self::new()
     }
+}
+
+/// The Monte Carlo runs every `fig_mc_*` figure reads, in this order: CDM, WDM 5 keV, WDM 3 keV,
+/// bar as printed, Ferrers bar (fixed-centre kicks), then CDM with tidal kicks; then two runs
+/// for the diffusion approximation's verdict by mass range, the printed bar with the mass
+/// function cut at 1e8 and at 1e9 M_sun.
+pub fn mc_run_sets() -> VariantSets {
+    vec![
+        ("CDM", vec![]),
+        (
+            "WDM 5 keV",
+            vec![("subhaloes.wdm_mass_kev", Value::Float(5.0))],
+        ),
+        (
+            "WDM 3 keV",
+            vec![("subhaloes.wdm_mass_kev", Value::Float(3.0))],
+        ),
+        (
+            "CDM, bar as printed",
+            vec![("bar.normalisation", text("as_printed"))],
+        ),
+        ("CDM, Ferrers bar", vec![("bar.model", text("ferrers"))]),
+        ("CDM, tidal kicks", vec![("subhaloes.kick", text("tidal"))]),
+        (
+            "CDM, bar as printed, M < 1e8 M_sun",
+            vec![
+                ("bar.normalisation", text("as_printed")),
+                ("subhaloes.mass_max_msun", Value::Float(1e8)),
+            ],
+        ),
+        (
+            "CDM, bar as printed, M < 1e9 M_sun",
+            vec![
+                ("bar.normalisation", text("as_printed")),
+                ("subhaloes.mass_max_msun", Value::Float(1e9)),
+            ],
+        ),
+    ]
 }

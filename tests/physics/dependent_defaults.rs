@@ -5,8 +5,8 @@
 //! edit of an empty file moves it. These tests hold every shipped scenario and every scenario
 //! variant of the figures and of `validation/REPORT.md` to the same edit of the file's text.
 
-use erasure::output::figures::mc_run_sets;
-use erasure::report::figures::rare_event_overrides;
+use erasure::report::figures::rare::rare_event_overrides;
+use erasure::report::variants::mc_run_sets;
 use erasure::report::variants::{AnalyticVariantSets, validation_variant_sets};
 use erasure::scenario::{
     FIDUCIAL_TOML, HERNQUIST_SCALE_RADIUS_AT_1E8, PLUMMER_SCALE_RADIUS_AT_1E8, Scenario, load,

@@ -4,8 +4,9 @@
 //! variance), carries its plotted series' labels, and the figures drawn from reduced runs (only
 //! they) carry the "quick: reduced" note.
 
-use erasure::output::figures::{FigureSizes, all_figures};
+use erasure::output::figures::figures;
 use erasure::output::plot::write;
+use erasure::report::figures::all::{FigureSizes, figure_data};
 
 const NAMES: [&str; 21] = [
     "fig_separatrix",
@@ -71,11 +72,11 @@ fn quick_figures_are_written_with_their_names_content_and_note() {
         .with_override("ensemble.duration_gyr", toml::Value::Float(2.0))
         .unwrap();
     let calls = std::sync::Mutex::new(Vec::new());
-    let all = all_figures(&base, &tiny(), Some(2), &|label, i, n| {
+    let all = figure_data(&base, &tiny(), Some(2), &|label, i, n| {
         calls.lock().unwrap().push((label.to_string(), i, n))
     })
     .unwrap();
-    let (figures, runs) = (&all.figures, &all.runs);
+    let (figures, runs) = (&figures(&all).unwrap(), &all.runs);
     // eight Monte Carlo runs of the requested size, then six more stages, each announced
     // once, in order
     assert_eq!(runs.len(), 8);
@@ -240,7 +241,7 @@ fn quick_figures_are_written_with_their_names_content_and_note() {
 /// alone; Table 1's rows, which do not depend on the density, stay the same.
 #[test]
 fn the_validation_table_is_built_from_computed_values() {
-    use erasure::report::figures::{validation_markdown, validation_rows};
+    use erasure::report::validation::{validation_markdown, validation_rows};
     let base = erasure::scenario::load(None).unwrap();
     let dense = base
         .with_override("subhaloes.density_scale", toml::Value::Float(10.0))
@@ -248,7 +249,7 @@ fn the_validation_table_is_built_from_computed_values() {
     let a = validation_rows(&base, None, None).unwrap();
     let b = validation_rows(&dense, None, None).unwrap();
     assert_eq!(a.len(), b.len());
-    let row = |rows: &[erasure::report::figures::ValidationRow], q: &str| {
+    let row = |rows: &[erasure::report::validation::ValidationRow], q: &str| {
         rows.iter()
             .find(|r| r.quantity == q)
             .unwrap_or_else(|| panic!("no row {q:?}"))
@@ -295,7 +296,7 @@ fn the_validation_table_is_built_from_computed_values() {
 /// and a verdict flips when the prediction is moved outside the interval.
 #[test]
 fn table2_rows_and_verdicts_follow_their_inputs() {
-    use erasure::report::figures::{
+    use erasure::report::validation::{
         mc_verdict_summary, mc_verdicts, table2_markdown, validation_rows,
     };
     let base = erasure::scenario::load(None).unwrap();
@@ -327,7 +328,7 @@ fn table2_rows_and_verdicts_follow_their_inputs() {
             .contains(&format!("{:.2}", grid.r2_all_masses[0]))
     );
 
-    let runs = erasure::report::figures::mc_runs(
+    let runs = erasure::report::figures::monte_carlo::mc_runs(
         &base
             .with_override("ensemble.duration_gyr", toml::Value::Float(1.0))
             .unwrap(),

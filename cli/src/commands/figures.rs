@@ -1,6 +1,6 @@
 //! `erasure figures [SCENARIO] [--set KEY=VALUE] [--out DIR] [--quick]`: the paper's figures and
 //! the Monte Carlo figures as PNG and SVG, drawn from the same typed reports the JSON outputs
-//! carry (`output::figures`). Load, compute (the analytic reports of the scenario's variants,
+//! carry. Load, compute (`report::figures::all::figure_data` (the analytic reports of the scenario's variants,
 //! eight Monte Carlo runs, a flyby grid and map, sampled orbits, a kick-sum distribution,
 //! phase-space snapshots and a rare-event run), draw, list what was written. The output
 //! directory is checked, and created if absent, before the computation: a read-only file
@@ -76,7 +76,7 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
     args.force.apply();
     let scenario = args.scenario.load(&[])?;
     prepare_directory(&args.out)?;
-    let sizes = crate::output::figures::FigureSizes::of(args.quick);
+    let sizes = crate::report::figures::all::FigureSizes::of(args.quick);
     let terminal = std::io::stderr().is_terminal();
     let started = std::time::Instant::now();
     let progress = |label: &str, i: usize, n: usize| {
@@ -88,7 +88,8 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
             );
         }
     };
-    let figures = crate::output::figures::all_figures(&scenario, &sizes, None, &progress)?.figures;
+    let data = crate::report::figures::all::figure_data(&scenario, &sizes, None, &progress)?;
+    let figures = crate::output::figures::figures(&data)?;
     let mut listing = String::new();
     for figure in &figures {
         anyhow::ensure!(

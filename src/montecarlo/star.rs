@@ -347,7 +347,8 @@ pub fn orbit_point(p: &Pendulum, j: f64, phase: f64) -> (f64, f64) {
         return (0.0, 0.0);
     }
     let h = p.energy_of_action(j);
-    let x_max = (2.0 * (h + p.epsilon) / p.stiffness).sqrt();
+    // j > 0 gives h > -epsilon: the contour reaches theta = 0
+    let x_max = p.contour_momentum(0.0, h).unwrap_or(0.0);
     let period = 2.0 * PI / p.libration_frequency(j);
     let t = phase * period;
     let n = (4096.0 * phase).ceil().max(1.0) as usize;

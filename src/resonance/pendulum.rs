@@ -28,6 +28,14 @@ impl Pendulum {
         self.half_width() * (0.5 * theta).cos().abs()
     }
 
+    /// The momentum x >= 0 of the contour H(theta, x) = h at slow angle theta, from
+    /// x^2 = 2 (h + epsilon cos theta)/|alpha|; None where the contour does not reach theta
+    /// (x^2 < 0: a librating contour beyond its turning angle). The lower branch is -x.
+    pub fn contour_momentum(&self, theta: f64, h: f64) -> Option<f64> {
+        let x2 = 2.0 * (h + self.epsilon * theta.cos()) / self.stiffness;
+        (x2 >= 0.0).then(|| x2.sqrt())
+    }
+
     /// Delta I_half = sqrt(4 epsilon / |alpha|).
     pub fn half_width(&self) -> f64 {
         (4.0 * self.epsilon / self.stiffness).sqrt()
@@ -242,7 +250,7 @@ mod tests {
         let period = 2.0 * PI / omega;
         let n = 20_000;
         let dt = period / n as f64;
-        let (mut theta, mut x) = (0.0, (2.0 * (h + p.epsilon) / p.stiffness).sqrt());
+        let (mut theta, mut x) = (0.0, p.contour_momentum(0.0, h).unwrap());
         let mut sum = 0.0;
         for _ in 0..n {
             sum += x * x;
@@ -280,5 +288,23 @@ mod tests {
         let eight_gyr_periods = crate::units::from_gyr(8.0) / tau;
         let worst = run(256, eight_gyr_periods);
         assert!(worst < 1e-6, "energy error {worst} epsilon");
+    }
+
+    /// The contour at H = epsilon is the separatrix, and a point of a contour has that energy;
+    /// a librating contour (H < epsilon) ends at its turning angle, beyond which it has no x.
+    #[test]
+    fn contour_momentum_lies_on_its_energy_and_ends_at_the_turning_angle() {
+        let p = fiducial();
+        for theta in [-3.0, -1.0, 0.0, 0.5, 2.9] {
+            let x = p.contour_momentum(theta, p.epsilon).unwrap();
+            assert!((x / p.separatrix(theta) - 1.0).abs() < 1e-12, "{theta}");
+            let h = -0.3 * p.epsilon;
+            if let Some(x) = p.contour_momentum(theta, h) {
+                assert!((p.energy(theta, x) - h).abs() < 1e-12 * p.epsilon);
+            }
+        }
+        // H = 0: cos(theta) >= 0, so |theta| <= pi/2
+        assert!(p.contour_momentum(1.5, 0.0).is_some());
+        assert!(p.contour_momentum(1.7, 0.0).is_none());
     }
 }

@@ -33,14 +33,13 @@ pub fn separatrix(s: &Scenario) -> Result<SeparatrixFigure, FigureDataError> {
     let thetas: Vec<f64> = (0..n)
         .map(|i| -PI + 2.0 * PI * i as f64 / (n - 1) as f64)
         .collect();
-    // x(theta) at energy h, in units of the half-width: x^2 = 2 (h + eps cos theta)/|alpha|
+    // x(theta) at energy h, in units of the half-width
     let branch = |h: f64, sign: f64, label: &str| -> Curve {
         let (mut x, mut y) = (Vec::new(), Vec::new());
         for &t in &thetas {
-            let x2 = 2.0 * (h + p.epsilon * t.cos()) / p.stiffness;
-            if x2 >= 0.0 {
+            if let Some(momentum) = p.contour_momentum(t, h) {
                 x.push(t);
-                y.push(sign * x2.sqrt() / hw);
+                y.push(sign * momentum / hw);
             }
         }
         Curve {

@@ -10,8 +10,9 @@
 //! by hand.
 
 use erasure::diffusion::{diffusion_coefficient, diffusion_strength, diffusion_time};
-use erasure::output::table::{Table, bar_comparison_text, number};
+use erasure::output::table::{Table, bar_comparison_text};
 use erasure::report::analytic::{bar_comparison, half_width_ratios};
+use erasure::report::format::number;
 use erasure::report::paper::{BAR_AGE_GYR, TABLE1_HALF_WIDTH_RATIOS};
 use erasure::scenario::{Scenario, parse, parse_assignment};
 use erasure::units;

@@ -1,7 +1,8 @@
 //! `erasure scan`'s text table: one row per point (a view of `report::scan::ScanResult`, in
 //! the style of `output::table`: the unit in every column header).
 
-use crate::output::table::{Table, number, stat_cell};
+use crate::output::table::{Table, stat_cell};
+use crate::report::format::number;
 use crate::report::scan::ScanResult;
 
 /// A TOML value as a table cell (strings without their quotes).

@@ -490,7 +490,7 @@ pub fn bar_comparison(scenario: &Scenario) -> Vec<BarRow> {
 
 /// The model's choices in words, for the head of the table and the JSON `description`.
 fn describe(scenario: &Scenario) -> Vec<String> {
-    use crate::output::table::number;
+    use super::format::number;
     let (b, h) = (&scenario.bar, &scenario.subhaloes);
     let normalisation = match b.normalisation {
         BarNormalisation::Corotation => "corotation (|Phi_b(r_CR)| = A v0^2/2)",

@@ -18,6 +18,7 @@
 //! - [`figures`]: every figure's data, by family, and the runs behind them (`figures::all`);
 //! - [`validation`]: the tables of `validation/REPORT.md` (the paper's numbers beside ours, the
 //!   Monte Carlo's verdicts);
+//! - [`format`]: numbers as text, for the reports and the writers of `output` alike;
 //! - [`paper`]: the paper's tables and constants with their sources.
 //!
 //! [`Scenario`]: crate::scenario::Scenario
@@ -27,6 +28,7 @@ pub mod ensemble_views;
 pub mod ferrers_fit;
 pub mod figures;
 pub mod flyby;
+pub mod format;
 pub mod kick_response;
 pub mod na;
 pub mod orbits;

@@ -304,7 +304,7 @@ fn erasure_mass_is_null_for_the_fiducial_bar_and_near_1e8_for_the_printed_one() 
     assert!(
         text.contains(&format!(
             "at M = {} M_sun",
-            erasure::output::table::number(mass, 3)
+            erasure::report::format::number(mass, 3)
         )),
         "{text}"
     );

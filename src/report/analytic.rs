@@ -13,12 +13,13 @@
 //! analytic one are not the same bar, and the paper's conclusions hinge on which is used, so
 //! [`bar_comparison`] puts epsilon, Delta I_half, tau_lib and t_diff of each side by side
 //! (JSON key `bars`). Every bar's resonance is placed by one definition, [`Scenario::resonance`]
-//! of the scenario with that bar (`erasure ferrers-fit` uses the same, [`bar_resonance`]).
+//! of the scenario with that bar (`erasure ferrers-fit` uses the same, `report::bar::bar_resonance`).
 //!
 //! The key finding is data: [`erasure_mass`], the upper subhalo mass at which t_diff(<M) falls to
 //! the bar age (JSON `erasure_mass_msun`), one bracketed root used by the text table and the
 //! validation report alike.
 
+use super::bar::{ResonanceBlock, bar_resonance, normalisation_name};
 use super::paper::{BAR_AGE_GYR, TABLE1_RESONANCES};
 use super::{ReportError, finite};
 use crate::diffusion::calibrated::{ResponseTable, calibrated_diffusion_coefficient};
@@ -73,45 +74,6 @@ pub struct AnalyticReport {
     /// [r_res, 10], [10, 50], [50, b_max] kpc, fixed-centre (closed form) and tidal (quadrature),
     /// each normalised by its own model's total (`montecarlo::impact_bands`, docs/design.md 2.7).
     pub d_ii_share_by_impact_parameter: Vec<BandShare>,
-}
-
-/// The resonance of `[resonance]` in the scenario's bar.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct ResonanceBlock {
-    pub n_r: i32,
-    pub n_phi: i32,
-    /// r_res the analytic model uses (flat-curve form for the analytic bar; the root in the full
-    /// potential for a Ferrers bar), kpc.
-    pub radius_kpc: f64,
-    /// The exact root in the cored halo (Ferrers bar: the same root), kpc.
-    pub radius_exact_kpc: f64,
-    /// The halo's v_c(r_res), km/s (what alpha uses).
-    pub circular_velocity_km_s: f64,
-    /// |alpha| (eq. `alpha`), kpc^-2.
-    pub alpha_per_kpc2: f64,
-    /// epsilon (eq. `eq:epsilon`), (km/s)^2.
-    pub epsilon_km2_s2: f64,
-    /// Delta I_half = sqrt(4 epsilon/|alpha|), kpc km/s.
-    pub half_width_kpc_km_s: f64,
-    /// tau_lib = 2 pi/sqrt(|alpha| epsilon), Gyr.
-    pub libration_period_gyr: f64,
-}
-
-impl ResonanceBlock {
-    /// The block of a resonance.
-    pub fn of(res: &Resonance) -> Self {
-        Self {
-            n_r: res.order.n_r,
-            n_phi: res.order.n_phi,
-            radius_kpc: res.radius,
-            radius_exact_kpc: res.radius_exact,
-            circular_velocity_km_s: res.circular_velocity,
-            alpha_per_kpc2: res.alpha.abs(),
-            epsilon_km2_s2: res.epsilon,
-            half_width_kpc_km_s: res.half_width(),
-            libration_period_gyr: units::to_gyr(res.libration_period()),
-        }
-    }
 }
 
 /// One row of Table `tab:resonances`: Delta I_half of a resonance over that of co-rotation, for
@@ -195,14 +157,6 @@ pub enum BarKind {
     FerrersFitted,
 }
 
-/// The `[bar] normalisation` value as written in a scenario file.
-pub fn normalisation_name(n: BarNormalisation) -> &'static str {
-    match n {
-        BarNormalisation::Corotation => "corotation",
-        BarNormalisation::AsPrinted => "as_printed",
-    }
-}
-
 /// One row of the bar comparison, external units; the numbers are None (null) when the bar
 /// places no such resonance, and `unavailable` says why.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -235,14 +189,6 @@ pub struct BarRow {
     pub t_diff_gyr: Option<f64>,
     pub delta: Option<f64>,
     pub unavailable: Option<String>,
-}
-
-/// The resonance of `[resonance]` with the bar `scenario` describes: the one definition every
-/// bar comparison uses ([`Scenario::resonance`]: flat-curve r_res and epsilon = |Phi_b(r_res)|
-/// for the analytic bar; the root in the full potential and the m = 2 amplitude there for a
-/// Ferrers bar).
-pub fn bar_resonance(scenario: &Scenario) -> Result<Resonance, String> {
-    scenario.resonance().map_err(|e| e.to_string())
 }
 
 /// The upper subhalo mass M at which t_diff(<M) = (2 Delta I_half)^2 / (2 D_II(<M)) equals the

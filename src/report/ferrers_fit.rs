@@ -3,10 +3,10 @@
 //! resonance of each bar side by side ([`FerrersFitReport`], the `erasure ferrers-fit --json`
 //! object). The fit of the analytic command's comparison of bars is [`fit`] with the default
 //! [`FitOptions`], and both place each bar's resonance with one definition
-//! ([`super::analytic::bar_resonance`]).
+//! ([`super::bar::bar_resonance`]).
 
 use super::ReportError;
-use super::analytic::{ResonanceBlock, bar_resonance, normalisation_name};
+use super::bar::{ResonanceBlock, bar_resonance, normalisation_name};
 use crate::orbit::AnalyticBar3d;
 use crate::orbit::bar_fourier::circular_velocity;
 use crate::orbit::ferrers_fit::{FerrersFit, FerrersFitSpec, fit_ferrers};

@@ -10,6 +10,7 @@
 //!   the bars side by side, the tidal D_II;
 //! - [`flyby()`], [`flyby_grid`], [`flyby_map`] (module [`mod@flyby`]): test-particle flybys;
 //! - [`ferrers_fit()`] ([`ferrers_fit::FerrersFitReport`]): a Ferrers bar fitted to the analytic one;
+//! - [`bar`]: what both share about a bar (its resonance, the resonance block, names);
 //! - [`run`]: the Monte Carlo's setup and ensemble (its summary is `montecarlo::summary`);
 //! - [`scan`]: a product of overrides, one run per point, a summary row per point;
 //! - [`rare`]: the rare-event conditioning of a run (`[rare_events]`);
@@ -24,6 +25,7 @@
 //! [`Scenario`]: crate::scenario::Scenario
 
 pub mod analytic;
+pub mod bar;
 pub mod ensemble_views;
 pub mod ferrers_fit;
 pub mod figures;

@@ -6,6 +6,9 @@
 use super::analytic::{AnalyticReport, analytic};
 use super::figures::monte_carlo::McRun;
 use super::figures::{FigureDataError, nearest, with_overrides};
+use super::flyby::FlybyGridReport;
+use super::paper;
+use super::variants::*;
 use crate::montecarlo::statistics::{Stat, stat_cell};
 use crate::scenario::Scenario;
 use crate::units;
@@ -50,15 +53,32 @@ fn mass_text(m: Option<f64>) -> String {
 pub fn validation_rows(
     base: &Scenario,
     mc: Option<&[McRun]>,
-    grid: Option<&super::flyby::FlybyGridReport>,
+    grid: Option<&FlybyGridReport>,
 ) -> Result<Vec<ValidationRow>, FigureDataError> {
-    use super::paper;
-    use super::variants::*;
-    let with = |sets: &[(&str, toml::Value)]| -> Result<AnalyticReport, FigureDataError> {
-        Ok(analytic(&with_overrides(base, sets)?)?)
-    };
+    let ours = analytic(base)?;
+    let printed = report_with(base, &printed_bar_overrides())?;
+    let mut rows = table1_rows(base)?;
+    rows.extend(erasure_rows(base, &ours, &printed)?);
+    rows.extend(dark_matter_rows(base, &ours)?);
+    rows.extend(impact_integral_rows(base)?);
+    rows.extend(calibrated_rows(base)?);
+    rows.extend(grid.map_or_else(Vec::new, table2_rows));
+    rows.extend(mc_rows(mc.unwrap_or(&[])));
+    Ok(rows)
+}
+
+/// The analytic report of `base` with `sets` applied.
+fn report_with(
+    base: &Scenario,
+    sets: &[(&str, toml::Value)],
+) -> Result<AnalyticReport, FigureDataError> {
+    Ok(analytic(&with_overrides(base, sets)?)?)
+}
+
+/// Table 1: printed to two decimals, so "reproduced" within half the last digit.
+fn table1_rows(base: &Scenario) -> Result<Vec<ValidationRow>, FigureDataError> {
+    let with = |sets: &[(&str, toml::Value)]| report_with(base, sets);
     let mut rows = Vec::new();
-    // Table 1: printed to two decimals, so "reproduced" within half the last digit.
     for (omega, printed) in paper::TABLE1_HALF_WIDTH_RATIOS {
         let r = with(&pattern_speed_overrides(omega))?;
         for (k, (name, _)) in paper::TABLE1_RESONANCES.iter().enumerate() {
@@ -82,16 +102,26 @@ pub fn validation_rows(
             });
         }
     }
-    let ours = analytic(base)?;
-    let printed = with(&printed_bar_overrides())?;
+    Ok(rows)
+}
+
+/// The erasure mass and its scalings, for our bar (`ours`: the analytic report of `base`) and
+/// the bar as printed (`printed`).
+fn erasure_rows(
+    base: &Scenario,
+    ours: &AnalyticReport,
+    printed: &AnalyticReport,
+) -> Result<Vec<ValidationRow>, FigureDataError> {
+    let with = |sets: &[(&str, toml::Value)]| report_with(base, sets);
+    let mut rows = Vec::new();
     // The headline: erased by the population above ~1e8 M_sun (sec:conclusions, fig:timescale).
     for (label, r, why) in [
         (
             "bar normalised at co-rotation (ours, docs/design.md)",
-            &ours,
+            ours,
             "differs: with the bar normalised at co-rotation (docs/design.md, bar normalisation) Delta I_half is wide and t_diff long",
         ),
-        ("bar as printed (paper's formula)", &printed, ""),
+        ("bar as printed (paper's formula)", printed, ""),
     ] {
         let m = r.erasure_mass_msun;
         let reproduced = m.is_some_and(|m| (3e7..=3e8).contains(&m));
@@ -111,7 +141,7 @@ pub fn validation_rows(
         });
     }
     // Below 1e7 M_sun the resonance is insensitive: t_diff(<1e7) > bar age.
-    for (label, r) in [("ours", &ours), ("bar as printed", &printed)] {
+    for (label, r) in [("ours", ours), ("bar as printed", printed)] {
         if let Some(p) = cumulative_at(r, 1e7) {
             let t = p.t_diff_gyr.unwrap_or(f64::INFINITY);
             rows.push(ValidationRow {
@@ -148,10 +178,21 @@ pub fn validation_rows(
             });
         }
     }
+    Ok(rows)
+}
+
+/// WDM and the Hernquist profile against CDM with Plummer subhaloes (`ours`: the analytic
+/// report of `base`).
+fn dark_matter_rows(
+    base: &Scenario,
+    ours: &AnalyticReport,
+) -> Result<Vec<ValidationRow>, FigureDataError> {
+    let with = |sets: &[(&str, toml::Value)]| report_with(base, sets);
+    let mut rows = Vec::new();
     // WDM reduces D_II below ~1e8 M_sun (sec:conclusions).
     for kev in VALIDATION_WDM_KEV {
         let r = with(&wdm_overrides(kev))?;
-        if let (Some(w), Some(c)) = (cumulative_at(&r, 1e8), cumulative_at(&ours, 1e8)) {
+        if let (Some(w), Some(c)) = (cumulative_at(&r, 1e8), cumulative_at(ours, 1e8)) {
             let q = w.d_ii_kpc2_km2_s2_per_gyr / c.d_ii_kpc2_km2_s2_per_gyr;
             rows.push(ValidationRow {
                 quantity: format!("D_II(<1e8 M_sun), WDM {kev} keV / CDM"),
@@ -184,9 +225,15 @@ pub fn validation_rows(
             },
         });
     }
-    // B_P and B_H: the b_max >> r_s limit of B(M) + ln M at 1e8 M_sun, with the scenario's b_max
-    // and r_s(M) (Plummer, r_8 = 1.62 kpc) and with r_8 = 1.05 kpc (the paper's Appendix A);
-    // printed to two decimals.
+    Ok(rows)
+}
+
+/// B_P and B_H: the b_max >> r_s limit of B(M) + ln M at 1e8 M_sun, with the scenario's b_max
+/// and r_s(M) (Plummer, r_8 = 1.62 kpc) and with r_8 = 1.05 kpc (the paper's Appendix A),
+/// printed to two decimals; and the full integrals at finite b_max beside them. No analytic
+/// report is needed: these rows are quick to compute alone.
+pub fn impact_integral_rows(base: &Scenario) -> Result<Vec<ValidationRow>, FigureDataError> {
+    let mut rows = Vec::new();
     let b_max = base.population().max_impact_parameter;
     let b_of = |s: &Scenario, exact: bool| {
         let p = s.population().profile;
@@ -249,9 +296,15 @@ pub fn validation_rows(
             },
         });
     }
-    // What the calibrated kicks change: D_II(<M_max), t_diff and the erasure mass with each
-    // encounter's mean-square kick scaled by the response measured from orbits (the shipped
-    // table), against the impulse (the paper).
+    Ok(rows)
+}
+
+/// What the calibrated kicks change: D_II(<M_max), t_diff and the erasure mass with each
+/// encounter's mean-square kick scaled by the response measured from orbits (the shipped
+/// table), against the impulse (the paper).
+fn calibrated_rows(base: &Scenario) -> Result<Vec<ValidationRow>, FigureDataError> {
+    let with = |sets: &[(&str, toml::Value)]| report_with(base, sets);
+    let mut rows = Vec::new();
     for (label, printed) in [("ours", false), ("bar as printed", true)] {
         let imp = with(&with_printed_bar(Vec::new(), printed))?;
         let cal = with(&with_printed_bar(calibrated_overrides(), printed))?;
@@ -315,9 +368,15 @@ pub fn validation_rows(
             },
         });
     }
-    // Table 2: R^2 at the paper's reference delay, per mass decade and over all masses; R^2 is
-    // sensitive to the few largest kicks, so "reproduced" is |ours - paper| <= 0.1.
-    if let Some(g) = grid.filter(|g| paper::is_table2_layout(&g.masses_msun, &g.delays_gyr)) {
+    Ok(rows)
+}
+
+/// Table 2: R^2 at the paper's reference delay, per mass decade and over all masses, from a
+/// flyby grid of `report::flyby_grid` in the table's layout (none otherwise); R^2 is sensitive
+/// to the few largest kicks, so "reproduced" is |ours - paper| <= 0.1.
+pub fn table2_rows(grid: &FlybyGridReport) -> Vec<ValidationRow> {
+    let (g, mut rows) = (grid, Vec::new());
+    if paper::is_table2_layout(&g.masses_msun, &g.delays_gyr) {
         let d = nearest(&g.delays_gyr, 0.025);
         for row in 0..paper::TABLE2_R2.len() {
             let (ours, name) = if row < g.r2_per_mass.len() {
@@ -348,8 +407,14 @@ pub fn validation_rows(
             });
         }
     }
-    // The Monte Carlo's verdict on the diffusion approximation at the last output time.
-    for run in mc.unwrap_or(&[]) {
+    rows
+}
+
+/// The Monte Carlo's verdict on the diffusion approximation at the last output time of each
+/// run of `report::figures::monte_carlo::mc_runs`.
+pub fn mc_rows(runs: &[McRun]) -> Vec<ValidationRow> {
+    let mut rows = Vec::new();
+    for run in runs {
         let s = &run.summary;
         let (Some(last), Some(t)) = (
             s.series.last(),
@@ -397,7 +462,7 @@ pub fn validation_rows(
             });
         }
     }
-    Ok(rows)
+    rows
 }
 
 /// The rows as a Markdown table.
@@ -421,8 +486,7 @@ pub fn validation_markdown(rows: &[ValidationRow]) -> String {
 
 /// Table `tab:r2_scores`, ours beside the paper's, as Markdown (rows: mass decades and all
 /// masses; columns: delays), or None if the grid does not have the table's layout.
-pub fn table2_markdown(g: &super::flyby::FlybyGridReport) -> Option<String> {
-    use super::paper;
+pub fn table2_markdown(g: &FlybyGridReport) -> Option<String> {
     if !paper::is_table2_layout(&g.masses_msun, &g.delays_gyr) {
         return None;
     }

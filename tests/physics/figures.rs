@@ -6,7 +6,8 @@
 
 use erasure::output::figures::figures;
 use erasure::output::plot::write;
-use erasure::report::figures::all::{FigureSizes, figure_data};
+use erasure::report::figures::all::{FigureData, FigureSizes, figure_data};
+use std::sync::{Mutex, OnceLock};
 
 const NAMES: [&str; 21] = [
     "fig_separatrix",
@@ -65,23 +66,33 @@ fn svg_texts(svg: &str) -> Vec<String> {
         .collect()
 }
 
+/// The figure data at [`tiny`] sizes over 2 Gyr, with the progress calls it made: computed
+/// once per test process, since it is most of this file's time and two tests read it (the
+/// figures, and the Table 2 rows and verdicts built from its grid and first run).
+fn tiny_data() -> &'static (FigureData, Vec<(String, usize, usize)>) {
+    static DATA: OnceLock<(FigureData, Vec<(String, usize, usize)>)> = OnceLock::new();
+    DATA.get_or_init(|| {
+        let base = erasure::scenario::load(None)
+            .unwrap()
+            .with_override("ensemble.duration_gyr", toml::Value::Float(2.0))
+            .unwrap();
+        let calls = Mutex::new(Vec::new());
+        let data = figure_data(&base, &tiny(), Some(2), &|label, i, n| {
+            calls.lock().unwrap().push((label.to_string(), i, n))
+        })
+        .unwrap();
+        (data, calls.into_inner().unwrap())
+    })
+}
+
 #[test]
 fn quick_figures_are_written_with_their_names_content_and_note() {
-    let base = erasure::scenario::load(None)
-        .unwrap()
-        .with_override("ensemble.duration_gyr", toml::Value::Float(2.0))
-        .unwrap();
-    let calls = std::sync::Mutex::new(Vec::new());
-    let all = figure_data(&base, &tiny(), Some(2), &|label, i, n| {
-        calls.lock().unwrap().push((label.to_string(), i, n))
-    })
-    .unwrap();
-    let (figures, runs) = (&figures(&all).unwrap(), &all.runs);
+    let (all, calls) = tiny_data();
+    let (figures, runs) = (&figures(all).unwrap(), &all.runs);
     // eight Monte Carlo runs of the requested size, then six more stages, each announced
     // once, in order
     assert_eq!(runs.len(), 8);
     assert!(runs.iter().all(|r| r.summary.stars == 100));
-    let calls = calls.into_inner().unwrap();
     assert_eq!(calls.len(), 14);
     assert!(
         calls
@@ -241,7 +252,7 @@ fn quick_figures_are_written_with_their_names_content_and_note() {
 /// alone; Table 1's rows, which do not depend on the density, stay the same.
 #[test]
 fn the_validation_table_is_built_from_computed_values() {
-    use erasure::report::validation::{validation_markdown, validation_rows};
+    use erasure::report::validation::{impact_integral_rows, validation_markdown, validation_rows};
     let base = erasure::scenario::load(None).unwrap();
     let dense = base
         .with_override("subhaloes.density_scale", toml::Value::Float(10.0))
@@ -276,7 +287,8 @@ fn the_validation_table_is_built_from_computed_values() {
             toml::Value::Float(420.0),
         )
         .unwrap();
-    let w = validation_rows(&wide, None, None).unwrap();
+    // the B rows alone: they need no analytic report, so the wide scenario costs no full table
+    let w = impact_integral_rows(&wide).unwrap();
     let bw: f64 = row(&w, bp).ours.parse().unwrap();
     assert!((bw - 27.150 - 2.0 * 2f64.ln()).abs() < 2e-3, "{bw}");
     assert!(row(&w, bp).verdict.starts_with("differs"));
@@ -292,24 +304,18 @@ fn the_validation_table_is_built_from_computed_values() {
 }
 
 /// The Table 2 rows and the Monte Carlo verdicts are built from the grid and the runs they are
-/// given: a tiny grid in the table's layout gives seven R^2 rows whose values are the grid's own,
-/// and a verdict flips when the prediction is moved outside the interval.
+/// given: a tiny grid in the table's layout (that of [`tiny_data`]) gives seven R^2 rows whose
+/// values are the grid's own, and a verdict of its first run flips when the prediction is moved
+/// outside the interval.
 #[test]
 fn table2_rows_and_verdicts_follow_their_inputs() {
     use erasure::report::validation::{
-        mc_verdict_summary, mc_verdicts, table2_markdown, validation_rows,
+        mc_verdict_summary, mc_verdicts, table2_markdown, table2_rows,
     };
-    let base = erasure::scenario::load(None).unwrap();
-    let mut s = base.clone();
-    for (k, v) in [
-        ("flyby.grid_impact_parameters", 3),
-        ("flyby.grid_speeds", 3),
-        ("flyby.grid_slow_angles", 1),
-    ] {
-        s = s.with_override(k, toml::Value::Integer(v)).unwrap();
-    }
-    let grid = erasure::report::flyby_grid(&s, &|| {}).unwrap();
-    let rows = validation_rows(&base, None, Some(&grid)).unwrap();
+    let (data, _) = tiny_data();
+    let grid = &data.flyby_grid;
+    assert_eq!((grid.impact_parameters, grid.subhalo_speeds), (3, 3));
+    let rows = table2_rows(grid);
     let r2: Vec<_> = rows
         .iter()
         .filter(|r| r.source == "tab:r2_scores")
@@ -323,22 +329,12 @@ fn table2_rows_and_verdicts_follow_their_inputs() {
     assert_eq!(r2[0].ours, format!("{:.3}", grid.r2_per_mass[0][d]));
     assert_eq!(r2[6].ours, format!("{:.3}", grid.r2_all_masses[d]));
     assert!(
-        table2_markdown(&grid)
+        table2_markdown(grid)
             .unwrap()
             .contains(&format!("{:.2}", grid.r2_all_masses[0]))
     );
 
-    let runs = erasure::report::figures::monte_carlo::mc_runs(
-        &base
-            .with_override("ensemble.duration_gyr", toml::Value::Float(1.0))
-            .unwrap(),
-        50,
-        &[("CDM", &[])],
-        Some(1),
-        &|_, _, _| {},
-    )
-    .unwrap();
-    let v = mc_verdicts(&runs, &[1.0]);
+    let v = mc_verdicts(&data.runs[..1], &[1.0]);
     assert_eq!(v.len(), 1);
     let mut moved = v[0].clone();
     moved.j_fp = Some(moved.ci68.1 + 0.1);

@@ -66,11 +66,14 @@ fn svg_texts(svg: &str) -> Vec<String> {
         .collect()
 }
 
+/// One call of the progress callback: (stage label, stage index, stage count).
+type Progress = (String, usize, usize);
+
 /// The figure data at [`tiny`] sizes over 2 Gyr, with the progress calls it made: computed
 /// once per test process, since it is most of this file's time and two tests read it (the
 /// figures, and the Table 2 rows and verdicts built from its grid and first run).
-fn tiny_data() -> &'static (FigureData, Vec<(String, usize, usize)>) {
-    static DATA: OnceLock<(FigureData, Vec<(String, usize, usize)>)> = OnceLock::new();
+fn tiny_data() -> &'static (FigureData, Vec<Progress>) {
+    static DATA: OnceLock<(FigureData, Vec<Progress>)> = OnceLock::new();
     DATA.get_or_init(|| {
         let base = erasure::scenario::load(None)
             .unwrap()

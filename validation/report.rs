@@ -1,8 +1,9 @@
 //! `cargo run --release --example report -- [--quick]`: writes `validation/REPORT.md` and
 //! `validation/figures/*.png` (every figure of `erasure figures`, PNG only). The tables are built
-//! by `report::validation` (`validation_rows`, `table2_markdown`, `mc_verdicts`) from the analytic
-//! reports, the flyby grid and the Monte Carlo runs of the figures (`report::figures::all`) (quick: `FigureSizes::quick`,
-//! about a minute of CPU on 2 cores; full: `FigureSizes::full`).
+//! by `report::validation` (`validation_rows`, `table2_markdown`, `mc_verdicts`) from the
+//! analytic reports, the flyby grid and the Monte Carlo runs of the figures
+//! (`report::figures::all`; quick: `FigureSizes::quick`, about a minute of CPU on 2 cores; full:
+//! `FigureSizes::full`).
 
 use erasure::report::figures::all::{FigureSizes, figure_data};
 use erasure::report::validation::{

@@ -10,20 +10,27 @@
 //!   the bars side by side, the tidal D_II;
 //! - [`flyby()`], [`flyby_grid`], [`flyby_map`] (module [`mod@flyby`]): test-particle flybys;
 //! - [`ferrers_fit()`] ([`ferrers_fit::FerrersFitReport`]): a Ferrers bar fitted to the analytic one;
+//! - [`bar`]: what both share about a bar (its resonance, the resonance block, names);
 //! - [`run`]: the Monte Carlo's setup and ensemble (its summary is `montecarlo::summary`);
 //! - [`scan`]: a product of overrides, one run per point, a summary row per point;
 //! - [`rare`]: the rare-event conditioning of a run (`[rare_events]`);
 //! - [`orbits`]: sampled flyby orbits and the resonant orbit for the orbit figures;
 //! - [`ensemble_views`]: per-star views of ensembles (kick-sum distribution, (theta, x) snapshots);
+//! - [`figures`]: every figure's data, by family, and the runs behind them (`figures::all`);
+//! - [`validation`]: the tables of `validation/REPORT.md` (the paper's numbers beside ours, the
+//!   Monte Carlo's verdicts);
+//! - [`format`]: numbers as text, for the reports and the writers of `output` alike;
 //! - [`paper`]: the paper's tables and constants with their sources.
 //!
 //! [`Scenario`]: crate::scenario::Scenario
 
 pub mod analytic;
+pub mod bar;
 pub mod ensemble_views;
 pub mod ferrers_fit;
 pub mod figures;
 pub mod flyby;
+pub mod format;
 pub mod kick_response;
 pub mod na;
 pub mod orbits;
@@ -31,6 +38,7 @@ pub mod paper;
 pub mod rare;
 pub mod run;
 pub mod scan;
+pub mod validation;
 pub mod variants;
 
 pub use analytic::analytic;

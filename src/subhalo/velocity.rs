@@ -29,7 +29,7 @@ pub struct RelativeVelocityLaw {
 /// and every weight the program integrates (f(u)/u, lambda f(u)/u, f(u)/u^3) is lighter in the
 /// tail than u f(u). So the cut changes no sum by more than ~1e-40 of it, far below f64
 /// rounding, while the range stays short enough for panels of width sigma/2. The test
-/// `speed_cut_neglects_less_than_its_stated_tail` (`montecarlo::tidal`) computes the tail.
+/// `speed_cut_neglects_less_than_its_stated_tail` (`diffusion::tidal`) computes the tail.
 pub const SPEED_CUT_SIGMAS: f64 = 14.0;
 
 /// Below v_*/sigma of this the flux-weighted CDF is integrated numerically: its closed form is a

@@ -1,378 +1,18 @@
-//! The data of the paper's analytic figures, as typed, serialisable results of pure
-//! functions of a [`Scenario`]: the plotting code (`output::figures`) only draws them.
-//!
-//! Figures whose curves are the analytic model's cumulative D_II, Delta, t_diff and
-//! Delta I_rms read [`AnalyticReport`]s of scenario variants (the scenario with overrides, e.g.
-//! `subhaloes.wdm_mass_kev = 3`), the same structs `erasure analytic --json` prints. The rest
-//! (pendulum contours, the mass function and radial distribution, rotation curves) are sampled
-//! here from the library's physics.
+//! The content of `validation/REPORT.md`: the paper's numbers and claims beside ours
+//! ([`validation_rows`]), Table 2 ([`table2_markdown`]), the Monte Carlo's verdicts on the
+//! diffusion approximation ([`mc_verdicts`]) and the rare-event table
+//! ([`rare_event_markdown`]), each computed from the reports it is given.
 
-use super::ReportError;
 use super::analytic::{AnalyticReport, analytic};
+use super::figures::monte_carlo::McRun;
+use super::figures::{FigureDataError, nearest, with_overrides};
+use super::flyby::FlybyGridReport;
+use super::paper;
+use super::variants::*;
 use crate::montecarlo::statistics::{Stat, stat_cell};
-use crate::montecarlo::summary::RunSummary;
-use crate::orbit::Potential;
-use crate::scenario::{Scenario, ScenarioError};
+use crate::scenario::Scenario;
 use crate::units;
-use nalgebra::Vector3;
 use serde::Serialize;
-use std::f64::consts::PI;
-
-/// One labelled curve (x, y), in the units its figure states.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Curve {
-    pub label: String,
-    pub x: Vec<f64>,
-    pub y: Vec<f64>,
-}
-
-impl Curve {
-    pub fn points(&self) -> Vec<(f64, f64)> {
-        self.x.iter().copied().zip(self.y.iter().copied()).collect()
-    }
-}
-
-/// Why figure data could not be computed.
-#[derive(Debug, thiserror::Error)]
-pub enum FigureDataError {
-    #[error(transparent)]
-    Report(#[from] ReportError),
-    #[error(transparent)]
-    Scenario(#[from] ScenarioError),
-}
-
-/// A scenario variant and its analytic report.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Variant {
-    pub label: String,
-    /// The overrides applied to the base scenario (`section.key`, TOML value as text).
-    pub overrides: Vec<(String, String)>,
-    pub report: AnalyticReport,
-}
-
-/// `base` with `overrides` applied in order.
-fn with_overrides(
-    base: &Scenario,
-    overrides: &[(&str, toml::Value)],
-) -> Result<Scenario, ScenarioError> {
-    let mut s = base.clone();
-    for (key, value) in overrides {
-        s = s.with_override(key, value.clone())?;
-    }
-    Ok(s)
-}
-
-/// The analytic reports of `base` with each set of overrides (label, [(key, TOML value)]).
-pub fn variants(
-    base: &Scenario,
-    sets: &[(&str, &[(&str, toml::Value)])],
-) -> Result<Vec<Variant>, FigureDataError> {
-    sets.iter()
-        .map(|(label, overrides)| {
-            let mut s = base.clone();
-            for (key, value) in overrides.iter() {
-                s = s.with_override(key, value.clone())?;
-            }
-            Ok(Variant {
-                label: label.to_string(),
-                overrides: overrides
-                    .iter()
-                    .map(|(k, v)| (k.to_string(), v.to_string()))
-                    .collect(),
-                report: analytic(&s)?,
-            })
-        })
-        .collect()
-}
-
-/// `fig:separatrix`: contours of H = |alpha| x^2/2 - epsilon cos(theta) in (theta, x), x in
-/// units of Delta I_half = sqrt(4 epsilon/|alpha|): the separatrix x = +-cos(theta/2), librating contours
-/// (H = -epsilon + f 2 epsilon, f < 1) and circulating ones (H > epsilon).
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct SeparatrixFigure {
-    pub half_width_kpc_km_s: f64,
-    pub libration_period_gyr: f64,
-    pub separatrix: Vec<Curve>,
-    pub librating: Vec<Curve>,
-    pub circulating: Vec<Curve>,
-}
-
-pub fn separatrix(s: &Scenario) -> Result<SeparatrixFigure, FigureDataError> {
-    let res = s.resonance().map_err(ReportError::from)?;
-    let p = res.pendulum();
-    let hw = p.half_width();
-    let n = 721;
-    let thetas: Vec<f64> = (0..n)
-        .map(|i| -PI + 2.0 * PI * i as f64 / (n - 1) as f64)
-        .collect();
-    // x(theta) at energy h, in units of the half-width: x^2 = 2 (h + eps cos theta)/|alpha|
-    let branch = |h: f64, sign: f64, label: &str| -> Curve {
-        let (mut x, mut y) = (Vec::new(), Vec::new());
-        for &t in &thetas {
-            let x2 = 2.0 * (h + p.epsilon * t.cos()) / p.stiffness;
-            if x2 >= 0.0 {
-                x.push(t);
-                y.push(sign * x2.sqrt() / hw);
-            }
-        }
-        Curve {
-            label: label.into(),
-            x,
-            y,
-        }
-    };
-    let eps = p.epsilon;
-    let mut librating = Vec::new();
-    for f in [0.15, 0.5, 0.85] {
-        let h = -eps + f * 2.0 * eps;
-        // a closed contour: the upper branch then the lower one back
-        let up = branch(h, 1.0, "");
-        let down = branch(h, -1.0, "");
-        let mut x = up.x.clone();
-        let mut y = up.y.clone();
-        x.extend(down.x.iter().rev());
-        y.extend(down.y.iter().rev());
-        if let (Some(&x0), Some(&y0)) = (x.first(), y.first()) {
-            x.push(x0);
-            y.push(y0);
-        }
-        librating.push(Curve {
-            label: format!("librating, H = {:.2} epsilon", h / eps),
-            x,
-            y,
-        });
-    }
-    let circulating = [1.6, 3.0]
-        .iter()
-        .flat_map(|&f| {
-            let h = f * eps;
-            [
-                branch(h, 1.0, &format!("circulating, H = {f:.1} epsilon")),
-                branch(h, -1.0, ""),
-            ]
-        })
-        .collect();
-    Ok(SeparatrixFigure {
-        half_width_kpc_km_s: hw,
-        libration_period_gyr: units::to_gyr(res.libration_period()),
-        separatrix: vec![
-            branch(eps, 1.0, "separatrix (H = epsilon)"),
-            branch(eps, -1.0, ""),
-        ],
-        librating,
-        circulating,
-    })
-}
-
-/// `fig:dm_properties`: dN/dlog10 M (M dN/dM ln 10, per dex) for each variant's mass function,
-/// and P(r) (kpc^-3) for both normalisation volumes, with r_CR.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct PopulationFigure {
-    pub mass_functions: Vec<Curve>,
-    pub radial: Vec<Curve>,
-    pub corotation_radius_kpc: f64,
-}
-
-pub fn population(
-    base: &Scenario,
-    sets: &[(&str, &[(&str, toml::Value)])],
-) -> Result<PopulationFigure, FigureDataError> {
-    let masses: Vec<f64> = (0..=100)
-        .map(|i| 10f64.powf(5.0 + 5.0 * i as f64 / 100.0))
-        .collect();
-    let mut mass_functions = Vec::new();
-    for (label, overrides) in sets {
-        let mut s = base.clone();
-        for (key, value) in overrides.iter() {
-            s = s.with_override(key, value.clone())?;
-        }
-        let mf = s.population().mass_function;
-        let xs: Vec<f64> = masses
-            .iter()
-            .copied()
-            .filter(|&m| (mf.mass_min..=mf.mass_max).contains(&m))
-            .collect();
-        mass_functions.push(Curve {
-            label: label.to_string(),
-            y: xs
-                .iter()
-                .map(|&m| m * mf.density(m) * std::f64::consts::LN_10)
-                .collect(),
-            x: xs,
-        });
-    }
-    let radii: Vec<f64> = (0..=120)
-        .map(|i| 10f64.powf(-0.5 + 3.0 * i as f64 / 120.0))
-        .collect();
-    let mut radial = Vec::new();
-    for (label, norm) in [
-        ("P(r), normalised within r200 (ours)", "within_r200"),
-        ("P(r), normalised over all space", "all_space"),
-    ] {
-        let s = base.with_override(
-            "subhaloes.radial_normalisation",
-            toml::Value::String(norm.into()),
-        )?;
-        let p = s.population().radial;
-        let xs: Vec<f64> = radii
-            .iter()
-            .copied()
-            .filter(|&r| p.density(r) > 0.0)
-            .collect();
-        radial.push(Curve {
-            label: label.into(),
-            y: xs.iter().map(|&r| p.density(r)).collect(),
-            x: xs,
-        });
-    }
-    let res = base.resonance().map_err(ReportError::from)?;
-    Ok(PopulationFigure {
-        mass_functions,
-        radial,
-        corotation_radius_kpc: res.radius,
-    })
-}
-
-/// `fig:potential_vcirc`: the rotation-curve contribution sqrt(|x dPhi/dx|) (signed: negative
-/// where the component pushes outwards) along the bar's major axis (x, 0, 0) at t = 0, km/s, for
-/// the halo, the analytic bar, the Ferrers bar, and halo + each bar.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct RotationCurveFigure {
-    pub curves: Vec<Curve>,
-    pub corotation_radius_kpc: f64,
-}
-
-pub fn rotation_curves(s: &Scenario) -> Result<RotationCurveFigure, FigureDataError> {
-    let analytic = s.with_override("bar.model", toml::Value::String("analytic".into()))?;
-    let ferrers = s.with_override("bar.model", toml::Value::String("ferrers".into()))?;
-    let host_a = analytic.host_galaxy().map_err(ReportError::from)?;
-    let host_f = ferrers.host_galaxy().map_err(ReportError::from)?;
-    let radii: Vec<f64> = (1..=240).map(|i| 0.05 * i as f64).collect();
-    let signed = |p: &dyn Potential, r: f64| -> f64 {
-        let a = p.acceleration(&Vector3::new(r, 0.0, 0.0), 0.0);
-        let v2 = -r * a.x;
-        v2.signum() * v2.abs().sqrt()
-    };
-    let curve = |label: &str, p: &dyn Potential| Curve {
-        label: label.into(),
-        x: radii.clone(),
-        y: radii.iter().map(|&r| signed(p, r)).collect(),
-    };
-    Ok(RotationCurveFigure {
-        curves: vec![
-            curve("cored logarithmic halo", &host_a.halo),
-            curve(
-                &format!("analytic bar (A = {})", s.bar.strength),
-                &host_a.bar,
-            ),
-            curve("Ferrers bar (authors')", &host_f.bar),
-            curve("halo + analytic bar", &host_a),
-            curve("halo + Ferrers bar", &host_f),
-        ],
-        corotation_radius_kpc: s.halo().v0 / s.bar.pattern_speed,
-    })
-}
-
-/// One Monte Carlo run of a scenario variant for the `fig_mc_*` figures: its label, the overrides
-/// that made it (`section.key`, TOML value as text) and its [`RunSummary`] (the same reduction
-/// `erasure run` writes), with the wall time it took.
-#[derive(Clone, Debug)]
-pub struct McRun {
-    pub label: String,
-    pub overrides: Vec<(String, String)>,
-    pub summary: RunSummary,
-    pub wall_seconds: f64,
-}
-
-/// The Monte Carlo runs of `base` with `stars` stars and each set of overrides, by
-/// `report::run::run_scenario` (the scenario's sampler: hybrid by default). `progress(label, i,
-/// n)` is called before run i of n; `threads` as for `erasure run`.
-pub fn mc_runs(
-    base: &Scenario,
-    stars: u64,
-    sets: &[(&str, &[(&str, toml::Value)])],
-    threads: Option<usize>,
-    progress: &dyn Fn(&str, usize, usize),
-) -> Result<Vec<McRun>, FigureDataError> {
-    let base = base.with_override("ensemble.stars", toml::Value::Integer(stars as i64))?;
-    let mut runs = Vec::with_capacity(sets.len());
-    for (i, (label, overrides)) in sets.iter().enumerate() {
-        progress(label, i, sets.len());
-        let mut s = base.clone();
-        for (key, value) in overrides.iter() {
-            s = s.with_override(key, value.clone())?;
-        }
-        let started = std::time::Instant::now();
-        let setup = super::run::setup(&s)?;
-        let out = super::run::run_scenario(&setup, threads, false, &|| {})?;
-        runs.push(McRun {
-            label: label.to_string(),
-            overrides: overrides
-                .iter()
-                .map(|(k, v)| (k.to_string(), v.to_string()))
-                .collect(),
-            summary: out.summary,
-            wall_seconds: started.elapsed().as_secs_f64(),
-        });
-    }
-    Ok(runs)
-}
-
-/// One adiabatic fit R = (1 + (omega b/u)^2)^(-gamma) of the shipped table, as it records it.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct ShippedFit {
-    /// "inertial" or "galactic_centre".
-    pub frame: String,
-    /// "orbital" or "epicyclic".
-    pub frequency: String,
-    pub omega_km_s_kpc: f64,
-    pub gamma: f64,
-    pub gamma_error: f64,
-    pub chi2_per_dof: f64,
-}
-
-/// `fig_kick_response`: the shipped kick-response table (`data/kick_response_fiducial.json`,
-/// `ResponseTable::shipped`) and the adiabatic fits it records (read from the same JSON; nothing
-/// is refitted here).
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct KickResponseFigure {
-    pub table: crate::subhalo::response::ResponseTable,
-    pub fits: Vec<ShippedFit>,
-}
-
-pub fn kick_response_shipped() -> Result<KickResponseFigure, FigureDataError> {
-    use crate::subhalo::response::{ResponseTable, SHIPPED_JSON};
-    let invalid = |m: String| FigureDataError::Report(ReportError::Invalid(m));
-    let table = ResponseTable::shipped().map_err(|e| invalid(e.to_string()))?;
-    let json: serde_json::Value =
-        serde_json::from_str(SHIPPED_JSON).map_err(|e| invalid(e.to_string()))?;
-    let mut fits = Vec::new();
-    for frame in ["inertial", "galactic_centre"] {
-        let list = json[frame]["adiabatic_fits"].as_array().ok_or_else(|| {
-            invalid(format!(
-                "data/kick_response_fiducial.json: {frame}.adiabatic_fits missing"
-            ))
-        })?;
-        for f in list {
-            let num = |k: &str| {
-                f[k].as_f64().ok_or_else(|| {
-                    invalid(format!(
-                        "data/kick_response_fiducial.json: {frame}.adiabatic_fits.{k} missing"
-                    ))
-                })
-            };
-            fits.push(ShippedFit {
-                frame: frame.into(),
-                frequency: f["frequency"].as_str().unwrap_or("?").into(),
-                omega_km_s_kpc: num("omega_km_s_kpc")?,
-                gamma: num("gamma")?,
-                gamma_error: num("gamma_error")?,
-                chi2_per_dof: num("chi2_per_dof")?,
-            });
-        }
-    }
-    Ok(KickResponseFigure { table, fits })
-}
 
 /// One row of `validation/REPORT.md`: a number or claim of the paper beside ours, computed.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -413,15 +53,32 @@ fn mass_text(m: Option<f64>) -> String {
 pub fn validation_rows(
     base: &Scenario,
     mc: Option<&[McRun]>,
-    grid: Option<&super::flyby::FlybyGridReport>,
+    grid: Option<&FlybyGridReport>,
 ) -> Result<Vec<ValidationRow>, FigureDataError> {
-    use super::paper;
-    use super::variants::*;
-    let with = |sets: &[(&str, toml::Value)]| -> Result<AnalyticReport, FigureDataError> {
-        Ok(analytic(&with_overrides(base, sets)?)?)
-    };
+    let ours = analytic(base)?;
+    let printed = report_with(base, &printed_bar_overrides())?;
+    let mut rows = table1_rows(base)?;
+    rows.extend(erasure_rows(base, &ours, &printed)?);
+    rows.extend(dark_matter_rows(base, &ours)?);
+    rows.extend(impact_integral_rows(base)?);
+    rows.extend(calibrated_rows(base)?);
+    rows.extend(grid.map_or_else(Vec::new, table2_rows));
+    rows.extend(mc_rows(mc.unwrap_or(&[])));
+    Ok(rows)
+}
+
+/// The analytic report of `base` with `sets` applied.
+fn report_with(
+    base: &Scenario,
+    sets: &[(&str, toml::Value)],
+) -> Result<AnalyticReport, FigureDataError> {
+    Ok(analytic(&with_overrides(base, sets)?)?)
+}
+
+/// Table 1: printed to two decimals, so "reproduced" within half the last digit.
+fn table1_rows(base: &Scenario) -> Result<Vec<ValidationRow>, FigureDataError> {
+    let with = |sets: &[(&str, toml::Value)]| report_with(base, sets);
     let mut rows = Vec::new();
-    // Table 1: printed to two decimals, so "reproduced" within half the last digit.
     for (omega, printed) in paper::TABLE1_HALF_WIDTH_RATIOS {
         let r = with(&pattern_speed_overrides(omega))?;
         for (k, (name, _)) in paper::TABLE1_RESONANCES.iter().enumerate() {
@@ -445,16 +102,26 @@ pub fn validation_rows(
             });
         }
     }
-    let ours = analytic(base)?;
-    let printed = with(&printed_bar_overrides())?;
+    Ok(rows)
+}
+
+/// The erasure mass and its scalings, for our bar (`ours`: the analytic report of `base`) and
+/// the bar as printed (`printed`).
+fn erasure_rows(
+    base: &Scenario,
+    ours: &AnalyticReport,
+    printed: &AnalyticReport,
+) -> Result<Vec<ValidationRow>, FigureDataError> {
+    let with = |sets: &[(&str, toml::Value)]| report_with(base, sets);
+    let mut rows = Vec::new();
     // The headline: erased by the population above ~1e8 M_sun (sec:conclusions, fig:timescale).
     for (label, r, why) in [
         (
             "bar normalised at co-rotation (ours, docs/design.md)",
-            &ours,
+            ours,
             "differs: with the bar normalised at co-rotation (docs/design.md, bar normalisation) Delta I_half is wide and t_diff long",
         ),
-        ("bar as printed (paper's formula)", &printed, ""),
+        ("bar as printed (paper's formula)", printed, ""),
     ] {
         let m = r.erasure_mass_msun;
         let reproduced = m.is_some_and(|m| (3e7..=3e8).contains(&m));
@@ -474,7 +141,7 @@ pub fn validation_rows(
         });
     }
     // Below 1e7 M_sun the resonance is insensitive: t_diff(<1e7) > bar age.
-    for (label, r) in [("ours", &ours), ("bar as printed", &printed)] {
+    for (label, r) in [("ours", ours), ("bar as printed", printed)] {
         if let Some(p) = cumulative_at(r, 1e7) {
             let t = p.t_diff_gyr.unwrap_or(f64::INFINITY);
             rows.push(ValidationRow {
@@ -511,10 +178,21 @@ pub fn validation_rows(
             });
         }
     }
+    Ok(rows)
+}
+
+/// WDM and the Hernquist profile against CDM with Plummer subhaloes (`ours`: the analytic
+/// report of `base`).
+fn dark_matter_rows(
+    base: &Scenario,
+    ours: &AnalyticReport,
+) -> Result<Vec<ValidationRow>, FigureDataError> {
+    let with = |sets: &[(&str, toml::Value)]| report_with(base, sets);
+    let mut rows = Vec::new();
     // WDM reduces D_II below ~1e8 M_sun (sec:conclusions).
     for kev in VALIDATION_WDM_KEV {
         let r = with(&wdm_overrides(kev))?;
-        if let (Some(w), Some(c)) = (cumulative_at(&r, 1e8), cumulative_at(&ours, 1e8)) {
+        if let (Some(w), Some(c)) = (cumulative_at(&r, 1e8), cumulative_at(ours, 1e8)) {
             let q = w.d_ii_kpc2_km2_s2_per_gyr / c.d_ii_kpc2_km2_s2_per_gyr;
             rows.push(ValidationRow {
                 quantity: format!("D_II(<1e8 M_sun), WDM {kev} keV / CDM"),
@@ -547,9 +225,15 @@ pub fn validation_rows(
             },
         });
     }
-    // B_P and B_H: the b_max >> r_s limit of B(M) + ln M at 1e8 M_sun, with the scenario's b_max
-    // and r_s(M) (Plummer, r_8 = 1.62 kpc) and with r_8 = 1.05 kpc (the paper's Appendix A);
-    // printed to two decimals.
+    Ok(rows)
+}
+
+/// B_P and B_H: the b_max >> r_s limit of B(M) + ln M at 1e8 M_sun, with the scenario's b_max
+/// and r_s(M) (Plummer, r_8 = 1.62 kpc) and with r_8 = 1.05 kpc (the paper's Appendix A),
+/// printed to two decimals; and the full integrals at finite b_max beside them. No analytic
+/// report is needed: these rows are quick to compute alone.
+pub fn impact_integral_rows(base: &Scenario) -> Result<Vec<ValidationRow>, FigureDataError> {
+    let mut rows = Vec::new();
     let b_max = base.population().max_impact_parameter;
     let b_of = |s: &Scenario, exact: bool| {
         let p = s.population().profile;
@@ -612,9 +296,15 @@ pub fn validation_rows(
             },
         });
     }
-    // What the calibrated kicks change: D_II(<M_max), t_diff and the erasure mass with each
-    // encounter's mean-square kick scaled by the response measured from orbits (the shipped
-    // table), against the impulse (the paper).
+    Ok(rows)
+}
+
+/// What the calibrated kicks change: D_II(<M_max), t_diff and the erasure mass with each
+/// encounter's mean-square kick scaled by the response measured from orbits (the shipped
+/// table), against the impulse (the paper).
+fn calibrated_rows(base: &Scenario) -> Result<Vec<ValidationRow>, FigureDataError> {
+    let with = |sets: &[(&str, toml::Value)]| report_with(base, sets);
+    let mut rows = Vec::new();
     for (label, printed) in [("ours", false), ("bar as printed", true)] {
         let imp = with(&with_printed_bar(Vec::new(), printed))?;
         let cal = with(&with_printed_bar(calibrated_overrides(), printed))?;
@@ -678,9 +368,15 @@ pub fn validation_rows(
             },
         });
     }
-    // Table 2: R^2 at the paper's reference delay, per mass decade and over all masses; R^2 is
-    // sensitive to the few largest kicks, so "reproduced" is |ours - paper| <= 0.1.
-    if let Some(g) = grid.filter(|g| paper::is_table2_layout(&g.masses_msun, &g.delays_gyr)) {
+    Ok(rows)
+}
+
+/// Table 2: R^2 at the paper's reference delay, per mass decade and over all masses, from a
+/// flyby grid of `report::flyby_grid` in the table's layout (none otherwise); R^2 is sensitive
+/// to the few largest kicks, so "reproduced" is |ours - paper| <= 0.1.
+pub fn table2_rows(grid: &FlybyGridReport) -> Vec<ValidationRow> {
+    let (g, mut rows) = (grid, Vec::new());
+    if paper::is_table2_layout(&g.masses_msun, &g.delays_gyr) {
         let d = nearest(&g.delays_gyr, 0.025);
         for row in 0..paper::TABLE2_R2.len() {
             let (ours, name) = if row < g.r2_per_mass.len() {
@@ -711,8 +407,14 @@ pub fn validation_rows(
             });
         }
     }
-    // The Monte Carlo's verdict on the diffusion approximation at the last output time.
-    for run in mc.unwrap_or(&[]) {
+    rows
+}
+
+/// The Monte Carlo's verdict on the diffusion approximation at the last output time of each
+/// run of `report::figures::monte_carlo::mc_runs`.
+pub fn mc_rows(runs: &[McRun]) -> Vec<ValidationRow> {
+    let mut rows = Vec::new();
+    for run in runs {
         let s = &run.summary;
         let (Some(last), Some(t)) = (
             s.series.last(),
@@ -760,7 +462,7 @@ pub fn validation_rows(
             });
         }
     }
-    Ok(rows)
+    rows
 }
 
 /// The rows as a Markdown table.
@@ -782,73 +484,9 @@ pub fn validation_markdown(rows: &[ValidationRow]) -> String {
     out
 }
 
-/// `fig:comparison_slow`: per mass of a flyby grid, the normalised difference between the
-/// impulse prediction and the simulated change of L_z at one delay,
-/// (|Delta L_z^imp| - |Delta L_z^sim|) / (|Delta L_z^imp| + |Delta L_z^sim|), in [-1, 1]:
-/// positive (red in the paper) where the toy model overestimates the kick, negative (blue) where
-/// it underestimates it; None where both vanish (b = 0). Means over the slow angles, as in the
-/// grid's R^2.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct ComparisonFigure {
-    pub geometry: &'static str,
-    pub delay_gyr: f64,
-    pub masses_msun: Vec<f64>,
-    pub impact_parameters_kpc: Vec<f64>,
-    pub subhalo_speeds_km_s: Vec<f64>,
-    /// |u| per speed at the first mass and impact parameter (km/s): for vertical encounters
-    /// sqrt(|w|^2 + v_*^2).
-    pub relative_speeds_km_s: Vec<f64>,
-    /// `difference[mass][b][w]`.
-    pub difference: Vec<Vec<Vec<Option<f64>>>>,
-    /// The grid's R^2 per mass at this delay.
-    pub r2_per_mass: Vec<f64>,
-    pub slow_angles: usize,
-}
-
-/// The comparison maps of a flyby grid at the delay nearest `delay_gyr`.
-pub fn comparison_maps(g: &super::flyby::FlybyGridReport, delay_gyr: f64) -> ComparisonFigure {
-    let d = nearest(&g.delays_gyr, delay_gyr);
-    let (nb, nw) = (g.impact_parameters_kpc.len(), g.subhalo_speeds_km_s.len());
-    let difference = (0..g.masses_msun.len())
-        .map(|m| {
-            (0..nb)
-                .map(|b| {
-                    (0..nw)
-                        .map(|w| {
-                            let p = &g.points[(m * nb + b) * nw + w];
-                            let (imp, sim) = (p.delta_lz_impulse.abs(), p.delta_lz_sim[d].abs());
-                            let sum = imp + sim;
-                            (sum > 0.0 && sum.is_finite()).then(|| (imp - sim) / sum)
-                        })
-                        .collect()
-                })
-                .collect()
-        })
-        .collect();
-    ComparisonFigure {
-        geometry: g.geometry,
-        delay_gyr: g.delays_gyr[d],
-        masses_msun: g.masses_msun.clone(),
-        impact_parameters_kpc: g.impact_parameters_kpc.clone(),
-        subhalo_speeds_km_s: g.subhalo_speeds_km_s.clone(),
-        relative_speeds_km_s: (0..nw).map(|w| g.points[w].relative_speed).collect(),
-        difference,
-        r2_per_mass: g.r2_per_mass.iter().map(|r| r[d]).collect(),
-        slow_angles: g.slow_angles,
-    }
-}
-
-/// Index of the value of `xs` nearest `x`.
-fn nearest(xs: &[f64], x: f64) -> usize {
-    (0..xs.len())
-        .min_by(|&a, &b| (xs[a] - x).abs().total_cmp(&(xs[b] - x).abs()))
-        .unwrap_or(0)
-}
-
 /// Table `tab:r2_scores`, ours beside the paper's, as Markdown (rows: mass decades and all
 /// masses; columns: delays), or None if the grid does not have the table's layout.
-pub fn table2_markdown(g: &super::flyby::FlybyGridReport) -> Option<String> {
-    use super::paper;
+pub fn table2_markdown(g: &FlybyGridReport) -> Option<String> {
     if !paper::is_table2_layout(&g.masses_msun, &g.delays_gyr) {
         return None;
     }
@@ -1005,99 +643,6 @@ pub fn mc_verdict_summary(v: &[McVerdict]) -> Vec<String> {
         ));
     }
     lines
-}
-
-/// The rare-event scenario shipped with the program (`scenarios/rare_events.toml`): the class
-/// (M >= 1e9 M_sun within 5 kpc) and the hybrid's `weak_kick_limit` that holds it.
-pub const RARE_EVENTS_TOML: &str = include_str!("../../scenarios/rare_events.toml");
-
-/// The rare-event run behind `fig_mc_rare_events`: the overrides that made it from the base
-/// scenario (besides `ensemble.stars`), and the [`RareEventsReport`](super::rare::RareEventsReport) `erasure run` prints
-/// for it (the same function), with the wall time of the ordinary and the conditioned runs.
-#[derive(Clone, Debug)]
-pub struct RareEventRun {
-    pub overrides: Vec<(String, String)>,
-    pub report: super::rare::RareEventsReport,
-    pub wall_seconds: f64,
-}
-
-/// The overrides that give `base` the `[rare_events]` section and the `[ensemble]
-/// weak_kick_limit` of [`RARE_EVENTS_TOML`]; none when `base` has its own section (its class and
-/// sampler are then used as they are).
-pub fn rare_event_overrides(
-    base: &Scenario,
-) -> Result<Vec<(String, toml::Value)>, FigureDataError> {
-    if base.rare_events.is_some() {
-        return Ok(Vec::new());
-    }
-    let bad = |message: String| {
-        FigureDataError::Scenario(ScenarioError::Parse {
-            file: "scenarios/rare_events.toml (embedded)".into(),
-            message,
-        })
-    };
-    let table: toml::Table = RARE_EVENTS_TOML
-        .parse()
-        .map_err(|e: toml::de::Error| bad(e.to_string()))?;
-    let section = |name: &str| {
-        table
-            .get(name)
-            .and_then(toml::Value::as_table)
-            .ok_or_else(|| bad(format!("no [{name}] section")))
-    };
-    let mut out = Vec::new();
-    // the file's limit where it is lower than the base's hybrid one (nothing with the exact
-    // sampler, which draws every encounter one by one)
-    if let (Some(limit), crate::montecarlo::hybrid::SamplerChoice::Hybrid { weak_kick_limit }) = (
-        section("ensemble")?
-            .get("weak_kick_limit")
-            .and_then(toml::Value::as_float),
-        base.ensemble.sampler,
-    ) && limit < weak_kick_limit
-    {
-        out.push((
-            "ensemble.weak_kick_limit".to_string(),
-            toml::Value::Float(limit),
-        ));
-    }
-    for (key, value) in section("rare_events")? {
-        out.push((format!("rare_events.{key}"), value.clone()));
-    }
-    Ok(out)
-}
-
-/// The rare-event run of `base` (with [`rare_event_overrides`]) at `stars` stars per conditioned
-/// ensemble and in the unconditioned run: `report::run::run_scenario`, then
-/// `report::rare::rare_events`, as `erasure run` does.
-pub fn rare_event_run(
-    base: &Scenario,
-    stars: u64,
-    threads: Option<usize>,
-) -> Result<RareEventRun, FigureDataError> {
-    let overrides = rare_event_overrides(base)?;
-    let mut all = overrides.clone();
-    all.push((
-        "ensemble.stars".to_string(),
-        toml::Value::Integer(stars as i64),
-    ));
-    let s = base.with_overrides(&all)?;
-    let Some(config) = &s.rare_events else {
-        return Err(FigureDataError::Report(ReportError::Invalid(
-            "the rare-event run has no [rare_events] section".into(),
-        )));
-    };
-    let started = std::time::Instant::now();
-    let setup = super::run::setup(&s)?;
-    let out = super::run::run_scenario(&setup, threads, false, &|| {})?;
-    let report = super::rare::rare_events(&setup, config, &out.summary, threads, &|| {})?;
-    Ok(RareEventRun {
-        overrides: overrides
-            .iter()
-            .map(|(k, v)| (k.clone(), v.to_string()))
-            .collect(),
-        report,
-        wall_seconds: started.elapsed().as_secs_f64(),
-    })
 }
 
 /// The rare-event run as Markdown: the class, lambda T and the truncation bound, then per k the

@@ -8,6 +8,7 @@ mod finite;
 mod flyby_frames;
 mod impact_bands;
 mod kick_response;
+mod layering;
 mod montecarlo_diffusion;
 mod montecarlo_dynamics;
 mod montecarlo_hybrid;

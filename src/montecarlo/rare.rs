@@ -32,7 +32,7 @@
 //!
 //! With the hybrid sampler the thinning is applied to its strong encounters, which is exact only
 //! if every class encounter is strong, b < b*(M, u) (else the weak Gaussian sums would still hold
-//! class encounters). b*(M, u) is non-decreasing in M and non-increasing in u (`hybrid.rs`), and
+//! class encounters). b*(M, u) is non-decreasing in M and non-increasing in u (`montecarlo::hybrid`), and
 //! the hybrid samples strong encounters up to u_top = v_* + 12 sigma (it drops the rest, a
 //! fraction below 1e-31), so the condition is b*(mass_min, u_top) >= b_max,C
 //! ([`strong_set_radius`]); the scenario refuses a class that fails it, naming `[rare_events]`

@@ -23,7 +23,7 @@
 //! pair of walls x = +-Delta I_half, used only for bookkeeping (escape = first |x| > Delta I_half).
 //! Free mode takes one step per output interval, except with a sampler that has a weak part.
 //!
-//! With a weak part (the hybrid sampler, `hybrid.rs`), free mode is stepped like pendulum mode,
+//! With a weak part (the hybrid sampler, `montecarlo::hybrid`), free mode is stepped like pendulum mode,
 //! and within a step each stretch between consecutive kicks (and the last one, up to the step's
 //! end) first receives the weak Gaussian sums: 3'. before each event's draws, the weak draws of
 //! the stretch ending at it (`EncounterSampler::add_weak_sums`: one normal per mass bin), then,

@@ -172,7 +172,7 @@ impl ExactSampler {
     /// Steps 3-4 of the draw order and the kick, for given M (M_sun) and u (km/s): the direction
     /// of u, the impact point uniform on the disc of radius `b_max` (kpc) perpendicular to u,
     /// and Delta I. The exact sampler calls it with the population's b_max; the hybrid sampler
-    /// (`hybrid.rs`) with b*(M, u), so that both compute a kick by the same code.
+    /// (`montecarlo::hybrid`) with b*(M, u), so that both compute a kick by the same code.
     #[inline]
     pub fn kick_on_disc<R: Rng + ?Sized>(
         &self,

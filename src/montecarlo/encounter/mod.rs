@@ -17,7 +17,7 @@
 //!    azimuth of step 3 is not drawn: one disc point per encounter, not two).
 //!
 //! Steps 3-4 and the kick are also [`ExactSampler::kick_on_disc`], which the hybrid sampler
-//! (`hybrid.rs`) calls with its own disc radius b*(M, u): the same laws and the same kick
+//! (`montecarlo::hybrid`) calls with its own disc radius b*(M, u): the same laws and the same kick
 //! formulae, but its draws keep the inversions below (the hybrid's runs keep their bits, and
 //! its cost is in its steps, not its few strong encounters).
 //!

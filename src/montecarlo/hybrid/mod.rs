@@ -16,7 +16,8 @@
 //!   (Plummer, closed form b = (1 + sqrt(1 - 4 r_s^2 c^2))/(2c); Hernquist, bisection on the
 //!   decreasing tail, keeping the upper end of the bracket), capped at b_max.
 //! - tidal: Delta I = (K M/u) [g(b_vec) - g(c_perp)] . e_phi with g(v) = h(|v|) v_hat and
-//!   c_perp = b_vec + d, |d| <= r (the centre's impact vector, `encounter.rs`). Two bounds hold:
+//!   c_perp = b_vec + d, |d| <= r (the centre's impact vector,
+//!   `subhalo::impulse::centre_impact_vector`). Two bounds hold:
 //!   (i) |g(b_vec) - g(c_perp)| <= h(b) + h_env(b - r), h_env(x) = sup_{y >= x} h(y), because
 //!   |c_perp| >= b - r; (ii) for b > r the segment from b_vec to c_perp stays in |v| >= b - r,
 //!   so |g(b_vec) - g(c_perp)| <= r sup_{|v| >= b - r} ||Dg(v)||. Dg = h'(rho) v_hat v_hat^T +
@@ -61,7 +62,7 @@
 //! Draw order of one proposal (after the waiting time `Exp1`, as in `star.rs`): U (cell, by
 //! binary search of the cumulative weights), the mass draws of `MassSampler` for the cell, U (u
 //! on the cell), U (accept); if accepted, the direction and impact-point draws of
-//! `encounter.rs` (steps 3-4, by [`ExactSampler::kick_on_disc`] on the disc of radius b*(M, u)).
+//! `montecarlo::encounter` (steps 3-4, by [`ExactSampler::kick_on_disc`] on the disc of radius b*(M, u)).
 //!
 //! # The weak part
 //! Over an interval dt, per mass decade d, one `StandardNormal` (rand_distr ziggurat) z_d gives the

@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 use std::f64::consts::PI;
 
 /// The tidal kick shape F(b) . e_phi = [g(b) - g(b + d)] . e_phi in the plane perpendicular to
-/// u_hat (coordinates in the basis of `perpendicular_basis`), as in `tidal.rs`.
+/// u_hat (coordinates in the basis of `math::geometry::perpendicular_basis`; the shape itself is `subhalo::impulse::TidalPlane`).
 pub(super) struct TidalGeometry<'a> {
     plane: TidalPlane<'a>,
     r_s: f64,

@@ -224,7 +224,7 @@ fn hybrid_equals_exact_fixed_centre_free() {
 }
 
 #[test]
-fn hybrid_equals_exact_tidal() {
+fn hybrid_equals_exact_tidal_pendulum() {
     check(
         &ensemble_case(
             KickFrame::GalacticCentre,
@@ -234,6 +234,10 @@ fn hybrid_equals_exact_tidal() {
         ),
         "tidal, pendulum, seed 4",
     );
+}
+
+#[test]
+fn hybrid_equals_exact_tidal_free() {
     // The tidal control has less power than the fixed-centre ones: at 5000 stars its largest
     // |z| was 3.4-4.5 over five seeds (the escaped fractions at the first and last times, of
     // opposite signs), below k = 5. Four times the stars doubles the expected z (~7-9).

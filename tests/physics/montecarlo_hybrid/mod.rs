@@ -54,7 +54,7 @@ const P_MIN: f64 = 1e-6;
 /// Stars per ensemble run (exact and hybrid alike): with escaped fractions p ~ 0.1-0.4 the
 /// two-proportion standard error is sqrt(2 p (1 - p) / 5000) = 0.006-0.010, so k = 5 resolves
 /// differences of 0.03-0.05; the bad setting differs by more (measured: z = 6-8 with fixed-centre
-/// kicks; the tidal control runs with 4 x STARS, see `hybrid_equals_exact_tidal`).
+/// kicks; the tidal control runs with 4 x STARS, see `hybrid_equals_exact_tidal_free`).
 const STARS: u64 = 5000;
 
 fn fiducial() -> (Resonance, SubhaloPopulation) {

@@ -23,6 +23,7 @@
 
 pub mod calibrated;
 pub mod impact_bands;
+pub mod integrand_sampler;
 pub mod tidal;
 
 use crate::resonance::Resonance;

@@ -333,6 +333,20 @@ pub struct Draw {
     pub phase: f64,
 }
 
+/// One encounter's draws from `rng` at Fisher concentration `xi` (module docs: the direction,
+/// then the impact azimuth, then the libration phase).
+pub fn draw<R: rand::Rng + ?Sized>(rng: &mut R, xi: f64) -> Draw {
+    let u_hat = relative_velocity_direction(rng, xi);
+    let (cx, cy, r2) = unit_disc_point(rng);
+    let rho = r2.sqrt();
+    let phase = rng.random::<f64>();
+    Draw {
+        u_hat,
+        impact_direction: (cx / rho, cy / rho),
+        phase,
+    }
+}
+
 impl ResponseSpec {
     fn integrator(&self) -> Dop853 {
         Dop853::with_tolerance(self.tolerance)
@@ -375,19 +389,7 @@ impl ResponseSpec {
     pub fn draws(&self, mass: f64, b: f64, u: f64) -> Vec<Draw> {
         let mut rng = cell_stream(self.seed, mass, b, u);
         let xi = self.velocities.concentration(u);
-        (0..self.samples)
-            .map(|_| {
-                let u_hat = relative_velocity_direction(&mut rng, xi);
-                let (cx, cy, r2) = unit_disc_point(&mut rng);
-                let rho = r2.sqrt();
-                let phase = rng.random::<f64>();
-                Draw {
-                    u_hat,
-                    impact_direction: (cx / rho, cy / rho),
-                    phase,
-                }
-            })
-            .collect()
+        (0..self.samples).map(|_| draw(&mut rng, xi)).collect()
     }
 
     /// (t_start, tau) of one encounter (module docs): the subhalo acts from
@@ -399,7 +401,7 @@ impl ResponseSpec {
     }
 
     /// `error`, met measuring sample `sample` of cell (M, b, u) in `frame`, with that flyby.
-    fn cell_failure(
+    pub fn cell_failure(
         &self,
         frame: KickFrame,
         (mass, b, u): (f64, f64, f64),
@@ -434,6 +436,66 @@ impl ResponseSpec {
         }
     }
 
+    /// (u_vec, b_vec) of encounter `draw` with the star at `x` (module docs): u_hat in the
+    /// star's local frame (e_R, e_phi, e_z), b_vec in the basis perpendicular to it.
+    fn encounter_vectors(
+        &self,
+        b: f64,
+        u: f64,
+        draw: &Draw,
+        x: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let e_r = Vector3::new(x.x, x.y, 0.0).normalize();
+        let e_phi = Vector3::new(-e_r.y, e_r.x, 0.0);
+        let u_hat = draw.u_hat.x * e_r + draw.u_hat.y * e_phi + draw.u_hat.z * Vector3::z();
+        let u_vec = u * u_hat;
+        let (e1, e2) = perpendicular_basis(&u_hat);
+        let b_vec = b * (e1 * draw.impact_direction.0 + e2 * draw.impact_direction.1);
+        (u_vec, b_vec)
+    }
+
+    /// The exact impulse Delta v of `frame` (the star's straight-line impulse, or the tidal one)
+    /// on a star at `x`, km/s.
+    #[allow(clippy::too_many_arguments)]
+    fn frame_impulse(
+        &self,
+        frame: KickFrame,
+        mass: f64,
+        b: f64,
+        u: f64,
+        x: &Vector3<f64>,
+        b_vec: &Vector3<f64>,
+        u_vec: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        let encounter = Encounter {
+            kind: self.profile.kind,
+            mass,
+            scale_radius: self.profile.scale_radius(mass),
+            impact_parameter: b,
+            speed: u,
+            geometry: Geometry::Vertical,
+        };
+        match frame {
+            KickFrame::FixedCentre => impulse(&encounter, b_vec, u),
+            KickFrame::GalacticCentre => tidal_impulse(&encounter, x, b_vec, u_vec),
+        }
+    }
+
+    /// The exact impulse's Delta I = (x x Delta v)_z / n_phi of encounter (M, b, u, draw) in
+    /// `frame` on a star at `x` (what `measure` reports as `delta_i_impulse`, without orbits),
+    /// kpc km/s.
+    pub fn impulse_action_change(
+        &self,
+        frame: KickFrame,
+        (mass, b, u): (f64, f64, f64),
+        draw: &Draw,
+        x: &Vector3<f64>,
+    ) -> f64 {
+        let (u_vec, b_vec) = self.encounter_vectors(b, u, draw, x);
+        let dv = self.frame_impulse(frame, mass, b, u, x, &b_vec, &u_vec);
+        x.cross(&dv).z / self.resonance.order.n_phi as f64
+    }
+
     /// Fly one subhalo (M, b, u, draw) past the star in `frame` and measure (module docs).
     /// `libration_period` is the tau_lib of the back-propagation.
     pub fn measure(
@@ -465,12 +527,7 @@ impl ResponseSpec {
         let (y_start, y_enc) = (unperturbed.outputs[0], unperturbed.y);
         let x = Vector3::new(y_enc[0], y_enc[1], y_enc[2]);
         let v = Vector3::new(y_enc[3], y_enc[4], y_enc[5]);
-        let e_r = Vector3::new(x.x, x.y, 0.0).normalize();
-        let e_phi = Vector3::new(-e_r.y, e_r.x, 0.0);
-        let u_hat = draw.u_hat.x * e_r + draw.u_hat.y * e_phi + draw.u_hat.z * Vector3::z();
-        let u_vec = u * u_hat;
-        let (e1, e2) = perpendicular_basis(&u_hat);
-        let b_vec = b * (e1 * draw.impact_direction.0 + e2 * draw.impact_direction.1);
+        let (u_vec, b_vec) = self.encounter_vectors(b, u, draw, &x);
         let subhalo = MovingSubhalo {
             kind: self.profile.kind,
             mass,
@@ -479,18 +536,7 @@ impl ResponseSpec {
             velocity: u_vec + v,
             encounter_time: t_enc,
         };
-        let encounter = Encounter {
-            kind: self.profile.kind,
-            mass,
-            scale_radius: r_s,
-            impact_parameter: b,
-            speed: u,
-            geometry: Geometry::Vertical,
-        };
-        let dv = match frame {
-            KickFrame::FixedCentre => impulse(&encounter, &b_vec, u),
-            KickFrame::GalacticCentre => tidal_impulse(&encounter, &x, &b_vec, &u_vec),
-        };
+        let dv = self.frame_impulse(frame, mass, b, u, &x, &b_vec, &u_vec);
         let n_phi = self.resonance.order.n_phi as f64;
         let delta_i_impulse = x.cross(&dv).z / n_phi;
 

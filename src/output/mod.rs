@@ -1,6 +1,7 @@
 //! Writers: JSON summaries, HDF5 files, tables. They only observe results.
 
 pub mod checkpoint;
+pub mod direct_calibration_table;
 pub mod figures;
 pub mod flyby_hdf5;
 pub mod h5file;

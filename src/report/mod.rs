@@ -26,6 +26,7 @@
 
 pub mod analytic;
 pub mod bar;
+pub mod direct_calibration;
 pub mod ensemble_views;
 pub mod ferrers_fit;
 pub mod figures;

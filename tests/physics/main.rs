@@ -3,6 +3,7 @@
 
 mod analytic_model;
 mod dependent_defaults;
+mod direct_calibration;
 mod figures;
 mod finite;
 mod flyby_frames;

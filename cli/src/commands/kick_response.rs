@@ -1,5 +1,6 @@
-//! `erasure kick-response [SCENARIO] [--set KEY=VALUE] [--out FILE.h5] [--json]`: the impulse
-//! calibrated from test-particle flybys. Load, compute
+//! `erasure kick-response [SCENARIO] [--set KEY=VALUE] [--out FILE.h5] [--json] [--direct N]`:
+//! the impulse calibrated from test-particle flybys (with `--direct N`, the calibrated D_II
+//! estimated directly from N encounters drawn from its integrand). Load, compute
 //! (`report::kick_response`), render (JSON with its provenance, or
 //! `output::table::kick_response_text`), emit, then write the HDF5 file if asked.
 
@@ -21,19 +22,42 @@ pub struct Args {
     /// Print one JSON object on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// Instead of the table R(M, b, u): the calibrated D_II estimated directly from N encounters
+    /// drawn from the D_II integrand, each flown in both frames (no HDF5 output).
+    #[arg(long, value_name = "N", conflicts_with = "out")]
+    pub direct: Option<usize>,
 }
 
-pub fn execute(args: Args) -> anyhow::Result<()> {
-    args.force.apply();
-    // loaded first, so that the output check knows the scenario file (never the output)
-    let s = args.scenario.load(&[])?;
-    if let Some(path) = &args.out {
-        crate::output::h5file::check_writable(path)?;
+/// `--direct N`: the direct estimate (`report::direct_calibration`).
+fn execute_direct(args: &Args, s: &crate::scenario::Scenario, n: usize) -> anyhow::Result<()> {
+    let provenance = Provenance::of(s);
+    let pb = progress_bar(2 * n as u64);
+    let tick = || {
+        if let Some(p) = &pb {
+            p.inc(1)
+        }
+    };
+    let started = std::time::Instant::now();
+    let result = crate::report::direct_calibration::direct_calibration(s, n, &tick)?;
+    let seconds = started.elapsed().as_secs_f64();
+    if let Some(p) = &pb {
+        p.finish_and_clear();
     }
-    let provenance = Provenance::of(&s);
-    let k = &s.kick_response;
-    let total = (2 * k.masses * k.impact_parameters * k.speeds * k.samples) as u64;
-    let pb = std::io::stderr().is_terminal().then(|| {
+    if args.json {
+        emit(&json_with_provenance(&provenance, &result)?)?;
+    } else {
+        emit(
+            &crate::output::direct_calibration_table::direct_calibration_text(
+                &result, &s.source, seconds,
+            ),
+        )?;
+    }
+    Ok(())
+}
+
+/// A progress bar of `total` flybys on a terminal's stderr.
+fn progress_bar(total: u64) -> Option<indicatif::ProgressBar> {
+    std::io::stderr().is_terminal().then(|| {
         let pb = indicatif::ProgressBar::with_draw_target(
             Some(total),
             indicatif::ProgressDrawTarget::stderr(),
@@ -43,7 +67,23 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
                 .expect("valid template"),
         );
         pb
-    });
+    })
+}
+
+pub fn execute(args: Args) -> anyhow::Result<()> {
+    args.force.apply();
+    // loaded first, so that the output check knows the scenario file (never the output)
+    let s = args.scenario.load(&[])?;
+    if let Some(n) = args.direct {
+        return execute_direct(&args, &s, n);
+    }
+    if let Some(path) = &args.out {
+        crate::output::h5file::check_writable(path)?;
+    }
+    let provenance = Provenance::of(&s);
+    let k = &s.kick_response;
+    let total = (2 * k.masses * k.impact_parameters * k.speeds * k.samples) as u64;
+    let pb = progress_bar(total);
     let tick = || {
         if let Some(p) = &pb {
             p.inc(1)

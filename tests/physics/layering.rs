@@ -115,7 +115,8 @@ fn crate_paths(code: &str) -> Vec<(usize, String)> {
                 .chars()
                 .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
                 .collect();
-            if !before.is_some_and(|c| c.is_ascii_alphanumeric() || c == '_') && !name.is_empty() {
+            if !before.is_some_and(|c| c.is_ascii_alphanumeric() || c == '_') && !name.is_empty()
+            {
                 found.push((n + 1, name));
             }
             rest = tail;
@@ -193,11 +194,7 @@ fn repository() -> PathBuf {
 #[test]
 fn every_library_module_imports_only_lower_layers() {
     let files = rust_files(&repository().join("src"));
-    assert!(
-        files.len() > 50,
-        "found only {} files under src/",
-        files.len()
-    );
+    assert!(files.len() > 50, "found only {} files under src/", files.len());
     let v = violations(&files);
     assert!(v.is_empty(), "the layers do not hold:\n{}", v.join("\n"));
 }
@@ -224,17 +221,11 @@ fn a_planted_upward_import_is_found() {
                  use crate::units::G;\n\
                  /* crate::output::table */\n\
                  const MESSAGE: &str = \"see crate::report::run\";\n";
-    assert_eq!(
-        violations(&planted("math/planted.rs", clean)),
-        Vec::<String>::new()
-    );
+    assert_eq!(violations(&planted("math/planted.rs", clean)), Vec::<String>::new());
     let upward = "use crate::units::G;\nuse crate::report::run::setup;\n";
     let v = violations(&planted("math/planted.rs", upward));
     assert_eq!(v.len(), 1, "{v:?}");
-    assert!(
-        v[0].starts_with("src/math/planted.rs:2: `math` (layer 1) imports `report`"),
-        "{v:?}"
-    );
+    assert!(v[0].starts_with("src/math/planted.rs:2: `math` (layer 1) imports `report`"), "{v:?}");
     // an inline path counts as much as a `use`, and peers may not import each other
     let inline = "fn f() -> f64 { crate::diffusion::calibrated::thing() }\n";
     assert_eq!(violations(&planted("orbit/flyby.rs", inline)).len(), 1);
@@ -290,11 +281,7 @@ fn commands_never_import_each_other() {
     let commands = command_modules(&repository().join("cli/src/commands"));
     assert!(commands.contains_key("run") && commands.contains_key("common"));
     let v = command_cross_imports(&commands);
-    assert!(
-        v.is_empty(),
-        "commands import each other:\n{}",
-        v.join("\n")
-    );
+    assert!(v.is_empty(), "commands import each other:\n{}", v.join("\n"));
     let mut planted = commands.clone();
     planted.insert("planted".into(), "fn f() { super::run::go() }\n".into());
     assert_eq!(command_cross_imports(&planted).len(), 1);

@@ -261,6 +261,16 @@ mod tests {
         assert!((s.impact_cdf(1e9, 1e9) - 1.0).abs() < 1e-15);
     }
 
+    /// The speed table's total is V = integral lambda f/u du of the diffusion model, computed
+    /// there on a different panel rule: the table's panels must not miss any of q_u.
+    #[test]
+    fn speed_table_total_is_the_velocity_integral() {
+        let s = sampler();
+        let total = s.speed_cumulative[s.speed_cumulative.len() - 1];
+        let v = s.population.velocities.velocity_integral();
+        assert!(((total - v) / v).abs() < 1e-12, "{total} against {v}");
+    }
+
     #[test]
     fn inversion_returns_the_quantile_it_was_given() {
         let s = sampler();

@@ -235,3 +235,65 @@ fn flyby_map_refuses_to_write_over_its_own_scenario() {
     assert_eq!(std::fs::read_to_string(&scenario).unwrap(), text);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `kick-response --direct 8 --json` on a tiny, fast set-up (b_max 0.5 kpc, fast subhaloes)
+/// runs and prints both frames' direct estimates and the share table, with finite values.
+#[test]
+fn kick_response_direct_json_has_both_frames_and_the_shares() {
+    let out = erasure()
+        .args([
+            "kick-response",
+            "--direct",
+            "8",
+            "--json",
+            "--set",
+            "subhaloes.max_impact_parameter_kpc=0.5",
+            "--set",
+            "subhaloes.velocity_dispersion_km_s=20000",
+            "--set",
+            "kick_response.impact_parameter_min_kpc=0.1",
+            "--set",
+            "kick_response.impact_parameters=2",
+            "--set",
+            "kick_response.speeds=2",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["encounters"].as_u64(), Some(8));
+    for key in [
+        "d_impulse_kpc2_km2_s2_per_gyr",
+        "d_tidal_kpc2_km2_s2_per_gyr",
+        "impulse_fraction_outside_masses",
+    ] {
+        assert!(v[key].as_f64().unwrap().is_finite(), "{key}");
+    }
+    for frame in ["inertial", "galactic_centre"] {
+        let f = &v[frame];
+        for key in [
+            "d_calibrated_kpc2_km2_s2_per_gyr",
+            "d_calibrated_all_masses_kpc2_km2_s2_per_gyr",
+            "d_impulse_sampled_kpc2_km2_s2_per_gyr",
+            "response",
+            "mean_measured_impulse_over_model",
+        ] {
+            assert!(
+                f[key]["value"].as_f64().unwrap().is_finite(),
+                "{frame}.{key}"
+            );
+            assert!(f[key]["error"].as_f64().unwrap() >= 0.0, "{frame}.{key}");
+        }
+    }
+    let shares = v["shares"].as_array().unwrap();
+    let n: u64 = shares
+        .iter()
+        .map(|b| b["encounters"].as_u64().unwrap())
+        .sum();
+    assert_eq!(n, 8, "every encounter in one bin");
+    assert!(v["provenance"].is_object());
+}

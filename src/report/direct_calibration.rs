@@ -28,8 +28,11 @@
 //! D_imp A is the real encounters' D as the read-out sees it; B/C is the read-out's own bias,
 //! measured on the same encounters' impulse-kicked orbits (the mean square it reads for an
 //! exact impulse, over the mean square that impulse has), so A/(B/C) is the real D in units of
-//! D_imp. In the fixed-centre frame C = 1 in expectation by construction of q (checked, not
-//! used: it would only add its noise); in the Galactic-centre frame D_imp C is the tidal
+//! D_imp. In the fixed-centre frame C = 1 in expectation by construction of q for a star at r_res
+//! (checked, not used: it would only add its noise). The measured star is where its orbit is at
+//! t_enc, and e_j = (x x Delta v)_z/n_phi is invariant under the rotation of the local frame, so
+//! on orbits C = E[(R(t_enc)/r_res)^2]: its distance from 1 is the star's radial excursion, which
+//! A and B share and the ratio cancels; in the Galactic-centre frame D_imp C is the tidal
 //! impulse's D, which must agree with the quadrature `diffusion::tidal::diffusion_coefficient`
 //! (a check). R = A/B is the same measured-impulse normalisation as the table's R, so the two
 //! estimates differ only by the fold. Errors: the delta method on the product of means, as
@@ -293,6 +296,16 @@ pub fn direct_calibration(
     let sp = spec(s)?;
     let population = s.population();
     let k = &s.kick_response;
+    let mf = &population.mass_function;
+    if k.mass_min.max(mf.mass_min) >= k.mass_max.min(mf.mass_max) {
+        return Err(ReportError::Invalid(format!(
+            "kick_response.mass_min_msun = {:e} and kick_response.mass_max_msun = {:e} leave no \
+             masses of the population (subhaloes.mass_min_msun = {:e} to mass_max_msun = {:e}); \
+             allowed with --direct: ranges that overlap in an interval (the encounters are drawn \
+             from the D_II integrand over it)",
+            k.mass_min, k.mass_max, mf.mass_min, mf.mass_max
+        )));
+    }
     let sampler = IntegrandSampler::new(&population, &sp.resonance, k.mass_min, k.mass_max);
     let (tau_lib, _) = sp
         .libration_period()

@@ -170,3 +170,22 @@ fn direct_estimate_is_the_impulse_where_it_holds_and_independent_of_threads() {
         );
     }
 }
+
+/// A `[kick_response]` mass range that holds no subhalo of the population (a point, or outside
+/// the mass function's range) leaves nothing to draw from: refused, naming the keys.
+#[test]
+fn direct_estimate_refuses_a_mass_range_without_subhaloes() {
+    for (lo, hi) in [(1e9, 1e9), (1e11, 1e12)] {
+        let s = fiducial()
+            .with_overrides(&[
+                ("kick_response.mass_min_msun".into(), toml::Value::Float(lo)),
+                ("kick_response.mass_max_msun".into(), toml::Value::Float(hi)),
+            ])
+            .unwrap();
+        let e = direct_calibration(&s, 4, &|| {}).unwrap_err().to_string();
+        assert!(
+            e.contains("kick_response.mass_min_msun") && e.contains("subhaloes.mass_min_msun"),
+            "{e}"
+        );
+    }
+}

@@ -49,7 +49,7 @@
 //! in index order, so the result does not depend on the thread count.
 
 use super::ReportError;
-use super::kick_response::spec;
+use super::kick_response::{orbit_failure, spec};
 use crate::diffusion::integrand_sampler::IntegrandSampler;
 use crate::diffusion::tidal::{TidalQuadrature, diffusion_coefficient as tidal_diffusion};
 use crate::orbit::failure::ResponseFailure;
@@ -309,7 +309,7 @@ pub fn direct_calibration(
     let sampler = IntegrandSampler::new(&population, &sp.resonance, k.mass_min, k.mass_max);
     let (tau_lib, _) = sp
         .libration_period()
-        .map_err(|e| failure(s, ResponseFailure::Libration(e)))?;
+        .map_err(|e| orbit_failure(s, ResponseFailure::Libration(e), false))?;
     let samples: Vec<DirectEncounter> = (0..encounters)
         .into_par_iter()
         .map(|j| {
@@ -331,7 +331,7 @@ pub fn direct_calibration(
             })
         })
         .collect::<Result<_, _>>()
-        .map_err(|c| failure(s, ResponseFailure::Cell(c)))?;
+        .map_err(|c| orbit_failure(s, ResponseFailure::Cell(c), false))?;
     Ok(estimate(&sp, &sampler, samples))
 }
 
@@ -394,24 +394,5 @@ pub fn estimate(
         ),
         shares: shares(sp, &samples),
         samples,
-    }
-}
-
-/// A failed orbit with the keys that would let it be integrated.
-fn failure(s: &Scenario, failure: ResponseFailure) -> ReportError {
-    let tolerance = format!(
-        "a looser kick_response.tolerance (now {:e})",
-        s.kick_response.tolerance
-    );
-    let help = match failure {
-        ResponseFailure::Libration(_) => format!("try {tolerance}"),
-        ResponseFailure::Cell(_) => format!(
-            "the subhalo passes too close or is too compact for the integrator: try a larger \
-             subhaloes.scale_radius_factor, a smaller kick_response.mass_max_msun, or {tolerance}"
-        ),
-    };
-    ReportError::KickResponse {
-        failure: Box::new(failure),
-        help,
     }
 }

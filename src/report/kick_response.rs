@@ -107,24 +107,37 @@ fn check_resolved(
 /// The response of scenario `s` (pure; `tick` once per flyby, for a progress bar). A failed
 /// orbit is reported with its cell and the keys that would let it be integrated.
 pub fn kick_response(s: &Scenario, tick: &(dyn Fn() + Sync)) -> Result<KickResponse, ReportError> {
-    measure_response(&spec(s)?, tick).map_err(|failure| {
-        let tolerance = format!(
-            "a looser kick_response.tolerance (now {:e})",
-            s.kick_response.tolerance
-        );
-        let help = match failure {
-            ResponseFailure::Libration(_) => format!("try {tolerance}"),
-            // A close, compact subhalo: its pulse is short (the step is capped at a tenth of
-            // tau = sqrt(b^2 + r_s^2)/u) and its force steep.
-            ResponseFailure::Cell(_) => format!(
-                "the subhalo passes too close or is too compact for the integrator: try a \
-                 larger kick_response.impact_parameter_min_kpc or subhaloes.scale_radius_factor, \
-                 a smaller kick_response.mass_max_msun, or {tolerance}"
-            ),
-        };
-        ReportError::KickResponse {
-            failure: Box::new(failure),
-            help,
-        }
-    })
+    measure_response(&spec(s)?, tick).map_err(|failure| orbit_failure(s, failure, true))
+}
+
+/// A failed flyby orbit of scenario `s`, with the keys that would let it be integrated; with
+/// `grid_impact_parameters`, the grid's smallest b among them (the direct estimate draws b
+/// from the whole disc, so it has no such key).
+pub(super) fn orbit_failure(
+    s: &Scenario,
+    failure: ResponseFailure,
+    grid_impact_parameters: bool,
+) -> ReportError {
+    let tolerance = format!(
+        "a looser kick_response.tolerance (now {:e})",
+        s.kick_response.tolerance
+    );
+    let larger = if grid_impact_parameters {
+        "kick_response.impact_parameter_min_kpc or subhaloes.scale_radius_factor"
+    } else {
+        "subhaloes.scale_radius_factor"
+    };
+    let help = match failure {
+        ResponseFailure::Libration(_) => format!("try {tolerance}"),
+        // A close, compact subhalo: its pulse is short (the step is capped at a tenth of
+        // tau = sqrt(b^2 + r_s^2)/u) and its force steep.
+        ResponseFailure::Cell(_) => format!(
+            "the subhalo passes too close or is too compact for the integrator: try a larger \
+             {larger}, a smaller kick_response.mass_max_msun, or {tolerance}"
+        ),
+    };
+    ReportError::KickResponse {
+        failure: Box::new(failure),
+        help,
+    }
 }

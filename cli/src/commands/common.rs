@@ -49,6 +49,24 @@ pub fn progress_bar(stars: u64, counted: Counted) -> Option<indicatif::ProgressB
     Some(bar)
 }
 
+/// A plain progress bar of `total` items named `what` ("flybys", "points") on stderr when it is a
+/// terminal (results go to stdout): the orbit commands' bar, which has no elapsed time.
+pub fn count_bar(total: u64, what: &str) -> Option<indicatif::ProgressBar> {
+    std::io::stderr().is_terminal().then(|| {
+        let pb = indicatif::ProgressBar::with_draw_target(
+            Some(total),
+            indicatif::ProgressDrawTarget::stderr(),
+        );
+        pb.set_style(
+            indicatif::ProgressStyle::with_template(&format!(
+                "{{bar:40}} {{pos}}/{{len}} {what}, eta {{eta}}"
+            ))
+            .expect("valid template"),
+        );
+        pb
+    })
+}
+
 /// One step of `bar`, if there is one: the progress callback of a run.
 pub fn tick(bar: &Option<indicatif::ProgressBar>) {
     if let Some(b) = bar {

@@ -11,7 +11,6 @@ use crate::output::table;
 use crate::provenance::{Provenance, json_with_provenance};
 use crate::report::ferrers_fit::FitOptions;
 use crate::scenario::Scenario;
-use std::io::IsTerminal;
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
@@ -76,21 +75,6 @@ pub struct FerrersFitArgs {
     pub r_max_over_corotation: f64,
 }
 
-/// A progress bar on stderr when stderr is a terminal (results go to stdout).
-fn progress_bar(len: u64) -> Option<indicatif::ProgressBar> {
-    std::io::stderr().is_terminal().then(|| {
-        let pb = indicatif::ProgressBar::with_draw_target(
-            Some(len),
-            indicatif::ProgressDrawTarget::stderr(),
-        );
-        pb.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points, eta {eta}")
-                .expect("valid template"),
-        );
-        pb
-    })
-}
-
 /// The report as JSON with its provenance, or as text.
 fn render<R: serde::Serialize>(
     json: bool,
@@ -129,7 +113,7 @@ pub fn execute_grid(args: GridArgs) -> anyhow::Result<()> {
         let estimate = crate::output::h5file::estimated_size(values, 16, 8192);
         crate::output::h5file::check_output(path, estimate)?;
     }
-    let pb = progress_bar((g.masses * g.impact_parameters * g.speeds) as u64);
+    let pb = super::common::count_bar((g.masses * g.impact_parameters * g.speeds) as u64, "points");
     let tick = || {
         if let Some(p) = &pb {
             p.inc(1)
@@ -158,7 +142,7 @@ pub fn execute_map(args: MapArgs) -> anyhow::Result<()> {
         let estimate = crate::output::h5file::estimated_size(values, 7, 8192);
         crate::output::h5file::check_output(path, estimate)?;
     }
-    let pb = progress_bar((m.masses * m.scale_radii) as u64);
+    let pb = super::common::count_bar((m.masses * m.scale_radii) as u64, "points");
     let tick = || {
         if let Some(p) = &pb {
             p.inc(1)

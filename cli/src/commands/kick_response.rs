@@ -6,7 +6,6 @@
 
 use crate::output::stdout::emit;
 use crate::provenance::{Provenance, json_with_provenance};
-use std::io::IsTerminal;
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
@@ -31,7 +30,7 @@ pub struct Args {
 /// `--direct N`: the direct estimate (`report::direct_calibration`).
 fn execute_direct(args: &Args, s: &crate::scenario::Scenario, n: usize) -> anyhow::Result<()> {
     let provenance = Provenance::of(s);
-    let pb = progress_bar(2 * n as u64);
+    let pb = super::common::count_bar(2 * n as u64, "flybys");
     let tick = || {
         if let Some(p) = &pb {
             p.inc(1)
@@ -55,21 +54,6 @@ fn execute_direct(args: &Args, s: &crate::scenario::Scenario, n: usize) -> anyho
     Ok(())
 }
 
-/// A progress bar of `total` flybys on a terminal's stderr.
-fn progress_bar(total: u64) -> Option<indicatif::ProgressBar> {
-    std::io::stderr().is_terminal().then(|| {
-        let pb = indicatif::ProgressBar::with_draw_target(
-            Some(total),
-            indicatif::ProgressDrawTarget::stderr(),
-        );
-        pb.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} flybys, eta {eta}")
-                .expect("valid template"),
-        );
-        pb
-    })
-}
-
 pub fn execute(args: Args) -> anyhow::Result<()> {
     args.force.apply();
     // loaded first, so that the output check knows the scenario file (never the output)
@@ -83,7 +67,7 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
     let provenance = Provenance::of(&s);
     let k = &s.kick_response;
     let total = (2 * k.masses * k.impact_parameters * k.speeds * k.samples) as u64;
-    let pb = progress_bar(total);
+    let pb = super::common::count_bar(total, "flybys");
     let tick = || {
         if let Some(p) = &pb {
             p.inc(1)

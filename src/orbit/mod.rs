@@ -12,6 +12,7 @@
 
 pub mod adiabatic_fit;
 pub mod bar_fourier;
+pub mod cell_statistics;
 pub mod dop853;
 pub mod failure;
 pub mod ferrers;

@@ -11,10 +11,10 @@
 //! ```
 //!
 //! the integrand of eq. `eq:diffusion` with R inside (R = 1 gives the paper's D_II exactly).
-//! R(M, b, u) is interpolated linearly in (ln M, ln b, u) between the table's nodes, held at the
-//! edge values outside its mass and speed ranges and beyond its largest b, and set to 1 below
-//! its smallest b (1 kpc by default), where encounters last less than ~b/u < 10 Myr, far shorter
-//! than the orbital period, and the impulse holds.
+//! R(M, b, u) is interpolated as `subhalo::response` says: ln R over (ln M, ln b), linearly in u,
+//! (u/u_0)^p below the lowest speed node, held at the other edges, 1 below the smallest b (1 kpc
+//! by default), where encounters last less than ~b/u < 10 Myr, far shorter than the orbital
+//! period, and the impulse holds.
 //!
 //! Numerics (fixed centre): the speed integral of each speed node's hat function,
 //! W_k = integral lambda f/u phi_k(u) du, on the panel rule of `RelativeVelocityLaw::
@@ -22,7 +22,11 @@
 //! to b_max by 20-point Gauss-Legendre in ln b on each interval between b nodes, below it the
 //! closed-form B(M; b_min); the mass integral by `MassFunction::integrate`.
 //!
-//! Tidal frame (approximate): the tidal integrand does not factor into b and u, so D_cal is
+//! Galactic-centre frame: a table with R'_GC (the Galactic-centre kick's mean square per
+//! fixed-centre impulse, `orbit::kick_table`) is folded as above with R'_GC in place of R from
+//! the table's smallest b up, and below it the tidal impulse's D of that band
+//! (`diffusion_by_band`, R = 1). A table without R'_GC (approximate): the tidal integrand does
+//! not factor into b and u, so D_cal is
 //! sum over (mass band, b band) of D_tidal(band) R_band, with D_tidal(band) from
 //! `diffusion::impact_bands::diffusion_by_band` (standard quadrature) and R_band the response
 //! at that band's (M, b) node averaged over u with the fixed-centre speed weight lambda f/u.
@@ -35,22 +39,22 @@ use super::impact_bands::diffusion_by_band;
 use super::tidal::TidalQuadrature;
 use crate::math::quad::gauss_legendre;
 use crate::resonance::Resonance;
-use crate::subhalo::response::{ResponseTable, hat};
+use crate::subhalo::response::ResponseTable;
 use crate::subhalo::velocity::lambda;
 use crate::subhalo::{KickFrame, SubhaloPopulation};
 
 /// W_k = integral lambda(xi(u)) f(u)/u phi_k(u) du, s/km: the speed weight of each speed node's
-/// hat function phi_k (the first and last held at 1 beyond their node), on the panel rule of
+/// hat function phi_k (`ResponseTable::speed_hat`), on the panel rule of
 /// `velocity_integral` (20 nodes per sigma/2 over [0, v_* + 14 sigma]).
-fn speed_node_weights(population: &SubhaloPopulation, speeds: &[f64]) -> Vec<f64> {
+fn speed_node_weights(population: &SubhaloPopulation, table: &ResponseTable) -> Vec<f64> {
     let v = &population.velocities;
     let hi = v.speed_cut();
     let panels = (hi / (0.5 * v.sigma)).ceil() as usize;
-    (0..speeds.len())
+    (0..table.speeds_km_s.len())
         .map(|k| {
             gauss_legendre(
                 |u| {
-                    let hat = hat(speeds, k, u);
+                    let hat = table.speed_hat(k, u);
                     if hat == 0.0 || u <= 0.0 {
                         return 0.0;
                     }
@@ -75,7 +79,26 @@ pub fn calibrated_diffusion_coefficient(
     frame: KickFrame,
 ) -> f64 {
     match frame {
-        KickFrame::FixedCentre => fixed_centre(resonance, population, table),
+        KickFrame::FixedCentre => fixed_centre(resonance, population, table, true, &|m, b, k| {
+            table.at_speed_node(KickFrame::FixedCentre, m, b, k)
+        }),
+        // R'_GC per fixed-centre impulse folds like the fixed-centre R (module docs), and below
+        // the table's smallest b the tidal impulse holds; a table without R'_GC is folded by
+        // bands against the tidal D
+        KickFrame::GalacticCentre if table.has_per_fixed_impulse() => {
+            let b_inner = table.impact_parameters_kpc[0].min(population.max_impact_parameter);
+            let inner = diffusion_by_band(
+                resonance,
+                population,
+                &[0.0, b_inner],
+                true,
+                &TidalQuadrature::STANDARD,
+            )[0];
+            inner
+                + fixed_centre(resonance, population, table, false, &|m, b, k| {
+                    table.per_fixed_impulse_at_speed_node(m, b, k)
+                })
+        }
         KickFrame::GalacticCentre => tidal(resonance, population, table),
     }
 }
@@ -121,14 +144,18 @@ pub fn calibrated_diffusion_spread(
     (mean, var.sqrt())
 }
 
+/// The fixed-centre impulse D_II's integral with the node values `node(M, b, k)` inside, from the
+/// table's smallest b up (and below it at R = 1 if `inner`).
 fn fixed_centre(
     resonance: &Resonance,
     population: &SubhaloPopulation,
     table: &ResponseTable,
+    inner: bool,
+    node: &dyn Fn(f64, f64, usize) -> f64,
 ) -> f64 {
     let prefactor = super::diffusion_prefactor(resonance, population);
     let v_total = population.velocities.velocity_integral();
-    let weights = speed_node_weights(population, &table.speeds_km_s);
+    let weights = speed_node_weights(population, table);
     let b_max = population.max_impact_parameter;
     let b_min = table.impact_parameters_kpc[0];
     // ln b panels: the table's b intervals clipped to [b_min, b_max], and [b_last, b_max].
@@ -144,7 +171,9 @@ fn fixed_centre(
     prefactor
         * mf.integrate(mf.mass_min, mf.mass_max, |m| {
             let r_s = profile.scale_radius(m);
-            let inner = if b_min >= b_max {
+            let inner = if !inner {
+                0.0
+            } else if b_min >= b_max {
                 v_total * profile.impact_integral(m, b_max)
             } else {
                 v_total * profile.impact_integral(m, b_min)
@@ -159,9 +188,7 @@ fn fixed_centre(
                             let ru: f64 = weights
                                 .iter()
                                 .enumerate()
-                                .map(|(kk, wk)| {
-                                    wk * table.at_speed_node(KickFrame::FixedCentre, m, b, kk)
-                                })
+                                .map(|(kk, wk)| wk * node(m, b, kk))
                                 .sum();
                             2.0 * b * b * h * h * ru
                         },
@@ -189,7 +216,7 @@ fn band_edges(nodes: &[f64], lo: f64, hi: f64) -> Vec<f64> {
 }
 
 fn tidal(resonance: &Resonance, population: &SubhaloPopulation, table: &ResponseTable) -> f64 {
-    let weights = speed_node_weights(population, &table.speeds_km_s);
+    let weights = speed_node_weights(population, table);
     let v_total: f64 = weights.iter().sum();
     let mf = &population.mass_function;
     let b_max = population.max_impact_parameter;
@@ -253,7 +280,8 @@ mod tests {
     fn speed_node_weights_sum_to_the_velocity_integral() {
         let p =
             SubhaloPopulation::paper_fiducial(crate::subhalo::SubhaloProfile::plummer(1.0), 229.97);
-        let w = speed_node_weights(&p, &[150.0, 300.0, 450.0, 650.0]);
+        let t = ResponseTable::unit(vec![1e8], vec![1.0], vec![150.0, 300.0, 450.0, 650.0]);
+        let w = speed_node_weights(&p, &t);
         let v = p.velocities.velocity_integral();
         assert!(((w.iter().sum::<f64>() - v) / v).abs() < 1e-12);
         assert!(w.iter().all(|&x| x > 0.0));

@@ -18,9 +18,17 @@
 //! `perpendicular_basis(u_hat)`), and the phase U of the encounter within one libration
 //! period. Both frames use the same draws (a paired comparison).
 //!
-//! With tau = sqrt(b^2 + r_s^2)/u and K = `crossing_times`, the star starts at t = 0 from the
+//! With tau = sqrt(b^2 + r_s^2)/u, the cell's K is tau_lib/tau clamped to
+//! [`min_crossing_times`, `crossing_times`] (default [2, 40]): the read-out starts K tau after
+//! the encounter, and the linearised back-propagation below holds over about one libration
+//! period, not over many (over 4-9 periods the star's own libration shears the phases and the
+//! read-out of an exact impulse drifts by 20%: R of the slow cell (1e10 M_sun, 19.5 kpc,
+//! 207 km/s) was 0.045 at K = 40 and 0.034, 0.031, 0.030 at K = 20, 10, 5, the same draws).
+//! The star starts at t = 0 from the
 //! state of docs/design.md 2.6 (speed v_c(r_res) + dv); the encounter's closest approach is at
 //! t_enc = U tau_lib + K tau, so the slow angle at t_enc is spread over a libration. The
+//! convergence test measures each flyby again with K/2 about the same t_enc (so the star is at
+//! the same phase when the subhalo passes). The
 //! subhalo's line is placed at the star's state at t_enc in the local frame (e_R, e_phi, e_z):
 //! separation b_vec + u (t - t_enc) from the star's linearly extrapolated position, Galactic
 //! velocity w = u + v_star(t_enc). The subhalo acts on [t_enc - K tau, t_enc + K tau] only,
@@ -116,8 +124,11 @@
 pub use super::adiabatic_fit::{AdiabaticFit, adiabatic_fit};
 pub use super::cell_statistics::{CellStatistics, cell_statistics};
 use super::dop853::{Dop853, IntegrationError, StepWindow};
-use super::failure::{CellFailure, ResponseFailure};
+use super::failure::CellFailure;
 use super::flyby::{Encounter, Geometry, impulse, libration, slow_angle, tidal_impulse};
+pub use super::kick_table::{
+    APPROXIMATIONS, CellResponse, DEFINITION, FrameResponse, KickResponse, measure_response,
+};
 use super::potential::{
     CentreFrame, HostGalaxy, MovingSubhalo, Potential, Sum, equations_of_motion,
 };
@@ -125,13 +136,11 @@ use crate::math::geometry::{perpendicular_basis, unit_disc_point};
 use crate::resonance::Resonance;
 use crate::rng::{splitmix64, star_stream};
 use crate::subhalo::KickFrame;
-use crate::subhalo::response::ResponseTable;
 use crate::subhalo::velocity::relative_velocity_direction;
 use crate::subhalo::{RelativeVelocityLaw, SubhaloProfile};
 use crate::units;
 use nalgebra::Vector3;
 use rand::RngExt;
-use rayon::prelude::*;
 use serde::Serialize;
 use std::f64::consts::PI;
 
@@ -164,8 +173,10 @@ pub struct ResponseSpec {
     /// |u|, km/s.
     pub speeds: Vec<f64>,
     pub samples: usize,
-    /// K.
+    /// The largest K.
     pub crossing_times: f64,
+    /// The smallest K.
+    pub min_crossing_times: f64,
     /// rtol = atol of DOP853.
     pub tolerance: f64,
     pub seed: u64,
@@ -187,86 +198,6 @@ pub struct Sample {
     /// Slow angle at t_enc, rad in [0, 2 pi) (stable point pi).
     pub slow_angle: f64,
 }
-
-/// One (M, b, u) cell in one frame (external units in the names).
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct CellResponse {
-    pub mass_msun: f64,
-    pub scale_radius_kpc: f64,
-    pub impact_parameter_kpc: f64,
-    pub speed_km_s: f64,
-    /// b/u, Gyr.
-    pub crossing_time_gyr: f64,
-    pub slope: f64,
-    pub slope_error: f64,
-    pub scatter: f64,
-    /// sum Delta I_sim^2 / sum Delta I_imp^2 (both measured): enters D_II.
-    pub response: f64,
-    pub response_error: f64,
-    /// sum A_sim^2 / sum A_imp^2, A^2 = delta_x0^2 + delta_y0^2: the libration-energy response.
-    pub response_energy: f64,
-    pub response_energy_error: f64,
-    /// The measured Delta I of the exact impulse against the impulse formula (module docs).
-    pub measurement_slope: f64,
-    pub measurement_slope_error: f64,
-    /// sum delta_y0^2 / sum delta_x0^2 of the impulse-kicked orbit.
-    pub impulse_angle_share: f64,
-    /// sqrt(mean impulse^2), kpc km/s.
-    pub rms_impulse_kpc_km_s: f64,
-}
-
-/// All cells of one frame, row-major (M, b, u).
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct FrameResponse {
-    pub frame: KickFrame,
-    pub cells: Vec<CellResponse>,
-    pub adiabatic_fits: Vec<AdiabaticFit>,
-    /// The samples of each cell (HDF5 only).
-    #[serde(skip)]
-    pub samples: Vec<Vec<Sample>>,
-}
-
-/// The result of `erasure kick-response`.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct KickResponse {
-    pub masses_msun: Vec<f64>,
-    pub scale_radii_kpc: Vec<f64>,
-    pub impact_parameters_kpc: Vec<f64>,
-    pub speeds_km_s: Vec<f64>,
-    pub speed_quantiles: Vec<f64>,
-    pub samples_per_cell: usize,
-    pub crossing_times: f64,
-    pub tolerance: f64,
-    pub star_radius_kpc: f64,
-    pub star_speed_km_s: f64,
-    /// tau_lib used for the back-propagation, Gyr.
-    pub libration_period_gyr: f64,
-    /// Whether it was measured on the orbit (else the model's 2 pi/sqrt(|alpha| epsilon)).
-    pub libration_period_measured: bool,
-    pub radial_period_gyr: f64,
-    pub orbital_frequency_km_s_kpc: f64,
-    pub epicyclic_frequency_km_s_kpc: f64,
-    pub inertial: FrameResponse,
-    pub galactic_centre: FrameResponse,
-    /// R(M, b, u) of both frames, as `diffusion::calibrated` uses it.
-    pub table: ResponseTable,
-    pub definition: String,
-    pub approximations: String,
-}
-
-/// What `definition` says.
-pub const DEFINITION: &str = "Delta I = Delta L_z/n_phi of an orbit minus the unperturbed one, read over three \
-radial periods after t_enc + K tau, propagated back to t_enc with the linearised pendulum flow about the stable \
-point and Hann-averaged; Delta I_sim for the real encounter, Delta I_imp for the orbit kicked at t_enc by the \
-frame's exact impulse (the star's straight-line impulse, inertial; the tidal impulse, galactic_centre); \
-response R = sum(Delta I_sim^2)/sum(Delta I_imp^2) (enters D_II), slope = sum(sim imp)/sum(imp^2), \
-response_energy the same with A^2 = delta_x0^2 + delta_y0^2";
-
-/// What `approximations` says.
-pub const APPROXIMATIONS: &str = "test particle in the rigid host; subhalo on a straight line at constant w, acting \
-for |t - t_enc| < K tau, tapered over its outer half (the kick misses < 2/K^2); the measured Delta I is back-propagated with the linearised \
-libration flow about the stable point (tau_lib measured, |alpha| of the model), the same for the real and the \
-impulse-kicked orbit; errors from the spread over directions, impact azimuths and slow angles only";
 
 /// A potential switched on and off smoothly about `centre`: full strength for
 /// |t - centre| <= `full`, a cos^2 taper to zero over `full` < |t - centre| < `zero`, nothing
@@ -393,12 +324,31 @@ impl ResponseSpec {
         (0..self.samples).map(|_| draw(&mut rng, xi)).collect()
     }
 
-    /// (t_start, tau) of one encounter (module docs): the subhalo acts from
-    /// t_start = U tau_lib for 2 K tau, tau = sqrt(b^2 + r_s^2)/u, closest at t_start + K tau.
-    fn timing(&self, mass: f64, b: f64, u: f64, draw: &Draw, libration_period: f64) -> (f64, f64) {
+    /// tau = sqrt(b^2 + r_s^2)/u of an encounter, internal time.
+    pub fn crossing_time(&self, mass: f64, b: f64, u: f64) -> f64 {
         let r_s = self.profile.scale_radius(mass);
-        let tau = (b * b + r_s * r_s).sqrt() / u;
-        (draw.phase * libration_period, tau)
+        (b * b + r_s * r_s).sqrt() / u
+    }
+
+    /// The K of an encounter of crossing time `tau` (module docs): tau_lib/tau clamped to
+    /// [min_crossing_times, crossing_times].
+    pub fn cell_crossing_times(&self, tau: f64, libration_period: f64) -> f64 {
+        (libration_period / tau).clamp(self.min_crossing_times, self.crossing_times)
+    }
+
+    /// (t_enc, tau, K) of one encounter (module docs): closest approach at
+    /// t_enc = U tau_lib + K tau, K the encounter's own.
+    fn timing(
+        &self,
+        mass: f64,
+        b: f64,
+        u: f64,
+        draw: &Draw,
+        libration_period: f64,
+    ) -> (f64, f64, f64) {
+        let tau = self.crossing_time(mass, b, u);
+        let k = self.cell_crossing_times(tau, libration_period);
+        (draw.phase * libration_period + k * tau, tau, k)
     }
 
     /// `error`, met measuring sample `sample` of cell (M, b, u) in `frame`, with that flyby.
@@ -411,8 +361,7 @@ impl ResponseSpec {
         libration_period: f64,
         error: IntegrationError,
     ) -> CellFailure {
-        let (t_start, tau) = self.timing(mass, b, u, draw, libration_period);
-        let t_enc = t_start + self.crossing_times * tau;
+        let (t_enc, _, _) = self.timing(mass, b, u, draw, libration_period);
         let unperturbed = self.integrator().integrate(
             equations_of_motion(&self.host),
             0.0,
@@ -508,10 +457,23 @@ impl ResponseSpec {
         draw: &Draw,
         libration_period: f64,
     ) -> Result<Sample, IntegrationError> {
+        self.measure_with(frame, (mass, b, u), draw, libration_period, 1.0)
+    }
+
+    /// [`measure`](Self::measure) with the subhalo acting over `fraction` K tau on either side
+    /// of the same t_enc (the convergence test uses 1/2).
+    pub fn measure_with(
+        &self,
+        frame: KickFrame,
+        (mass, b, u): (f64, f64, f64),
+        draw: &Draw,
+        libration_period: f64,
+        fraction: f64,
+    ) -> Result<Sample, IntegrationError> {
         let r_s = self.profile.scale_radius(mass);
-        let (t_start, tau) = self.timing(mass, b, u, draw, libration_period);
-        let span = self.crossing_times * tau;
-        let t_enc = t_start + span;
+        let (t_enc, tau, k) = self.timing(mass, b, u, draw, libration_period);
+        let span = fraction * k * tau;
+        let t_start = t_enc - span;
         let t_read = t_enc + span;
         let p_r = self.radial_period();
         let window_length = MEASUREMENT_PERIODS * p_r;
@@ -622,156 +584,45 @@ impl ResponseSpec {
     }
 }
 
-/// Run every cell in both frames; `tick` is called once per finished flyby (from worker threads).
-pub fn measure_response(
-    spec: &ResponseSpec,
-    tick: &(dyn Fn() + Sync),
-) -> Result<KickResponse, ResponseFailure> {
-    let (tau_lib, measured) = spec
-        .libration_period()
-        .map_err(ResponseFailure::Libration)?;
-    let (nm, nb, nu) = (
-        spec.masses.len(),
-        spec.impact_parameters.len(),
-        spec.speeds.len(),
-    );
-    let cells: Vec<(f64, f64, f64)> = (0..nm * nb * nu)
-        .map(|c| {
-            (
-                spec.masses[c / (nb * nu)],
-                spec.impact_parameters[(c / nu) % nb],
-                spec.speeds[c % nu],
-            )
-        })
-        .collect();
-    let draws: Vec<Vec<Draw>> = cells.iter().map(|&(m, b, u)| spec.draws(m, b, u)).collect();
-    let frames = [KickFrame::FixedCentre, KickFrame::GalacticCentre];
-    let ns = spec.samples;
-    let tasks = frames.len() * cells.len() * ns;
-    let results: Vec<Sample> = (0..tasks)
-        .into_par_iter()
-        .map(|t| {
-            let (f, c, s) = (t / (cells.len() * ns), (t / ns) % cells.len(), t % ns);
-            let (m, b, u) = cells[c];
-            let draw = &draws[c][s];
-            let out = spec
-                .measure(frames[f], m, b, u, draw, tau_lib)
-                .map_err(|e| spec.cell_failure(frames[f], (m, b, u), s, draw, tau_lib, e));
-            tick();
-            out
-        })
-        .collect::<Result<_, _>>()
-        .map_err(ResponseFailure::Cell)?;
-    let omega_orbital = spec.host.halo.angular_frequency(spec.star_radius);
-    let kappa = spec.host.halo.epicyclic_frequency(spec.star_radius);
-    let frame_response = |f: usize| {
-        let samples: Vec<Vec<Sample>> = (0..cells.len())
-            .map(|c| results[(f * cells.len() + c) * ns..(f * cells.len() + c + 1) * ns].to_vec())
-            .collect();
-        let cell_results: Vec<CellResponse> = cells
-            .iter()
-            .zip(&samples)
-            .map(|(&(m, b, u), s)| {
-                let st = cell_statistics(s);
-                CellResponse {
-                    mass_msun: m,
-                    scale_radius_kpc: spec.profile.scale_radius(m),
-                    impact_parameter_kpc: b,
-                    speed_km_s: u,
-                    crossing_time_gyr: units::to_gyr(b / u),
-                    slope: st.slope,
-                    slope_error: st.slope_error,
-                    scatter: st.scatter,
-                    response: st.response,
-                    response_error: st.response_error,
-                    response_energy: st.response_energy,
-                    response_energy_error: st.response_energy_error,
-                    measurement_slope: st.measurement_slope,
-                    measurement_slope_error: st.measurement_slope_error,
-                    impulse_angle_share: st.impulse_angle_share,
-                    rms_impulse_kpc_km_s: st.rms_impulse,
-                }
-            })
-            .collect();
-        let adiabatic_fits = vec![
-            adiabatic_fit(&cell_results, "orbital", omega_orbital),
-            adiabatic_fit(&cell_results, "epicyclic", kappa),
-        ];
-        FrameResponse {
-            frame: frames[f],
-            cells: cell_results,
-            adiabatic_fits,
-            samples,
-        }
-    };
-    let inertial = frame_response(0);
-    let galactic_centre = frame_response(1);
-    let pick = |fr: &FrameResponse, err: bool| -> Vec<f64> {
-        fr.cells
-            .iter()
-            .map(|c| if err { c.response_error } else { c.response })
-            .collect()
-    };
-    let table = ResponseTable {
-        masses_msun: spec.masses.clone(),
-        impact_parameters_kpc: spec.impact_parameters.clone(),
-        speeds_km_s: spec.speeds.clone(),
-        response_inertial: pick(&inertial, false),
-        response_inertial_error: pick(&inertial, true),
-        response_galactic_centre: pick(&galactic_centre, false),
-        response_galactic_centre_error: pick(&galactic_centre, true),
-    };
-    Ok(KickResponse {
-        masses_msun: spec.masses.clone(),
-        scale_radii_kpc: spec
-            .masses
-            .iter()
-            .map(|&m| spec.profile.scale_radius(m))
-            .collect(),
-        impact_parameters_kpc: spec.impact_parameters.clone(),
-        speeds_km_s: spec.speeds.clone(),
-        speed_quantiles: spec.speed_quantiles.clone(),
-        samples_per_cell: ns,
-        crossing_times: spec.crossing_times,
-        tolerance: spec.tolerance,
-        star_radius_kpc: spec.star_radius,
-        star_speed_km_s: spec.star_speed,
-        libration_period_gyr: units::to_gyr(tau_lib),
-        libration_period_measured: measured,
-        radial_period_gyr: units::to_gyr(spec.radial_period()),
-        orbital_frequency_km_s_kpc: omega_orbital,
-        epicyclic_frequency_km_s_kpc: kappa,
-        inertial,
-        galactic_centre,
-        table,
-        definition: DEFINITION.to_string(),
-        approximations: APPROXIMATIONS.to_string(),
-    })
+/// The share of the impulse D_II's speed weight lambda(xi(u)) f(u)/u below |u| (the fixed-centre
+/// D_II's b integral does not depend on u, so this is the share of D_II from slower encounters).
+pub fn impulse_speed_cdf(law: &RelativeVelocityLaw, u: f64) -> f64 {
+    (1.0 - law.velocity_integral_above(u) / law.velocity_integral()).clamp(0.0, 1.0)
 }
 
-/// |u| at the flux-weighted CDF value `p` (bisection on `flux_weighted_speed_cdf`), km/s.
-pub fn flux_weighted_speed_quantile(law: &RelativeVelocityLaw, p: f64) -> f64 {
-    let (mut lo, mut hi) = (0.0, law.star_speed + 20.0 * law.sigma);
+/// |u| at which [`impulse_speed_cdf`] is `p` (bisection), km/s.
+pub fn impulse_speed_quantile(law: &RelativeVelocityLaw, p: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, law.speed_cut());
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
-        if law.flux_weighted_speed_cdf(mid) < p {
+        if impulse_speed_cdf(law, mid) < p {
             lo = mid;
         } else {
             hi = mid;
         }
-        if hi - lo < 1e-12 * hi {
+        if hi - lo < 1e-10 * hi {
             break;
         }
     }
     0.5 * (lo + hi)
 }
 
-/// The speed grid's CDF values: 0.05 + 0.9 k/(n - 1), k < n (0.5 for n = 1).
-pub fn speed_quantiles(n: usize) -> Vec<f64> {
-    if n == 1 {
-        return vec![0.5];
-    }
-    (0..n)
-        .map(|k| 0.05 + 0.9 * (k as f64 / (n - 1) as f64))
-        .collect()
+/// The share of the impulse D_II below the lowest speed node, and above the highest.
+pub const SPEED_NODE_SHARES: (f64, f64) = (0.008, 0.03);
+
+/// The speed nodes of an `n`-speed grid: log-spaced from the speed with
+/// [`SPEED_NODE_SHARES`].0 of the impulse D_II below it to the one with .1 above it (one node:
+/// the median), and the share of D_II below each: (speeds km/s, shares).
+pub fn speed_nodes(law: &RelativeVelocityLaw, n: usize) -> (Vec<f64>, Vec<f64>) {
+    let speeds: Vec<f64> = if n == 1 {
+        vec![impulse_speed_quantile(law, 0.5)]
+    } else {
+        let lo = impulse_speed_quantile(law, SPEED_NODE_SHARES.0).ln();
+        let hi = impulse_speed_quantile(law, 1.0 - SPEED_NODE_SHARES.1).ln();
+        (0..n)
+            .map(|k| (lo + (hi - lo) * k as f64 / (n - 1) as f64).exp())
+            .collect()
+    };
+    let shares = speeds.iter().map(|&u| impulse_speed_cdf(law, u)).collect();
+    (speeds, shares)
 }

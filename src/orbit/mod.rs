@@ -20,6 +20,7 @@ pub mod ferrers_fit;
 pub mod flyby;
 pub mod grid;
 pub mod kick_response;
+pub mod kick_table;
 pub mod leapfrog;
 pub mod potential;
 

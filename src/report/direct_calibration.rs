@@ -22,8 +22,13 @@
 //!
 //! ```text
 //! fixed centre:     D_cal    = D_imp A / B
-//! Galactic centre:  D_cal,GC = D_imp C A / B
+//! Galactic centre:  D_cal,GC = D_imp A_GC / B_FC
 //! ```
+//!
+//! B_FC (the fixed-centre frame's B) is the read-out's bias in both: the table's R'_GC
+//! (`orbit::kick_table`) has the same denominator, so the two estimates differ only by the fold
+//! (the Galactic centre's own B_GC/C_GC, the read-out bias measured on tidal kicks, is reported:
+//! it agrees with B_FC/C_FC where the tidal kicks are not small).
 //!
 //! D_imp A is the real encounters' D as the read-out sees it; B/C is the read-out's own bias,
 //! measured on the same encounters' impulse-kicked orbits (the mean square it reads for an
@@ -190,6 +195,7 @@ fn restricted(population: &SubhaloPopulation, lo: f64, hi: f64) -> SubhaloPopula
 pub fn frame_estimate(
     frame: KickFrame,
     weights: &[(f64, f64, f64)],
+    fixed: &[(f64, f64, f64)],
     d_imp: f64,
     d_quadrature: f64,
     d_outside: f64,
@@ -197,10 +203,8 @@ pub fn frame_estimate(
     let a: Vec<f64> = weights.iter().map(|w| w.0).collect();
     let b: Vec<f64> = weights.iter().map(|w| w.1).collect();
     let c: Vec<f64> = weights.iter().map(|w| w.2).collect();
-    let ratio = match frame {
-        KickFrame::FixedCentre => product_of_means(&[(&a, 1), (&b, -1)]),
-        KickFrame::GalacticCentre => product_of_means(&[(&a, 1), (&b, -1), (&c, 1)]),
-    };
+    let b_fixed: Vec<f64> = fixed.iter().map(|w| w.1).collect();
+    let ratio = product_of_means(&[(&a, 1), (&b_fixed, -1)]);
     let gyr = per_time_unit_to_per_gyr(1.0);
     let d_cal = scaled(ratio, d_imp * gyr);
     FrameEstimate {
@@ -369,6 +373,7 @@ pub fn estimate(
             .collect()
     };
     let gyr = per_time_unit_to_per_gyr(1.0);
+    let fixed = weights(&|s| s.inertial);
     DirectCalibration {
         encounters: samples.len(),
         mass_min_msun: lo,
@@ -380,7 +385,8 @@ pub fn estimate(
         d_tidal_all_masses_kpc2_km2_s2_per_gyr: d_tidal_all * gyr,
         inertial: frame_estimate(
             KickFrame::FixedCentre,
-            &weights(&|s| s.inertial),
+            &fixed,
+            &fixed,
             d_imp,
             d_imp,
             d_imp_all - d_imp,
@@ -388,6 +394,7 @@ pub fn estimate(
         galactic_centre: frame_estimate(
             KickFrame::GalacticCentre,
             &weights(&|s| s.galactic_centre),
+            &fixed,
             d_imp,
             d_tidal,
             d_tidal_all - d_tidal,

@@ -6,9 +6,7 @@ use super::ReportError;
 use super::flyby::flyby_host;
 use crate::orbit::failure::ResponseFailure;
 use crate::orbit::grid::log_spaced;
-use crate::orbit::kick_response::{
-    KickResponse, ResponseSpec, flux_weighted_speed_quantile, measure_response, speed_quantiles,
-};
+use crate::orbit::kick_response::{KickResponse, ResponseSpec, measure_response, speed_nodes};
 use crate::scenario::Scenario;
 use crate::scenario::error::echoed;
 
@@ -19,11 +17,7 @@ pub fn spec(s: &Scenario) -> Result<ResponseSpec, ReportError> {
     let k = &s.kick_response;
     let r = s.halo().v0 / s.bar.pattern_speed;
     let population = s.population();
-    let quantiles = speed_quantiles(k.speeds);
-    let speeds: Vec<f64> = quantiles
-        .iter()
-        .map(|&p| flux_weighted_speed_quantile(&population.velocities, p))
-        .collect();
+    let (speeds, quantiles) = speed_nodes(&population.velocities, k.speeds);
     let b_max = population.max_impact_parameter;
     if k.impact_parameter_min > b_max {
         return Err(ReportError::Invalid(format!(
@@ -55,6 +49,7 @@ pub fn spec(s: &Scenario) -> Result<ResponseSpec, ReportError> {
         speeds,
         samples: k.samples,
         crossing_times: k.crossing_times,
+        min_crossing_times: k.min_crossing_times,
         tolerance: k.tolerance,
         seed: s.seed,
     })

@@ -4,10 +4,11 @@
 //! The star, host and bar come from `[galaxy]`, `[bar]` (the flyby star of docs/design.md 2.6); the
 //! subhalo profile, r_s(M), the speed law and b_max from `[subhaloes]`.
 //!
-//! Why the defaults: 3 masses x 10 impact parameters x 5 speeds x 64 flybys in two frames is
-//! 19200 encounters (each three orbits integrated together), 83 s on this project's 2 shared
-//! cores, a few minutes; 64 flybys give R to ~10-20% in most cells (the spread over
-//! directions and slow angles is the error). DOP853 at 1e-8: rerunning at 1e-10 moves no cell's
+//! Why the defaults: 3 masses x 10 impact parameters x 8 speeds x 64 flybys in two frames, each
+//! measured at its K and at K/2 (the read-out's convergence test), is 61440 flybys (each three
+//! orbits integrated together); 64 flybys give R to ~10-20% in most cells (the spread over
+//! directions and slow angles is the error). Eight speeds reach down to where 0.8% of the
+//! impulse D_II lies below the lowest node. DOP853 at 1e-8: rerunning at 1e-10 moves no cell's
 //! R by more than 0.003 of its standard error (validation/README_kicks.md), and costs 1.8 times
 //! as long. K = 40 crossing times: the tapered subhalo misses < 2/K^2 = 1.25e-3 of the kick.
 
@@ -25,13 +26,19 @@ pub struct RawKickResponse {
     /// Impact parameters, log-spaced from impact_parameter_min_kpc to `[subhaloes]` b_max.
     pub impact_parameters: Option<u64>,
     pub impact_parameter_min_kpc: Option<f64>,
-    /// Speeds |u| at the quantiles 0.05 + 0.9 k/(n - 1) of the flux-weighted law u f(u).
+    /// Speeds |u|, log-spaced from where the impulse D_II's speed weight lambda f/u has 0.8%
+    /// of its integral below to where it has 97% (`orbit::kick_response::speed_nodes`).
     pub speeds: Option<u64>,
     /// Flybys per (M, b, u) cell: Fisher directions, impact azimuths and slow angles drawn.
     pub samples: Option<u64>,
     /// The subhalo acts from t_enc - K tau to t_enc + K tau (tapered over the outer halves)
-    /// before the measurement, tau = sqrt(b^2 + r_s^2)/u: K.
+    /// before the measurement, tau = sqrt(b^2 + r_s^2)/u: the largest K. A cell uses
+    /// K = tau_lib/tau clamped to [min_crossing_times, crossing_times], so that the read-out
+    /// starts within one libration period of the encounter.
     pub crossing_times: Option<f64>,
+    /// The smallest K a cell may use (slow, distant encounters that last longer than a
+    /// libration period).
+    pub min_crossing_times: Option<f64>,
     /// rtol = atol of DOP853.
     pub tolerance: Option<f64>,
     /// dv: the star starts with speed v_c(r_res) + dv (0: close to the pendulum's stable point,
@@ -50,6 +57,7 @@ pub struct KickResponseConfig {
     pub speeds: usize,
     pub samples: usize,
     pub crossing_times: f64,
+    pub min_crossing_times: f64,
     pub tolerance: f64,
     pub speed_offset: f64,
 }
@@ -75,9 +83,10 @@ impl RawKickResponse {
             mass_max_msun: Some(self.mass_max_msun.unwrap_or(1e10)),
             impact_parameters: Some(self.impact_parameters.unwrap_or(10)),
             impact_parameter_min_kpc: Some(self.impact_parameter_min_kpc.unwrap_or(1.0)),
-            speeds: Some(self.speeds.unwrap_or(5)),
+            speeds: Some(self.speeds.unwrap_or(8)),
             samples: Some(self.samples.unwrap_or(64)),
             crossing_times: Some(self.crossing_times.unwrap_or(40.0)),
+            min_crossing_times: Some(self.min_crossing_times.unwrap_or(2.0)),
             tolerance: Some(self.tolerance.unwrap_or(1e-8)),
             speed_offset_km_s: Some(self.speed_offset_km_s.unwrap_or(0.0)),
         }
@@ -112,6 +121,15 @@ impl RawKickResponse {
                 "a number in [4, 1000] (the tapered subhalo misses < 2/K^2 of the kick)",
             ));
         }
+        let min_crossing_times = get(d.min_crossing_times);
+        if !(min_crossing_times.is_finite() && (1.0..=crossing_times).contains(&min_crossing_times))
+        {
+            return Err(KeyError::new(
+                "kick_response.min_crossing_times",
+                min_crossing_times,
+                format!("a number in [1, kick_response.crossing_times = {crossing_times}]"),
+            ));
+        }
         Ok(KickResponseConfig {
             masses: count("kick_response.masses", d.masses.unwrap_or_default(), 1, 100)?,
             mass_min,
@@ -134,6 +152,7 @@ impl RawKickResponse {
                 100_000,
             )?,
             crossing_times,
+            min_crossing_times,
             tolerance,
             speed_offset: super::bounds::speed_offset(
                 "kick_response.speed_offset_km_s",
@@ -150,7 +169,7 @@ mod tests {
     #[test]
     fn defaults_resolve_and_bad_values_name_their_key() {
         let c = RawKickResponse::default().resolve().unwrap();
-        assert_eq!((c.masses, c.impact_parameters, c.speeds), (3, 10, 5));
+        assert_eq!((c.masses, c.impact_parameters, c.speeds), (3, 10, 8));
         let raw = RawKickResponse {
             samples: Some(1),
             ..Default::default()

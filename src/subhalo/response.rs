@@ -3,10 +3,16 @@
 //! The samplers read it kick by kick (`montecarlo::encounter`, `montecarlo::hybrid`); the
 //! quadrature of D_II over it is `diffusion::calibrated`.
 //!
-//! R(M, b, u) is interpolated linearly in (ln M, ln b, u) between the table's nodes, held at the
-//! edge values outside its mass and speed ranges and beyond its largest b, and set to 1 below
-//! its smallest b (1 kpc by default), where encounters last less than ~b/u < 10 Myr, far shorter
-//! than the orbital period, and the impulse holds.
+//! R(M, b, u) is interpolated in ln R over (ln M, ln b) between the table's nodes (R falls by
+//! decades across the b grid, and a linear interpolation of such a fall overstates every value
+//! between two nodes; linearly if a corner is 0), linearly in u between the speed nodes, held
+//! at the edge values outside its mass range, above its largest speed and beyond its largest b,
+//! and set to 1 below its smallest b (1 kpc by default), where encounters last less than
+//! ~b/u < 10 Myr, far shorter than the orbital period, and the impulse holds. Below the lowest
+//! speed node u_0, R(u) = R(u_0) (u/u_0)^p with the table's `low_speed_exponent` p (measured by
+//! `orbit::kick_table`; 0, a held value, in a table that has none). Both keep R a linear
+//! combination of the speed nodes' values, sum_k R_k(M, b) phi_k(u), which the samplers and
+//! the quadrature use.
 
 use super::KickFrame;
 use serde::{Deserialize, Serialize};
@@ -28,6 +34,16 @@ pub struct ResponseTable {
     /// R in the Galactic-centre frame, against the tidal impulse.
     pub response_galactic_centre: Vec<f64>,
     pub response_galactic_centre_error: Vec<f64>,
+    /// R'_GC: the Galactic-centre frame's measured mean-square kick per measured fixed-centre
+    /// impulse (`orbit::kick_table`), what the Galactic-centre fold integrates; empty in a table
+    /// that has none (the fold then uses `response_galactic_centre` by bands).
+    #[serde(default)]
+    pub response_galactic_centre_per_fixed_impulse: Vec<f64>,
+    #[serde(default)]
+    pub response_galactic_centre_per_fixed_impulse_error: Vec<f64>,
+    /// p of R(u) = R(u_0) (u/u_0)^p below the lowest speed node u_0.
+    #[serde(default)]
+    pub low_speed_exponent: f64,
 }
 
 /// Why a table could not be used.
@@ -91,6 +107,9 @@ impl ResponseTable {
             response_inertial_error: vec![0.0; n],
             response_galactic_centre: vec![1.0; n],
             response_galactic_centre_error: vec![0.0; n],
+            response_galactic_centre_per_fixed_impulse: Vec::new(),
+            response_galactic_centre_per_fixed_impulse_error: Vec::new(),
+            low_speed_exponent: 0.0,
         }
     }
 
@@ -128,6 +147,25 @@ impl ResponseTable {
                 )));
             }
         }
+        let pf = &self.response_galactic_centre_per_fixed_impulse;
+        let pfe = &self.response_galactic_centre_per_fixed_impulse_error;
+        if !pf.is_empty()
+            && (pf.len() != n
+                || pfe.len() != n
+                || pf.iter().chain(pfe).any(|v| !(v.is_finite() && *v >= 0.0)))
+        {
+            return Err(TableError::Shape(format!(
+                "response_galactic_centre_per_fixed_impulse and its error must hold {n} finite \
+                 values >= 0 each (or be absent)"
+            )));
+        }
+        if !(self.low_speed_exponent.is_finite() && (0.0..=3.0).contains(&self.low_speed_exponent))
+        {
+            return Err(TableError::Shape(format!(
+                "low_speed_exponent must be in [0, 3], not {}",
+                self.low_speed_exponent
+            )));
+        }
         Ok(())
     }
 
@@ -143,26 +181,87 @@ impl ResponseTable {
         self.values(frame)[(i * nb + j) * nu + k]
     }
 
-    /// R at speed node k, interpolated in (ln M, ln b) (held at the edges; b inside the table).
-    pub fn at_speed_node(&self, frame: KickFrame, mass: f64, b: f64, k: usize) -> f64 {
+    /// `values` (one of the table's columns) at speed node k, interpolated in ln R over
+    /// (ln M, ln b) (linearly if a corner is not positive; held at the edges).
+    fn node_value(&self, values: &[f64], mass: f64, b: f64, k: usize) -> f64 {
         let lm: Vec<f64> = self.masses_msun.iter().map(|m| m.ln()).collect();
         let lb: Vec<f64> = self.impact_parameters_kpc.iter().map(|b| b.ln()).collect();
         let (i0, i1, wm) = bracket(&lm, mass.ln());
         let (j0, j1, wb) = bracket(&lb, b.ln());
-        let r = |i, j| self.at(frame, i, j, k);
-        (1.0 - wm) * ((1.0 - wb) * r(i0, j0) + wb * r(i0, j1))
-            + wm * ((1.0 - wb) * r(i1, j0) + wb * r(i1, j1))
+        let (nb, nu) = (self.impact_parameters_kpc.len(), self.speeds_km_s.len());
+        let r = |i: usize, j: usize| values[(i * nb + j) * nu + k];
+        let corners = [r(i0, j0), r(i0, j1), r(i1, j0), r(i1, j1)];
+        let weights = [
+            (1.0 - wm) * (1.0 - wb),
+            (1.0 - wm) * wb,
+            wm * (1.0 - wb),
+            wm * wb,
+        ];
+        if corners.iter().all(|&c| c > 0.0) {
+            corners
+                .iter()
+                .zip(&weights)
+                .map(|(c, w)| w * c.ln())
+                .sum::<f64>()
+                .exp()
+        } else {
+            corners.iter().zip(&weights).map(|(c, w)| w * c).sum()
+        }
     }
 
-    /// R(M, b, u) as used in D_II: trilinear in (ln M, ln b, u), held at the edges of the mass
-    /// and speed ranges and beyond the largest b, 1 below the smallest b (module docs).
+    /// R at speed node k, interpolated in ln R over (ln M, ln b) (module docs; held at the
+    /// edges; b inside the table).
+    pub fn at_speed_node(&self, frame: KickFrame, mass: f64, b: f64, k: usize) -> f64 {
+        self.node_value(self.values(frame), mass, b, k)
+    }
+
+    /// Whether the table carries R'_GC, the Galactic-centre response per fixed-centre impulse.
+    pub fn has_per_fixed_impulse(&self) -> bool {
+        !self.response_galactic_centre_per_fixed_impulse.is_empty()
+    }
+
+    /// R'_GC at speed node k, interpolated as [`Self::at_speed_node`] (the table must carry it).
+    pub fn per_fixed_impulse_at_speed_node(&self, mass: f64, b: f64, k: usize) -> f64 {
+        self.node_value(&self.response_galactic_centre_per_fixed_impulse, mass, b, k)
+    }
+
+    /// R(M, b, u) as used in D_II (module docs): ln R interpolated over (ln M, ln b), linear in
+    /// u, (u/u_0)^p below the lowest speed node, held at the other edges, 1 below the
+    /// smallest b.
     pub fn response(&self, frame: KickFrame, mass: f64, b: f64, u: f64) -> f64 {
         if b < self.impact_parameters_kpc[0] {
             return 1.0;
         }
-        let (k0, k1, wu) = bracket(&self.speeds_km_s, u);
-        (1.0 - wu) * self.at_speed_node(frame, mass, b, k0)
-            + wu * self.at_speed_node(frame, mass, b, k1)
+        let (k0, k1, _) = bracket(&self.speeds_km_s, u);
+        let mut r = self.speed_hat(k0, u) * self.at_speed_node(frame, mass, b, k0);
+        if k1 != k0 {
+            r += self.speed_hat(k1, u) * self.at_speed_node(frame, mass, b, k1);
+        }
+        r
+    }
+
+    /// p from the table's own values: the smaller over the two frames of
+    /// ln(sum R(u_1) / sum R(u_0)) / ln(u_1/u_0), sums over every (M, b) cell (the
+    /// Galactic-centre frame's R'_GC when the table has it), clipped to [0, 3]; 0 with one speed.
+    pub fn measured_low_speed_exponent(&self) -> f64 {
+        let nu = self.speeds_km_s.len();
+        if nu < 2 {
+            return 0.0;
+        }
+        let slope = |values: &[f64]| {
+            let sum = |k: usize| values.iter().skip(k).step_by(nu).sum::<f64>();
+            let (r0, r1) = (sum(0), sum(1));
+            let p = (r1 / r0).ln() / (self.speeds_km_s[1] / self.speeds_km_s[0]).ln();
+            if p.is_finite() { p } else { 0.0 }
+        };
+        let gc = if self.has_per_fixed_impulse() {
+            &self.response_galactic_centre_per_fixed_impulse
+        } else {
+            &self.response_galactic_centre
+        };
+        slope(&self.response_inertial)
+            .min(slope(gc))
+            .clamp(0.0, 3.0)
     }
 }
 
@@ -179,9 +278,17 @@ impl ResponseTable {
             .collect()
     }
 
-    /// phi_k(u): the weight of speed node k in [`Self::response`]'s linear interpolation in u
-    /// (the first and last held at 1 beyond their node); sum_k phi_k = 1.
+    /// phi_k(u): the weight of speed node k in [`Self::response`]'s interpolation in u: the
+    /// linear hats, the last held at 1 above its node, the first (u/u_0)^p below it.
     pub fn speed_hat(&self, k: usize, u: f64) -> f64 {
+        let u0 = self.speeds_km_s[0];
+        if k == 0 && u < u0 {
+            return if self.low_speed_exponent == 0.0 {
+                1.0
+            } else {
+                (u.max(0.0) / u0).powf(self.low_speed_exponent)
+            };
+        }
         hat(&self.speeds_km_s, k, u)
     }
 
@@ -286,20 +393,33 @@ mod tests {
     use super::*;
 
     #[test]
-    fn interpolation_is_linear_between_nodes_and_held_outside() {
+    fn interpolation_is_log_in_b_linear_in_u_and_a_power_below_the_slowest_node() {
         let mut t = ResponseTable::unit(vec![1e8, 1e10], vec![1.0, 100.0], vec![100.0, 300.0]);
-        // R = ln b / ln 100 + u / 1000 at every mass
+        // R = b^(1/2) u/100 at every mass: ln R linear in ln b, R linear in u
         for i in 0..2 {
             for (j, b) in [1.0f64, 100.0].iter().enumerate() {
                 for (k, u) in [100.0, 300.0].iter().enumerate() {
-                    t.response_inertial[(i * 2 + j) * 2 + k] = b.ln() / 100f64.ln() + u / 1000.0;
+                    t.response_inertial[(i * 2 + j) * 2 + k] = b.sqrt() * u / 100.0;
                 }
             }
         }
-        let f = |b: f64, u: f64| t.response(KickFrame::FixedCentre, 1e9, b, u);
-        assert!((f(10.0, 200.0) - (0.5 + 0.2)).abs() < 1e-14);
-        assert!((f(1000.0, 50.0) - (1.0 + 0.1)).abs() < 1e-14);
-        assert_eq!(f(0.5, 200.0), 1.0);
+        t.low_speed_exponent = 1.5;
+        t.check().unwrap();
+        let f = |t: &ResponseTable, b: f64, u: f64| t.response(KickFrame::FixedCentre, 1e9, b, u);
+        // sqrt(10) at b = 10 (a linear interpolation in b would give 5.5), times 2 at u = 200
+        let r = f(&t, 10.0, 200.0);
+        assert!((r - 2.0 * 10f64.sqrt()).abs() < 1e-13, "{r}");
+        // held beyond the largest b; (u/u_0)^1.5 below the slowest node
+        assert!((f(&t, 1000.0, 25.0) - 10.0 * 0.25f64.powf(1.5)).abs() < 1e-13);
+        assert!((f(&t, 1000.0, 900.0) - 30.0).abs() < 1e-13);
+        assert_eq!(f(&t, 0.5, 200.0), 1.0);
+        // a zero corner: linear in ln b
+        t.response_inertial[0] = 0.0;
+        t.response_inertial[4] = 0.0;
+        let r = f(&t, 10.0, 100.0);
+        assert!((r - 5.0).abs() < 1e-13, "{r}");
+        t.low_speed_exponent = 3.5;
+        assert!(t.check().is_err());
     }
 
     #[test]
@@ -319,8 +439,10 @@ mod tests {
                     720.0136051215649,
                     900.0,
                 ] {
+                    // the hats sum to 1, and to (u/u_0)^p below the slowest node
                     let hats: f64 = (0..rk.len()).map(|k| t.speed_hat(k, u)).sum();
-                    assert!((hats - 1.0).abs() < 1e-15, "sum of hats {hats} at u {u}");
+                    let below = (u / t.speeds_km_s[0]).min(1.0).powf(t.low_speed_exponent);
+                    assert!((hats - below).abs() < 1e-15, "sum of hats {hats} at u {u}");
                     let sum: f64 = (0..rk.len()).map(|k| t.speed_hat(k, u) * rk[k]).sum();
                     let r = t.response(KickFrame::FixedCentre, m, b, u);
                     assert!(

@@ -19,6 +19,9 @@ fn main() {
     let s = erasure::scenario::load(None).unwrap();
     let mut spec = erasure::report::kick_response::spec(&s).unwrap();
     spec.samples = n;
+    if let Ok(t) = std::env::var("KICK_READOUT_TOLERANCE") {
+        spec.tolerance = t.parse().expect("KICK_READOUT_TOLERANCE: a number");
+    }
     let (tau_lib, _) = spec.libration_period().unwrap();
     let draws = spec.draws(m, b, u);
     let r_s = spec.profile.scale_radius(m);
@@ -46,6 +49,22 @@ fn main() {
                 })
                 .collect();
             let st = cell_statistics(&samples);
+            let (worst, w) = samples
+                .iter()
+                .enumerate()
+                .map(|(j, x)| {
+                    (
+                        j,
+                        x.delta_i_sim.abs() / x.delta_i_impulse_measured.abs().max(1e-300),
+                    )
+                })
+                .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+            if std::env::var("KICK_READOUT_WORST").is_ok() {
+                println!(
+                    "  largest |s/i| = {w:.3e} at sample {worst}: {:?}",
+                    samples[worst]
+                );
+            }
             println!(
                 "{:?} K={k:5}: R = {:.4} +- {:.4}  R_E = {:.4} +- {:.4} slope {:.3} meas_slope {:.3}",
                 frame,

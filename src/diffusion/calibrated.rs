@@ -79,8 +79,8 @@ pub fn calibrated_diffusion_coefficient(
     frame: KickFrame,
 ) -> f64 {
     match frame {
-        KickFrame::FixedCentre => fixed_centre(resonance, population, table, true, &|m, b, k| {
-            table.at_speed_node(KickFrame::FixedCentre, m, b, k)
+        KickFrame::FixedCentre => fixed_centre(resonance, population, table, true, &|m, b, out| {
+            table.at_speed_nodes(KickFrame::FixedCentre, m, b, out)
         }),
         // R'_GC per fixed-centre impulse folds like the fixed-centre R (module docs), and below
         // the table's smallest b the tidal impulse holds; a table without R'_GC is folded by
@@ -95,8 +95,8 @@ pub fn calibrated_diffusion_coefficient(
                 &TidalQuadrature::STANDARD,
             )[0];
             inner
-                + fixed_centre(resonance, population, table, false, &|m, b, k| {
-                    table.per_fixed_impulse_at_speed_node(m, b, k)
+                + fixed_centre(resonance, population, table, false, &|m, b, out| {
+                    table.per_fixed_impulse_at_speed_nodes(m, b, out)
                 })
         }
         KickFrame::GalacticCentre => tidal(resonance, population, table),
@@ -105,8 +105,8 @@ pub fn calibrated_diffusion_coefficient(
 
 /// The calibrated D_II's uncertainty from the table's errors: `replicas` copies of the table
 /// with every cell's R drawn independently from N(R, sigma_R) (clipped at 0), from
-/// `rng::auxiliary_stream(seed, 0x6361_6c69)` in row-major cell order, inertial then
-/// Galactic-centre values; returns (mean, standard deviation) of their D_II. Independent cells
+/// `rng::auxiliary_stream(seed, 0x6361_6c69)` in row-major cell order, inertial, then
+/// Galactic-centre values, then R'_GC if the table has it; returns (mean, standard deviation) of their D_II. Independent cells
 /// is an assumption (neighbouring cells share no draws), so this is the statistical error
 /// only, not the interpolation's.
 pub fn calibrated_diffusion_spread(
@@ -118,8 +118,10 @@ pub fn calibrated_diffusion_spread(
     seed: u64,
 ) -> (f64, f64) {
     use rand_distr::{Distribution, StandardNormal};
+    use rayon::prelude::*;
     let mut rng = crate::rng::auxiliary_stream(seed, 0x6361_6c69);
-    let values: Vec<f64> = (0..replicas.max(2))
+    // drawn in order, then folded in parallel: the same values whatever the thread count
+    let tables: Vec<ResponseTable> = (0..replicas.max(2))
         .map(|_| {
             let mut t = table.clone();
             for (r, e) in t
@@ -131,12 +133,21 @@ pub fn calibrated_diffusion_spread(
                         .iter_mut()
                         .zip(&table.response_galactic_centre_error),
                 )
+                .chain(
+                    t.response_galactic_centre_per_fixed_impulse
+                        .iter_mut()
+                        .zip(&table.response_galactic_centre_per_fixed_impulse_error),
+                )
             {
                 let z: f64 = StandardNormal.sample(&mut rng);
                 *r = (*r + e * z).max(0.0);
             }
-            calibrated_diffusion_coefficient(resonance, population, &t, frame)
+            t
         })
+        .collect();
+    let values: Vec<f64> = tables
+        .par_iter()
+        .map(|t| calibrated_diffusion_coefficient(resonance, population, t, frame))
         .collect();
     let n = values.len() as f64;
     let mean = values.iter().sum::<f64>() / n;
@@ -144,14 +155,14 @@ pub fn calibrated_diffusion_spread(
     (mean, var.sqrt())
 }
 
-/// The fixed-centre impulse D_II's integral with the node values `node(M, b, k)` inside, from the
+/// The fixed-centre impulse D_II's integral with the node values `node(M, b, out)` inside, from the
 /// table's smallest b up (and below it at R = 1 if `inner`).
 fn fixed_centre(
     resonance: &Resonance,
     population: &SubhaloPopulation,
     table: &ResponseTable,
     inner: bool,
-    node: &dyn Fn(f64, f64, usize) -> f64,
+    node: &dyn Fn(f64, f64, &mut [f64]),
 ) -> f64 {
     let prefactor = super::diffusion_prefactor(resonance, population);
     let v_total = population.velocities.velocity_integral();
@@ -185,11 +196,9 @@ fn fixed_centre(
                         |t| {
                             let b = t.exp();
                             let h = profile.impulse_shape(b, r_s);
-                            let ru: f64 = weights
-                                .iter()
-                                .enumerate()
-                                .map(|(kk, wk)| wk * node(m, b, kk))
-                                .sum();
+                            let mut nodes = vec![0.0; weights.len()];
+                            node(m, b, &mut nodes);
+                            let ru: f64 = weights.iter().zip(&nodes).map(|(w, r)| w * r).sum();
                             2.0 * b * b * h * h * ru
                         },
                         w[0].ln(),

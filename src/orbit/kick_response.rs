@@ -319,9 +319,14 @@ impl ResponseSpec {
 
     /// The draws of cell (M, b, u): `samples` encounters from the cell's stream.
     pub fn draws(&self, mass: f64, b: f64, u: f64) -> Vec<Draw> {
+        self.first_draws(mass, b, u, self.samples)
+    }
+
+    /// The first `n` draws of cell (M, b, u) (a cell refined to more samples keeps its first).
+    pub fn first_draws(&self, mass: f64, b: f64, u: f64, n: usize) -> Vec<Draw> {
         let mut rng = cell_stream(self.seed, mass, b, u);
         let xi = self.velocities.concentration(u);
-        (0..self.samples).map(|_| draw(&mut rng, xi)).collect()
+        (0..n).map(|_| draw(&mut rng, xi)).collect()
     }
 
     /// tau = sqrt(b^2 + r_s^2)/u of an encounter, internal time.

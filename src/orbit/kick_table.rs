@@ -46,6 +46,8 @@ pub struct CellResponse {
     pub crossing_time_gyr: f64,
     /// The cell's K: the subhalo acts over t_enc +- K tau, the read-out starts at t_enc + K tau.
     pub crossing_times: f64,
+    /// Flybys measured in the cell (more than `samples_per_cell` in a refined cell).
+    pub samples: usize,
     pub slope: f64,
     pub slope_error: f64,
     pub scatter: f64,
@@ -93,6 +95,7 @@ pub struct KickResponse {
     pub impact_parameters_kpc: Vec<f64>,
     pub speeds_km_s: Vec<f64>,
     pub speed_quantiles: Vec<f64>,
+    /// Flybys per cell before refinement (`report::kick_response` refines loose cells).
     pub samples_per_cell: usize,
     /// The largest and smallest K of a cell.
     pub crossing_times: f64,
@@ -129,60 +132,124 @@ for |t - t_enc| < K tau, tapered over its outer half (the kick misses < 2/K^2); 
 libration flow about the stable point (tau_lib measured, |alpha| of the model), the same for the real and the \
 impulse-kicked orbit; errors: the spread over directions, impact azimuths and slow angles, and in the table the read-out's systematic |R(K) - R(K/2)| in quadrature";
 
-/// Run every cell in both frames, at its K and at K/2; `tick` is called once per finished
-/// flyby (from worker threads).
-pub fn measure_response(
+/// Every flyby measured for a table: `blocks[(pass * 2 + frame) * cells + c]` holds cell c's
+/// samples in `frame` (0 fixed centre, 1 Galactic centre) at K (pass 0) or K/2 (pass 1).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeasuredCells {
+    pub libration_period: f64,
+    pub libration_period_measured: bool,
+    /// (M, b, u) of each cell, row-major.
+    pub cells: Vec<(f64, f64, f64)>,
+    pub blocks: Vec<Vec<Sample>>,
+}
+
+const FRAMES: [KickFrame; 2] = [KickFrame::FixedCentre, KickFrame::GalacticCentre];
+const FRACTIONS: [f64; 2] = [1.0, 0.5];
+
+/// Flybys to measure for `counts` samples per cell beyond those of `previous`.
+pub fn flybys_to_measure(counts: &[usize], previous: Option<&MeasuredCells>) -> usize {
+    let have = |c: usize| previous.map_or(0, |p| p.blocks[c].len());
+    counts
+        .iter()
+        .enumerate()
+        .map(|(c, &n)| 4 * n.saturating_sub(have(c)))
+        .sum()
+}
+
+/// Measure every cell of `spec`'s grid to `counts[c]` samples in both frames and both passes,
+/// keeping the samples `previous` already has (sample j's draws depend on j only, so a refined
+/// cell extends its first samples); `tick` once per flyby, from worker threads.
+pub fn measure_cells(
     spec: &ResponseSpec,
+    counts: &[usize],
+    previous: Option<MeasuredCells>,
     tick: &(dyn Fn() + Sync),
-) -> Result<KickResponse, ResponseFailure> {
-    let (tau_lib, measured) = spec
-        .libration_period()
-        .map_err(ResponseFailure::Libration)?;
+) -> Result<MeasuredCells, ResponseFailure> {
     let (nm, nb, nu) = (
         spec.masses.len(),
         spec.impact_parameters.len(),
         spec.speeds.len(),
     );
-    let cells: Vec<(f64, f64, f64)> = (0..nm * nb * nu)
-        .map(|c| {
-            (
-                spec.masses[c / (nb * nu)],
-                spec.impact_parameters[(c / nu) % nb],
-                spec.speeds[c % nu],
-            )
+    let mut measured = match previous {
+        Some(p) => p,
+        None => {
+            let (libration_period, libration_period_measured) = spec
+                .libration_period()
+                .map_err(ResponseFailure::Libration)?;
+            let cells: Vec<(f64, f64, f64)> = (0..nm * nb * nu)
+                .map(|c| {
+                    (
+                        spec.masses[c / (nb * nu)],
+                        spec.impact_parameters[(c / nu) % nb],
+                        spec.speeds[c % nu],
+                    )
+                })
+                .collect();
+            MeasuredCells {
+                libration_period,
+                libration_period_measured,
+                blocks: vec![Vec::new(); FRACTIONS.len() * FRAMES.len() * cells.len()],
+                cells,
+            }
+        }
+    };
+    let n_cells = measured.cells.len();
+    let tau_lib = measured.libration_period;
+    let draws: Vec<Vec<Draw>> = measured
+        .cells
+        .iter()
+        .zip(counts)
+        .map(|(&(m, b, u), &n)| spec.first_draws(m, b, u, n))
+        .collect();
+    // (block, sample) of every flyby still to measure
+    let tasks: Vec<(usize, usize)> = (0..measured.blocks.len())
+        .flat_map(|k| {
+            let c = k % n_cells;
+            (measured.blocks[k].len()..counts[c]).map(move |j| (k, j))
         })
         .collect();
-    let draws: Vec<Vec<Draw>> = cells.iter().map(|&(m, b, u)| spec.draws(m, b, u)).collect();
-    let frames = [KickFrame::FixedCentre, KickFrame::GalacticCentre];
-    let fractions = [1.0, 0.5];
-    let ns = spec.samples;
-    let per_pass = frames.len() * cells.len() * ns;
-    let results: Vec<Sample> = (0..fractions.len() * per_pass)
-        .into_par_iter()
-        .map(|t| {
-            let (pass, t) = (t / per_pass, t % per_pass);
-            let (f, c, s) = (t / (cells.len() * ns), (t / ns) % cells.len(), t % ns);
-            let (m, b, u) = cells[c];
-            let draw = &draws[c][s];
+    let results: Vec<Sample> = tasks
+        .par_iter()
+        .map(|&(k, j)| {
+            let (pass, f, c) = (k / (2 * n_cells), (k / n_cells) % 2, k % n_cells);
+            let (m, b, u) = measured.cells[c];
+            let draw = &draws[c][j];
             let out = spec
-                .measure_with(frames[f], (m, b, u), draw, tau_lib, fractions[pass])
-                .map_err(|e| spec.cell_failure(frames[f], (m, b, u), s, draw, tau_lib, e));
+                .measure_with(FRAMES[f], (m, b, u), draw, tau_lib, FRACTIONS[pass])
+                .map_err(|e| spec.cell_failure(FRAMES[f], (m, b, u), j, draw, tau_lib, e));
             tick();
             out
         })
         .collect::<Result<_, _>>()
         .map_err(ResponseFailure::Cell)?;
-    let block = |pass: usize, f: usize, c: usize| {
-        let start = pass * per_pass + (f * cells.len() + c) * ns;
-        &results[start..start + ns]
+    for (&(k, _), sample) in tasks.iter().zip(results) {
+        measured.blocks[k].push(sample);
+    }
+    Ok(measured)
+}
+
+/// Measure every cell with `spec.samples` flybys and reduce (`assemble`).
+pub fn measure_response(
+    spec: &ResponseSpec,
+    tick: &(dyn Fn() + Sync),
+) -> Result<KickResponse, ResponseFailure> {
+    let counts =
+        vec![spec.samples; spec.masses.len() * spec.impact_parameters.len() * spec.speeds.len()];
+    Ok(assemble(spec, &measure_cells(spec, &counts, None, tick)?))
+}
+
+/// The table and both frames' cells of measured flybys `measured`.
+pub fn assemble(spec: &ResponseSpec, measured: &MeasuredCells) -> KickResponse {
+    let cells = &measured.cells;
+    let tau_lib = measured.libration_period;
+    let block = |pass: usize, f: usize, c: usize| -> &[Sample] {
+        &measured.blocks[(pass * 2 + f) * cells.len() + c]
     };
     // the frame's Delta I_sim over the fixed-centre frame's measured impulse, paired by sample
     let per_fixed = |pass: usize, f: usize, c: usize| {
-        let own = block(pass, f, c);
-        let fixed = block(pass, 0, c);
-        let paired: Vec<Sample> = own
+        let paired: Vec<Sample> = block(pass, f, c)
             .iter()
-            .zip(fixed)
+            .zip(block(pass, 0, c))
             .map(|(o, x)| Sample {
                 delta_i_impulse_measured: x.delta_i_impulse_measured,
                 delta_i_impulse: x.delta_i_impulse,
@@ -195,6 +262,7 @@ pub fn measure_response(
     let kappa = spec.host.halo.epicyclic_frequency(spec.star_radius);
     let frame_response = |f: usize| {
         let samples: Vec<Vec<Sample>> = (0..cells.len()).map(|c| block(0, f, c).to_vec()).collect();
+        let frames = FRAMES;
         let cell_results: Vec<CellResponse> = cells
             .iter()
             .enumerate()
@@ -210,6 +278,7 @@ pub fn measure_response(
                     speed_km_s: u,
                     crossing_time_gyr: units::to_gyr(b / u),
                     crossing_times: spec.cell_crossing_times(tau, tau_lib),
+                    samples: block(0, f, c).len(),
                     slope: st.slope,
                     slope_error: st.slope_error,
                     scatter: st.scatter,
@@ -271,7 +340,7 @@ pub fn measure_response(
         low_speed_exponent: 0.0,
     };
     table.low_speed_exponent = table.measured_low_speed_exponent();
-    Ok(KickResponse {
+    KickResponse {
         masses_msun: spec.masses.clone(),
         scale_radii_kpc: spec
             .masses
@@ -281,14 +350,14 @@ pub fn measure_response(
         impact_parameters_kpc: spec.impact_parameters.clone(),
         speeds_km_s: spec.speeds.clone(),
         speed_quantiles: spec.speed_quantiles.clone(),
-        samples_per_cell: ns,
+        samples_per_cell: spec.samples,
         crossing_times: spec.crossing_times,
         min_crossing_times: spec.min_crossing_times,
         tolerance: spec.tolerance,
         star_radius_kpc: spec.star_radius,
         star_speed_km_s: spec.star_speed,
         libration_period_gyr: units::to_gyr(tau_lib),
-        libration_period_measured: measured,
+        libration_period_measured: measured.libration_period_measured,
         radial_period_gyr: units::to_gyr(spec.radial_period()),
         orbital_frequency_km_s_kpc: omega_orbital,
         epicyclic_frequency_km_s_kpc: kappa,
@@ -297,5 +366,5 @@ pub fn measure_response(
         table,
         definition: DEFINITION.to_string(),
         approximations: APPROXIMATIONS.to_string(),
-    })
+    }
 }

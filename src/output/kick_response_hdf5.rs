@@ -23,7 +23,7 @@ fn frame_group(
     let col = |f: &dyn Fn(&crate::orbit::kick_response::CellResponse) -> f64| -> Vec<f64> {
         fr.cells.iter().map(f).collect()
     };
-    let cells: [(&str, Vec<f64>, &str, &str); 11] = [
+    let cells: [(&str, Vec<f64>, &str, &str); 17] = [
         (
             "slope",
             col(&|c| c.slope),
@@ -53,6 +53,42 @@ fn frame_group(
             col(&|c| c.response_error),
             "1",
             "standard error of response",
+        ),
+        (
+            "crossing_times",
+            col(&|c| c.crossing_times),
+            "1",
+            "the cell's K: the subhalo acts over t_enc +- K tau, the read-out starts at t_enc + K tau",
+        ),
+        (
+            "samples",
+            col(&|c| c.samples as f64),
+            "1",
+            "flybys measured in the cell (the per-sample datasets hold the first samples_per_cell)",
+        ),
+        (
+            "response_half_window",
+            col(&|c| c.response_half_window),
+            "1",
+            "R measured with K/2 on the same draws (the read-out's convergence test)",
+        ),
+        (
+            "response_systematic",
+            col(&|c| c.response_systematic),
+            "1",
+            "|response - response_half_window|",
+        ),
+        (
+            "response_per_fixed_impulse",
+            col(&|c| c.response_per_fixed_impulse),
+            "1",
+            "sum Delta I_sim^2 of this frame / sum Delta I_imp^2 of the fixed-centre frame",
+        ),
+        (
+            "response_per_fixed_impulse_error",
+            col(&|c| c.response_per_fixed_impulse_error),
+            "1",
+            "statistical and systematic errors of response_per_fixed_impulse in quadrature",
         ),
         (
             "response_energy",
@@ -95,9 +131,12 @@ fn frame_group(
         write_dataset(&g, n, shape, &data, units, description)?;
     }
     let mut sample_shape = shape.to_vec();
-    sample_shape.push(fr.samples.first().map_or(0, Vec::len));
+    // the first samples_per_cell of every cell, so the datasets stay rectangular when loose
+    // cells were refined to more
+    let first = fr.samples.iter().map(Vec::len).min().unwrap_or(0);
+    sample_shape.push(first);
     let flat = |f: &dyn Fn(&crate::orbit::kick_response::Sample) -> f64| -> Vec<f64> {
-        fr.samples.iter().flatten().map(f).collect()
+        fr.samples.iter().flat_map(|s| &s[..first]).map(f).collect()
     };
     write_dataset(
         &g,
@@ -203,9 +242,64 @@ pub fn write(
             &[shape[2]],
             &result.speed_quantiles,
             "1",
-            "flux-weighted CDF value of each speed (axis 2)",
+            "share of the impulse D_II below each speed (axis 2)",
         )?;
         frame_group(f, "inertial", &result.inertial, &shape)?;
-        frame_group(f, "galactic_centre", &result.galactic_centre, &shape)
+        frame_group(f, "galactic_centre", &result.galactic_centre, &shape)?;
+        table_group(f, &result.table, &shape)
     })
+}
+
+/// `/table`: R(M, b, u) as `diffusion::calibrated` and the samplers read it (errors with the
+/// read-out's systematic in quadrature), so that `[subhaloes] response_table` can load it.
+fn table_group(
+    f: &hdf5::File,
+    t: &crate::subhalo::response::ResponseTable,
+    shape: &[usize],
+) -> hdf5::Result<()> {
+    let g = f.create_group("table")?;
+    for (name, data, description) in [
+        (
+            "response_inertial",
+            &t.response_inertial,
+            "R, fixed centre, against the star's impulse",
+        ),
+        (
+            "response_inertial_error",
+            &t.response_inertial_error,
+            "its statistical and systematic errors in quadrature",
+        ),
+        (
+            "response_galactic_centre",
+            &t.response_galactic_centre,
+            "R, Galactic centre, against the tidal impulse",
+        ),
+        (
+            "response_galactic_centre_error",
+            &t.response_galactic_centre_error,
+            "its statistical and systematic errors in quadrature",
+        ),
+        (
+            "response_galactic_centre_per_fixed_impulse",
+            &t.response_galactic_centre_per_fixed_impulse,
+            "R'_GC: the Galactic-centre kick's mean square per fixed-centre impulse",
+        ),
+        (
+            "response_galactic_centre_per_fixed_impulse_error",
+            &t.response_galactic_centre_per_fixed_impulse_error,
+            "its statistical and systematic errors in quadrature",
+        ),
+    ] {
+        if !data.is_empty() {
+            write_dataset(&g, name, shape, data, "1", description)?;
+        }
+    }
+    write_dataset(
+        &g,
+        "low_speed_exponent",
+        &[],
+        &[t.low_speed_exponent],
+        "1",
+        "p of R(u) = R(u_0) (u/u_0)^p below the lowest speed node u_0",
+    )
 }

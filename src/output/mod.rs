@@ -7,6 +7,7 @@ pub mod flyby_hdf5;
 pub mod h5file;
 pub mod hdf5;
 pub mod kick_response_hdf5;
+pub mod kick_response_table;
 pub mod lock;
 pub mod overwrite;
 pub mod partial;

@@ -1,7 +1,6 @@
 //! Plain-text tables for the terminal: aligned columns, a unit on every number (in the column
 //! header, or in a `unit` column), numbers formatted to a fixed count of significant digits.
 
-use crate::orbit::kick_response::{FrameResponse, KickResponse};
 use crate::report::format::number;
 use std::fmt;
 
@@ -629,94 +628,6 @@ pub fn ferrers_fit_text(r: &FerrersFitReport) -> String {
     for row in &r.bars {
         out.push_str(&format!("  {}: {}\n", row.bar, row.resonance_provenance));
     }
-    out
-}
-
-fn frame_table(fr: &FrameResponse, title: &str) -> String {
-    let mut t = Table::new(&[
-        "M [M_sun]",
-        "b [kpc]",
-        "u [km/s]",
-        "b/u [Gyr]",
-        "slope",
-        "+-",
-        "scatter",
-        "R",
-        "+-",
-        "R_energy",
-        "+-",
-        "meas/imp",
-        "rms impulse [kpc km/s]",
-    ])
-    .titled(title);
-    for c in &fr.cells {
-        t.push_row([
-            format!("{:.2e}", c.mass_msun),
-            format!("{:.3}", c.impact_parameter_kpc),
-            format!("{:.1}", c.speed_km_s),
-            format!("{:.4}", c.crossing_time_gyr),
-            format!("{:.4}", c.slope),
-            format!("{:.4}", c.slope_error),
-            format!("{:.3}", c.scatter),
-            format!("{:.4}", c.response),
-            format!("{:.4}", c.response_error),
-            format!("{:.4}", c.response_energy),
-            format!("{:.4}", c.response_energy_error),
-            format!("{:.3}", c.measurement_slope),
-            format!("{:.4e}", c.rms_impulse_kpc_km_s),
-        ]);
-    }
-    let mut out = t.to_string();
-    for f in &fr.adiabatic_fits {
-        let chi2 = f.chi2_per_dof.map_or_else(
-            || format!("n/a ({} degrees of freedom)", f.degrees_of_freedom),
-            |x| format!("{x:.3}"),
-        );
-        out.push_str(&format!(
-            "  (1 + (omega b/u)^2)^(-gamma), omega = {} = {:.2} km/s/kpc: gamma = {:.3} +- {:.3}, chi^2/dof = {chi2} over {} cells\n",
-            f.frequency, f.omega_km_s_kpc, f.gamma, f.gamma_error, f.cells_used
-        ));
-    }
-    out
-}
-
-/// The `erasure kick-response` table: both frames' cells and adiabatic fits.
-pub fn kick_response_text(r: &KickResponse, source: &str, seconds: f64) -> String {
-    let mut out = format!(
-        "Kick response ({}): {} x {} x {} cells (M, b, u) x {} flybys, both frames, in {:.1} s\n\
-         star r = {:.3} kpc, v = {:.2} km/s; tau_lib = {:.4} Gyr ({}); P_r = {:.4} Gyr; K = {} crossing times; DOP853 tolerance {:e}\n\
-         speeds at flux-weighted quantiles {:?}\n",
-        source,
-        r.masses_msun.len(),
-        r.impact_parameters_kpc.len(),
-        r.speeds_km_s.len(),
-        r.samples_per_cell,
-        seconds,
-        r.star_radius_kpc,
-        r.star_speed_km_s,
-        r.libration_period_gyr,
-        if r.libration_period_measured {
-            "measured"
-        } else {
-            "model"
-        },
-        r.radial_period_gyr,
-        r.crossing_times,
-        r.tolerance,
-        r.speed_quantiles,
-    );
-    out.push_str(&frame_table(
-        &r.inertial,
-        "Inertial frame (Galactic centre fixed), against the star's impulse",
-    ));
-    out.push_str(&frame_table(
-        &r.galactic_centre,
-        "Galactic-centre frame, against the tidal impulse",
-    ));
-    out.push_str(&format!(
-        "Definition: {}\nApproximations: {}\n",
-        r.definition, r.approximations
-    ));
     out
 }
 

@@ -4,11 +4,14 @@
 
 use super::ReportError;
 use super::flyby::flyby_host;
+use super::table_fold::{LOOSE_CELL_SHARE_LIMIT, TableFold, table_fold};
 use crate::orbit::failure::ResponseFailure;
 use crate::orbit::grid::log_spaced;
 use crate::orbit::kick_response::{KickResponse, ResponseSpec, measure_response, speed_nodes};
+use crate::orbit::kick_table::{assemble, flybys_to_measure, measure_cells};
 use crate::scenario::Scenario;
 use crate::scenario::error::echoed;
+use crate::subhalo::response::ResponseTable;
 
 /// The measurement set-up of `s`: the flyby star and host of docs/design.md 2.6 (with
 /// `[kick_response] speed_offset_km_s`), the population's profile and speed law, the grid.
@@ -103,6 +106,79 @@ fn check_resolved(
 /// orbit is reported with its cell and the keys that would let it be integrated.
 pub fn kick_response(s: &Scenario, tick: &(dyn Fn() + Sync)) -> Result<KickResponse, ReportError> {
     measure_response(&spec(s)?, tick).map_err(|failure| orbit_failure(s, failure, true))
+}
+
+/// The measured table and what it gives folded into D_II over its own masses.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct KickResponseReport {
+    #[serde(flatten)]
+    pub response: KickResponse,
+    pub fold: TableFold,
+    /// Rounds of refinement the loose cells took.
+    pub refinement_rounds: usize,
+}
+
+/// Rounds of refinement at most (each multiplies a loose cell's flybys by 4).
+pub const REFINEMENT_ROUNDS: usize = 4;
+
+/// [`kick_response`] with its loose cells refined, and the fold of its table
+/// (`report::table_fold`): while a cell whose error exceeds half its R carries more than 1% of
+/// either frame's folded D_II, that cell gets four times its flybys (up to
+/// `[kick_response] max_samples`, at most [`REFINEMENT_ROUNDS`] rounds); `tick` once per flyby,
+/// `grow(n)` before a round that adds n flybys.
+pub fn kick_response_report(
+    s: &Scenario,
+    tick: &(dyn Fn() + Sync),
+    grow: &dyn Fn(u64),
+) -> Result<KickResponseReport, ReportError> {
+    let sp = spec(s)?;
+    let failed = |failure| orbit_failure(s, failure, true);
+    let n_cells = sp.masses.len() * sp.impact_parameters.len() * sp.speeds.len();
+    let mut counts = vec![sp.samples; n_cells];
+    let mut measured = measure_cells(&sp, &counts, None, tick).map_err(failed)?;
+    let mut response = assemble(&sp, &measured);
+    let mut fold = fold_of(s, &response.table)?;
+    let mut rounds = 0;
+    while rounds < REFINEMENT_ROUNDS {
+        let mut refined = false;
+        for c in fold
+            .inertial
+            .loose_above(LOOSE_CELL_SHARE_LIMIT)
+            .chain(fold.galactic_centre.loose_above(LOOSE_CELL_SHARE_LIMIT))
+        {
+            let more = (4 * counts[c.index]).min(s.kick_response.max_samples);
+            if more > counts[c.index] {
+                counts[c.index] = more;
+                refined = true;
+            }
+        }
+        if !refined {
+            break;
+        }
+        rounds += 1;
+        grow(flybys_to_measure(&counts, Some(&measured)) as u64);
+        measured = measure_cells(&sp, &counts, Some(measured), tick).map_err(failed)?;
+        response = assemble(&sp, &measured);
+        fold = fold_of(s, &response.table)?;
+    }
+    Ok(KickResponseReport {
+        response,
+        fold,
+        refinement_rounds: rounds,
+    })
+}
+
+/// The fold of `table` in the host of scenario `s`, over the `[kick_response]` masses.
+pub fn fold_of(s: &Scenario, table: &ResponseTable) -> Result<TableFold, ReportError> {
+    let (_, resonance) = flyby_host(s)?;
+    let k = &s.kick_response;
+    Ok(table_fold(
+        &resonance,
+        &s.population(),
+        table,
+        (k.mass_min, k.mass_max),
+        s.seed,
+    ))
 }
 
 /// A failed flyby orbit of scenario `s`, with the keys that would let it be integrated; with

@@ -39,6 +39,7 @@ pub mod paper;
 pub mod rare;
 pub mod run;
 pub mod scan;
+pub mod table_fold;
 pub mod validation;
 pub mod variants;
 

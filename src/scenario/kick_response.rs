@@ -31,6 +31,9 @@ pub struct RawKickResponse {
     pub speeds: Option<u64>,
     /// Flybys per (M, b, u) cell: Fisher directions, impact azimuths and slow angles drawn.
     pub samples: Option<u64>,
+    /// The most flybys a cell may be refined to: a cell whose error exceeds half its R and that
+    /// carries more than 1% of the folded D_II gets four times its flybys, round after round.
+    pub max_samples: Option<u64>,
     /// The subhalo acts from t_enc - K tau to t_enc + K tau (tapered over the outer halves)
     /// before the measurement, tau = sqrt(b^2 + r_s^2)/u: the largest K. A cell uses
     /// K = tau_lib/tau clamped to [min_crossing_times, crossing_times], so that the read-out
@@ -56,6 +59,7 @@ pub struct KickResponseConfig {
     pub impact_parameter_min: f64,
     pub speeds: usize,
     pub samples: usize,
+    pub max_samples: usize,
     pub crossing_times: f64,
     pub min_crossing_times: f64,
     pub tolerance: f64,
@@ -85,6 +89,10 @@ impl RawKickResponse {
             impact_parameter_min_kpc: Some(self.impact_parameter_min_kpc.unwrap_or(1.0)),
             speeds: Some(self.speeds.unwrap_or(8)),
             samples: Some(self.samples.unwrap_or(64)),
+            max_samples: Some(
+                self.max_samples
+                    .unwrap_or(self.samples.unwrap_or(64).saturating_mul(16)),
+            ),
             crossing_times: Some(self.crossing_times.unwrap_or(40.0)),
             min_crossing_times: Some(self.min_crossing_times.unwrap_or(2.0)),
             tolerance: Some(self.tolerance.unwrap_or(1e-8)),
@@ -130,6 +138,18 @@ impl RawKickResponse {
                 format!("a number in [1, kick_response.crossing_times = {crossing_times}]"),
             ));
         }
+        let samples = count(
+            "kick_response.samples",
+            d.samples.unwrap_or_default(),
+            2,
+            100_000,
+        )?;
+        let max_samples = count(
+            "kick_response.max_samples",
+            d.max_samples.unwrap_or_default(),
+            samples as u64,
+            1_000_000,
+        )?;
         Ok(KickResponseConfig {
             masses: count("kick_response.masses", d.masses.unwrap_or_default(), 1, 100)?,
             mass_min,
@@ -145,12 +165,8 @@ impl RawKickResponse {
                 get(d.impact_parameter_min_kpc),
             )?,
             speeds: count("kick_response.speeds", d.speeds.unwrap_or_default(), 1, 100)?,
-            samples: count(
-                "kick_response.samples",
-                d.samples.unwrap_or_default(),
-                2,
-                100_000,
-            )?,
+            samples,
+            max_samples,
             crossing_times,
             min_crossing_times,
             tolerance,

@@ -69,6 +69,20 @@ pub fn hat(nodes: &[f64], k: usize, x: f64) -> f64 {
     }
 }
 
+/// [`bracket`] in ln x on positive increasing `nodes` (exactly the node at a node).
+fn log_bracket(nodes: &[f64], x: f64) -> (usize, usize, f64) {
+    let n = nodes.len();
+    if n == 1 || x <= nodes[0] {
+        return (0, 0, 0.0);
+    }
+    if x >= nodes[n - 1] {
+        return (n - 1, n - 1, 0.0);
+    }
+    let j = nodes.partition_point(|&v| v <= x).min(n - 1);
+    let i = j - 1;
+    (i, j, (x / nodes[i]).ln() / (nodes[j] / nodes[i]).ln())
+}
+
 /// Linear interpolation weights on increasing `nodes` at `x`, held at the ends: (i, j, w) with
 /// value = (1 - w) v_i + w v_j.
 fn bracket(nodes: &[f64], x: f64) -> (usize, usize, f64) {
@@ -181,32 +195,54 @@ impl ResponseTable {
         self.values(frame)[(i * nb + j) * nu + k]
     }
 
-    /// `values` (one of the table's columns) at speed node k, interpolated in ln R over
-    /// (ln M, ln b) (linearly if a corner is not positive; held at the edges).
-    fn node_value(&self, values: &[f64], mass: f64, b: f64, k: usize) -> f64 {
-        let lm: Vec<f64> = self.masses_msun.iter().map(|m| m.ln()).collect();
-        let lb: Vec<f64> = self.impact_parameters_kpc.iter().map(|b| b.ln()).collect();
-        let (i0, i1, wm) = bracket(&lm, mass.ln());
-        let (j0, j1, wb) = bracket(&lb, b.ln());
+    /// `values` (one of the table's columns) at every speed node, interpolated in ln R over
+    /// (ln M, ln b) (linearly if a corner is not positive; held at the edges), into `out`.
+    fn node_values(&self, values: &[f64], mass: f64, b: f64, out: &mut [f64]) {
+        let (i0, i1, wm) = log_bracket(&self.masses_msun, mass);
+        let (j0, j1, wb) = log_bracket(&self.impact_parameters_kpc, b);
         let (nb, nu) = (self.impact_parameters_kpc.len(), self.speeds_km_s.len());
-        let r = |i: usize, j: usize| values[(i * nb + j) * nu + k];
-        let corners = [r(i0, j0), r(i0, j1), r(i1, j0), r(i1, j1)];
         let weights = [
             (1.0 - wm) * (1.0 - wb),
             (1.0 - wm) * wb,
             wm * (1.0 - wb),
             wm * wb,
         ];
-        if corners.iter().all(|&c| c > 0.0) {
-            corners
-                .iter()
-                .zip(&weights)
-                .map(|(c, w)| w * c.ln())
-                .sum::<f64>()
-                .exp()
-        } else {
-            corners.iter().zip(&weights).map(|(c, w)| w * c).sum()
+        let base = [(i0, j0), (i0, j1), (i1, j0), (i1, j1)].map(|(i, j)| (i * nb + j) * nu);
+        for (k, o) in out.iter_mut().enumerate().take(nu) {
+            let corners = base.map(|c| values[c + k]);
+            *o = if corners.iter().all(|&c| c > 0.0) {
+                corners
+                    .iter()
+                    .zip(&weights)
+                    .map(|(c, w)| w * c.ln())
+                    .sum::<f64>()
+                    .exp()
+            } else {
+                corners.iter().zip(&weights).map(|(c, w)| w * c).sum()
+            };
         }
+    }
+
+    /// `values` at speed node k (see [`Self::node_values`]).
+    fn node_value(&self, values: &[f64], mass: f64, b: f64, k: usize) -> f64 {
+        let mut out = vec![0.0; self.speeds_km_s.len()];
+        self.node_values(values, mass, b, &mut out);
+        out[k]
+    }
+
+    /// R of `frame` at every speed node at (M, b) into `out` (as [`Self::at_speed_node`]).
+    pub fn at_speed_nodes(&self, frame: KickFrame, mass: f64, b: f64, out: &mut [f64]) {
+        self.node_values(self.values(frame), mass, b, out)
+    }
+
+    /// R'_GC at every speed node at (M, b) into `out` (the table must carry it).
+    pub fn per_fixed_impulse_at_speed_nodes(&self, mass: f64, b: f64, out: &mut [f64]) {
+        self.node_values(
+            &self.response_galactic_centre_per_fixed_impulse,
+            mass,
+            b,
+            out,
+        )
     }
 
     /// R at speed node k, interpolated in ln R over (ln M, ln b) (module docs; held at the
@@ -233,9 +269,11 @@ impl ResponseTable {
             return 1.0;
         }
         let (k0, k1, _) = bracket(&self.speeds_km_s, u);
-        let mut r = self.speed_hat(k0, u) * self.at_speed_node(frame, mass, b, k0);
+        let mut nodes = vec![0.0; self.speeds_km_s.len()];
+        self.at_speed_nodes(frame, mass, b, &mut nodes);
+        let mut r = self.speed_hat(k0, u) * nodes[k0];
         if k1 != k0 {
-            r += self.speed_hat(k1, u) * self.at_speed_node(frame, mass, b, k1);
+            r += self.speed_hat(k1, u) * nodes[k1];
         }
         r
     }
@@ -273,9 +311,9 @@ impl ResponseTable {
         if b < self.impact_parameters_kpc[0] {
             return vec![1.0; self.speeds_km_s.len()];
         }
-        (0..self.speeds_km_s.len())
-            .map(|k| self.at_speed_node(frame, mass, b, k))
-            .collect()
+        let mut nodes = vec![0.0; self.speeds_km_s.len()];
+        self.at_speed_nodes(frame, mass, b, &mut nodes);
+        nodes
     }
 
     /// phi_k(u): the weight of speed node k in [`Self::response`]'s interpolation in u: the

@@ -9,6 +9,7 @@ mod finite;
 mod flyby_frames;
 mod impact_bands;
 mod kick_response;
+mod kick_table;
 mod layering;
 mod montecarlo_diffusion;
 mod montecarlo_dynamics;

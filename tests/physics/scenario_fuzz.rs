@@ -239,18 +239,22 @@ fn run_case(base: &Scenario, case: &Case) -> Result<Outcome, String> {
             ),
             Err(e) => report_refusal(error_chain(&e), &set),
         },
-        Command::KickResponse => match report::kick_response::kick_response(&s, &|| {}) {
-            Ok(r) => finite_or(
-                [
-                    non_finite_paths(&r),
-                    non_finite_lines(&erasure::output::table::kick_response_text(
-                        &r, &s.source, 0.0,
-                    )),
-                ]
-                .concat(),
-            ),
-            Err(e) => report_refusal(error_chain(&e), &set),
-        },
+        Command::KickResponse => {
+            match report::kick_response::kick_response_report(&s, &|| {}, &|_| {}) {
+                Ok(r) => finite_or(
+                    [
+                        non_finite_paths(&r),
+                        non_finite_lines(
+                            &erasure::output::kick_response_table::kick_response_text(
+                                &r, &s.source, 0.0,
+                            ),
+                        ),
+                    ]
+                    .concat(),
+                ),
+                Err(e) => report_refusal(error_chain(&e), &set),
+            }
+        }
         Command::Scan => unreachable!("handled above"),
     }
 }

@@ -2,7 +2,7 @@
 //! the impulse calibrated from test-particle flybys (with `--direct N`, the calibrated D_II
 //! estimated directly from N encounters drawn from its integrand). Load, compute
 //! (`report::kick_response`), render (JSON with its provenance, or
-//! `output::table::kick_response_text`), emit, then write the HDF5 file if asked.
+//! `output::kick_response_table::kick_response_text`), emit, then write the HDF5 file if asked.
 
 use crate::output::stdout::emit;
 use crate::provenance::{Provenance, json_with_provenance};
@@ -66,7 +66,8 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
     }
     let provenance = Provenance::of(&s);
     let k = &s.kick_response;
-    let total = (2 * k.masses * k.impact_parameters * k.speeds * k.samples) as u64;
+    // both frames, each at the cell's K and at K/2; refinement rounds add to it
+    let total = (4 * k.masses * k.impact_parameters * k.speeds * k.samples) as u64;
     let pb = super::common::count_bar(total, "flybys");
     let tick = || {
         if let Some(p) = &pb {
@@ -74,7 +75,12 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
         }
     };
     let started = std::time::Instant::now();
-    let result = crate::report::kick_response::kick_response(&s, &tick)?;
+    let grow = |n: u64| {
+        if let Some(p) = &pb {
+            p.inc_length(n)
+        }
+    };
+    let result = crate::report::kick_response::kick_response_report(&s, &tick, &grow)?;
     let seconds = started.elapsed().as_secs_f64();
     if let Some(p) = &pb {
         p.finish_and_clear();
@@ -82,12 +88,12 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
     if args.json {
         emit(&json_with_provenance(&provenance, &result)?)?;
     } else {
-        emit(&crate::output::table::kick_response_text(
+        emit(&crate::output::kick_response_table::kick_response_text(
             &result, &s.source, seconds,
         ))?;
     }
     if let Some(path) = &args.out {
-        crate::output::kick_response_hdf5::write(path, &result, &provenance)?;
+        crate::output::kick_response_hdf5::write(path, &result.response, &provenance)?;
         if !args.json {
             emit(&format!("Wrote {}\n", path.display()))?;
         }

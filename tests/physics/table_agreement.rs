@@ -1,0 +1,78 @@
+//! The shipped response tables against the direct estimates of the calibrated D_II: for each
+//! host with both (`data/kick_response_HOST.json`, `data/direct_calibration_HOST.json`, the
+//! `kick-response --json` and `kick-response --direct N --json` outputs of one scenario), the
+//! table folded over the direct estimate's masses (`report::table_fold`) equals the direct
+//! estimate within 2 combined standard errors, in both frames. The fold is recomputed here from
+//! the table, so a change of the fold or of the table that moves it is caught; and it must be
+//! the fold the table's own file printed.
+
+use erasure::report::kick_response::fold_of;
+use erasure::subhalo::response::ResponseTable;
+
+const PAIRS: [(&str, &str, &str); 2] = [
+    (
+        "analytic",
+        include_str!("../../data/kick_response_analytic.json"),
+        include_str!("../../data/direct_calibration_analytic.json"),
+    ),
+    (
+        "ferrers",
+        include_str!("../../data/kick_response_ferrers.json"),
+        include_str!("../../data/direct_calibration_ferrers.json"),
+    ),
+];
+
+#[test]
+fn shipped_tables_agree_with_the_direct_estimates_in_both_frames() {
+    for (host, table_json, direct_json) in PAIRS {
+        let t: serde_json::Value = serde_json::from_str(table_json).unwrap();
+        let d: serde_json::Value = serde_json::from_str(direct_json).unwrap();
+        let toml = t["provenance"]["scenario_toml"].as_str().unwrap();
+        assert_eq!(
+            toml,
+            d["provenance"]["scenario_toml"].as_str().unwrap(),
+            "{host}: the table and the direct estimate come from different scenarios"
+        );
+        let s = erasure::scenario::parse(toml, host).unwrap();
+        let table: ResponseTable = serde_json::from_value(t["table"].clone()).unwrap();
+        table.check().unwrap();
+        let fold = fold_of(&s, &table).unwrap();
+        assert_eq!(
+            fold.mass_min_msun,
+            d["mass_min_msun"].as_f64().unwrap(),
+            "{host}: mass ranges"
+        );
+        assert_eq!(fold.mass_max_msun, d["mass_max_msun"].as_f64().unwrap());
+        for (frame, f) in [
+            ("inertial", &fold.inertial),
+            ("galactic_centre", &fold.galactic_centre),
+        ] {
+            let printed = &t["fold"][frame];
+            assert_eq!(
+                f.d_calibrated_kpc2_km2_s2_per_gyr,
+                printed["d_calibrated_kpc2_km2_s2_per_gyr"]
+                    .as_f64()
+                    .unwrap(),
+                "{host} {frame}: the fold is not the one the table's file printed"
+            );
+            let direct = &d[frame]["d_calibrated_kpc2_km2_s2_per_gyr"];
+            let (dv, de) = (
+                direct["value"].as_f64().unwrap(),
+                direct["error"].as_f64().unwrap(),
+            );
+            let (tv, te) = (
+                f.d_calibrated_kpc2_km2_s2_per_gyr,
+                f.d_calibrated_error_kpc2_km2_s2_per_gyr,
+            );
+            let sigma = de.hypot(te);
+            assert!(
+                (tv - dv).abs() < 2.0 * sigma,
+                "{host} {frame}: table {tv:.3} +- {te:.3} vs direct {dv:.3} +- {de:.3}"
+            );
+            assert!(
+                sigma > 0.0 && sigma < 0.5 * dv,
+                "{host} {frame}: no power ({sigma} vs {dv})"
+            );
+        }
+    }
+}

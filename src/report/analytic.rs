@@ -32,9 +32,9 @@ use crate::galaxy::BarNormalisation;
 use crate::math::roots::bisect;
 use crate::resonance::{Resonance, ResonanceError, ResonanceOrder};
 use crate::scenario::ResponseModel;
+use crate::scenario::response_table::TableSource;
 use crate::scenario::{BarModel, RawScenario, Scenario};
 use crate::subhalo::KickFrame;
-use crate::subhalo::response::ResponseTable;
 use crate::subhalo::{MassFunction, ProfileKind, RadialNormalisation, SubhaloPopulation};
 use crate::units;
 use serde::Serialize;
@@ -75,6 +75,10 @@ pub struct AnalyticReport {
     /// [r_res, 10], [10, 50], [50, b_max] kpc, fixed-centre (closed form) and tidal (quadrature),
     /// each normalised by its own model's total (`diffusion::impact_bands`, docs/design.md 2.7).
     pub d_ii_share_by_impact_parameter: Vec<BandShare>,
+    /// With `[subhaloes] response = "calibrated"`, the table the cumulative D_II is calibrated
+    /// by: shipped or a file, its path, and the git commit and seed it was measured with; None
+    /// (JSON null) with the impulse.
+    pub response_table: Option<TableSource>,
 }
 
 /// One row of Table `tab:resonances`: Delta I_half of a resonance over that of co-rotation, for
@@ -505,15 +509,16 @@ fn describe(scenario: &Scenario) -> Vec<String> {
                 .to_string(),
         );
     }
-    if h.response == ResponseModel::Calibrated {
-        lines.push(
+    if let (ResponseModel::Calibrated, Some(loaded)) = (h.response, &scenario.response_table) {
+        lines.push(format!(
             "note: response = \"calibrated\": the cumulative D_II, t_diff, Delta, Delta I_rms and the \
              erasure mass integrate the impulse's mean-square kick times the response R(M, b, u) \
-             measured from test-particle orbits in the inertial frame (`erasure kick-response`, \
-             the shipped table data/kick_response_fiducial.json, measured with the analytic bar's \
-             star; R = 1 below b = 1 kpc); the tidal line and the bars stay impulse"
-                .to_string(),
-        );
+             measured from test-particle orbits in the inertial frame (`erasure kick-response`: \
+             {}, for this scenario's host; R = 1 below b = {} kpc); the tidal line and the bars \
+             stay impulse",
+            loaded.source.describe(),
+            loaded.table.impact_parameters_kpc[0]
+        ));
     }
     if b.model == BarModel::Ferrers {
         lines.push(
@@ -540,13 +545,7 @@ pub fn analytic(scenario: &Scenario) -> Result<AnalyticReport, ReportError> {
     // D_II(<M): the paper's closed form, or with `[subhaloes] response = "calibrated"` the
     // impulse scaled by the response measured from orbits (inertial frame, the paper's
     // fixed-centre kick; `diffusion::calibrated`).
-    let table =
-        match h.response {
-            ResponseModel::Impulse => None,
-            ResponseModel::Calibrated => Some(ResponseTable::shipped().map_err(|e| {
-                ReportError::Invalid(format!("the shipped kick-response table: {e}"))
-            })?),
-        };
+    let table = super::run::calibrated_table(scenario)?;
     let d_below = |mass_max: f64| match &table {
         None => diffusion_coefficient(&resonance, &population, mass_max),
         Some(t) => {
@@ -598,5 +597,9 @@ pub fn analytic(scenario: &Scenario) -> Result<AnalyticReport, ReportError> {
             &impact_bands::standard_edges(r, population.max_impact_parameter),
             &TidalQuadrature::STANDARD,
         ),
+        response_table: table
+            .is_some()
+            .then(|| scenario.response_table.as_ref().map(|t| t.source.clone()))
+            .flatten(),
     })
 }

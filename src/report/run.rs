@@ -8,6 +8,21 @@ use crate::montecarlo::summary::{self, Predictions, RunSetup, RunSummary, summar
 use crate::scenario::{ResponseModel, Scenario};
 use crate::subhalo::response::ResponseTable;
 
+/// The response table of a scenario with `[subhaloes] response = "calibrated"` (the one loading
+/// chose for its host, `scenario::response_table`); None with the impulse.
+pub fn calibrated_table(scenario: &Scenario) -> Result<Option<ResponseTable>, ReportError> {
+    match (scenario.subhaloes.response, &scenario.response_table) {
+        (ResponseModel::Impulse, _) => Ok(None),
+        (ResponseModel::Calibrated, Some(loaded)) => Ok(Some(loaded.table.clone())),
+        // Only a scenario edited in code after loading gets here.
+        (ResponseModel::Calibrated, None) => Err(ReportError::Invalid(
+            "subhaloes.response = \"calibrated\" but the scenario holds no response table: load \
+             it (scenario::parse, Scenario::with_override) after setting the key"
+                .into(),
+        )),
+    }
+}
+
 /// The run's setup from a validated scenario (internal units).
 pub fn setup(scenario: &Scenario) -> Result<RunSetup, ReportError> {
     let resonance = scenario.resonance()?;
@@ -25,12 +40,7 @@ pub fn setup(scenario: &Scenario) -> Result<RunSetup, ReportError> {
             output_interval: e.output_interval,
         },
         steps_per_libration: e.steps_per_libration,
-        response: match scenario.subhaloes.response {
-            ResponseModel::Impulse => None,
-            ResponseModel::Calibrated => Some(ResponseTable::shipped().map_err(|e| {
-                ReportError::Invalid(format!("the shipped kick-response table: {e}"))
-            })?),
-        },
+        response: calibrated_table(scenario)?,
         sampler: e.sampler,
     })
 }

@@ -301,13 +301,33 @@ pub fn impact_integral_rows(base: &Scenario) -> Result<Vec<ValidationRow>, Figur
 
 /// What the calibrated kicks change: D_II(<M_max), t_diff and the erasure mass with each
 /// encounter's mean-square kick scaled by the response measured from orbits (the shipped
-/// table), against the impulse (the paper).
+/// table of the variant's host), against the impulse (the paper). A variant whose host has no
+/// shipped table (loading refuses it, `scenario::response_table`) gets one row saying so.
 fn calibrated_rows(base: &Scenario) -> Result<Vec<ValidationRow>, FigureDataError> {
     let with = |sets: &[(&str, toml::Value)]| report_with(base, sets);
     let mut rows = Vec::new();
     for (label, printed) in [("ours", false), ("bar as printed", true)] {
         let imp = with(&with_printed_bar(Vec::new(), printed))?;
-        let cal = with(&with_printed_bar(calibrated_overrides(), printed))?;
+        let cal = match with_overrides(base, &with_printed_bar(calibrated_overrides(), printed)) {
+            Ok(s) => analytic(&s)?,
+            Err(crate::scenario::ScenarioError::Invalid { error, .. })
+                if error.key == "subhaloes.response" =>
+            {
+                rows.push(ValidationRow {
+                    quantity: format!("calibrated kicks, {label}"),
+                    source: "docs/design.md 2.7".into(),
+                    paper: "impulse (R = 1)".into(),
+                    ours: "not computed".into(),
+                    ratio: None,
+                    verdict: format!(
+                        "no shipped kick-response table for this host: {}",
+                        error.allowed
+                    ),
+                });
+                continue;
+            }
+            Err(e) => return Err(e.into()),
+        };
         let (Some(a), Some(b)) = (imp.cumulative.last(), cal.cumulative.last()) else {
             continue;
         };

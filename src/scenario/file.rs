@@ -158,6 +158,9 @@ pub struct RawSubhaloes {
     /// "impulse" (default, the paper) or "calibrated" (the impulse scaled by the response
     /// measured from orbits, `erasure kick-response`; docs/design.md 2.7).
     pub response: Option<String>,
+    /// The table file of the calibrated response (absent: the shipped table of the host;
+    /// `scenario::response_table`). Absolute once loaded.
+    pub response_table: Option<String>,
 }
 
 impl RawGalaxy {
@@ -236,6 +239,7 @@ impl RawSubhaloes {
             ),
             kick: Some(self.kick.clone().unwrap_or_else(|| "fixed_centre".into())),
             response: Some(self.response.clone().unwrap_or_else(|| "impulse".into())),
+            response_table: self.response_table.clone(),
         }
     }
 }
@@ -322,7 +326,7 @@ impl RawScenario {
             .as_ref()
             .map(|r| r.resolve(&subhaloes))
             .transpose()?;
-        let scenario = Scenario {
+        let mut scenario = Scenario {
             seed: d.seed.unwrap_or(DEFAULT_SEED),
             galaxy,
             bar,
@@ -332,6 +336,7 @@ impl RawScenario {
             flyby,
             kick_response,
             rare_events,
+            response_table: None,
             resolved: d,
             given: self.clone(),
             source: source.to_string(),
@@ -351,6 +356,9 @@ impl RawScenario {
                 ),
             ));
         }
+        // The calibrated response's table, measured for this host (before the work bound,
+        // which builds the hybrid's split from it).
+        scenario.response_table = super::response_table::choose(&scenario)?;
         // The hybrid sampler's calibrated split (`montecarlo::hybrid`, "Calibrated response")
         // is built for fixed-centre kicks only; and a [rare_events] class is checked against
         // the uncalibrated split (`rare_events::check_sampler`), so that pair is refused too.
@@ -729,14 +737,29 @@ fn resolve_subhaloes(s: &RawSubhaloes) -> Result<SubhaloConfig, KeyError> {
 }
 
 /// Parse and validate scenario `text`; `source` (a path, or "<embedded fiducial>") names it in
-/// errors and in the scenario.
+/// errors and in the scenario. A relative `subhaloes.response_table` is taken from the working
+/// directory (as `--set` gives it; a file's own is taken from its directory by [`load`]).
+///
+/// [`load`]: super::load
 pub fn parse(text: &str, source: &str) -> Result<Scenario, ScenarioError> {
-    let raw: RawScenario = toml::from_str(text).map_err(|error| ScenarioError::Parse {
+    parse_in(text, source, None)
+}
+
+/// [`parse`] with relative paths in `text` taken from the directory `base` (None: the working
+/// directory).
+pub(super) fn parse_in(
+    text: &str,
+    source: &str,
+    base: Option<&std::path::Path>,
+) -> Result<Scenario, ScenarioError> {
+    let mut raw: RawScenario = toml::from_str(text).map_err(|error| ScenarioError::Parse {
         file: source.to_string(),
         message: super::reading::describe_toml_error(&error, text),
     })?;
-    raw.resolve(source).map_err(|error| ScenarioError::Invalid {
+    let invalid = |error| ScenarioError::Invalid {
         file: source.to_string(),
         error,
-    })
+    };
+    super::response_table::anchor(&mut raw, base).map_err(invalid)?;
+    raw.resolve(source).map_err(invalid)
 }

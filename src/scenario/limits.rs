@@ -517,11 +517,8 @@ pub fn check_size(s: &Scenario) -> Result<(), KeyError> {
         // response"), so the count is that of the split the run builds
         let table = match s.subhaloes.response {
             super::ResponseModel::Impulse => None,
-            super::ResponseModel::Calibrated => Some(
-                crate::subhalo::response::ResponseTable::shipped().map_err(|err| {
-                    KeyError::new("subhaloes.response", "\"calibrated\"", err.to_string())
-                })?,
-            ),
+            // loading chose it (`response_table::choose`) before this bound
+            super::ResponseModel::Calibrated => s.response_table.as_ref().map(|t| &t.table),
         };
         let hybrid = crate::montecarlo::hybrid::HybridSampler::with_response(
             &res,
@@ -529,7 +526,7 @@ pub fn check_size(s: &Scenario) -> Result<(), KeyError> {
             s.subhaloes.kick,
             weak_kick_limit,
             step,
-            table.as_ref(),
+            table,
         );
         let decades = hybrid.mass_bin_edges().len().saturating_sub(1) as f64;
         encounters = hybrid.rate() * e.duration;

@@ -15,6 +15,7 @@ pub mod limits;
 mod overrides;
 pub mod rare_events;
 mod reading;
+pub mod response_table;
 
 pub use ensemble::EnsembleConfig;
 pub use error::{KeyError, ScenarioError};
@@ -38,7 +39,7 @@ use crate::subhalo::{
 };
 
 /// `[subhaloes] response`: the impulse as it is, or scaled by the response measured from orbits
-/// (`erasure kick-response`, the shipped table of `diffusion::calibrated`; docs/design.md 2.7).
+/// (`erasure kick-response`; the table is [`Scenario::response_table`]; docs/design.md 2.7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ResponseModel {
     /// The paper: the straight-line impulse.
@@ -128,6 +129,9 @@ pub struct Scenario {
     pub kick_response: KickResponseConfig,
     /// `[rare_events]`, None when the file has no such section.
     pub rare_events: Option<RareEventsConfig>,
+    /// With `[subhaloes] response = "calibrated"`, the response table measured for this
+    /// scenario's host and where it came from (`response_table`); None with the impulse.
+    pub response_table: Option<std::sync::Arc<response_table::LoadedTable>>,
     /// Every key with its resolved value, external units (what outputs record): the canonical
     /// record, every default filled; the typed fields above are derived from it by `resolve`.
     pub resolved: RawScenario,
@@ -152,6 +156,7 @@ impl PartialEq for Scenario {
             flyby,
             kick_response,
             rare_events,
+            response_table,
             resolved,
             given: _,
             source,
@@ -165,6 +170,7 @@ impl PartialEq for Scenario {
             && *flyby == other.flyby
             && *kick_response == other.kick_response
             && *rare_events == other.rare_events
+            && *response_table == other.response_table
             && *resolved == other.resolved
             && *source == other.source
     }
@@ -298,7 +304,8 @@ impl Scenario {
 
     /// A copy whose analytic model uses another bar: `[bar] model` and `normalisation`
     /// replaced (in `resolved` and `given` too), everything else kept (v_* included, even
-    /// where it was a default). For the three-bar comparison.
+    /// where it was a default). For the three-bar comparison, which is impulse: the copy is
+    /// not loaded again, so its `response_table` stays the one chosen for this bar.
     pub fn with_bar(&self, model: BarModel, normalisation: BarNormalisation) -> Scenario {
         let mut scenario = self.clone();
         scenario.bar.model = model;

@@ -4,7 +4,7 @@
 
 use super::Scenario;
 use super::error::ScenarioError;
-use super::file::{FIDUCIAL_SOURCE, FIDUCIAL_TOML, parse};
+use super::file::{FIDUCIAL_SOURCE, FIDUCIAL_TOML, parse, parse_in};
 use std::path::Path;
 
 /// The largest scenario file read, bytes. The fiducial file is 4 kB; a scenario is a few dozen
@@ -79,13 +79,14 @@ fn read_scenario_file(path: &Path) -> Result<String, ScenarioError> {
     Ok(text)
 }
 
-/// Load the scenario at `path`, or the embedded fiducial one when `path` is None.
+/// Load the scenario at `path`, or the embedded fiducial one when `path` is None. A relative
+/// path in the file (`subhaloes.response_table`) is taken from the file's directory.
 pub fn load(path: Option<&Path>) -> Result<Scenario, ScenarioError> {
     match path {
         None => parse(FIDUCIAL_TOML, FIDUCIAL_SOURCE),
         Some(path) => {
             let text = read_scenario_file(path)?;
-            parse(&text, &path.display().to_string())
+            parse_in(&text, &path.display().to_string(), path.parent())
         }
     }
 }

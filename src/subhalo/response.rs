@@ -11,10 +11,6 @@
 use super::KickFrame;
 use serde::{Deserialize, Serialize};
 
-/// The calibration table `erasure kick-response` produces, default scenario, as shipped in
-/// `data/kick_response_fiducial.json` (the command's `--json` output, with its provenance).
-pub const SHIPPED_JSON: &str = include_str!("../../data/kick_response_fiducial.json");
-
 /// A response table R(M, b, u) for both frames: nodes and values in row-major (M, b, u) order.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ResponseTable {
@@ -33,7 +29,7 @@ pub struct ResponseTable {
 /// Why a table could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum TableError {
-    #[error("the shipped calibration table data/kick_response_fiducial.json does not parse: {0}")]
+    #[error("not the JSON of `erasure kick-response --json` (with its `table` object): {0}")]
     Parse(#[from] serde_json::Error),
     #[error("calibration table: {0}")]
     Shape(String),
@@ -69,13 +65,15 @@ fn bracket(nodes: &[f64], x: f64) -> (usize, usize, f64) {
 }
 
 impl ResponseTable {
-    /// The table shipped with the program (default scenario).
-    pub fn shipped() -> Result<ResponseTable, TableError> {
+    /// The table of a `erasure kick-response --json` report (its `table` object), checked. Which
+    /// table a scenario uses, and whether it was measured for the scenario's host, is
+    /// `scenario::response_table`'s business.
+    pub fn from_report_json(text: &str) -> Result<ResponseTable, TableError> {
         #[derive(Deserialize)]
-        struct Shipped {
+        struct Report {
             table: ResponseTable,
         }
-        let table = serde_json::from_str::<Shipped>(SHIPPED_JSON)?.table;
+        let table = serde_json::from_str::<Report>(text)?.table;
         table.check()?;
         Ok(table)
     }
@@ -285,6 +283,13 @@ impl ResponseEnvelope {
 mod tests {
     use super::*;
 
+    /// The shipped table of the analytic bar's host (`scenario::response_table`), read here
+    /// directly: this layer is below the scenario's.
+    fn analytic_table() -> ResponseTable {
+        ResponseTable::from_report_json(include_str!("../../data/kick_response_analytic.json"))
+            .unwrap()
+    }
+
     #[test]
     fn interpolation_is_linear_between_nodes_and_held_outside() {
         let mut t = ResponseTable::unit(vec![1e8, 1e10], vec![1.0, 100.0], vec![100.0, 300.0]);
@@ -306,7 +311,7 @@ mod tests {
     fn speed_nodes_reassemble_the_response() {
         // R(M, b, u) = sum_k phi_k(u) R_k(M, b), the decomposition the hybrid's weak moments
         // use, on and off the nodes, inside and outside every range
-        let t = ResponseTable::shipped().unwrap();
+        let t = analytic_table();
         for &m in &[3e7, 1e8, 4e8, 1e9, 7e9, 1e10, 3e10] {
             for &b in &[0.5, 1.0, 1.4, 3.2813211073591826, 50.0, 210.0, 400.0] {
                 let rk = t.speed_node_responses(KickFrame::FixedCentre, m, b);
@@ -340,7 +345,7 @@ mod tests {
         // table's own spread: at every node (M_i, b_j), E = max(R over nodes i' <= i, j' >= j,
         // every speed node), attained there.
         use rand::RngExt;
-        let t = ResponseTable::shipped().unwrap();
+        let t = analytic_table();
         let env = t.envelope(KickFrame::FixedCentre);
         let mut rng = crate::rng::star_stream(3, 0);
         let log_uniform = |x: f64, lo: f64, hi: f64| lo * (hi / lo).powf(x);

@@ -9,8 +9,8 @@ use erasure::report::figures::rare::rare_event_overrides;
 use erasure::report::variants::mc_run_sets;
 use erasure::report::variants::{AnalyticVariantSets, validation_variant_sets};
 use erasure::scenario::{
-    FIDUCIAL_TOML, HERNQUIST_SCALE_RADIUS_AT_1E8, PLUMMER_SCALE_RADIUS_AT_1E8, Scenario, load,
-    parse,
+    FIDUCIAL_TOML, HERNQUIST_SCALE_RADIUS_AT_1E8, PLUMMER_SCALE_RADIUS_AT_1E8, Scenario,
+    ScenarioError, load, parse,
 };
 use std::path::{Path, PathBuf};
 use toml::Value;
@@ -203,11 +203,28 @@ fn every_figure_and_report_variant_is_the_fiducial_file_edited_the_same_way() {
             .any(|(k, v)| k == "subhaloes.profile" && v.as_str() == Some("hernquist"))
     }));
     for (label, overrides) in &sets {
-        let variant = meaning(base.with_overrides(overrides).unwrap());
         let edits: Vec<(&str, Value)> = overrides
             .iter()
             .map(|(k, v)| (k.as_str(), v.clone()))
             .collect();
+        let variant = match base.with_overrides(overrides) {
+            Ok(variant) => meaning(variant),
+            // A variant loading refuses (the calibrated response of a host with no shipped
+            // table yet, whose validation row says so) is refused by the same edit of the
+            // file's text, for the same key.
+            Err(refused) => {
+                let key = |e: ScenarioError| match e {
+                    ScenarioError::Invalid { error, .. } => error.key,
+                    other => panic!("{label}: {other}"),
+                };
+                let want = key(refused);
+                for text in [FIDUCIAL_TOML, ""] {
+                    let got = parse(&edited(text, &edits), "edited.toml").unwrap_err();
+                    assert_eq!(key(got), want, "{label}: {overrides:?}");
+                }
+                continue;
+            }
+        };
         assert_eq!(
             variant,
             parsed(&edited(FIDUCIAL_TOML, &edits)),

@@ -15,6 +15,14 @@ fn fiducial() -> erasure::scenario::Scenario {
     erasure::scenario::load(None).unwrap()
 }
 
+/// The shipped table of the fiducial host (the analytic bar).
+fn analytic_table() -> ResponseTable {
+    erasure::scenario::response_table::shipped("data/kick_response_analytic.json")
+        .unwrap()
+        .table
+        .clone()
+}
+
 /// The fiducial star with an isotropic direction law (sigma huge, so xi -> 0): at the
 /// fiducial sigma a fast subhalo's u is nearly along -e_phi and Delta I ~ 1/sqrt(xi) vanishes.
 fn isotropic_spec(samples: usize) -> ResponseSpec {
@@ -139,8 +147,8 @@ fn unit_response_gives_the_impulse_diffusion_coefficient() {
 /// conservative). The shipped provenance names the default scenario.
 #[test]
 fn shipped_table_is_what_the_command_computes() {
-    let shipped = ResponseTable::shipped().unwrap();
-    let text = erasure::subhalo::response::SHIPPED_JSON;
+    let shipped = analytic_table();
+    let text = erasure::scenario::response_table::SHIPPED[0].json;
     let json: serde_json::Value = serde_json::from_str(text).unwrap();
     assert_eq!(json["provenance"]["scenario_source"], "<embedded fiducial>");
     let reduced = erasure::scenario::parse(
@@ -286,7 +294,7 @@ fn calibrated_diffusion_times_of_the_three_bars() {
     use erasure::scenario::BarModel;
     use erasure::units;
     let s0 = fiducial();
-    let table = ResponseTable::shipped().unwrap();
+    let table = analytic_table();
     for (name, s) in [
         ("analytic, corotation", s0.clone()),
         (
@@ -402,7 +410,6 @@ fn response_key_parses_and_a_bad_value_names_it() {
 fn analytic_report_uses_the_calibrated_response_when_asked() {
     use erasure::diffusion::calibrated::calibrated_diffusion_coefficient;
     use erasure::subhalo::KickFrame;
-    use erasure::subhalo::response::ResponseTable;
     let impulse = fiducial();
     let calibrated = impulse
         .with_overrides(&[
@@ -428,7 +435,7 @@ fn analytic_report_uses_the_calibrated_response_when_asked() {
     let want = erasure::units::per_time_unit_to_per_gyr(calibrated_diffusion_coefficient(
         &res,
         &calibrated.population(),
-        &ResponseTable::shipped().unwrap(),
+        &analytic_table(),
         KickFrame::FixedCentre,
     ));
     assert!((last(&calibrated) / want - 1.0).abs() < 1e-12);
@@ -446,11 +453,10 @@ fn analytic_report_uses_the_calibrated_response_when_asked() {
 fn calibrated_sampler_scales_each_kick_by_the_root_of_the_response() {
     use erasure::montecarlo::encounter::{EncounterSampler, ExactSampler};
     use erasure::subhalo::KickFrame;
-    use erasure::subhalo::response::ResponseTable;
     let s = fiducial();
     let res = s.resonance().unwrap();
     let pop = s.population();
-    let table = ResponseTable::shipped().unwrap();
+    let table = analytic_table();
     for (kick, frame) in [
         (KickFrame::FixedCentre, KickFrame::FixedCentre),
         (KickFrame::GalacticCentre, KickFrame::GalacticCentre),

@@ -229,9 +229,10 @@ fn resolved_json_records_every_key_of_every_section() {
         ]
     );
     assert_eq!(keys("resonance"), ["n_r", "n_phi"]);
-    assert_eq!(keys("subhaloes").len(), 20);
+    assert_eq!(keys("subhaloes").len(), 21);
     // Absent-by-default keys are recorded as null, not dropped.
     assert!(json["subhaloes"]["wdm_mass_kev"].is_null());
+    assert!(json["subhaloes"]["response_table"].is_null());
     assert!(json["bar"]["vertical_taper_kpc"].is_null());
     assert!(json["ensemble"].is_object() && json["flyby"].is_object());
 }

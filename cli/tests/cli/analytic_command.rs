@@ -69,6 +69,8 @@ fn json_has_exactly_the_documented_keys() {
             "tidal",
             // Where D_II comes from, by impact-parameter band.
             "d_ii_share_by_impact_parameter",
+            // The calibrated kicks' table (null with the impulse).
+            "response_table",
         ])
     );
     assert_eq!(

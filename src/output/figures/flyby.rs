@@ -73,7 +73,8 @@ pub fn fig_kick_response(d: &KickResponseFigure, note: &str) -> Figure {
     Figure {
         name: "fig_kick_response".into(),
         note: format!(
-            "{note}Shipped table data/kick_response_fiducial.json, M = {m:.0e} M_sun; bands: +-1 standard error."
+            "{note}Shipped table {}, M = {m:.0e} M_sun; bands: +-1 standard error.",
+            crate::report::figures::flyby::FIGURE_TABLE
         ),
         columns: 1,
         row_height: ROW_HEIGHT,

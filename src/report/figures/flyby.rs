@@ -18,33 +18,40 @@ pub struct ShippedFit {
     pub chi2_per_dof: f64,
 }
 
-/// `fig_kick_response`: the shipped kick-response table (`data/kick_response_fiducial.json`,
-/// `ResponseTable::shipped`) and the adiabatic fits it records (read from the same JSON; nothing
-/// is refitted here).
+/// `fig_kick_response`: the shipped kick-response table of the fiducial host
+/// ([`FIGURE_TABLE`], the analytic bar) and the adiabatic fits it records (read from the same
+/// JSON; nothing is refitted here).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct KickResponseFigure {
     pub table: crate::subhalo::response::ResponseTable,
     pub fits: Vec<ShippedFit>,
 }
 
+/// The shipped table `fig_kick_response` shows: the embedded fiducial scenario's host.
+pub const FIGURE_TABLE: &str = "data/kick_response_analytic.json";
+
 pub fn kick_response_shipped() -> Result<KickResponseFigure, FigureDataError> {
-    use crate::subhalo::response::{ResponseTable, SHIPPED_JSON};
+    use crate::scenario::response_table::SHIPPED;
+    use crate::subhalo::response::ResponseTable;
     let invalid = |m: String| FigureDataError::Report(ReportError::Invalid(m));
-    let table = ResponseTable::shipped().map_err(|e| invalid(e.to_string()))?;
-    let json: serde_json::Value =
-        serde_json::from_str(SHIPPED_JSON).map_err(|e| invalid(e.to_string()))?;
+    let text = SHIPPED
+        .iter()
+        .find(|s| s.path == FIGURE_TABLE)
+        .ok_or_else(|| invalid(format!("{FIGURE_TABLE} is not among the shipped tables")))?
+        .json;
+    let table = ResponseTable::from_report_json(text)
+        .map_err(|e| invalid(format!("{FIGURE_TABLE}: {e}")))?;
+    let json: serde_json::Value = serde_json::from_str(text).map_err(|e| invalid(e.to_string()))?;
     let mut fits = Vec::new();
     for frame in ["inertial", "galactic_centre"] {
-        let list = json[frame]["adiabatic_fits"].as_array().ok_or_else(|| {
-            invalid(format!(
-                "data/kick_response_fiducial.json: {frame}.adiabatic_fits missing"
-            ))
-        })?;
+        let list = json[frame]["adiabatic_fits"]
+            .as_array()
+            .ok_or_else(|| invalid(format!("{FIGURE_TABLE}: {frame}.adiabatic_fits missing")))?;
         for f in list {
             let num = |k: &str| {
                 f[k].as_f64().ok_or_else(|| {
                     invalid(format!(
-                        "data/kick_response_fiducial.json: {frame}.adiabatic_fits.{k} missing"
+                        "{FIGURE_TABLE}: {frame}.adiabatic_fits.{k} missing"
                     ))
                 })
             };

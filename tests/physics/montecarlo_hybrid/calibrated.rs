@@ -5,8 +5,13 @@ use super::split::{assert_monotone, boundaries, largest_weak_kick};
 use super::strong::check_strong_sampler;
 use super::*;
 
+/// The shipped table of the fiducial host (the analytic bar), used here as data for every
+/// population.
 fn shipped_table() -> ResponseTable {
-    ResponseTable::shipped().expect("the shipped response table")
+    erasure::scenario::response_table::shipped("data/kick_response_analytic.json")
+        .expect("the shipped response table")
+        .table
+        .clone()
 }
 
 /// The calibrated exact sampler and split of the fiducial population at L = 0.05 Delta I_half,

@@ -53,6 +53,9 @@ pub fn run_text(s: &RunSummary, scenario: &Scenario, threads: usize) -> String {
         per_gyr(s.d_analytic)
     )
     .unwrap();
+    if let Some(table) = &scenario.response_table {
+        writeln!(t, "response table: {}", table.source.describe()).unwrap();
+    }
     writeln!(
         t,
         "t_diff = {:.4e} Gyr, Delta = (4/pi) tau_lib / t_diff = {:.4e}",

@@ -121,7 +121,8 @@ pub fn hybrid_warning(summary: &RunSummary) {
 }
 
 /// The run's summary as `erasure run --json` prints it, as one value: `output::run_json` with
-/// the scenario's resonance provenance and the output's provenance. `threads` is shown as
+/// the scenario's resonance provenance, its response table's source and the output's
+/// provenance. `threads` is shown as
 /// given (it changes no other number).
 pub fn run_value(
     summary: &RunSummary,
@@ -130,6 +131,10 @@ pub fn run_value(
 ) -> anyhow::Result<serde_json::Value> {
     let mut value = run_json(summary, threads, scenario.resolved_json());
     value["resonance_provenance"] = scenario.resonance_provenance().into();
+    // The calibrated kicks' table (null with the impulse): shipped or a file, and the commit
+    // and seed it was measured with.
+    value["response_table"] =
+        serde_json::to_value(scenario.response_table.as_ref().map(|t| &t.source))?;
     value["provenance"] = serde_json::to_value(crate::provenance::Provenance::of(scenario))?;
     Ok(value)
 }

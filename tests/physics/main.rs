@@ -20,6 +20,7 @@ mod orbit_integrator;
 mod orbit_potentials;
 mod plot_output;
 mod readme_defaults;
+mod response_tables;
 mod scenario_errors;
 mod scenario_files;
 mod scenario_fuzz;

@@ -12,5 +12,6 @@ mod montecarlo_output;
 mod orbit_commands;
 mod provenance;
 mod rare_events;
+mod response_tables;
 mod scan;
 mod scenario_overrides;

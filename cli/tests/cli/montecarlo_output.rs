@@ -33,6 +33,8 @@ fn hdf5_file_reads_back_with_units_and_provenance() {
     let rows = stars.unwrap();
     let dir = tmpdir("h5");
     let path = dir.join("run.h5");
+    // no child may be forked while the file is open here (`common::opening_in_process`)
+    let _guard = crate::common::opening_in_process();
     write_run(&path, &summary, Some(&rows), &scenario.resolved_toml()).unwrap();
     let f = hdf5::File::open(&path).unwrap();
     assert_eq!(f.attr("seed").unwrap().read_scalar::<u64>().unwrap(), 4242);
@@ -102,6 +104,7 @@ fn a_bad_path_leaves_no_file() {
     let s = setup(&scenario).unwrap();
     let summary = run_scenario(&s, Some(1), false, &|| {}).unwrap().summary;
     let dir = tmpdir("bad");
+    let _guard = crate::common::opening_in_process();
     let missing = dir.join("no-such-dir").join("run.h5");
     assert!(write_run(&missing, &summary, None, "").is_err());
     assert!(!missing.exists());
@@ -184,6 +187,7 @@ fn json_has_the_issue_keys_and_threads_change_no_number() {
 }
 
 fn erasure(args: &[&str]) -> std::process::Output {
+    let _guard = crate::common::spawning();
     std::process::Command::new(env!("CARGO_BIN_EXE_erasure"))
         .args(args)
         .output()
@@ -216,6 +220,7 @@ fn per_star_writes_the_stars_group_and_its_absence_writes_none() {
     assert!(String::from_utf8_lossy(&a.stderr).contains("MiB"));
     let b = erasure(&["run", s, "--out", without.to_str().unwrap()]);
     assert!(b.status.success(), "{}", String::from_utf8_lossy(&b.stderr));
+    let _guard = crate::common::opening_in_process();
     let fa = hdf5::File::open(&with).unwrap();
     let fb = hdf5::File::open(&without).unwrap();
     assert_eq!(

@@ -69,6 +69,7 @@ fn flyby_grid_writes_hdf5_with_provenance_and_units_on_every_dataset() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["r2_per_mass"].as_array().unwrap().len(), 2);
 
+    let _guard = crate::common::opening_in_process();
     let file = hdf5::File::open(&h5).unwrap();
     for attr in [
         "scenario",
@@ -139,6 +140,7 @@ fn flyby_map_json_gives_one_ratio_per_mass_and_scale_radius() {
         assert!(col.windows(2).all(|w| w[1] > w[0]), "{col:?}");
     }
     // The HDF5 file holds the same numbers, with units.
+    let _guard = crate::common::opening_in_process();
     let file = hdf5::File::open(&h5).unwrap();
     let ds = file.dataset("delta_i_over_width").unwrap();
     let units: hdf5::types::VarLenUnicode = ds.attr("units").unwrap().read_scalar().unwrap();

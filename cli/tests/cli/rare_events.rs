@@ -467,6 +467,8 @@ fn the_run_file_holds_the_rare_event_group_with_units() {
     let f = fixture();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("rare.h5");
+    // no child may be forked while the file is open here (`common::opening_in_process`)
+    let _guard = crate::common::opening_in_process();
     erasure::output::hdf5::write_run_with_rare_events(
         &path,
         &f.unconditioned,

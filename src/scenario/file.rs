@@ -742,20 +742,28 @@ fn resolve_subhaloes(s: &RawSubhaloes) -> Result<SubhaloConfig, KeyError> {
 ///
 /// [`load`]: super::load
 pub fn parse(text: &str, source: &str) -> Result<Scenario, ScenarioError> {
-    parse_in(text, source, None)
+    parse_in(text, source, None, false)
 }
 
 /// [`parse`] with relative paths in `text` taken from the directory `base` (None: the working
-/// directory).
+/// directory); with `measuring`, `[subhaloes] response` and `response_table` set aside
+/// ([`load_measuring`]).
+///
+/// [`load_measuring`]: super::load_measuring
 pub(super) fn parse_in(
     text: &str,
     source: &str,
     base: Option<&std::path::Path>,
+    measuring: bool,
 ) -> Result<Scenario, ScenarioError> {
     let mut raw: RawScenario = toml::from_str(text).map_err(|error| ScenarioError::Parse {
         file: source.to_string(),
         message: super::reading::describe_toml_error(&error, text),
     })?;
+    if measuring && let Some(s) = raw.subhaloes.as_mut() {
+        s.response = None;
+        s.response_table = None;
+    }
     let invalid = |error| ScenarioError::Invalid {
         file: source.to_string(),
         error,

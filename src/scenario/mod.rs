@@ -27,7 +27,7 @@ pub use flyby::FlybyConfig;
 pub use kick_response::KickResponseConfig;
 pub use overrides::{Override, parse_assignment};
 pub use rare_events::RareEventsConfig;
-pub use reading::{LoadedFile, MAX_SCENARIO_BYTES, load, loaded_files};
+pub use reading::{LoadedFile, MAX_SCENARIO_BYTES, load, load_measuring, loaded_files};
 
 use crate::galaxy::{AnalyticBar, BarNormalisation, CoredLogHalo};
 use crate::orbit::bar_fourier::bar_resonance;

@@ -4,7 +4,7 @@
 
 use super::Scenario;
 use super::error::ScenarioError;
-use super::file::{FIDUCIAL_SOURCE, FIDUCIAL_TOML, parse, parse_in};
+use super::file::{FIDUCIAL_SOURCE, FIDUCIAL_TOML, parse_in};
 use std::path::Path;
 
 /// The largest scenario file read, bytes. The fiducial file is 4 kB; a scenario is a few dozen
@@ -82,11 +82,25 @@ fn read_scenario_file(path: &Path) -> Result<String, ScenarioError> {
 /// Load the scenario at `path`, or the embedded fiducial one when `path` is None. A relative
 /// path in the file (`subhaloes.response_table`) is taken from the file's directory.
 pub fn load(path: Option<&Path>) -> Result<Scenario, ScenarioError> {
+    load_as(path, false)
+}
+
+/// [`load`] for `erasure kick-response`, which measures a response table and scales no kick by
+/// one: the file's `[subhaloes] response` and `response_table` are set aside (the scenario
+/// resolves with the impulse, and its record, the measured table's host, holds neither), so that
+/// a table can be measured for a calibrated scenario whose host has none yet, or whose
+/// `response_table` names the file about to be written. Neither is a host key
+/// (`response_table`), so the table serves the calibrated scenario.
+pub fn load_measuring(path: Option<&Path>) -> Result<Scenario, ScenarioError> {
+    load_as(path, true)
+}
+
+fn load_as(path: Option<&Path>, measuring: bool) -> Result<Scenario, ScenarioError> {
     match path {
-        None => parse(FIDUCIAL_TOML, FIDUCIAL_SOURCE),
+        None => parse_in(FIDUCIAL_TOML, FIDUCIAL_SOURCE, None, measuring),
         Some(path) => {
             let text = read_scenario_file(path)?;
-            parse_in(&text, &path.display().to_string(), path.parent())
+            parse_in(&text, &path.display().to_string(), path.parent(), measuring)
         }
     }
 }

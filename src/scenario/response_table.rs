@@ -239,8 +239,8 @@ fn listed(differences: &[HostDifference]) -> String {
 }
 
 const MEASURE: &str = "measure one for this scenario with `erasure kick-response SCENARIO --out \
-                       T.h5` (the same scenario and --set keys) and set \
-                       subhaloes.response_table = \"T.h5\"";
+                       T.h5` (the same scenario and --set keys; kick-response sets response and \
+                       response_table aside) and set subhaloes.response_table = \"T.h5\"";
 
 /// A shipped table, read once per process: its table and source, and its recorded host.
 struct Shipped {

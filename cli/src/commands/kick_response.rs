@@ -56,8 +56,9 @@ fn execute_direct(args: &Args, s: &crate::scenario::Scenario, n: usize) -> anyho
 
 pub fn execute(args: Args) -> anyhow::Result<()> {
     args.force.apply();
-    // loaded first, so that the output check knows the scenario file (never the output)
-    let s = args.scenario.load(&[])?;
+    // loaded first, so that the output check knows the scenario file (never the output); the
+    // response it measures is not one it uses (`ScenarioArgs::load_measuring`)
+    let s = args.scenario.load_measuring()?;
     if let Some(n) = args.direct {
         return execute_direct(&args, &s, n);
     }

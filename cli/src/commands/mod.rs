@@ -60,30 +60,52 @@ impl ScenarioArgs {
     /// value refused is that flag's own; otherwise it is the scenario's error naming the key.
     pub fn load(&self, shorthands: &[Shorthand]) -> anyhow::Result<Scenario> {
         let scenario = crate::scenario::load(self.scenario.as_deref())?;
-        let overrides: Vec<Override> = self
+        overridden(scenario, &self.set, shorthands)
+    }
+
+    /// The scenario as `erasure kick-response` measures it: [`Self::load`] with `[subhaloes]
+    /// response` and `response_table` set aside, in the file and in `--set`
+    /// (`scenario::load_measuring`), so that the command the refusal of a calibrated scenario
+    /// without a table suggests runs on that same scenario and `--set` keys.
+    pub fn load_measuring(&self) -> anyhow::Result<Scenario> {
+        let scenario = crate::scenario::load_measuring(self.scenario.as_deref())?;
+        let set: Vec<Override> = self
             .set
             .iter()
+            .filter(|(key, _)| key != "subhaloes.response" && key != "subhaloes.response_table")
             .cloned()
-            .chain(
-                shorthands
-                    .iter()
-                    .map(|s| (s.key.to_string(), s.value.clone())),
-            )
             .collect();
-        scenario.with_overrides(&overrides).map_err(|error| {
-            // The shorthands are applied last, so a refused value of their key is theirs.
-            let blamed = match &error {
-                ScenarioError::Invalid { error, .. } => {
-                    shorthands.iter().find(|s| s.key == error.key)
-                }
-                _ => None,
-            };
-            match blamed {
-                Some(shorthand) => anyhow::Error::new(error).context(shorthand.described()),
-                None => error.into(),
-            }
-        })
+        overridden(scenario, &set, &[])
     }
+}
+
+/// `scenario` with the `--set` overrides `set` and then `shorthands` applied (see
+/// [`ScenarioArgs::load`]).
+fn overridden(
+    scenario: Scenario,
+    set: &[Override],
+    shorthands: &[Shorthand],
+) -> anyhow::Result<Scenario> {
+    let overrides: Vec<Override> = set
+        .iter()
+        .cloned()
+        .chain(
+            shorthands
+                .iter()
+                .map(|s| (s.key.to_string(), s.value.clone())),
+        )
+        .collect();
+    scenario.with_overrides(&overrides).map_err(|error| {
+        // The shorthands are applied last, so a refused value of their key is theirs.
+        let blamed = match &error {
+            ScenarioError::Invalid { error, .. } => shorthands.iter().find(|s| s.key == error.key),
+            _ => None,
+        };
+        match blamed {
+            Some(shorthand) => anyhow::Error::new(error).context(shorthand.described()),
+            None => error.into(),
+        }
+    })
 }
 
 /// A clap value parser from a `fn(&str) -> Result<T, String>` whose error is printed as the

@@ -208,3 +208,47 @@ fn a_table_of_another_host_or_no_readable_table_is_refused() {
     );
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// What a refusal suggests works: a calibrated scenario of a host with no shipped table (the
+/// printed bar) whose `response_table` names a file not measured yet is refused; `erasure
+/// kick-response` on that same scenario and `--set` keys (it sets the response aside) writes the
+/// file, and the scenario then runs with it.
+#[test]
+fn the_measurement_a_refusal_suggests_makes_the_scenario_run() {
+    let dir = tmpdir(
+        "tables",
+        "suggested",
+        "[bar]\nnormalisation = \"as_printed\"\n[subhaloes]\nresponse = \"calibrated\"\n",
+    );
+    let e = refused(&dir, &["analytic", "s.toml"]);
+    assert!(
+        e.contains("key `subhaloes.response`")
+            && e.contains("bar.normalisation = \"corotation\" in the table, \"as_printed\" here")
+            && e.contains("erasure kick-response SCENARIO --out T.h5"),
+        "{e}"
+    );
+    std::fs::write(
+        dir.join("s.toml"),
+        "[bar]\nnormalisation = \"as_printed\"\n[subhaloes]\nresponse = \"calibrated\"\n\
+         response_table = \"T.h5\"\n",
+    )
+    .unwrap();
+    let e = refused(&dir, &["analytic", "s.toml"]);
+    assert!(e.contains("T.h5: no such file"), "{e}");
+    let set = ["--set", "subhaloes.response=calibrated"];
+    tiny_table(&dir, &[&["s.toml"][..], &set].concat(), &["--out", "T.h5"]);
+    let (d, json) = analytic(&dir, &["s.toml"]);
+    assert!(d.is_finite() && d > 0.0);
+    assert_eq!(json["response_table"]["kind"], "file");
+    // the measured host is the printed bar's, recorded without the response keys
+    let recorded = {
+        let _guard = opening_in_process();
+        text_attr(&hdf5::File::open(dir.join("T.h5")).unwrap(), "scenario")
+    };
+    assert!(
+        recorded.contains("normalisation = \"as_printed\""),
+        "{recorded}"
+    );
+    assert!(!recorded.contains("response_table"), "{recorded}");
+    std::fs::remove_dir_all(dir).unwrap();
+}

@@ -38,6 +38,10 @@
 //! to the working directory when it is given with `--set`; loading makes it absolute
 //! ([`anchor`]), so the resolved record every output carries names the file wherever it is read
 //! again (`erasure resume`, `erasure merge`).
+//!
+//! `erasure kick-response`, which measures a table and uses none, loads its scenario with
+//! `response` and `response_table` set aside (`scenario::load_measuring`), so that it runs on
+//! the scenario a refusal here told the user to measure a table for.
 
 use super::error::KeyError;
 use super::{RawScenario, ResponseModel, Scenario};

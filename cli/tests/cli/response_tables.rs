@@ -11,7 +11,7 @@ use serde_json::Value;
 use std::path::Path;
 
 /// A tiny kick-response grid (one mass, two impact parameters, one speed, four flybys in each
-/// frame: a tenth of a second), with `extra` overrides.
+/// frame: 0.14 s of wall time for the fiducial scenario), with `extra` overrides.
 fn tiny_table(dir: &Path, extra: &[&str], out: &[&str]) -> String {
     let mut args = vec![
         "kick-response",

@@ -522,11 +522,31 @@ fn record_from_hdf5(path: &Path) -> Result<Record, String> {
     let impact_parameters = data("impact_parameter_kpc", None)?;
     let speeds = data("speed_km_s", None)?;
     let shape = [masses.len(), impact_parameters.len(), speeds.len()];
+    // `/table` holds the values the fold reads (errors with the read-out's systematic), R'_GC
+    // and the exponent below the slowest speed
+    let optional = |name: &str| -> Result<Vec<f64>, String> {
+        if file.link_exists(name) {
+            data(name, Some(&shape))
+        } else {
+            Ok(Vec::new())
+        }
+    };
+    let low_speed_exponent = file
+        .dataset("table/low_speed_exponent")
+        .and_then(|d| d.read_scalar::<f64>())
+        .map_err(|_| format!("no scalar dataset `table/low_speed_exponent` {not_ours}"))?;
     let table = ResponseTable {
-        response_inertial: data("inertial/response", Some(&shape))?,
-        response_inertial_error: data("inertial/response_error", Some(&shape))?,
-        response_galactic_centre: data("galactic_centre/response", Some(&shape))?,
-        response_galactic_centre_error: data("galactic_centre/response_error", Some(&shape))?,
+        response_inertial: data("table/response_inertial", Some(&shape))?,
+        response_inertial_error: data("table/response_inertial_error", Some(&shape))?,
+        response_galactic_centre: data("table/response_galactic_centre", Some(&shape))?,
+        response_galactic_centre_error: data("table/response_galactic_centre_error", Some(&shape))?,
+        response_galactic_centre_per_fixed_impulse: optional(
+            "table/response_galactic_centre_per_fixed_impulse",
+        )?,
+        response_galactic_centre_per_fixed_impulse_error: optional(
+            "table/response_galactic_centre_per_fixed_impulse_error",
+        )?,
+        low_speed_exponent,
         masses_msun: masses,
         impact_parameters_kpc: impact_parameters,
         speeds_km_s: speeds,

@@ -49,10 +49,21 @@ fn read_table(path: &Path) -> (ResponseTable, u64, String) {
         masses_msun: data("mass_msun"),
         impact_parameters_kpc: data("impact_parameter_kpc"),
         speeds_km_s: data("speed_km_s"),
-        response_inertial: data("inertial/response"),
-        response_inertial_error: data("inertial/response_error"),
-        response_galactic_centre: data("galactic_centre/response"),
-        response_galactic_centre_error: data("galactic_centre/response_error"),
+        response_inertial: data("table/response_inertial"),
+        response_inertial_error: data("table/response_inertial_error"),
+        response_galactic_centre: data("table/response_galactic_centre"),
+        response_galactic_centre_error: data("table/response_galactic_centre_error"),
+        response_galactic_centre_per_fixed_impulse: data(
+            "table/response_galactic_centre_per_fixed_impulse",
+        ),
+        response_galactic_centre_per_fixed_impulse_error: data(
+            "table/response_galactic_centre_per_fixed_impulse_error",
+        ),
+        low_speed_exponent: f
+            .dataset("table/low_speed_exponent")
+            .unwrap()
+            .read_scalar()
+            .unwrap(),
     };
     let seed = f.attr("seed").unwrap().read_scalar::<u64>().unwrap();
     (table, seed, text_attr(&f, "git_commit"))

@@ -12,26 +12,25 @@
 //!
 //! the integrand of eq. `eq:diffusion` with R inside (R = 1 gives the paper's D_II exactly).
 //! R(M, b, u) is interpolated as `subhalo::response` says: ln R over (ln M, ln b), linearly in u,
-//! (u/u_0)^p below the lowest speed node, held at the other edges, 1 below the smallest b (1 kpc
-//! by default), where encounters last less than ~b/u < 10 Myr, far shorter than the orbital
-//! period, and the impulse holds.
+//! (u/u_0)^p below the lowest speed node, held at the other edges (below the smallest b too:
+//! the subhalo's core makes R there far from 1, `subhalo::response` says why).
 //!
 //! Numerics (fixed centre): the speed integral of each speed node's hat function,
 //! W_k = integral lambda f/u phi_k(u) du, on the panel rule of `RelativeVelocityLaw::
 //! velocity_integral` (so sum_k W_k = V to ~1e-15); the b integral from the table's smallest b
 //! to b_max by 20-point Gauss-Legendre in ln b on each interval between b nodes, below it the
-//! closed-form B(M; b_min); the mass integral by `MassFunction::integrate`.
+//! closed-form B(M; b_min) times the smallest b's speed-weighted R; the mass integral by
+//! `MassFunction::integrate`.
 //!
 //! Galactic-centre frame: a table with R'_GC (the Galactic-centre kick's mean square per
-//! fixed-centre impulse, `orbit::kick_table`) is folded as above with R'_GC in place of R from
-//! the table's smallest b up, and below it the tidal impulse's D of that band
-//! (`diffusion_by_band`, R = 1). A table without R'_GC (approximate): the tidal integrand does
+//! fixed-centre impulse, `orbit::kick_table`) is folded exactly as above with R'_GC in place of
+//! R. A table without R'_GC (approximate): the tidal integrand does
 //! not factor into b and u, so D_cal is
 //! sum over (mass band, b band) of D_tidal(band) R_band, with D_tidal(band) from
 //! `diffusion::impact_bands::diffusion_by_band` (standard quadrature) and R_band the response
 //! at that band's (M, b) node averaged over u with the fixed-centre speed weight lambda f/u.
 //! Bands: masses split at the geometric midpoints between mass nodes, b at the geometric
-//! midpoints between b nodes, [0, b_min] with R = 1. This treats R as piecewise constant in M
+//! midpoints between b nodes, [0, b_min] at the smallest b's R. This treats R as piecewise constant in M
 //! and b and ignores the coupling of the tidal kick's direction dependence with u, so it is
 //! good to the spread of R over a band, not to the table's error.
 
@@ -79,25 +78,15 @@ pub fn calibrated_diffusion_coefficient(
     frame: KickFrame,
 ) -> f64 {
     match frame {
-        KickFrame::FixedCentre => fixed_centre(resonance, population, table, true, &|m, b, out| {
+        KickFrame::FixedCentre => fixed_centre(resonance, population, table, &|m, b, out| {
             table.at_speed_nodes(KickFrame::FixedCentre, m, b, out)
         }),
-        // R'_GC per fixed-centre impulse folds like the fixed-centre R (module docs), and below
-        // the table's smallest b the tidal impulse holds; a table without R'_GC is folded by
-        // bands against the tidal D
+        // R'_GC per fixed-centre impulse folds like the fixed-centre R (module docs); a table
+        // without it is folded by bands against the tidal D
         KickFrame::GalacticCentre if table.has_per_fixed_impulse() => {
-            let b_inner = table.impact_parameters_kpc[0].min(population.max_impact_parameter);
-            let inner = diffusion_by_band(
-                resonance,
-                population,
-                &[0.0, b_inner],
-                true,
-                &TidalQuadrature::STANDARD,
-            )[0];
-            inner
-                + fixed_centre(resonance, population, table, false, &|m, b, out| {
-                    table.per_fixed_impulse_at_speed_nodes(m, b, out)
-                })
+            fixed_centre(resonance, population, table, &|m, b, out| {
+                table.per_fixed_impulse_at_speed_nodes(m, b, out)
+            })
         }
         KickFrame::GalacticCentre => tidal(resonance, population, table),
     }
@@ -155,17 +144,15 @@ pub fn calibrated_diffusion_spread(
     (mean, var.sqrt())
 }
 
-/// The fixed-centre impulse D_II's integral with the node values `node(M, b, out)` inside, from the
-/// table's smallest b up (and below it at R = 1 if `inner`).
+/// The fixed-centre impulse D_II's integral with the node values `node(M, b, out)` inside (held
+/// at the table's smallest b below it).
 fn fixed_centre(
     resonance: &Resonance,
     population: &SubhaloPopulation,
     table: &ResponseTable,
-    inner: bool,
     node: &dyn Fn(f64, f64, &mut [f64]),
 ) -> f64 {
     let prefactor = super::diffusion_prefactor(resonance, population);
-    let v_total = population.velocities.velocity_integral();
     let weights = speed_node_weights(population, table);
     let b_max = population.max_impact_parameter;
     let b_min = table.impact_parameters_kpc[0];
@@ -182,13 +169,11 @@ fn fixed_centre(
     prefactor
         * mf.integrate(mf.mass_min, mf.mass_max, |m| {
             let r_s = profile.scale_radius(m);
-            let inner = if !inner {
-                0.0
-            } else if b_min >= b_max {
-                v_total * profile.impact_integral(m, b_max)
-            } else {
-                v_total * profile.impact_integral(m, b_min)
-            };
+            // below the smallest b the node values are those at it: the closed-form B there
+            let mut held = vec![0.0; weights.len()];
+            node(m, b_min.min(b_max), &mut held);
+            let held: f64 = weights.iter().zip(&held).map(|(w, r)| w * r).sum();
+            let inner = held * profile.impact_integral(m, b_min.min(b_max));
             let outer: f64 = edges
                 .windows(2)
                 .map(|w| {
@@ -261,9 +246,8 @@ fn tidal(resonance: &Resonance, population: &SubhaloPopulation, table: &Response
         );
         let m_c = (lo * hi).sqrt();
         for (band, d_band) in d.iter().enumerate() {
-            let r = if band == 0 && !b_nodes.is_empty() {
-                1.0
-            } else {
+            let r = {
+                // band 0 (below the smallest b) at the smallest b's values
                 let b_c = b_nodes
                     .get(band.saturating_sub(1))
                     .copied()

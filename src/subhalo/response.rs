@@ -6,9 +6,12 @@
 //! R(M, b, u) is interpolated in ln R over (ln M, ln b) between the table's nodes (R falls by
 //! decades across the b grid, and a linear interpolation of such a fall overstates every value
 //! between two nodes; linearly if a corner is 0), linearly in u between the speed nodes, held
-//! at the edge values outside its mass range, above its largest speed and beyond its largest b,
-//! and set to 1 below its smallest b (1 kpc by default), where encounters last less than
-//! ~b/u < 10 Myr, far shorter than the orbital period, and the impulse holds. Below the lowest
+//! at the edge values outside its mass range, above its largest speed, beyond its largest b and
+//! below its smallest b (0.25 kpc by default). Not 1 below the smallest b: an encounter there
+//! lasts sqrt(b^2 + r_s^2)/u ~ r_s/u, not b/u, and the fiducial table's R at b = 1 kpc reaches
+//! 36-52 for 1e10 M_sun at u > 380 km/s (the impulse of a subhalo whose core the star crosses
+//! vanishes as b, its real kick does not); the grid starts low enough that the held part
+//! carries little of D (`report::table_fold` reports how much). Below the lowest
 //! speed node u_0, R(u) = R(u_0) (u/u_0)^p with the table's `low_speed_exponent` p (measured by
 //! `orbit::kick_table`; 0, a held value, in a table that has none). Both keep R a linear
 //! combination of the speed nodes' values, sum_k R_k(M, b) phi_k(u), which the samplers and
@@ -260,12 +263,9 @@ impl ResponseTable {
     }
 
     /// R(M, b, u) as used in D_II (module docs): ln R interpolated over (ln M, ln b), linear in
-    /// u, (u/u_0)^p below the lowest speed node, held at the other edges, 1 below the
-    /// smallest b.
+    /// u, (u/u_0)^p below the lowest speed node, held at the other edges (below the smallest b
+    /// too).
     pub fn response(&self, frame: KickFrame, mass: f64, b: f64, u: f64) -> f64 {
-        if b < self.impact_parameters_kpc[0] {
-            return 1.0;
-        }
         let (k0, k1, _) = bracket(&self.speeds_km_s, u);
         let mut nodes = vec![0.0; self.speeds_km_s.len()];
         self.at_speed_nodes(frame, mass, b, &mut nodes);
@@ -303,12 +303,9 @@ impl ResponseTable {
 
 impl ResponseTable {
     /// R_k(M, b), k = 0..n_u: the response at each speed node, interpolated in (ln M, ln b) as
-    /// [`Self::response`] does (held at the edges; 1 below the smallest b), so that
+    /// [`Self::response`] does (held at the edges, below the smallest b too), so that
     /// R(M, b, u) = sum_k phi_k(u) R_k(M, b) with the hats of [`Self::speed_hat`].
     pub fn speed_node_responses(&self, frame: KickFrame, mass: f64, b: f64) -> Vec<f64> {
-        if b < self.impact_parameters_kpc[0] {
-            return vec![1.0; self.speeds_km_s.len()];
-        }
         let mut nodes = vec![0.0; self.speeds_km_s.len()];
         self.at_speed_nodes(frame, mass, b, &mut nodes);
         nodes
@@ -379,7 +376,8 @@ pub struct ResponseEnvelope {
     ln_impact_parameters: Vec<f64>,
     /// env[i n_b + j]: max of R over mass nodes <= i, b nodes >= j, all speed nodes.
     env: Vec<f64>,
-    /// per mass index: max(1, env[i n_b]) (b below the smallest node, where R = 1).
+    /// per mass index: max(1, env[i n_b]) (b below the smallest node, where R is held; the 1
+    /// keeps the bound at least the impulse's).
     below: Vec<f64>,
 }
 
@@ -436,7 +434,7 @@ mod tests {
     }
 
     #[test]
-    fn interpolation_is_log_in_b_linear_in_u_and_a_power_below_the_slowest_node() {
+    fn interpolation_is_log_in_b_linear_in_u_held_at_the_edges_and_a_power_below_the_slowest_node() {
         let mut t = ResponseTable::unit(vec![1e8, 1e10], vec![1.0, 100.0], vec![100.0, 300.0]);
         // R = b^(1/2) u/100 at every mass: ln R linear in ln b, R linear in u
         for i in 0..2 {
@@ -455,7 +453,8 @@ mod tests {
         // held beyond the largest b; (u/u_0)^1.5 below the slowest node
         assert!((f(&t, 1000.0, 25.0) - 10.0 * 0.25f64.powf(1.5)).abs() < 1e-13);
         assert!((f(&t, 1000.0, 900.0) - 30.0).abs() < 1e-13);
-        assert_eq!(f(&t, 0.5, 200.0), 1.0);
+        // held below the smallest b (at b = 1: 1 x 200/100), not set to 1
+        assert!((f(&t, 0.5, 200.0) - 2.0).abs() < 1e-13);
         // a zero corner: linear in ln b
         t.response_inertial[0] = 0.0;
         t.response_inertial[4] = 0.0;

@@ -141,7 +141,7 @@ fn unit_response_gives_the_impulse_diffusion_coefficient() {
 }
 
 /// The shipped table is what the command computes: on a reduced grid whose nodes are nodes of
-/// the default grid (2 masses, 4 impact parameters, the 2 end speeds, 8 samples), each reduced cell's R
+/// the default grid (the end masses, impact parameters and speeds, 8 samples), each reduced cell's R
 /// agrees with the shipped one within 5 combined standard errors (the reduced cell redraws the
 /// first 8 of the shipped cell's 64 encounters, so they are correlated and this is
 /// conservative). The shipped provenance names the default scenario.
@@ -152,7 +152,7 @@ fn shipped_table_is_what_the_command_computes() {
     let json: serde_json::Value = serde_json::from_str(text).unwrap();
     assert_eq!(json["provenance"]["scenario_source"], "<embedded fiducial>");
     let reduced = erasure::scenario::parse(
-        "[kick_response]\nmasses = 2\nimpact_parameters = 4\nspeeds = 2\nsamples = 8\n",
+        "[kick_response]\nmasses = 2\nimpact_parameters = 2\nspeeds = 2\nsamples = 8\n",
         "reduced",
     )
     .unwrap();

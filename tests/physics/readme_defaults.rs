@@ -105,6 +105,12 @@ fn readme_key_tables_state_the_programs_defaults() {
                     "{place}"
                 );
             }
+            (Some("kick_response"), "max_samples") => {
+                assert!(cell.starts_with("16 x `samples`"), "{place}");
+                assert_eq!(value.as_f64(), Some(16.0 * 64.0), "{place}");
+                let few = parse("[kick_response]\nsamples = 5\n", "few").unwrap();
+                assert_eq!(few.kick_response.max_samples, 80, "{place}");
+            }
             (Some("subhaloes"), "star_speed_km_s") => {
                 assert!(cell.starts_with("v_c(r_res) (229.97"), "{place}");
                 assert!((value.as_f64().unwrap() - 229.97).abs() < 0.005, "{place}");

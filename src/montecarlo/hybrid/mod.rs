@@ -150,8 +150,8 @@
 //!   moment (R^2) sum_kl R_k R_l V4_kl(u_min), V4_kl the tail of (3/8)<(1 - mu^2)^2> f/u^3
 //!   phi_k phi_l (phi_k phi_l = 0 for |k - l| > 1). The speed grid holds the table's speed nodes
 //!   (the hats' kinks), the rho panels are split at its b nodes (kinks of R, jumps of E) and the
-//!   mass panels at its mass nodes; below its smallest b, R = 1 and the impulse's tails and
-//!   closed-form B are used. A decade's total D is `calibrated_diffusion_coefficient` of the
+//!   mass panels at its mass nodes; below its smallest b, R is held at the smallest b's values
+//!   and the closed-form B is used. A decade's total D is `calibrated_diffusion_coefficient` of the
 //!   decade.
 //! - R depends on (M, |b|, u) only, which the symmetry of the mean paragraph keeps: the weak kicks
 //!   still have zero mean; and |sqrt(R) Delta I| <= L on the weak set, so the kurtosis bound and

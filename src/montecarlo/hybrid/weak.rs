@@ -385,8 +385,8 @@ impl<'a> WeakQuadrature<'a> {
 
 impl WeakQuadrature<'_> {
     /// [`WeakQuadrature::per_mass`] for fixed-centre kicks scaled by sqrt(R) (module docs,
-    /// "Calibrated response"): the same (M, rho) order, R = 1 below the table's smallest b (the
-    /// closed-form B there), the rho panels split at the table's b nodes. r_s, B0 (capped at
+    /// "Calibrated response"): the same (M, rho) order, R held at the table's smallest b below it
+    /// (the closed-form B there), the rho panels split at the table's b nodes. r_s, B0 (capped at
     /// b_max) and u0 of `mass` as [`WeakQuadrature::per_mass`] has them.
     fn per_mass_calibrated(&self, mass: f64, r_s: f64, b0: f64, u0: f64) -> DecadeMoments {
         let c = self.calibrated.as_ref().expect("a response table");
@@ -399,14 +399,16 @@ impl WeakQuadrature<'_> {
         let strong = self.strong_per_mass(mass, b0, u0, &outer);
         let profile = &self.population.profile;
         let responses = |rho: f64| table.speed_node_responses(KickFrame::FixedCentre, mass, rho);
-        // inner disc rho < B0, weak for u > u0: R = 1 below b_min, the hats above
+        // inner disc rho < B0, weak for u > u0: below b_min the speed nodes' R held at b_min
+        // (with the closed-form B), the hats above
         let split = b0.min(b_min);
-        let mut d = self.v2_above(u0) * profile.impact_integral(mass, split);
+        let (h2, h4) = self.calibrated_tails(&responses(split), u0);
+        let mut d = h2 * profile.impact_integral(mass, split);
         let inner4 = log_nodes(8, 1.0, 1e-6 * r_s, split)
             .iter()
             .map(|&(rho, w)| w * 2.0 * PI * rho * profile.impulse_shape(rho, r_s).powi(4))
             .sum::<f64>();
-        let mut f4 = self.v4_above(u0) * inner4;
+        let mut f4 = h4 * inner4;
         for &(rho, w) in &split_log_nodes(8, 0.5, split, b0, nodes) {
             let h = profile.impulse_shape(rho, r_s);
             let (t2, t4) = self.calibrated_tails(&responses(rho), u0);
@@ -417,11 +419,7 @@ impl WeakQuadrature<'_> {
         for &(rho, w) in &outer {
             let h = profile.impulse_shape(rho, r_s);
             let us = b.weak_speed(mass, rho);
-            let (t2, t4) = if rho < b_min {
-                (self.v2_above(us), self.v4_above(us))
-            } else {
-                self.calibrated_tails(&responses(rho), us)
-            };
+            let (t2, t4) = self.calibrated_tails(&responses(rho), us);
             d += w * 2.0 * rho * h * h * t2;
             f4 += w * 2.0 * PI * rho * h.powi(4) * t4;
         }

@@ -11,7 +11,7 @@ fn frame_lines(f: &FrameEstimate, title: &str) -> String {
         "{title}\n\
          \x20 D_cal (mass range)           {} kpc^2 km^2 s^-2 Gyr^-1\n\
          \x20 D_cal (all masses, R = 1 outside) {} kpc^2 km^2 s^-2 Gyr^-1\n\
-         \x20 R = D_cal/D_impulse           {}\n\
+         \x20 A/B with one global read-out bias {}\n\
          \x20 D_impulse sampled, D_imp mean(e^2/m) {} kpc^2 km^2 s^-2 Gyr^-1 (quadrature {:.4})\n\
          \x20 mean(e^2/m) exact impulse     {}\n\
          \x20 mean(i^2/m) measured impulse  {}\n\
@@ -46,11 +46,11 @@ pub fn direct_calibration_text(r: &DirectCalibration, source: &str, seconds: f64
     );
     out.push_str(&frame_lines(
         &r.inertial,
-        "Inertial frame (Galactic centre fixed): D_cal = D_imp mean(s^2/m)/mean(i^2/m)",
+        "Inertial frame (Galactic centre fixed): D_cal = D_imp mean(s^2/m C_c/B_c), C_c/B_c the read-out correction of the encounter's grid cell",
     ));
     out.push_str(&frame_lines(
         &r.galactic_centre,
-        "Galactic-centre frame: D_cal = D_imp mean(e^2/m) mean(s^2/m)/mean(i^2/m)",
+        "Galactic-centre frame: D_cal = D_imp mean(s_GC^2/m C_c/B_c), the fixed-centre frame's correction",
     ));
     out.push_str(
         "Share by (b, u) bin (sum of s^2/m over the bin / total; impulse: e^2/m, fixed centre)\n\

@@ -132,11 +132,13 @@ fn fold_text(f: &TableFold) -> String {
         });
         out.push_str(&format!(
             "  {name}: D_cal = {:.4} +- {:.4} kpc^2 km^2 s^-2 Gyr^-1, {:.4} of the impulse D ({:.4}); \
+             {:.2}% of D_cal from b below the smallest b (R held there); \
              {} cells with error > {:.0}% of R carry {:.2}% of D_cal{largest}\n",
             x.d_calibrated_kpc2_km2_s2_per_gyr,
             x.d_calibrated_error_kpc2_km2_s2_per_gyr,
             x.d_calibrated_kpc2_km2_s2_per_gyr / x.d_impulse_kpc2_km2_s2_per_gyr,
             x.d_impulse_kpc2_km2_s2_per_gyr,
+            100.0 * x.share_below_smallest_impact_parameter,
             x.loose_cells,
             100.0 * f.loose_cell_relative_error,
             100.0 * x.loose_share,

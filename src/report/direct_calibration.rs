@@ -21,27 +21,26 @@
 //! A = mean(s^2/m), B = mean(i^2/m), C = mean(e^2/m):
 //!
 //! ```text
-//! fixed centre:     D_cal    = D_imp A / B
-//! Galactic centre:  D_cal,GC = D_imp A_GC / B_FC
+//! fixed centre:     D_cal    = D_imp mean_j( s_j^2/m_j  C_c(j)/B_c(j) )
+//! Galactic centre:  D_cal,GC = D_imp mean_j( s_GC,j^2/m_j  C_c(j)/B_c(j) )
 //! ```
 //!
-//! B_FC (the fixed-centre frame's B) is the read-out's bias in both: the table's R'_GC
-//! (`orbit::kick_table`) has the same denominator, so the two estimates differ only by the fold
-//! (the Galactic centre's own B_GC/C_GC, the read-out bias measured on tidal kicks, is reported:
-//! it agrees with B_FC/C_FC where the tidal kicks are not small).
-//!
-//! D_imp A is the real encounters' D as the read-out sees it; B/C is the read-out's own bias,
-//! measured on the same encounters' impulse-kicked orbits (the mean square it reads for an
-//! exact impulse, over the mean square that impulse has), so A/(B/C) is the real D in units of
-//! D_imp. In the fixed-centre frame C = 1 in expectation by construction of q for a star at r_res
-//! (checked, not used: it would only add its noise). The measured star is where its orbit is at
-//! t_enc, and e_j = (x x Delta v)_z/n_phi is invariant under the rotation of the local frame, so
-//! on orbits C = E[(R(t_enc)/r_res)^2]: its distance from 1 is the star's radial excursion, which
-//! A and B share and the ratio cancels; in the Galactic-centre frame D_imp C is the tidal
+//! with B_c and C_c the means of i^2/m and e^2/m of the fixed-centre frame over the encounters
+//! of c(j), the kick-response grid cell nearest to encounter j in (ln M, ln b, ln u): B_c/C_c is
+//! the read-out's own bias (the mean square it reads for an exact impulse, over the mean square
+//! that impulse has) where the encounter is, so s^2 C/B is the real kick's mean square. Local,
+//! because the bias is not constant: 1.14 where D_cal lives (b = 2.5-25 kpc, u > 250 km/s) against
+//! 1.11 averaged over D_imp (fiducial, 1e5 encounters), so one global A/B (A, B, C the means of
+//! s^2/m, i^2/m, e^2/m over all encounters) reads D_cal 3% high; it is reported as `response`.
+//! The table's R = sum s^2 / sum i^2 corrects each cell by its own bias likewise, and its R'_GC
+//! divides by the fixed-centre frame's i, as this does. Per-encounter e^2/i^2 would be exact
+//! but blows up where a geometry's impulse nearly vanishes (i^2/m down to 1e-13 while s^2/m is
+//! 0.3); the cell's ratio of means does not. In the fixed-centre frame C = 1 in expectation by
+//! construction of q for a star at r_res; on orbits C = E[(R(t_enc)/r_res)^2], the star's radial
+//! excursion, which i and s share. In the Galactic-centre frame D_imp C_GC is the tidal
 //! impulse's D, which must agree with the quadrature `diffusion::tidal::diffusion_coefficient`
-//! (a check). R = A/B is the same measured-impulse normalisation as the table's R, so the two
-//! estimates differ only by the fold. Errors: the delta method on the product of means, as
-//! `cell_statistics` does for R (influence sum_k p_k x_kj/mean_k, sample variance over N - 1).
+//! (a check). Errors: the standard error of the mean of the corrected terms (the cells' B and C
+//! are means over many encounters; their own noise is left out).
 //!
 //! Masses: the kick-response's `[kick_response]` mass range, where D_II lives; encounters
 //! outside it are taken at R = 1 (`*_all_masses` adds their closed-form or quadrature D, and
@@ -100,7 +99,7 @@ pub struct FrameEstimate {
     pub d_impulse_sampled_kpc2_km2_s2_per_gyr: Estimate,
     /// The same by quadrature (closed form, fixed centre; `diffusion::tidal`, Galactic centre).
     pub d_impulse_quadrature_kpc2_km2_s2_per_gyr: f64,
-    /// R = A/B: D_cal over the frame's impulse D.
+    /// A/B with one global read-out bias (module docs): a check, not D_cal/D_imp.
     pub response: Estimate,
     /// C = mean(e^2/m).
     pub mean_exact_impulse_over_model: Estimate,
@@ -190,12 +189,13 @@ fn restricted(population: &SubhaloPopulation, lo: f64, hi: f64) -> SubhaloPopula
     p
 }
 
-/// One frame's estimate from (s^2/m, i^2/m, e^2/m) per encounter; D in internal units on entry
-/// (`d_imp`, `d_quadrature`, `d_outside`), per Gyr on exit.
+/// One frame's estimate from (s^2/m, i^2/m, e^2/m) per encounter and the fixed-centre frame's
+/// read-out correction C_c/B_c of each encounter's cell; D in internal units on entry (`d_imp`,
+/// `d_quadrature`, `d_outside`), per Gyr on exit.
 pub fn frame_estimate(
     frame: KickFrame,
     weights: &[(f64, f64, f64)],
-    fixed: &[(f64, f64, f64)],
+    correction: &[f64],
     d_imp: f64,
     d_quadrature: f64,
     d_outside: f64,
@@ -203,10 +203,9 @@ pub fn frame_estimate(
     let a: Vec<f64> = weights.iter().map(|w| w.0).collect();
     let b: Vec<f64> = weights.iter().map(|w| w.1).collect();
     let c: Vec<f64> = weights.iter().map(|w| w.2).collect();
-    let b_fixed: Vec<f64> = fixed.iter().map(|w| w.1).collect();
-    let ratio = product_of_means(&[(&a, 1), (&b_fixed, -1)]);
+    let corrected: Vec<f64> = a.iter().zip(correction).map(|(x, k)| x * k).collect();
     let gyr = per_time_unit_to_per_gyr(1.0);
-    let d_cal = scaled(ratio, d_imp * gyr);
+    let d_cal = scaled(product_of_means(&[(&corrected, 1)]), d_imp * gyr);
     FrameEstimate {
         frame,
         d_calibrated_kpc2_km2_s2_per_gyr: d_cal,
@@ -221,6 +220,39 @@ pub fn frame_estimate(
         mean_measured_impulse_over_model: product_of_means(&[(&b, 1)]),
         mean_simulated_over_model: product_of_means(&[(&a, 1)]),
     }
+}
+
+/// The index of the node of `nodes` nearest to `x` in ln.
+fn nearest(nodes: &[f64], x: f64) -> usize {
+    let l = x.ln();
+    (0..nodes.len())
+        .min_by(|&i, &j| {
+            (nodes[i].ln() - l)
+                .abs()
+                .total_cmp(&(nodes[j].ln() - l).abs())
+        })
+        .expect("a grid has nodes")
+}
+
+/// C_c/B_c of each encounter's nearest grid cell c (module docs), from the fixed-centre
+/// (i^2/m, e^2/m) of every encounter.
+fn read_out_corrections(
+    sp: &ResponseSpec,
+    samples: &[DirectEncounter],
+    fixed: &[(f64, f64, f64)],
+) -> Vec<f64> {
+    let (nb, nu) = (sp.impact_parameters.len(), sp.speeds.len());
+    let cell = |s: &DirectEncounter| {
+        (nearest(&sp.masses, s.mass) * nb + nearest(&sp.impact_parameters, s.impact_parameter)) * nu
+            + nearest(&sp.speeds, s.speed)
+    };
+    let cells: Vec<usize> = samples.iter().map(cell).collect();
+    let mut sums = vec![(0.0, 0.0); sp.masses.len() * nb * nu];
+    for (&c, w) in cells.iter().zip(fixed) {
+        sums[c].0 += w.1;
+        sums[c].1 += w.2;
+    }
+    cells.iter().map(|&c| sums[c].1 / sums[c].0).collect()
 }
 
 /// (M, b, u) and the direction draws of encounter `j` (module docs).
@@ -374,6 +406,7 @@ pub fn estimate(
     };
     let gyr = per_time_unit_to_per_gyr(1.0);
     let fixed = weights(&|s| s.inertial);
+    let correction = read_out_corrections(sp, &samples, &fixed);
     DirectCalibration {
         encounters: samples.len(),
         mass_min_msun: lo,
@@ -386,7 +419,7 @@ pub fn estimate(
         inertial: frame_estimate(
             KickFrame::FixedCentre,
             &fixed,
-            &fixed,
+            &correction,
             d_imp,
             d_imp,
             d_imp_all - d_imp,
@@ -394,7 +427,7 @@ pub fn estimate(
         galactic_centre: frame_estimate(
             KickFrame::GalacticCentre,
             &weights(&|s| s.galactic_centre),
-            &fixed,
+            &correction,
             d_imp,
             d_tidal,
             d_tidal_all - d_tidal,

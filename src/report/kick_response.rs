@@ -121,11 +121,14 @@ pub struct KickResponseReport {
 /// Rounds of refinement at most (each multiplies a loose cell's flybys by 4).
 pub const REFINEMENT_ROUNDS: usize = 4;
 
-/// [`kick_response`] with its loose cells refined, and the fold of its table
-/// (`report::table_fold`): while a cell whose error exceeds half its R carries more than 1% of
-/// either frame's folded D_II, that cell gets four times its flybys (up to
-/// `[kick_response] max_samples`, at most [`REFINEMENT_ROUNDS`] rounds); `tick` once per flyby,
-/// `grow(n)` before a round that adds n flybys.
+/// [`kick_response`] with its cells refined, and the fold of its table (`report::table_fold`):
+/// while a cell whose error exceeds half its R carries more than 1% of either frame's folded
+/// D_II, or a cell carrying share f of it has fewer than f n_cells samples / 2 flybys, that cell
+/// gets four times its flybys (up to `[kick_response] max_samples`, at most
+/// [`REFINEMENT_ROUNDS`] rounds); `tick` once per flyby, `grow(n)` before a round that adds n
+/// flybys. Why by share: the real kicks are heavy-tailed (in the fiducial model 0.1% of the
+/// encounters drawn from the D_II integrand carry 10% of D_cal), and a cell of few flybys where
+/// D_cal lives misses the tail that the direct estimate samples.
 pub fn kick_response_report(
     s: &Scenario,
     tick: &(dyn Fn() + Sync),
@@ -141,14 +144,23 @@ pub fn kick_response_report(
     let mut rounds = 0;
     while rounds < REFINEMENT_ROUNDS {
         let mut refined = false;
+        // flybys by share: a cell carrying share f of either frame's D_cal is due at least
+        // f n_cells samples / 2 flybys (a cell of average share keeps its own), so the cells where
+        // D_cal lives sample its heavy tail as densely as the direct estimate does
+        let due = |f: f64| (f * (n_cells * sp.samples) as f64 / 2.0).ceil() as usize;
+        let mut wanted: Vec<usize> = (0..n_cells)
+            .map(|c| due(fold.inertial.cell_shares[c].max(fold.galactic_centre.cell_shares[c])))
+            .collect();
         for c in fold
             .inertial
             .loose_above(LOOSE_CELL_SHARE_LIMIT)
             .chain(fold.galactic_centre.loose_above(LOOSE_CELL_SHARE_LIMIT))
         {
-            let more = (4 * counts[c.index]).min(s.kick_response.max_samples);
-            if more > counts[c.index] {
-                counts[c.index] = more;
+            wanted[c.index] = usize::MAX;
+        }
+        for c in 0..n_cells {
+            if counts[c] < wanted[c] && counts[c] < s.kick_response.max_samples {
+                counts[c] = (4 * counts[c]).min(s.kick_response.max_samples);
                 refined = true;
             }
         }

@@ -4,7 +4,7 @@
 //! and the share of it carried by cells whose relative error exceeds
 //! [`LOOSE_CELL_RELATIVE_ERROR`].
 //!
-//! A cell's share is R_c dD/dR_c, by a one-sided difference (R_c scaled by 1 + 1e-4): the fold
+//! A cell's share (of every cell: the refinement allocates flybys by it) is R_c dD/dR_c, by a one-sided difference (R_c scaled by 1 + 1e-4): the fold
 //! is homogeneous of degree one in the table's values (ln R interpolation of positive values,
 //! linear hats), so the shares sum to 1 up to the part below the smallest b, where R = 1.
 
@@ -42,6 +42,10 @@ pub struct FrameFold {
     pub loose_share: f64,
     /// Every loose cell, largest share first.
     pub loose: Vec<LooseCell>,
+    /// The share of D_cal from b below the table's smallest b, where R is held.
+    pub share_below_smallest_impact_parameter: f64,
+    /// Every cell's share of D_cal, row-major (M, b, u).
+    pub cell_shares: Vec<f64>,
 }
 
 /// A cell whose error exceeds `LOOSE_CELL_RELATIVE_ERROR` of its R.
@@ -121,29 +125,39 @@ fn frame_fold(
         (v.clone(), e)
     };
     let h = 1e-4;
-    let loose_index: Vec<usize> = (0..values.len())
-        .filter(|&c| values[c] > 0.0 && errors[c] > LOOSE_CELL_RELATIVE_ERROR * values[c])
-        .collect();
-    let mut loose: Vec<LooseCell> = loose_index
-        .par_iter()
-        .map(|&c| {
+    let shares: Vec<f64> = (0..values.len())
+        .into_par_iter()
+        .map(|c| {
+            if values[c] <= 0.0 {
+                return 0.0;
+            }
             let mut probe = probe.clone();
             column(&mut probe, frame).0[c] = values[c] * (1.0 + h);
             let d_c = calibrated_diffusion_coefficient(resonance, population, &probe, frame);
-            LooseCell {
-                index: c,
-                mass_msun: table.masses_msun[c / (nb * nu)],
-                impact_parameter_kpc: table.impact_parameters_kpc[(c / nu) % nb],
-                speed_km_s: table.speeds_km_s[c % nu],
-                relative_error: errors[c] / values[c],
-                share: (d_c - d) / (h * d),
-            }
+            (d_c - d) / (h * d)
+        })
+        .collect();
+    let mut loose: Vec<LooseCell> = (0..values.len())
+        .filter(|&c| values[c] > 0.0 && errors[c] > LOOSE_CELL_RELATIVE_ERROR * values[c])
+        .map(|c| LooseCell {
+            index: c,
+            mass_msun: table.masses_msun[c / (nb * nu)],
+            impact_parameter_kpc: table.impact_parameters_kpc[(c / nu) % nb],
+            speed_km_s: table.speeds_km_s[c % nu],
+            relative_error: errors[c] / values[c],
+            share: shares[c],
         })
         .collect();
     loose.sort_by(|a, b| b.share.total_cmp(&a.share));
     let loose_share = loose.iter().map(|c| c.share).sum();
+    let mut inner = *population;
+    inner.max_impact_parameter =
+        table.impact_parameters_kpc[0].min(population.max_impact_parameter);
+    let d_inner = calibrated_diffusion_coefficient(resonance, &inner, table, frame);
     FrameFold {
         frame,
+        share_below_smallest_impact_parameter: d_inner / d,
+        cell_shares: shares,
         d_calibrated_kpc2_km2_s2_per_gyr: d * gyr,
         d_calibrated_error_kpc2_km2_s2_per_gyr: spread * gyr,
         d_impulse_kpc2_km2_s2_per_gyr: d_impulse * gyr,

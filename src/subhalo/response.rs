@@ -3,9 +3,10 @@
 //! The samplers read it kick by kick (`montecarlo::encounter`, `montecarlo::hybrid`); the
 //! quadrature of D_II over it is `diffusion::calibrated`.
 //!
-//! R(M, b, u) is interpolated in ln R over (ln M, ln b) between the table's nodes (R falls by
-//! decades across the b grid, and a linear interpolation of such a fall overstates every value
-//! between two nodes; linearly if a corner is 0), linearly in u between the speed nodes, held
+//! R(M, b, u) is interpolated in ln R between the table's nodes: over ln b by a clamped cubic
+//! (`along_b` says why; R falls by decades across the b grid, and a linear interpolation of R
+//! overstates every value between two nodes there), over ln M linearly (linearly in R where a
+//! value is 0), and linearly in u between the speed nodes, held
 //! at the edge values outside its mass range, above its largest speed, beyond its largest b and
 //! below its smallest b (0.25 kpc by default). Not 1 below the smallest b: an encounter there
 //! lasts sqrt(b^2 + r_s^2)/u ~ r_s/u, not b/u, and the fiducial table's R at b = 1 kpc reaches
@@ -197,31 +198,60 @@ impl ResponseTable {
     }
 
     /// `values` (one of the table's columns) at every speed node, interpolated in ln R over
-    /// (ln M, ln b) (linearly if a corner is not positive; held at the edges), into `out`.
+    /// (ln M, ln b) ([`Self::along_b`] in b, linear in M; linearly in R where a value is not
+    /// positive; held at the edges), into `out`.
     fn node_values(&self, values: &[f64], mass: f64, b: f64, out: &mut [f64]) {
         let (i0, i1, wm) = log_bracket(&self.masses_msun, mass);
         let (j0, j1, wb) = log_bracket(&self.impact_parameters_kpc, b);
-        let (nb, nu) = (self.impact_parameters_kpc.len(), self.speeds_km_s.len());
-        let weights = [
-            (1.0 - wm) * (1.0 - wb),
-            (1.0 - wm) * wb,
-            wm * (1.0 - wb),
-            wm * wb,
-        ];
-        let base = [(i0, j0), (i0, j1), (i1, j0), (i1, j1)].map(|(i, j)| (i * nb + j) * nu);
-        for (k, o) in out.iter_mut().enumerate().take(nu) {
-            let corners = base.map(|c| values[c + k]);
-            *o = if corners.iter().all(|&c| c > 0.0) {
-                corners
-                    .iter()
-                    .zip(&weights)
-                    .map(|(c, w)| w * c.ln())
-                    .sum::<f64>()
-                    .exp()
+        for (k, o) in out.iter_mut().enumerate().take(self.speeds_km_s.len()) {
+            let lo = self.along_b(values, i0, k, (j0, j1, wb));
+            let hi = self.along_b(values, i1, k, (j0, j1, wb));
+            *o = if lo > 0.0 && hi > 0.0 {
+                ((1.0 - wm) * lo.ln() + wm * hi.ln()).exp()
             } else {
-                corners.iter().zip(&weights).map(|(c, w)| w * c).sum()
+                (1.0 - wm) * lo + wm * hi
             };
         }
+    }
+
+    /// `values` at mass node i and speed node k, at the b bracket (j0, j1, t) of
+    /// [`log_bracket`]: a cubic Hermite interpolation of ln R in ln b with Catmull-Rom tangents
+    /// (finite differences over the neighbouring nodes; one-sided at the ends), clamped between
+    /// the two bracketing nodes' ln R (so it never leaves their range, which the samplers'
+    /// envelope assumes); linear in R if either bracketing node is not positive. Why cubic: ln R
+    /// steepens with b (the adiabatic cut-off), so the chord of ln R between two nodes lies below
+    /// it; on 1e5 encounters drawn from the fiducial D_II integrand, the chord read the table's
+    /// sum R i^2 8% below the encounters' own sum s^2, this 4% below.
+    fn along_b(&self, values: &[f64], i: usize, k: usize, (j0, j1, t): (usize, usize, f64)) -> f64 {
+        let (nb, nu) = (self.impact_parameters_kpc.len(), self.speeds_km_s.len());
+        let v = |j: usize| values[(i * nb + j) * nu + k];
+        if j0 == j1 {
+            return v(j0);
+        }
+        let (a, b) = (v(j0), v(j1));
+        if !(a > 0.0 && b > 0.0) {
+            return (1.0 - t) * a + t * b;
+        }
+        let x = |j: usize| self.impact_parameters_kpc[j].ln();
+        let (pa, pb) = (a.ln(), b.ln());
+        let h = x(j1) - x(j0);
+        // tangents d(ln R)/d(ln b) times the interval: central over the neighbours where they
+        // are positive, else the chord's
+        let chord = pb - pa;
+        let ma = match j0.checked_sub(1).map(|j| (j, v(j))) {
+            Some((j, p)) if p > 0.0 => (pb - p.ln()) / (x(j1) - x(j)) * h,
+            _ => chord,
+        };
+        let mb = match Some(j1 + 1).filter(|&j| j < nb).map(|j| (j, v(j))) {
+            Some((j, n)) if n > 0.0 => (n.ln() - pa) / (x(j) - x(j0)) * h,
+            _ => chord,
+        };
+        let (t2, t3) = (t * t, t * t * t);
+        let p = (2.0 * t3 - 3.0 * t2 + 1.0) * pa
+            + (t3 - 2.0 * t2 + t) * ma
+            + (-2.0 * t3 + 3.0 * t2) * pb
+            + (t3 - t2) * mb;
+        p.clamp(pa.min(pb), pa.max(pb)).exp()
     }
 
     /// `values` at speed node k (see [`Self::node_values`]).
@@ -434,7 +464,8 @@ mod tests {
     }
 
     #[test]
-    fn interpolation_is_log_in_b_linear_in_u_held_at_the_edges_and_a_power_below_the_slowest_node() {
+    fn interpolation_is_log_in_b_linear_in_u_held_at_the_edges_and_a_power_below_the_slowest_node()
+    {
         let mut t = ResponseTable::unit(vec![1e8, 1e10], vec![1.0, 100.0], vec![100.0, 300.0]);
         // R = b^(1/2) u/100 at every mass: ln R linear in ln b, R linear in u
         for i in 0..2 {
@@ -462,6 +493,34 @@ mod tests {
         assert!((r - 5.0).abs() < 1e-13, "{r}");
         t.low_speed_exponent = 3.5;
         assert!(t.check().is_err());
+    }
+
+    /// The cubic in ln b reproduces a quadratic ln R(ln b) between interior nodes (its
+    /// Catmull-Rom tangents are exact there), where the chord would not; it stays between the
+    /// bracketing nodes at the ends.
+    #[test]
+    fn ln_r_is_cubic_in_ln_b_and_exact_for_a_quadratic() {
+        let lb: Vec<f64> = (0..5).map(|j| j as f64).collect();
+        let b: Vec<f64> = lb.iter().map(|x| x.exp()).collect();
+        let mut t = ResponseTable::unit(vec![1e9], b.clone(), vec![100.0]);
+        let f = |x: f64| -x * x / 4.0;
+        for (j, &x) in lb.iter().enumerate() {
+            t.response_inertial[j] = f(x).exp();
+        }
+        let r = |x: f64| t.response(KickFrame::FixedCentre, 1e9, x.exp(), 100.0);
+        assert!(
+            (r(1.5).ln() - f(1.5)).abs() < 1e-12,
+            "{} vs {}",
+            r(1.5).ln(),
+            f(1.5)
+        );
+        assert!((r(2.25).ln() - f(2.25)).abs() < 1e-12);
+        // the chord at 1.5 would be (f(1) + f(2))/2 = -0.625, 0.0625 below
+        assert!(r(1.5).ln() > -0.6);
+        for x in [0.1f64, 0.5, 3.5, 3.9] {
+            let (lo, hi) = (f(x.floor()).min(f(x.ceil())), f(x.floor()).max(f(x.ceil())));
+            assert!(r(x).ln() >= lo - 1e-12 && r(x).ln() <= hi + 1e-12, "{x}");
+        }
     }
 
     #[test]

@@ -3,10 +3,12 @@
 # (tests/physics/table_agreement.rs), into validation/out/kick_tables/; with --ship, copies
 # them over data/ afterwards. Run from the repository root:
 #     bash validation/kick_tables.sh [--ship]
-# Each table is `erasure kick-response SCENARIO --set kick_response.samples=256 --json` (its loose
-# cells refined, its fold into D_II printed in the JSON's `fold`), each direct estimate
-# `erasure kick-response SCENARIO --set kick_response.samples=256 --direct 200000 --json` (the
-# same scenario, so the test can check that the two share it). About 25 minutes on 2 cores.
+# Each table is `erasure kick-response SCENARIO --set kick_response.samples=S --json` (its cells
+# refined by share and looseness, its fold into D_II printed in the JSON's `fold`), each direct
+# estimate `erasure kick-response SCENARIO --set kick_response.samples=S --direct N --json` (the
+# same scenario, so the test can check that the two share it): S = 128, N = 200000 for the
+# analytic bar; S = 64, N = 60000 for the Ferrers bar (its force costs ~6 times the analytic
+# bar's); S = 64 and no direct estimate for the printed bar. About 35 minutes on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ship=false
@@ -20,7 +22,6 @@ bash .ci/install-deps
 cargo build --release --locked
 out=validation/out/kick_tables
 mkdir -p "$out"
-set_samples=(--set kick_response.samples=256)
 measure() {
     local name="$1"; shift
     echo "== $name: erasure $*"
@@ -30,14 +31,15 @@ measure() {
 }
 for host in analytic ferrers as_printed; do
     case "$host" in
-        analytic) scenario=() ;;
-        ferrers) scenario=(scenarios/ferrers_bar.toml) ;;
-        as_printed) scenario=(scenarios/as_printed_bar.toml) ;;
+        analytic) scenario=(); samples=128; direct=200000 ;;
+        ferrers) scenario=(scenarios/ferrers_bar.toml); samples=64; direct=60000 ;;
+        as_printed) scenario=(scenarios/as_printed_bar.toml); samples=64; direct=0 ;;
     esac
+    set_samples=(--set "kick_response.samples=$samples")
     measure "kick_response_$host" kick-response "${scenario[@]}" "${set_samples[@]}" --json
-    if [ "$host" != as_printed ]; then
+    if [ "$direct" -gt 0 ]; then
         measure "direct_calibration_$host" kick-response "${scenario[@]}" "${set_samples[@]}" \
-            --direct 200000 --json
+            --direct "$direct" --json
     fi
 done
 python3 - "$out" <<'PY'

@@ -514,7 +514,7 @@ fn describe(scenario: &Scenario) -> Vec<String> {
             "note: response = \"calibrated\": the cumulative D_II, t_diff, Delta, Delta I_rms and the \
              erasure mass integrate the impulse's mean-square kick times the response R(M, b, u) \
              measured from test-particle orbits in the inertial frame (`erasure kick-response`: \
-             {}, for this scenario's host; R = 1 below b = {} kpc); the tidal line and the bars \
+             {}, for this scenario's host; R held at its b = {} kpc values below it); the tidal line and the bars \
              stay impulse",
             loaded.source.describe(),
             loaded.table.impact_parameters_kpc[0]

@@ -150,7 +150,15 @@ fn shipped_table_is_what_the_command_computes() {
     let shipped = analytic_table();
     let text = erasure::scenario::response_table::SHIPPED[0].json;
     let json: serde_json::Value = serde_json::from_str(text).unwrap();
-    assert_eq!(json["provenance"]["scenario_source"], "<embedded fiducial>");
+    // made from the embedded fiducial scenario (no scenario file on the command line)
+    let command = json["provenance"]["command"].as_str().unwrap();
+    assert!(command.contains("kick-response --set"), "{command}");
+    let recorded = erasure::scenario::parse(
+        json["provenance"]["scenario_toml"].as_str().unwrap(),
+        "recorded",
+    )
+    .unwrap();
+    assert_eq!(recorded.bar, fiducial().bar);
     let reduced = erasure::scenario::parse(
         "[kick_response]\nmasses = 2\nimpact_parameters = 2\nspeeds = 2\nsamples = 8\n",
         "reduced",
@@ -294,18 +302,30 @@ fn calibrated_diffusion_times_of_the_three_bars() {
     use erasure::scenario::BarModel;
     use erasure::units;
     let s0 = fiducial();
-    let table = analytic_table();
-    for (name, s) in [
-        ("analytic, corotation", s0.clone()),
+    for (name, s, table) in [
+        (
+            "analytic, corotation",
+            s0.clone(),
+            "data/kick_response_analytic.json",
+        ),
         (
             "analytic, as_printed",
             s0.with_bar(BarModel::Analytic, BarNormalisation::AsPrinted),
+            "data/kick_response_as_printed.json",
         ),
         (
             "Ferrers (ferrers_* keys)",
             s0.with_bar(BarModel::Ferrers, BarNormalisation::Corotation),
+            "data/kick_response_ferrers.json",
         ),
     ] {
+        // each bar's own table (the one `response = "calibrated"` chooses for it), where one is
+        // shipped
+        let Ok(loaded) = erasure::scenario::response_table::shipped(table) else {
+            println!("{name}: no shipped table ({table})");
+            continue;
+        };
+        let table = loaded.table.clone();
         let res = s.resonance().unwrap();
         let hw = res.half_width();
         let d_at = |m_max: f64, which: usize| {

@@ -26,3 +26,4 @@ mod scenario_errors;
 mod scenario_files;
 mod scenario_fuzz;
 mod small_samples;
+mod table_agreement;

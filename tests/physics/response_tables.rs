@@ -92,36 +92,32 @@ fn a_changed_bar_strength_is_refused_naming_the_key_and_both_values() {
     assert_eq!(allowed.matches(" in the table, ").count(), 1, "{allowed}");
 }
 
-/// Each shipped bar takes the table measured in it: the Ferrers and printed-bar scenarios
-/// their own, and a Ferrers bar of another axis ratio is refused naming the Ferrers table as the
-/// closest and the one key that differs.
+/// No Ferrers or printed-bar table is shipped yet: those hosts are refused with the calibrated
+/// response until one is (this test then moves to the new table's host).
 #[test]
-fn each_shipped_bar_takes_its_own_table() {
-    for (file, path) in [
-        ("ferrers_bar.toml", "data/kick_response_ferrers.json"),
-        ("as_printed_bar.toml", "data/kick_response_as_printed.json"),
+fn the_ferrers_and_printed_bars_have_no_shipped_table_yet() {
+    for (file, difference) in [
+        (
+            "ferrers_bar.toml",
+            "bar.model = \"analytic\" in the table, \"ferrers\" here",
+        ),
+        (
+            "as_printed_bar.toml",
+            "bar.normalisation = \"corotation\" in the table, \"as_printed\" here",
+        ),
     ] {
-        let s = shipped_scenario(file)
+        let e = shipped_scenario(file)
             .with_override("subhaloes.response", text("calibrated"))
-            .unwrap();
-        let loaded = s.response_table.as_ref().expect("a table");
-        assert_eq!(loaded.source.kind, "shipped", "{file}");
-        assert_eq!(loaded.source.path, path, "{file}");
+            .unwrap_err();
+        let (key, allowed) = refusal(e);
+        assert_eq!(key, "subhaloes.response", "{file}");
+        assert!(
+            allowed.contains("the closest, data/kick_response_analytic.json,")
+                && allowed.contains(difference)
+                && allowed.contains("erasure kick-response SCENARIO --out T.h5"),
+            "{file}: {allowed}"
+        );
     }
-    let e = shipped_scenario("ferrers_bar.toml")
-        .with_overrides(&[
-            ("subhaloes.response".into(), text("calibrated")),
-            ("bar.ferrers_axis_ratio_y".into(), Value::Float(0.5)),
-        ])
-        .unwrap_err();
-    let (key, allowed) = refusal(e);
-    assert_eq!(key, "subhaloes.response");
-    assert!(
-        allowed.contains("the closest, data/kick_response_ferrers.json,")
-            && allowed.contains("bar.ferrers_axis_ratio_y = 0.4 in the table, 0.5 here")
-            && allowed.matches(" in the table, ").count() == 1,
-        "{allowed}"
-    );
 }
 
 /// The host: resolved values, numbers to 1e-12 relative, a key absent from both records equal,

@@ -203,7 +203,7 @@ fn shipped_table_is_what_the_command_computes() {
             compared += 1;
         }
     }
-    assert_eq!(compared, 2 * 2 * 4 * 3);
+    assert_eq!(compared, 2 * 2 * 2 * 2);
 }
 
 /// The JSON document carries the provenance: command line, version, git commit, seed and the

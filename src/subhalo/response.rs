@@ -71,21 +71,18 @@ pub fn hat(nodes: &[f64], k: usize, x: f64) -> f64 {
 
 /// [`bracket`] in ln x on positive increasing `nodes` (exactly the node at a node).
 fn log_bracket(nodes: &[f64], x: f64) -> (usize, usize, f64) {
-    let n = nodes.len();
-    if n == 1 || x <= nodes[0] {
-        return (0, 0, 0.0);
-    }
-    if x >= nodes[n - 1] {
-        return (n - 1, n - 1, 0.0);
-    }
-    let j = nodes.partition_point(|&v| v <= x).min(n - 1);
-    let i = j - 1;
-    (i, j, (x / nodes[i]).ln() / (nodes[j] / nodes[i]).ln())
+    bracket_by(nodes, x, |a, b, x| (x / a).ln() / (b / a).ln())
 }
 
 /// Linear interpolation weights on increasing `nodes` at `x`, held at the ends: (i, j, w) with
 /// value = (1 - w) v_i + w v_j.
 fn bracket(nodes: &[f64], x: f64) -> (usize, usize, f64) {
+    bracket_by(nodes, x, |a, b, x| (x - a) / (b - a))
+}
+
+/// The bracketing nodes (i, j) of `x` and its weight `weight(v_i, v_j, x)` between them; (k, k, 0)
+/// at or beyond an end node k.
+fn bracket_by(nodes: &[f64], x: f64, weight: fn(f64, f64, f64) -> f64) -> (usize, usize, f64) {
     let n = nodes.len();
     if n == 1 || x <= nodes[0] {
         return (0, 0, 0.0);
@@ -95,7 +92,7 @@ fn bracket(nodes: &[f64], x: f64) -> (usize, usize, f64) {
     }
     let j = nodes.partition_point(|&v| v <= x).min(n - 1);
     let i = j - 1;
-    (i, j, (x - nodes[i]) / (nodes[j] - nodes[i]))
+    (i, j, weight(nodes[i], nodes[j], x))
 }
 
 impl ResponseTable {

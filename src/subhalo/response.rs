@@ -284,11 +284,6 @@ impl ResponseTable {
         !self.response_galactic_centre_per_fixed_impulse.is_empty()
     }
 
-    /// R'_GC at speed node k, interpolated as [`Self::at_speed_node`] (the table must carry it).
-    pub fn per_fixed_impulse_at_speed_node(&self, mass: f64, b: f64, k: usize) -> f64 {
-        self.node_value(&self.response_galactic_centre_per_fixed_impulse, mass, b, k)
-    }
-
     /// R(M, b, u) as used in D_II (module docs): ln R interpolated over (ln M, ln b), linear in
     /// u, (u/u_0)^p below the lowest speed node, held at the other edges (below the smallest b
     /// too).

@@ -1,5 +1,5 @@
-//! Numerical building blocks: root finding, quadrature wrappers, special functions and the
-//! geometry of an encounter (disc points, the plane perpendicular to a direction).
+//! Numerical building blocks: root finding, quadrature wrappers, special functions, the tail
+//! index of a sample (tail) and the geometry of an encounter (disc points, the plane perpendicular to a direction).
 //! Physics modules call these; nothing here knows about the Galaxy.
 
 pub mod elliptic;
@@ -8,3 +8,4 @@ pub mod geometry;
 pub mod quad;
 pub mod roots;
 pub mod special;
+pub mod tail;

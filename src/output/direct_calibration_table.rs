@@ -1,6 +1,6 @@
 //! The text table of `erasure kick-response --direct N` (`report::direct_calibration`).
 
-use crate::report::direct_calibration::{DirectCalibration, Estimate, FrameEstimate};
+use crate::report::direct_calibration::{DirectCalibration, Estimate, FrameEstimate, Tail};
 
 fn pm(e: &Estimate) -> String {
     format!("{:.4} +- {:.4}", e.value, e.error)
@@ -15,7 +15,8 @@ fn frame_lines(f: &FrameEstimate, title: &str) -> String {
          \x20 D_impulse sampled, D_imp mean(e^2/m) {} kpc^2 km^2 s^-2 Gyr^-1 (quadrature {:.4})\n\
          \x20 mean(e^2/m) exact impulse     {}\n\
          \x20 mean(i^2/m) measured impulse  {}\n\
-         \x20 mean(s^2/m) simulated         {}\n",
+         \x20 mean(s^2/m) simulated         {}\n\
+         \x20 tail of the D_cal terms       {}\n{}",
         pm(&f.d_calibrated_kpc2_km2_s2_per_gyr),
         pm(&f.d_calibrated_all_masses_kpc2_km2_s2_per_gyr),
         pm(&f.response),
@@ -24,7 +25,28 @@ fn frame_lines(f: &FrameEstimate, title: &str) -> String {
         pm(&f.mean_exact_impulse_over_model),
         pm(&f.mean_measured_impulse_over_model),
         pm(&f.mean_simulated_over_model),
+        tail_line(&f.tail),
+        if f.tail.infinite_variance() {
+            "  warning: tail index < 2: the terms' variance diverges, so the error of D_cal above \
+             understates its real error, and D_cal is more likely low than high\n"
+        } else {
+            ""
+        },
     )
+}
+
+fn tail_line(t: &Tail) -> String {
+    let share = 100.0 * t.share_of_largest_tenth_percent;
+    match (t.index, t.index_error) {
+        (Some(a), Some(e)) => format!(
+            "index {a:.2} +- {e:.2} (Hill, largest {} terms); the largest 0.1% carry {share:.1}% of D_cal",
+            t.largest
+        ),
+        _ => format!(
+            "index not measured (fewer than {} terms); the largest 0.1% carry {share:.1}% of D_cal",
+            t.largest + 1
+        ),
+    }
 }
 
 /// The table of `r`, computed in `seconds` from scenario `source`.

@@ -290,6 +290,12 @@ fn kick_response_direct_json_has_both_frames_and_the_shares() {
             );
             assert!(f[key]["error"].as_f64().unwrap() >= 0.0, "{frame}.{key}");
         }
+        // 8 terms are too few for a tail index over the largest 10
+        let tail = &f["tail"];
+        assert_eq!(tail["largest"].as_u64(), Some(10), "{frame}");
+        assert!(tail["index"].is_null(), "{frame}");
+        let share = tail["share_of_largest_tenth_percent"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&share), "{frame}: {share}");
     }
     let shares = v["shares"].as_array().unwrap();
     let n: u64 = shares

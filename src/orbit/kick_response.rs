@@ -116,7 +116,13 @@
 //!
 //! The subhalo acts at full strength only for |t - t_enc| < K tau/2: the kick misses less than
 //! 1 - k/sqrt(1 + k^2) ~ 1/(2 k^2) of the straight-line kick, k = K/2 (1.25e-3 for K = 40,
-//! 2.5e-3 in R); the impulse-kicked reference orbit gets the whole kick. The star moves during the encounter: for u ~ v_* and
+//! 2.5e-3 in R); the impulse-kicked reference orbit gets the whole kick. At the smallest K,
+//! 2 (encounters slower than tau > tau_lib/2: distant and slow), k = 1 and up to 29% of the
+//! straight-line kick falls outside the full-strength part: those flybys are not converged in
+//! the window (one, at 159 kpc and 164 km/s, reads Delta I_sim = 2.7 at K and -0.005 at K/2 in
+//! the Galactic-centre frame). On the 200000 fiducial encounters of `kick-response --direct`
+//! they carry 26% of the impulse D_II but 2% of the fixed-centre and 5% of the Galactic-centre
+//! calibrated D, which bounds what their window costs. The star moves during the encounter: for u ~ v_* and
 //! b ~ r the lever arm of the subhalo's force changes the kick at O(v b/(u r)), which is
 //! physics the response measures, not a bias. The host is rigid and the subhalo on a
 //! straight line at constant w.
@@ -280,11 +286,11 @@ pub fn draw<R: rand::Rng + ?Sized>(rng: &mut R, xi: f64) -> Draw {
 }
 
 impl ResponseSpec {
-    fn integrator(&self) -> Dop853 {
+    pub fn integrator(&self) -> Dop853 {
         Dop853::with_tolerance(self.tolerance)
     }
 
-    fn initial_state(&self) -> [f64; 6] {
+    pub fn initial_state(&self) -> [f64; 6] {
         [0.0, self.star_radius, 0.0, -self.star_speed, 0.0, 0.0]
     }
 

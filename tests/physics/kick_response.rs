@@ -514,3 +514,62 @@ fn calibrated_response_loads_with_either_sampler() {
     let exact = format!("{text}[ensemble]\nsampler = \"exact\"\n");
     assert!(erasure::scenario::parse(&exact, "calibrated.toml").is_ok());
 }
+
+/// The slow-action change of the star `sp` flies, 8 Gyr after a v_phi kick of `dv` km/s at
+/// t = 0, over dv: the amplitude |(delta_x, (omega/|alpha|) delta_theta)| of the kick-response
+/// read-out at 10 times (module docs of `orbit::kick_response`).
+fn separation_per_kick(sp: &ResponseSpec, dv: f64) -> Vec<f64> {
+    use erasure::orbit::potential::equations_of_motion;
+    let y0 = sp.initial_state();
+    let (tau_lib, _) = sp.libration_period().unwrap();
+    let n_phi = sp.resonance.order.n_phi as f64;
+    let scale = 2.0 * std::f64::consts::PI / tau_lib / sp.resonance.alpha.abs();
+    let t_end = erasure::units::from_gyr(8.0);
+    let outputs: Vec<f64> = (1..=10).map(|i| t_end * i as f64 / 10.0).collect();
+    let run = |y: [f64; 6]| {
+        sp.integrator()
+            .integrate(equations_of_motion(&sp.host), 0.0, y, t_end, &[], &outputs)
+            .unwrap()
+            .outputs
+    };
+    let lz = |y: &[f64; 6]| y[0] * y[4] - y[1] * y[3];
+    let mut kicked = y0;
+    kicked[3] -= dv; // the star moves along -x at t = 0 (docs/design.md 2.6)
+    run(kicked)
+        .iter()
+        .zip(&run(y0))
+        .map(|(p, q)| {
+            let dx = (lz(p) - lz(q)) / n_phi;
+            let dphi = (p[1].atan2(p[0]) - q[1].atan2(q[0]) + std::f64::consts::PI)
+                .rem_euclid(2.0 * std::f64::consts::PI)
+                - std::f64::consts::PI;
+            dx.hypot(scale * n_phi * dphi) / dv
+        })
+        .collect()
+}
+
+// The kick response reads a flyby as the linear response of a regular orbit. If the star's
+// orbit were chaotic, nearby orbits would separate exponentially and a read-out many crossing
+// times after the encounter would measure that growth, not the kick. Both bars' stars are
+// regular: over 8 Gyr the separation per unit kick neither grows beyond a few times its start
+// nor depends on the kick's size from 1e-6 to 1e-2 km/s (linear response).
+#[test]
+fn the_test_star_orbit_is_regular_in_both_bars() {
+    for scenario in [None, Some("scenarios/ferrers_bar.toml")] {
+        let s = erasure::scenario::load(scenario.map(std::path::Path::new)).unwrap();
+        let sp = spec(&s).unwrap();
+        let small = separation_per_kick(&sp, 1e-6);
+        let large = separation_per_kick(&sp, 1e-2);
+        for (i, (a, b)) in small.iter().zip(&large).enumerate() {
+            assert!(
+                (a - b).abs() < 0.01 * a,
+                "{scenario:?}: not linear at output {i}: {a} vs {b}"
+            );
+            assert!(
+                *a < 10.0 * small[0],
+                "{scenario:?}: separation grows, {a} vs {} at 0.8 Gyr",
+                small[0]
+            );
+        }
+    }
+}

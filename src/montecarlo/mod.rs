@@ -28,6 +28,7 @@ pub mod encounter;
 pub mod ensemble;
 pub mod exact_sum;
 pub mod hybrid;
+pub mod orbits;
 pub mod prediction;
 pub mod rare;
 pub mod star;

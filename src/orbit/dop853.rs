@@ -464,19 +464,51 @@ impl Dop853 {
     /// and never exceeds the window's `max_step` inside it.
     pub fn integrate<const N: usize, F: FnMut(f64, &[f64; N]) -> [f64; N]>(
         &self,
-        mut f: F,
+        f: F,
         t0: f64,
         y0: [f64; N],
         t_end: f64,
         windows: &[StepWindow],
         outputs: &[f64],
     ) -> Result<Solution<N>, IntegrationError> {
+        self.integrate_with_events(f, t0, y0, t_end, windows, outputs, &[], |_, _, _| {})
+    }
+
+    /// [`Self::integrate`] with events: the step lands exactly on each time of `events` (any
+    /// order; those outside (t0, t_end) are ignored) and calls `at_event(i, t, &y)` there for
+    /// event i, in time order, before it goes on. The callback may change what `f` computes
+    /// (through state both share, e.g. a `RefCell`): f(t, y) is evaluated afresh after the
+    /// events of a time, so the next step starts from the new right-hand side; a change that
+    /// is not continuous in t then acts as an impulse at the event, which is the caller's to
+    /// avoid (`montecarlo::orbits` switches each subhalo on smoothly from zero).
+    #[allow(clippy::too_many_arguments)]
+    pub fn integrate_with_events<
+        const N: usize,
+        F: FnMut(f64, &[f64; N]) -> [f64; N],
+        E: FnMut(usize, f64, &[f64; N]),
+    >(
+        &self,
+        mut f: F,
+        t0: f64,
+        y0: [f64; N],
+        t_end: f64,
+        windows: &[StepWindow],
+        outputs: &[f64],
+        events: &[f64],
+        mut at_event: E,
+    ) -> Result<Solution<N>, IntegrationError> {
+        let mut event_order: Vec<usize> = (0..events.len())
+            .filter(|&i| events[i] > t0 && events[i] < t_end)
+            .collect();
+        event_order.sort_by(|&a, &b| events[a].total_cmp(&events[b]));
+        let mut next_event = 0;
         // Segment boundaries: window edges inside (t0, t_end), sorted.
         let mut stops: Vec<f64> = windows
             .iter()
             .flat_map(|w| [w.start, w.end])
             .filter(|&s| s > t0 && s < t_end)
             .collect();
+        stops.extend(event_order.iter().map(|&i| events[i]));
         stops.push(t_end);
         stops.sort_by(f64::total_cmp);
         stops.dedup();
@@ -568,6 +600,14 @@ impl Dop853 {
                     rejected += 1;
                     last_rejected = true;
                 }
+            }
+            if next_event < event_order.len() && events[event_order[next_event]] <= stop {
+                while next_event < event_order.len() && events[event_order[next_event]] <= stop {
+                    at_event(event_order[next_event], t, &y);
+                    next_event += 1;
+                }
+                k1 = f(t, &y);
+                evaluations += 1;
             }
         }
         Ok(Solution {

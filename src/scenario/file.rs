@@ -15,6 +15,7 @@ use super::ensemble::RawEnsemble;
 use super::error::{KeyError, ScenarioError, echoed, finite, non_negative, positive};
 use super::flyby::RawFlyby;
 use super::kick_response::RawKickResponse;
+use super::orbits::RawOrbits;
 use super::rare_events::RawRareEvents;
 use super::{
     BarConfig, BarModel, GalaxyConfig, ResonanceConfig, ResponseModel, Scenario, SubhaloConfig,
@@ -62,6 +63,7 @@ pub struct RawScenario {
     pub ensemble: Option<RawEnsemble>,
     pub flyby: Option<RawFlyby>,
     pub kick_response: Option<RawKickResponse>,
+    pub orbits: Option<RawOrbits>,
     /// Absent unless given (no defaults fill it): an ordinary run's record has no such section.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rare_events: Option<RawRareEvents>,
@@ -277,6 +279,7 @@ impl RawScenario {
                     .unwrap_or_default()
                     .with_defaults(),
             ),
+            orbits: Some(self.orbits.clone().unwrap_or_default().with_defaults()),
             rare_events,
         }
     }
@@ -321,6 +324,7 @@ impl RawScenario {
             .unwrap_or_default()
             .with_defaults()
             .resolve()?;
+        let orbits = d.orbits.clone().unwrap_or_default().resolve()?;
         let rare_events = d
             .rare_events
             .as_ref()
@@ -335,6 +339,7 @@ impl RawScenario {
             ensemble,
             flyby,
             kick_response,
+            orbits,
             rare_events,
             response_table: None,
             resolved: d,

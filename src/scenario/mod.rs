@@ -12,6 +12,7 @@ mod file;
 pub mod flyby;
 pub mod kick_response;
 pub mod limits;
+pub mod orbits;
 mod overrides;
 pub mod rare_events;
 mod reading;
@@ -25,6 +26,7 @@ pub use file::{
 };
 pub use flyby::FlybyConfig;
 pub use kick_response::KickResponseConfig;
+pub use orbits::OrbitsConfig;
 pub use overrides::{Override, parse_assignment};
 pub use rare_events::RareEventsConfig;
 pub use reading::{LoadedFile, MAX_SCENARIO_BYTES, load, load_measuring, loaded_files};
@@ -127,6 +129,8 @@ pub struct Scenario {
     pub ensemble: EnsembleConfig,
     pub flyby: FlybyConfig,
     pub kick_response: KickResponseConfig,
+    /// `[orbits]`, the orbit ensemble of `erasure orbits`.
+    pub orbits: OrbitsConfig,
     /// `[rare_events]`, None when the file has no such section.
     pub rare_events: Option<RareEventsConfig>,
     /// With `[subhaloes] response = "calibrated"`, the response table measured for this
@@ -155,6 +159,7 @@ impl PartialEq for Scenario {
             ensemble,
             flyby,
             kick_response,
+            orbits,
             rare_events,
             response_table,
             resolved,
@@ -169,6 +174,7 @@ impl PartialEq for Scenario {
             && *ensemble == other.ensemble
             && *flyby == other.flyby
             && *kick_response == other.kick_response
+            && *orbits == other.orbits
             && *rare_events == other.rare_events
             && *response_table == other.response_table
             && *resolved == other.resolved

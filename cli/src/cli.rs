@@ -20,6 +20,8 @@ pub enum Command {
     Analytic(commands::analytic::Args),
     /// The encounter Monte Carlo: kick an ensemble of resonant stars with sampled subhaloes.
     Run(commands::run::Args),
+    /// The orbit ensemble: resonant stars integrated through their sampled subhalo encounters.
+    Orbits(commands::orbits::Args),
     /// Join the parts of a job array (`run --star-range A..B --partial PART.h5`) into one run.
     Merge(commands::merge::Args),
     /// A parameter scan: one run per point of a product of `--vary` overrides, one HDF5 file.
@@ -46,6 +48,7 @@ pub fn execute(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Analytic(args) => commands::analytic::execute(args),
         Command::Run(args) => commands::run::execute(args),
+        Command::Orbits(args) => commands::orbits::execute(args),
         Command::Merge(args) => commands::merge::execute(args),
         Command::Scan(args) => commands::scan::execute(args),
         Command::Resume(args) => commands::resume::execute(args),

@@ -8,6 +8,7 @@ pub mod kick_response;
 pub mod merge;
 #[cfg(feature = "mpi")]
 pub mod mpi;
+pub mod orbits;
 pub mod resume;
 pub mod run;
 pub mod scan;

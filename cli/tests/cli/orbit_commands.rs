@@ -299,3 +299,73 @@ fn kick_response_direct_json_has_both_frames_and_the_shares() {
     assert_eq!(n, 8, "every encounter in one bin");
     assert!(v["provenance"].is_object());
 }
+
+#[test]
+fn orbits_json_is_the_same_on_one_and_two_threads_and_its_file_has_provenance() {
+    // Three stars through the default population over 0.5 Gyr (~100 encounters each).
+    let dir = std::env::temp_dir().join(format!("erasure_orbits_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let h5 = dir.join("orbits.h5");
+    let run = |threads: &str, out: Option<&std::path::Path>| {
+        let mut cmd = erasure();
+        cmd.args([
+            "orbits",
+            "--stars",
+            "3",
+            "--set",
+            "ensemble.duration_gyr=0.5",
+            "--threads",
+            threads,
+            "--json",
+        ]);
+        if let Some(out) = out {
+            cmd.args(["--out", out.to_str().unwrap()]);
+        }
+        let out = cmd.output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let mut v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        v["provenance"]["command"] = serde_json::Value::Null;
+        v
+    };
+    let one = run("1", Some(&h5));
+    let two = run("2", None);
+    assert_eq!(one, two);
+    let rows = one["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2, "output times 0.25 and 0.5 Gyr");
+    assert!(one["encounters_per_star"].as_f64().unwrap() > 50.0);
+    assert_eq!(one["stars"].as_u64(), Some(3));
+    // the file: provenance, units on every dataset, and no overwrite unasked
+    let file = hdf5::File::open(&h5).unwrap();
+    for attr in ["command", "version", "git_commit", "scenario", "frame"] {
+        assert!(file.attr(attr).is_ok(), "{attr}");
+    }
+    for name in file.member_names().unwrap() {
+        let d = file.dataset(&name).unwrap();
+        assert!(
+            d.attr("units").is_ok() && d.attr("description").is_ok(),
+            "{name}"
+        );
+    }
+    let escaped: Vec<f64> = file.dataset("escaped").unwrap().read_raw().unwrap();
+    assert_eq!(escaped.len(), 2);
+    drop(file);
+    let again = erasure()
+        .args([
+            "orbits",
+            "--stars",
+            "1",
+            "--set",
+            "ensemble.duration_gyr=0.1",
+            "--out",
+        ])
+        .arg(&h5)
+        .output()
+        .unwrap();
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

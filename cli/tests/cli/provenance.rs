@@ -47,12 +47,15 @@ grid_speeds = 2
 grid_slow_angles = 1
 map_masses = 2
 map_scale_radii = 2
+[orbits]
+stars = 2
 "#;
 
 /// Each command with the extra arguments it needs.
-const COMMANDS: [&str; 6] = [
+const COMMANDS: [&str; 7] = [
     "analytic",
     "run",
+    "orbits",
     "flyby",
     "flyby-grid",
     "flyby-map",

@@ -27,8 +27,8 @@
 //! MovingSubhalo`) acting over t_enc +- 2 K tau, tau = sqrt(b^2 + r_s^2)/u, K =
 //! `[orbits] crossing_times`: at full strength for |t - t_enc| <= K tau, switched off smoothly
 //! over K tau < |t - t_enc| < 2 K tau ([`Switched`]: as `orbit::kick_response::Switched`, with
-//! a C-infinity step instead of its cos^2, whose jumps of the second derivative cost the
-//! integrator short steps at every taper end), so no switch kicks the star. A window that would start before t = 0 is shortened symmetrically to
+//! a C-infinity step instead of its cos^2, whose second derivative jumps at the taper's ends),
+//! so no switch kicks the star. A window that would start before t = 0 is shortened symmetrically to
 //! start at t = 0 (the star starts in the host alone).
 //!
 //! Truncation error. For a fixed point the perpendicular force of the line is

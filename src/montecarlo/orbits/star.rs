@@ -123,8 +123,9 @@ pub fn phase_space_state(spec: &OrbitEnsembleSpec, theta: f64, x: f64) -> [f64; 
 /// As `orbit::kick_response::Switched` (whose cos^2 taper it replaces) it is symmetric, so the
 /// parallel force's impulse cancels, and smooth, so the switch does not kick the star; unlike
 /// the cos^2 taper, whose second derivative jumps at both ends of the taper, every derivative
-/// is continuous, so the 8th-order integrator takes no short steps at the ~2 x 1600 taper
-/// ends a star meets over 8 Gyr.
+/// is continuous at the ~2 x 1600 taper ends a star meets over 8 Gyr. (Measured before the
+/// step caps were thinned, when they set the step count, the two tapers cost the same: 78453
+/// and 78307 evaluations per star; its effect at today's ~25000 has not been measured.)
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Switched<P> {
     pub inner: P,

@@ -4,7 +4,9 @@
 
 use super::ReportError;
 use super::flyby::flyby_host;
-use super::table_fold::{LOOSE_CELL_SHARE_LIMIT, TableFold, table_fold};
+use super::table_fold::{
+    FrameValue, LOOSE_CELL_SHARE_LIMIT, TableFold, table_fold, table_fold_values,
+};
 use crate::orbit::failure::ResponseFailure;
 use crate::orbit::grid::log_spaced;
 use crate::orbit::kick_response::{KickResponse, ResponseSpec, measure_response, speed_nodes};
@@ -185,6 +187,20 @@ pub fn fold_of(s: &Scenario, table: &ResponseTable) -> Result<TableFold, ReportE
     let (_, resonance) = flyby_host(s)?;
     let k = &s.kick_response;
     Ok(table_fold(
+        &resonance,
+        &s.population(),
+        table,
+        (k.mass_min, k.mass_max),
+        s.seed,
+    ))
+}
+
+/// D_cal and its spread of both frames of `table` in the host of scenario `s`, as [`fold_of`]
+/// reports them, without the cells' shares.
+pub fn fold_values_of(s: &Scenario, table: &ResponseTable) -> Result<[FrameValue; 2], ReportError> {
+    let (_, resonance) = flyby_host(s)?;
+    let k = &s.kick_response;
+    Ok(table_fold_values(
         &resonance,
         &s.population(),
         table,

@@ -4,9 +4,10 @@
 //! and the share of it carried by cells whose relative error exceeds
 //! [`LOOSE_CELL_RELATIVE_ERROR`].
 //!
-//! A cell's share (of every cell: the refinement allocates flybys by it) is R_c dD/dR_c, by a one-sided difference (R_c scaled by 1 + 1e-4): the fold
-//! is homogeneous of degree one in the table's values (ln R interpolation of positive values,
-//! linear hats), so the shares sum to 1 up to the part below the smallest b, where R = 1.
+//! A cell's share (of every cell: the refinement allocates flybys by it) is R_c dD/dR_c, by a
+//! one-sided difference (R_c scaled by 1 + 1e-4): the fold is linear in the table's values
+//! (`subhalo::response` interpolates linearly in R), so the difference is exact to rounding and
+//! the shares sum to 1.
 
 use crate::diffusion::calibrated::{calibrated_diffusion_coefficient, calibrated_diffusion_spread};
 use crate::diffusion::diffusion_coefficient_between;
@@ -98,6 +99,29 @@ fn column(table: &mut ResponseTable, frame: KickFrame) -> (&mut Vec<f64>, Vec<f6
     }
 }
 
+/// One frame's D_cal and its spread, in kpc^2 km^2 s^-2 Gyr^-1: the first two numbers of a
+/// [`FrameFold`], without the cells' shares (which cost a fold per cell).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct FrameValue {
+    pub frame: KickFrame,
+    pub d_calibrated_kpc2_km2_s2_per_gyr: f64,
+    pub d_calibrated_error_kpc2_km2_s2_per_gyr: f64,
+}
+
+/// (D_cal, its spread over `SPREAD_REPLICAS` tables drawn from the errors), internal units.
+fn value_and_spread(
+    resonance: &Resonance,
+    population: &SubhaloPopulation,
+    table: &ResponseTable,
+    frame: KickFrame,
+    seed: u64,
+) -> (f64, f64) {
+    let d = calibrated_diffusion_coefficient(resonance, population, table, frame);
+    let (_, spread) =
+        calibrated_diffusion_spread(resonance, population, table, frame, SPREAD_REPLICAS, seed);
+    (d, spread)
+}
+
 fn frame_fold(
     resonance: &Resonance,
     population: &SubhaloPopulation,
@@ -106,9 +130,7 @@ fn frame_fold(
     seed: u64,
 ) -> FrameFold {
     let gyr = per_time_unit_to_per_gyr(1.0);
-    let d = calibrated_diffusion_coefficient(resonance, population, table, frame);
-    let (_, spread) =
-        calibrated_diffusion_spread(resonance, population, table, frame, SPREAD_REPLICAS, seed);
+    let (d, spread) = value_and_spread(resonance, population, table, frame, seed);
     let mf = &population.mass_function;
     let d_impulse = match frame {
         KickFrame::FixedCentre => {
@@ -167,18 +189,45 @@ fn frame_fold(
     }
 }
 
+/// `population` with its masses clipped to [mass_min, mass_max].
+fn within(population: &SubhaloPopulation, (mass_min, mass_max): (f64, f64)) -> SubhaloPopulation {
+    let mut p = *population;
+    p.mass_function.mass_min = mass_min.max(p.mass_function.mass_min);
+    p.mass_function.mass_max = mass_max.min(p.mass_function.mass_max);
+    p
+}
+
+/// D_cal and its spread of both frames (fixed centre, then Galactic centre), exactly as
+/// [`table_fold`] reports them, without the cells' shares.
+pub fn table_fold_values(
+    resonance: &Resonance,
+    population: &SubhaloPopulation,
+    table: &ResponseTable,
+    masses: (f64, f64),
+    seed: u64,
+) -> [FrameValue; 2] {
+    let p = within(population, masses);
+    let gyr = per_time_unit_to_per_gyr(1.0);
+    [KickFrame::FixedCentre, KickFrame::GalacticCentre].map(|frame| {
+        let (d, spread) = value_and_spread(resonance, &p, table, frame, seed);
+        FrameValue {
+            frame,
+            d_calibrated_kpc2_km2_s2_per_gyr: d * gyr,
+            d_calibrated_error_kpc2_km2_s2_per_gyr: spread * gyr,
+        }
+    })
+}
+
 /// The fold of `table` over the masses [mass_min, mass_max] of `population` (clipped to its
 /// range), both frames; `seed` draws the replicas of the spread.
 pub fn table_fold(
     resonance: &Resonance,
     population: &SubhaloPopulation,
     table: &ResponseTable,
-    (mass_min, mass_max): (f64, f64),
+    masses: (f64, f64),
     seed: u64,
 ) -> TableFold {
-    let mut p = *population;
-    p.mass_function.mass_min = mass_min.max(p.mass_function.mass_min);
-    p.mass_function.mass_max = mass_max.min(p.mass_function.mass_max);
+    let p = within(population, masses);
     TableFold {
         mass_min_msun: p.mass_function.mass_min,
         mass_max_msun: p.mass_function.mass_max,

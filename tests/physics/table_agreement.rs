@@ -10,7 +10,7 @@
 //! against the direct 10.91 +- 0.50 kpc^2 km^2 s^-2 Gyr^-1 (-3.9 sigma), so that frame's
 //! calibrated D from the table is low until the table reproduces it (validation/README_kicks.md).
 
-use erasure::report::kick_response::fold_of;
+use erasure::report::kick_response::fold_values_of;
 use erasure::subhalo::response::ResponseTable;
 
 const PAIRS: [(&str, &str, &str); 1] = [(
@@ -33,25 +33,26 @@ fn shipped_tables_agree_with_the_direct_estimates_in_both_frames() {
         let s = erasure::scenario::parse(toml, host).unwrap();
         let table: ResponseTable = serde_json::from_value(t["table"].clone()).unwrap();
         table.check().unwrap();
-        let fold = fold_of(&s, &table).unwrap();
-        assert_eq!(
-            fold.mass_min_msun,
-            d["mass_min_msun"].as_f64().unwrap(),
-            "{host}: mass ranges"
-        );
-        assert_eq!(fold.mass_max_msun, d["mass_max_msun"].as_f64().unwrap());
-        for (frame, f) in [
-            ("inertial", &fold.inertial),
-            ("galactic_centre", &fold.galactic_centre),
-        ] {
+        let [fixed, centre] = fold_values_of(&s, &table).unwrap();
+        for key in ["mass_min_msun", "mass_max_msun"] {
+            assert_eq!(t["fold"][key], d[key], "{host}: mass ranges");
+        }
+        for (frame, f) in [("inertial", &fixed), ("galactic_centre", &centre)] {
             let printed = &t["fold"][frame];
-            assert_eq!(
-                f.d_calibrated_kpc2_km2_s2_per_gyr,
-                printed["d_calibrated_kpc2_km2_s2_per_gyr"]
-                    .as_f64()
-                    .unwrap(),
-                "{host} {frame}: the fold is not the one the table's file printed"
-            );
+            for key in [
+                "d_calibrated_kpc2_km2_s2_per_gyr",
+                "d_calibrated_error_kpc2_km2_s2_per_gyr",
+            ] {
+                let value = match key {
+                    "d_calibrated_kpc2_km2_s2_per_gyr" => f.d_calibrated_kpc2_km2_s2_per_gyr,
+                    _ => f.d_calibrated_error_kpc2_km2_s2_per_gyr,
+                };
+                assert_eq!(
+                    value,
+                    printed[key].as_f64().unwrap(),
+                    "{host} {frame}: {key} is not the one the table's file printed"
+                );
+            }
             let direct = &d[frame]["d_calibrated_kpc2_km2_s2_per_gyr"];
             let (dv, de) = (
                 direct["value"].as_f64().unwrap(),

@@ -11,7 +11,7 @@
 //! ```
 //!
 //! the integrand of eq. `eq:diffusion` with R inside (R = 1 gives the paper's D_II exactly).
-//! R(M, b, u) is interpolated as `subhalo::response` says: ln R over (ln M, ln b), linearly in u,
+//! R(M, b, u) is interpolated as `subhalo::response` says: linearly in R over (ln M, ln b) and u,
 //! (u/u_0)^p below the lowest speed node, held at the other edges (below the smallest b too:
 //! the subhalo's core makes R there far from 1, `subhalo::response` says why).
 //!

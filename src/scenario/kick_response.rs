@@ -4,13 +4,18 @@
 //! The star, host and bar come from `[galaxy]`, `[bar]` (the flyby star of docs/design.md 2.6); the
 //! subhalo profile, r_s(M), the speed law and b_max from `[subhaloes]`.
 //!
-//! Why the defaults: 5 masses x 12 impact parameters x 8 speeds x 64 flybys in two frames, each
-//! measured at its K and at K/2 (the read-out's convergence test), is 122880 flybys (each three
-//! orbits integrated together) before the loose cells are refined; R changes by a factor of
-//! 5-10 across a decade of M at small b and fast u, so two mass nodes per decade; the smallest b,
-//! 0.25 kpc, is below every r_s of the grid (r_s(1e8 M_sun) = 1.62 kpc), since R is held below
-//! it; 64 flybys give R to ~10-20% in most cells (the spread over
-//! directions and slow angles is the error). Eight speeds reach down to where 0.8% of the
+//! Why the defaults: 7 masses x 24 impact parameters x 8 speeds x 64 flybys in two frames, each
+//! measured at its K and at K/2 (the read-out's convergence test), is 344064 flybys (each three
+//! orbits integrated together) before the loose cells are refined. The table is interpolated
+//! linearly in R (`subhalo::response`), so its nodes must be close enough that R's curvature
+//! between them is small where D_II lives: read at 200000 encounters drawn from the D_II
+//! integrand, this grid (nodes a factor 2.15 apart in M, 1.34 in b) reads the encounters' own
+//! sum of squared kicks to within 1% in both frames, every other b node reads it 5.5% high in
+//! the fixed-centre frame, every other M node 13% high in the Galactic-centre frame
+//! (validation/README_kicks.md). The smallest b, 0.25 kpc, is below every r_s of the grid
+//! (r_s(1e8 M_sun) = 1.62 kpc), since R is held below it; 64 flybys give R to ~10-20% in most
+//! cells (the spread over directions and slow angles is the error). Eight speeds reach down to
+//! where 0.8% of the
 //! impulse D_II lies below the lowest node. DOP853 at 1e-8: rerunning at 1e-10 moves no cell's
 //! R by more than 0.003 of its standard error (validation/README_kicks.md), and costs 1.8 times
 //! as long. K = 40 crossing times: the tapered subhalo misses < 2/K^2 = 1.25e-3 of the kick.
@@ -85,10 +90,10 @@ impl RawKickResponse {
     /// Fill defaults; the result is what `resolve` validates and what outputs record.
     pub fn with_defaults(&self) -> RawKickResponse {
         RawKickResponse {
-            masses: Some(self.masses.unwrap_or(5)),
+            masses: Some(self.masses.unwrap_or(7)),
             mass_min_msun: Some(self.mass_min_msun.unwrap_or(1e8)),
             mass_max_msun: Some(self.mass_max_msun.unwrap_or(1e10)),
-            impact_parameters: Some(self.impact_parameters.unwrap_or(12)),
+            impact_parameters: Some(self.impact_parameters.unwrap_or(24)),
             impact_parameter_min_kpc: Some(self.impact_parameter_min_kpc.unwrap_or(0.25)),
             speeds: Some(self.speeds.unwrap_or(8)),
             samples: Some(self.samples.unwrap_or(64)),
@@ -188,7 +193,7 @@ mod tests {
     #[test]
     fn defaults_resolve_and_bad_values_name_their_key() {
         let c = RawKickResponse::default().resolve().unwrap();
-        assert_eq!((c.masses, c.impact_parameters, c.speeds), (5, 12, 8));
+        assert_eq!((c.masses, c.impact_parameters, c.speeds), (7, 24, 8));
         let raw = RawKickResponse {
             samples: Some(1),
             ..Default::default()

@@ -3,14 +3,24 @@
 //! The samplers read it kick by kick (`montecarlo::encounter`, `montecarlo::hybrid`); the
 //! quadrature of D_II over it is `diffusion::calibrated`.
 //!
-//! R(M, b, u) is interpolated in ln R between the table's nodes: over ln b by a clamped cubic
-//! (`along_b` says why; R falls by decades across the b grid, and a linear interpolation of R
-//! overstates every value between two nodes there), over ln M linearly (linearly in R where a
-//! value is 0), and linearly in u between the speed nodes, held
-//! at the edge values outside its mass range, above its largest speed, beyond its largest b and
-//! below its smallest b (0.25 kpc by default). Not 1 below the smallest b: an encounter there
-//! lasts sqrt(b^2 + r_s^2)/u ~ r_s/u, not b/u, and the fiducial table's R at b = 1 kpc reaches
-//! 36-52 for 1e10 M_sun at u > 380 km/s (the impulse of a subhalo whose core the star crosses
+//! R(M, b, u) is interpolated linearly in R between the table's nodes, with weights linear in
+//! ln M, ln b and u, held at the edge values outside its mass range, above its largest speed,
+//! beyond its largest b and below its smallest b (0.25 kpc by default). Why linear in R: every
+//! value of R is then a combination of node values with weights >= 0 summing to 1, so the
+//! fold into D_II is linear in the table's values, a table of unbiased cell means folds to an
+//! unbiased D_II however noisy its cells are, and the fold's error follows from the cells'
+//! errors alone. An interpolation in ln R is a geometric mean of the nodes, below their mean
+//! wherever the cells are noisy or R peaks between nodes: on the fiducial 7 x 24 x 8 table,
+//! read at 200000 encounters drawn from the D_II integrand (`kick-response --direct`) against
+//! those encounters' own sum s^2, ln R (cubic in ln b) read 1.5% low in the fixed-centre frame
+//! and 11% low in the Galactic-centre one, where the heavy-tailed cells are noisiest; linear R
+//! read 1.0% high and 0.9% low. What a linear interpolation costs is curvature between the
+//! nodes, where R falls by decades (the adiabatic cut-off in b): hence the finer grid, whose
+//! nodes are a factor 1.34 apart in b and 2.15 in M (on every other b node, the same linear
+//! reading is 5.5% high in the fixed-centre frame; on every other M node, 13% high in the
+//! Galactic-centre frame). Not 1 below the smallest b: an encounter there
+//! lasts sqrt(b^2 + r_s^2)/u ~ r_s/u, not b/u, and R inside the cores of the fast, massive
+//! subhaloes reaches tens to hundreds (the impulse of a subhalo whose core the star crosses
 //! vanishes as b, its real kick does not); the grid starts low enough that the held part
 //! carries little of D (`report::table_fold` reports how much). Below the lowest
 //! speed node u_0, R(u) = R(u_0) (u/u_0)^p with the table's `low_speed_exponent` p (measured by
@@ -194,61 +204,17 @@ impl ResponseTable {
         self.values(frame)[(i * nb + j) * nu + k]
     }
 
-    /// `values` (one of the table's columns) at every speed node, interpolated in ln R over
-    /// (ln M, ln b) ([`Self::along_b`] in b, linear in M; linearly in R where a value is not
-    /// positive; held at the edges), into `out`.
+    /// `values` (one of the table's columns) at every speed node, interpolated linearly in R
+    /// over (ln M, ln b) (module docs; held at the edges), into `out`.
     fn node_values(&self, values: &[f64], mass: f64, b: f64, out: &mut [f64]) {
         let (i0, i1, wm) = log_bracket(&self.masses_msun, mass);
         let (j0, j1, wb) = log_bracket(&self.impact_parameters_kpc, b);
-        for (k, o) in out.iter_mut().enumerate().take(self.speeds_km_s.len()) {
-            let lo = self.along_b(values, i0, k, (j0, j1, wb));
-            let hi = self.along_b(values, i1, k, (j0, j1, wb));
-            *o = if lo > 0.0 && hi > 0.0 {
-                ((1.0 - wm) * lo.ln() + wm * hi.ln()).exp()
-            } else {
-                (1.0 - wm) * lo + wm * hi
-            };
-        }
-    }
-
-    /// `values` at mass node i and speed node k, at the b bracket (j0, j1, t) of
-    /// [`log_bracket`]: a cubic Hermite interpolation of ln R in ln b with Catmull-Rom tangents
-    /// (finite differences over the neighbouring nodes; one-sided at the ends), clamped between
-    /// the two bracketing nodes' ln R (so it never leaves their range, which the samplers'
-    /// envelope assumes); linear in R if either bracketing node is not positive. Why cubic: ln R
-    /// steepens with b (the adiabatic cut-off), so the chord of ln R between two nodes lies below
-    /// it; on 1e5 encounters drawn from the fiducial D_II integrand, the chord read the table's
-    /// sum R i^2 8% below the encounters' own sum s^2, this 4% below.
-    fn along_b(&self, values: &[f64], i: usize, k: usize, (j0, j1, t): (usize, usize, f64)) -> f64 {
         let (nb, nu) = (self.impact_parameters_kpc.len(), self.speeds_km_s.len());
-        let v = |j: usize| values[(i * nb + j) * nu + k];
-        if j0 == j1 {
-            return v(j0);
+        let v = |i: usize, j: usize, k: usize| values[(i * nb + j) * nu + k];
+        for (k, o) in out.iter_mut().enumerate().take(nu) {
+            let along_b = |i: usize| (1.0 - wb) * v(i, j0, k) + wb * v(i, j1, k);
+            *o = (1.0 - wm) * along_b(i0) + wm * along_b(i1);
         }
-        let (a, b) = (v(j0), v(j1));
-        if !(a > 0.0 && b > 0.0) {
-            return (1.0 - t) * a + t * b;
-        }
-        let x = |j: usize| self.impact_parameters_kpc[j].ln();
-        let (pa, pb) = (a.ln(), b.ln());
-        let h = x(j1) - x(j0);
-        // tangents d(ln R)/d(ln b) times the interval: central over the neighbours where they
-        // are positive, else the chord's
-        let chord = pb - pa;
-        let ma = match j0.checked_sub(1).map(|j| (j, v(j))) {
-            Some((j, p)) if p > 0.0 => (pb - p.ln()) / (x(j1) - x(j)) * h,
-            _ => chord,
-        };
-        let mb = match Some(j1 + 1).filter(|&j| j < nb).map(|j| (j, v(j))) {
-            Some((j, n)) if n > 0.0 => (n.ln() - pa) / (x(j) - x(j0)) * h,
-            _ => chord,
-        };
-        let (t2, t3) = (t * t, t * t * t);
-        let p = (2.0 * t3 - 3.0 * t2 + 1.0) * pa
-            + (t3 - 2.0 * t2 + t) * ma
-            + (-2.0 * t3 + 3.0 * t2) * pb
-            + (t3 - t2) * mb;
-        p.clamp(pa.min(pb), pa.max(pb)).exp()
     }
 
     /// `values` at speed node k (see [`Self::node_values`]).
@@ -273,7 +239,7 @@ impl ResponseTable {
         )
     }
 
-    /// R at speed node k, interpolated in ln R over (ln M, ln b) (module docs; held at the
+    /// R at speed node k, interpolated linearly in R over (ln M, ln b) (module docs; held at the
     /// edges; b inside the table).
     pub fn at_speed_node(&self, frame: KickFrame, mass: f64, b: f64, k: usize) -> f64 {
         self.node_value(self.values(frame), mass, b, k)
@@ -284,7 +250,7 @@ impl ResponseTable {
         !self.response_galactic_centre_per_fixed_impulse.is_empty()
     }
 
-    /// R(M, b, u) as used in D_II (module docs): ln R interpolated over (ln M, ln b), linear in
+    /// R(M, b, u) as used in D_II (module docs): R interpolated linearly over (ln M, ln b) and in
     /// u, (u/u_0)^p below the lowest speed node, held at the other edges (below the smallest b
     /// too).
     pub fn response(&self, frame: KickFrame, mass: f64, b: f64, u: f64) -> f64 {
@@ -456,62 +422,45 @@ mod tests {
     }
 
     #[test]
-    fn interpolation_is_log_in_b_linear_in_u_held_at_the_edges_and_a_power_below_the_slowest_node()
-    {
+    fn interpolation_is_linear_in_r_over_ln_b_and_u_held_at_the_edges_and_a_power_below_the_slowest_node()
+     {
         let mut t = ResponseTable::unit(vec![1e8, 1e10], vec![1.0, 100.0], vec![100.0, 300.0]);
-        // R = b^(1/2) u/100 at every mass: ln R linear in ln b, R linear in u
+        // R = (1 + ln b) u/100 at every mass: linear in ln b and in u
         for i in 0..2 {
             for (j, b) in [1.0f64, 100.0].iter().enumerate() {
                 for (k, u) in [100.0, 300.0].iter().enumerate() {
-                    t.response_inertial[(i * 2 + j) * 2 + k] = b.sqrt() * u / 100.0;
+                    t.response_inertial[(i * 2 + j) * 2 + k] = (1.0 + b.ln()) * u / 100.0;
                 }
             }
         }
         t.low_speed_exponent = 1.5;
         t.check().unwrap();
         let f = |t: &ResponseTable, b: f64, u: f64| t.response(KickFrame::FixedCentre, 1e9, b, u);
-        // sqrt(10) at b = 10 (a linear interpolation in b would give 5.5), times 2 at u = 200
+        // exact at b = 10, u = 200 (the bilinear weights are 1/2 in ln b and in u)
         let r = f(&t, 10.0, 200.0);
-        assert!((r - 2.0 * 10f64.sqrt()).abs() < 1e-13, "{r}");
+        assert!((r - 2.0 * (1.0 + 10f64.ln())).abs() < 1e-13, "{r}");
         // held beyond the largest b; (u/u_0)^1.5 below the slowest node
-        assert!((f(&t, 1000.0, 25.0) - 10.0 * 0.25f64.powf(1.5)).abs() < 1e-13);
-        assert!((f(&t, 1000.0, 900.0) - 30.0).abs() < 1e-13);
+        let top = 1.0 + 100f64.ln();
+        assert!((f(&t, 1000.0, 25.0) - top * 0.25f64.powf(1.5)).abs() < 1e-13);
+        assert!((f(&t, 1000.0, 900.0) - 3.0 * top).abs() < 1e-13);
         // held below the smallest b (at b = 1: 1 x 200/100), not set to 1
         assert!((f(&t, 0.5, 200.0) - 2.0).abs() < 1e-13);
-        // a zero corner: linear in ln b
-        t.response_inertial[0] = 0.0;
-        t.response_inertial[4] = 0.0;
-        let r = f(&t, 10.0, 100.0);
-        assert!((r - 5.0).abs() < 1e-13, "{r}");
         t.low_speed_exponent = 3.5;
         assert!(t.check().is_err());
     }
 
-    /// The cubic in ln b reproduces a quadratic ln R(ln b) between interior nodes (its
-    /// Catmull-Rom tangents are exact there), where the chord would not; it stays between the
-    /// bracketing nodes at the ends.
+    /// Linear in R, with weights linear in ln M: the mean of the two mass nodes halfway in
+    /// ln M, whatever their values (a geometric mean would read sqrt(1 x 100) = 10, not 50.5),
+    /// so the interpolated value never leaves the bracketing nodes' range.
     #[test]
-    fn ln_r_is_cubic_in_ln_b_and_exact_for_a_quadratic() {
-        let lb: Vec<f64> = (0..5).map(|j| j as f64).collect();
-        let b: Vec<f64> = lb.iter().map(|x| x.exp()).collect();
-        let mut t = ResponseTable::unit(vec![1e9], b.clone(), vec![100.0]);
-        let f = |x: f64| -x * x / 4.0;
-        for (j, &x) in lb.iter().enumerate() {
-            t.response_inertial[j] = f(x).exp();
-        }
-        let r = |x: f64| t.response(KickFrame::FixedCentre, 1e9, x.exp(), 100.0);
-        assert!(
-            (r(1.5).ln() - f(1.5)).abs() < 1e-12,
-            "{} vs {}",
-            r(1.5).ln(),
-            f(1.5)
-        );
-        assert!((r(2.25).ln() - f(2.25)).abs() < 1e-12);
-        // the chord at 1.5 would be (f(1) + f(2))/2 = -0.625, 0.0625 below
-        assert!(r(1.5).ln() > -0.6);
-        for x in [0.1f64, 0.5, 3.5, 3.9] {
-            let (lo, hi) = (f(x.floor()).min(f(x.ceil())), f(x.floor()).max(f(x.ceil())));
-            assert!(r(x).ln() >= lo - 1e-12 && r(x).ln() <= hi + 1e-12, "{x}");
+    fn interpolation_is_linear_in_r_over_ln_m() {
+        let mut t = ResponseTable::unit(vec![1e8, 1e10], vec![1.0], vec![100.0]);
+        t.response_inertial = vec![1.0, 100.0];
+        let r = t.response(KickFrame::FixedCentre, 1e9, 1.0, 100.0);
+        assert!((r - 50.5).abs() < 1e-12, "{r}");
+        for m in [1e7, 2e8, 5e9, 1e11] {
+            let r = t.response(KickFrame::FixedCentre, m, 1.0, 100.0);
+            assert!((1.0..=100.0).contains(&r), "{m:e}: {r}");
         }
     }
 

@@ -7,8 +7,10 @@
 # refined by share and looseness, its fold into D_II printed in the JSON's `fold`), each direct
 # estimate `erasure kick-response SCENARIO --set kick_response.samples=S --direct N --json` (the
 # same scenario, so the test can check that the two share it): S = 128, N = 200000 for the
-# analytic bar; S = 64, N = 60000 for the Ferrers bar (its force costs ~6 times the analytic
-# bar's); S = 64 and no direct estimate for the printed bar. About 35 minutes on 2 cores.
+# analytic bar; S = 32, N = 60000 for the Ferrers bar (a Ferrers flyby costs ~4.5 times an
+# analytic one); S = 32 and no direct estimate for the printed bar. The analytic bar's pair took
+# 36 minutes on 2 shared cores (table 1855 s, direct 293 s); the Ferrers table should take about
+# as long as the analytic one.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ship=false
@@ -32,8 +34,8 @@ measure() {
 for host in analytic ferrers as_printed; do
     case "$host" in
         analytic) scenario=(); samples=128; direct=200000 ;;
-        ferrers) scenario=(scenarios/ferrers_bar.toml); samples=64; direct=60000 ;;
-        as_printed) scenario=(scenarios/as_printed_bar.toml); samples=64; direct=0 ;;
+        ferrers) scenario=(scenarios/ferrers_bar.toml); samples=32; direct=60000 ;;
+        as_printed) scenario=(scenarios/as_printed_bar.toml); samples=32; direct=0 ;;
     esac
     set_samples=(--set "kick_response.samples=$samples")
     measure "kick_response_$host" kick-response "${scenario[@]}" "${set_samples[@]}" --json

@@ -9,9 +9,9 @@
 //! orbits integrated together) before the loose cells are refined. The table is interpolated
 //! linearly in R (`subhalo::response`), so its nodes must be close enough that R's curvature
 //! between them is small where D_II lives: read at 200000 encounters drawn from the D_II
-//! integrand, this grid (nodes a factor 2.15 apart in M, 1.34 in b) reads the encounters' own
-//! sum of squared kicks to within 1% in both frames, every other b node reads it 5.5% high in
-//! the fixed-centre frame, every other M node 13% high in the Galactic-centre frame
+//! integrand, the shipped table on this grid (nodes a factor 2.15 apart in M, 1.34 in b) reads
+//! the encounters' own sum of squared kicks 0.7% high in the fixed-centre frame; every other b
+//! node reads it 4.9% high there, every other M node 4.4% high in the Galactic-centre frame
 //! (validation/README_kicks.md). The smallest b, 0.25 kpc, is below every r_s of the grid
 //! (r_s(1e8 M_sun) = 1.62 kpc), since R is held below it; 64 flybys give R to ~10-20% in most
 //! cells (the spread over directions and slow angles is the error). Eight speeds reach down to

@@ -10,15 +10,15 @@
 //! fold into D_II is linear in the table's values, a table of unbiased cell means folds to an
 //! unbiased D_II however noisy its cells are, and the fold's error follows from the cells'
 //! errors alone. An interpolation in ln R is a geometric mean of the nodes, below their mean
-//! wherever the cells are noisy or R peaks between nodes: on the fiducial 7 x 24 x 8 table,
-//! read at 200000 encounters drawn from the D_II integrand (`kick-response --direct`) against
-//! those encounters' own sum s^2, ln R (cubic in ln b) read 1.5% low in the fixed-centre frame
-//! and 11% low in the Galactic-centre one, where the heavy-tailed cells are noisiest; linear R
-//! read 1.0% high and 0.9% low. What a linear interpolation costs is curvature between the
-//! nodes, where R falls by decades (the adiabatic cut-off in b): hence the finer grid, whose
-//! nodes are a factor 1.34 apart in b and 2.15 in M (on every other b node, the same linear
-//! reading is 5.5% high in the fixed-centre frame; on every other M node, 13% high in the
-//! Galactic-centre frame). Not 1 below the smallest b: an encounter there
+//! wherever the cells are noisy or R peaks between nodes: on the shipped fiducial 7 x 24 x 8
+//! table, read at 200000 encounters drawn from the D_II integrand (`kick-response --direct`)
+//! against those encounters' own sum s^2, ln R (cubic in ln b) reads 1.6% low in the
+//! fixed-centre frame and 12% low in the Galactic-centre one, where the heavy-tailed cells are
+//! noisiest; linear R reads 0.7% high and 5.0% low (the Galactic-centre cells' own noise). What
+//! a linear interpolation costs is curvature between the nodes, where R falls by decades (the
+//! adiabatic cut-off in b): hence the finer grid, whose nodes are a factor 1.34 apart in b and
+//! 2.15 in M (on every other b node, the same linear reading is 4.9% high in the fixed-centre
+//! frame; on every other M node, 4.4% high in the Galactic-centre frame). Not 1 below the smallest b: an encounter there
 //! lasts sqrt(b^2 + r_s^2)/u ~ r_s/u, not b/u, and R inside the cores of the fast, massive
 //! subhaloes reaches tens to hundreds (the impulse of a subhalo whose core the star crosses
 //! vanishes as b, its real kick does not); the grid starts low enough that the held part

@@ -2,13 +2,16 @@
 //! host with both (`data/kick_response_HOST.json`, `data/direct_calibration_HOST.json`, the
 //! `kick-response --json` and `kick-response --direct N --json` outputs of one scenario, made by
 //! `validation/kick_tables.sh`), the table folded over the direct estimate's masses
-//! (`report::table_fold`) equals the direct estimate within 2 combined standard errors in the
-//! fixed-centre frame. The fold is recomputed here from the table, so a change of the fold or of
-//! the table that moves it is caught; and it must be the fold the table's own file printed.
+//! (`report::table_fold`) equals the direct estimate within 2 combined standard errors, in both
+//! frames. The fold is recomputed here from the table, so a change of the fold or of the table
+//! that moves it is caught; and it must be the fold the table's own file printed.
 //!
-//! Not yet in the Galactic-centre frame: there the analytic bar's table folds to 8.83 +- 0.19
-//! against the direct 10.91 +- 0.50 kpc^2 km^2 s^-2 Gyr^-1 (-3.9 sigma), so that frame's
-//! calibrated D from the table is low until the table reproduces it (validation/README_kicks.md).
+//! The two frames' errors are not alike. The fixed-centre terms of the direct estimate have a
+//! finite variance (Hill tail index above 2), so its standard error is one. The Galactic-centre
+//! terms do not (index below 2: a few encounters through the inner Galaxy carry a large share),
+//! so that frame's standard error understates its error and agreement within 2 of them is the
+//! stricter test; the tail indices are checked too, so a change that made the Galactic-centre
+//! tail light, or the fixed-centre one heavy, would be seen here.
 
 use erasure::report::kick_response::fold_values_of;
 use erasure::subhalo::response::ResponseTable;
@@ -67,11 +70,25 @@ fn shipped_tables_agree_with_the_direct_estimates_in_both_frames() {
                 sigma > 0.0 && sigma < 0.5 * dv,
                 "{host} {frame}: no power ({sigma} vs {dv})"
             );
-            // the Galactic-centre frame does not agree yet (module docs)
+            assert!(
+                (tv - dv).abs() < 2.0 * sigma,
+                "{host} {frame}: table {tv:.3} +- {te:.3} vs direct {dv:.3} +- {de:.3}"
+            );
+            // the tails (module docs): 2 of the index's own standard errors from 2
+            let tail = &d[frame]["tail"];
+            let (index, error) = (
+                tail["index"].as_f64().unwrap(),
+                tail["index_error"].as_f64().unwrap(),
+            );
             if frame == "inertial" {
                 assert!(
-                    (tv - dv).abs() < 2.0 * sigma,
-                    "{host} {frame}: table {tv:.3} +- {te:.3} vs direct {dv:.3} +- {de:.3}"
+                    index - 2.0 * error > 2.0,
+                    "{host} {frame}: {index} +- {error}"
+                );
+            } else {
+                assert!(
+                    index + 2.0 * error < 2.0,
+                    "{host} {frame}: {index} +- {error}"
                 );
             }
         }

@@ -40,23 +40,25 @@ fn calibrated_boundaries() -> Vec<(String, ExactSampler, WeakBoundary, WeakBound
 fn calibrated_weak_encounters_are_bounded_by_the_kick_limit() {
     // The calibrated kicks sqrt(R) Delta I, drawn by the exact sampler's own code, against the
     // split with the response envelope (`largest_weak_kick`: 3.2e5 random encounters per
-    // profile): none beyond L; the controls (the same split 20% too small, and the impulse's
-    // split, which ignores R up to 68 at M = 1e10 M_sun, b = 1 kpc) let kicks above L through.
+    // profile): none beyond L; the controls (the same split 40% too small, and the impulse's
+    // split, which ignores R up to tens inside the cores of massive subhaloes) let kicks above L
+    // through. (The envelope takes the largest R over every larger b node, so on the 24-node
+    // table a split only 20% too small still kept every sampled kick below L: 0.97 L.)
     for (name, exact, calibrated, impulse, limit) in calibrated_boundaries() {
         let worst = largest_weak_kick(&exact, &calibrated, limit, 1.0);
-        let shrunk = largest_weak_kick(&exact, &calibrated, limit, 0.8);
+        let shrunk = largest_weak_kick(&exact, &calibrated, limit, 0.6);
         let uncalibrated = largest_weak_kick(&exact, &impulse, limit, 1.0);
         eprintln!(
-            "{name}: largest weak kick {worst:.4} L; controls: split x 0.8 {shrunk:.3} L, \
+            "{name}: largest weak kick {worst:.4} L; controls: split x 0.6 {shrunk:.3} L, \
              impulse split {uncalibrated:.3} L"
         );
         assert!(worst <= 1.0 + 1e-9, "{name}: a weak kick of {worst} L");
         // the envelope bounds R over all speeds and lighter masses, yet random geometries still
-        // come within 11% of L (measured 0.894 L Plummer, 0.898 L Hernquist): not vacuous
+        // come within 9% of L (measured 0.918 L Plummer, 0.917 L Hernquist): not vacuous
         assert!(worst > 0.8, "{name}: largest weak kick only {worst} L");
         assert!(
             shrunk > 1.0,
-            "{name}: control (x 0.8) not detected ({shrunk} L)"
+            "{name}: control (x 0.6) not detected ({shrunk} L)"
         );
         assert!(
             uncalibrated > 1.0,

@@ -33,7 +33,7 @@
 //! separation b_vec + u (t - t_enc) from the star's linearly extrapolated position, Galactic
 //! velocity w = u + v_star(t_enc). The subhalo acts on [t_enc - K tau, t_enc + K tau] only,
 //! at full strength for |t - t_enc| <= K tau/2 and tapered by cos^2 to zero over the outer
-//! halves ([`Switched`]): symmetric, so the parallel force's impulse cancels as on the infinite
+//! halves (`orbit::potential::Switched` with `Taper::CosSquared`): symmetric, so the parallel force's impulse cancels as on the infinite
 //! line (a subhalo left on after t_enc + K tau would add a one-sided tail ~ 1/(2K) of the
 //! impulse in the inertial frame), smooth, so switching it does not kick the star (for a
 //! subhalo nearly at rest in the Galaxy, u ~ v_*, an abrupt switch does), and the measurement
@@ -136,7 +136,7 @@ pub use super::kick_table::{
     APPROXIMATIONS, CellResponse, DEFINITION, FrameResponse, KickResponse, measure_response,
 };
 use super::potential::{
-    CentreFrame, HostGalaxy, MovingSubhalo, Potential, Sum, equations_of_motion,
+    CentreFrame, HostGalaxy, MovingSubhalo, Potential, Sum, Switched, Taper, equations_of_motion,
 };
 use crate::math::geometry::{perpendicular_basis, unit_disc_point};
 use crate::resonance::Resonance;
@@ -203,53 +203,6 @@ pub struct Sample {
     pub delta_i_impulse: f64,
     /// Slow angle at t_enc, rad in [0, 2 pi) (stable point pi).
     pub slow_angle: f64,
-}
-
-/// A potential switched on and off smoothly about `centre`: full strength for
-/// |t - centre| <= `full`, a cos^2 taper to zero over `full` < |t - centre| < `zero`, nothing
-/// beyond. The taper lasts K tau / 2, far longer than the encounter, so switching the subhalo
-/// on and off does not itself kick the star (an abrupt switch of a distant, slowly moving
-/// subhalo's field does, by up to ~100 times the impulse's mean square in the slowest cells).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Switched<P> {
-    pub inner: P,
-    pub centre: f64,
-    pub full: f64,
-    pub zero: f64,
-}
-
-impl<P> Switched<P> {
-    fn factor(&self, t: f64) -> f64 {
-        let d = (t - self.centre).abs();
-        if d <= self.full {
-            1.0
-        } else if d >= self.zero {
-            0.0
-        } else {
-            (0.5 * PI * (d - self.full) / (self.zero - self.full))
-                .cos()
-                .powi(2)
-        }
-    }
-}
-
-impl<P: Potential> Potential for Switched<P> {
-    fn potential(&self, x: &Vector3<f64>, t: f64) -> f64 {
-        let f = self.factor(t);
-        if f == 0.0 {
-            0.0
-        } else {
-            f * self.inner.potential(x, t)
-        }
-    }
-    fn acceleration(&self, x: &Vector3<f64>, t: f64) -> Vector3<f64> {
-        let f = self.factor(t);
-        if f == 0.0 {
-            Vector3::zeros()
-        } else {
-            f * self.inner.acceleration(x, t)
-        }
-    }
 }
 
 fn lz(y: &[f64]) -> f64 {
@@ -527,6 +480,7 @@ impl ResponseSpec {
             centre: t_enc,
             full: 0.5 * span,
             zero: span,
+            taper: Taper::CosSquared,
         };
         let outputs: Vec<f64> = (0..MEASUREMENT_POINTS)
             .map(|i| t_read + window_length * (i as f64 + 0.5) / MEASUREMENT_POINTS as f64)

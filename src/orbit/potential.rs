@@ -217,6 +217,91 @@ impl<P: Potential> Potential for CentreFrame<P> {
     }
 }
 
+/// How a [`Switched`] potential's strength falls from 1 to 0 over its taper, s in (0, 1) the
+/// distance into the taper as a fraction of its length.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Taper {
+    /// cos^2(pi s / 2): its second derivative jumps at both ends of the taper. The kick
+    /// response measures one flyby with it (`orbit::kick_response`), and its shipped table
+    /// was measured with it, so it stays.
+    CosSquared,
+    /// The C-infinity step 1 - S(s), S(s) = 1/(1 + exp(1/s - 1/(1 - s))): every derivative
+    /// is continuous at both ends, which matters where a star meets thousands of tapers (the
+    /// orbit ensemble, `montecarlo::orbits`).
+    Smooth,
+}
+
+impl Taper {
+    /// The strength `into` the taper of length `length` (0 < into < length). Each form keeps
+    /// the order of operations it was measured with, so its results stay bit for bit the same
+    /// (the kick response's shipped table depends on the cos^2 form's).
+    #[inline]
+    pub fn factor(self, into: f64, length: f64) -> f64 {
+        match self {
+            Taper::CosSquared => (0.5 * std::f64::consts::PI * into / length).cos().powi(2),
+            Taper::Smooth => {
+                let s = into / length;
+                1.0 - 1.0 / (1.0 + (1.0 / s - 1.0 / (1.0 - s)).exp())
+            }
+        }
+    }
+}
+
+/// A potential switched on and off smoothly about `centre`: full strength for
+/// |t - centre| <= `full`, the taper to zero over `full` < |t - centre| < `zero`, nothing
+/// beyond. Symmetric about `centre`, so a straight line's parallel force has no impulse, as on
+/// the infinite line; smooth, so switching a distant, slowly moving subhalo on and off does not
+/// itself kick the star (an abrupt switch does, by up to ~100 times the impulse's mean square in
+/// the kick response's slowest cells).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Switched<P> {
+    pub inner: P,
+    pub centre: f64,
+    pub full: f64,
+    pub zero: f64,
+    pub taper: Taper,
+}
+
+impl<P> Switched<P> {
+    /// The switch's factor at t, in [0, 1].
+    #[inline]
+    pub fn factor(&self, t: f64) -> f64 {
+        let d = (t - self.centre).abs();
+        if d <= self.full {
+            1.0
+        } else if d >= self.zero {
+            0.0
+        } else {
+            self.taper.factor(d - self.full, self.zero - self.full)
+        }
+    }
+
+    /// The end of the window: the force is 0 from then on.
+    pub fn end(&self) -> f64 {
+        self.centre + self.zero
+    }
+}
+
+impl<P: Potential> Potential for Switched<P> {
+    fn potential(&self, x: &Vector3<f64>, t: f64) -> f64 {
+        let f = self.factor(t);
+        if f == 0.0 {
+            0.0
+        } else {
+            f * self.inner.potential(x, t)
+        }
+    }
+    #[inline]
+    fn acceleration(&self, x: &Vector3<f64>, t: f64) -> Vector3<f64> {
+        let f = self.factor(t);
+        if f == 0.0 {
+            Vector3::zeros()
+        } else {
+            f * self.inner.acceleration(x, t)
+        }
+    }
+}
+
 /// The sum of two potentials.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sum<A, B>(pub A, pub B);

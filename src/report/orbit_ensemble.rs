@@ -21,7 +21,7 @@ use serde::Serialize;
 
 /// What the orbit ensemble's outputs say about its approximations.
 pub const APPROXIMATIONS: &str = "straight-line subhaloes at constant w, each acting over t_enc +- 2K tau \
-(full strength within K tau, cos^2 taper beyond), aimed at the star's position predicted by co-rotation \
+(full strength within K tau, C-infinity taper beyond), aimed at the star's position predicted by co-rotation \
 with the bar from the window's opening; only subhaloes above the mass cut and encounters inside the \
 impact-parameter cut; rigid host (fixed centre, or freely falling as a whole in the Galactic-centre frame).";
 

@@ -3,12 +3,12 @@
 //! against the impulse the pendulum takes, and bit-identity across thread counts.
 
 use erasure::montecarlo::orbits::{
-    self, OrbitEnsembleSpec, PlannedEncounter, Switched, draw_star, integrate_star,
-    missed_impulse_bounds, phase_space_state,
+    self, OrbitEnsembleSpec, PlannedEncounter, draw_star, integrate_star, missed_impulse_bounds,
+    phase_space_state,
 };
 use erasure::montecarlo::star::Initial;
 use erasure::orbit::dop853::Dop853;
-use erasure::orbit::potential::{MovingSubhalo, Potential, equations_of_motion};
+use erasure::orbit::potential::{MovingSubhalo, Potential, Switched, Taper, equations_of_motion};
 use erasure::subhalo::{KickFrame, ProfileKind};
 use erasure::units;
 use nalgebra::Vector3;
@@ -48,6 +48,7 @@ fn window_truncation_is_bounded() {
             centre: 0.0,
             full: k * tau,
             zero: 2.0 * k * tau,
+            taper: Taper::Smooth,
         };
         let n = 200_000;
         let h = 4.0 * k * tau / n as f64;

@@ -26,9 +26,11 @@
 //! Each subhalo is a straight-line Plummer (or Hernquist) sphere (`orbit::potential::
 //! MovingSubhalo`) acting over t_enc +- 2 K tau, tau = sqrt(b^2 + r_s^2)/u, K =
 //! `[orbits] crossing_times`: at full strength for |t - t_enc| <= K tau, switched off smoothly
-//! over K tau < |t - t_enc| < 2 K tau ([`Switched`]: as `orbit::kick_response::Switched`, with
-//! a C-infinity step instead of its cos^2, whose second derivative jumps at the taper's ends),
-//! so no switch kicks the star. A window that would start before t = 0 is shortened symmetrically to
+//! over K tau < |t - t_enc| < 2 K tau (`orbit::potential::Switched` with `Taper::Smooth`, a
+//! C-infinity step, where the kick response uses `Taper::CosSquared`, whose second derivative
+//! jumps at the taper's ends), so no switch kicks the star. (Measured before the step caps were
+//! thinned, when they set the step count, the two tapers cost the same: 78453 and 78307
+//! evaluations per star.) A window that would start before t = 0 is shortened symmetrically to
 //! start at t = 0 (the star starts in the host alone).
 //!
 //! Truncation error. For a fixed point the perpendicular force of the line is
@@ -80,8 +82,8 @@
 pub mod star;
 
 pub use star::{
-    OrbitStar, PlannedEncounter, Switched, draw_star, integrate_star, phase_space_state,
-    plan_encounters, run_star,
+    OrbitStar, PlannedEncounter, draw_star, integrate_star, phase_space_state, plan_encounters,
+    run_star,
 };
 
 use crate::montecarlo::ensemble::output_times;

@@ -6,7 +6,7 @@ use crate::math::geometry::{perpendicular_basis, unit_disc_point};
 use crate::montecarlo::encounter::ExactSampler;
 use crate::montecarlo::star::{Mode, StarDynamics, StarState};
 use crate::orbit::dop853::{Dop853, IntegrationError, StepWindow};
-use crate::orbit::potential::{CentreFrame, HostGalaxy, MovingSubhalo, Potential};
+use crate::orbit::potential::{CentreFrame, HostGalaxy, MovingSubhalo, Potential, Switched, Taper};
 use crate::subhalo::KickFrame;
 use crate::subhalo::samplers::{FluxSpeedSampler, MassSampler};
 use crate::subhalo::velocity::relative_velocity_direction;
@@ -117,59 +117,6 @@ pub fn phase_space_state(spec: &OrbitEnsembleSpec, theta: f64, x: f64) -> [f64; 
     [r * c, r * s, 0.0, -v * s, v * c, 0.0]
 }
 
-/// A subhalo switched on and off smoothly about closest approach: full strength for
-/// |t - centre| <= `full`, nothing beyond `zero`, and in between the C-infinity step
-/// 1 - S(s), S(s) = 1/(1 + exp(1/s - 1/(1 - s))), s = (|t - centre| - full)/(zero - full).
-/// As `orbit::kick_response::Switched` (whose cos^2 taper it replaces) it is symmetric, so the
-/// parallel force's impulse cancels, and smooth, so the switch does not kick the star; unlike
-/// the cos^2 taper, whose second derivative jumps at both ends of the taper, every derivative
-/// is continuous at the ~2 x 1600 taper ends a star meets over 8 Gyr. (Measured before the
-/// step caps were thinned, when they set the step count, the two tapers cost the same: 78453
-/// and 78307 evaluations per star; its effect at today's ~25000 has not been measured.)
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Switched<P> {
-    pub inner: P,
-    pub centre: f64,
-    pub full: f64,
-    pub zero: f64,
-}
-
-impl<P> Switched<P> {
-    /// The switch's factor at t, in [0, 1].
-    #[inline]
-    pub fn factor(&self, t: f64) -> f64 {
-        let d = (t - self.centre).abs();
-        if d <= self.full {
-            1.0
-        } else if d >= self.zero {
-            0.0
-        } else {
-            let s = (d - self.full) / (self.zero - self.full);
-            1.0 - 1.0 / (1.0 + (1.0 / s - 1.0 / (1.0 - s)).exp())
-        }
-    }
-}
-
-impl<P: Potential> Potential for Switched<P> {
-    fn potential(&self, x: &Vector3<f64>, t: f64) -> f64 {
-        let f = self.factor(t);
-        if f == 0.0 {
-            0.0
-        } else {
-            f * self.inner.potential(x, t)
-        }
-    }
-    #[inline]
-    fn acceleration(&self, x: &Vector3<f64>, t: f64) -> Vector3<f64> {
-        let f = self.factor(t);
-        if f == 0.0 {
-            Vector3::zeros()
-        } else {
-            f * self.inner.acceleration(x, t)
-        }
-    }
-}
-
 /// Where one placed subhalo's line was aimed and where the star really was at t_enc.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Placement {
@@ -233,6 +180,7 @@ fn place(
             centre: e.encounter_time,
             full: 0.5 * e.half_window,
             zero: e.half_window,
+            taper: Taper::Smooth,
         },
         Placement {
             predicted: x,
@@ -462,7 +410,7 @@ trait WindowEnd {
 
 impl WindowEnd for Switched<MovingSubhalo> {
     fn end(&self) -> f64 {
-        self.centre + self.zero
+        Switched::end(self)
     }
 }
 

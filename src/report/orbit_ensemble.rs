@@ -54,6 +54,7 @@ pub fn spec(s: &Scenario) -> Result<OrbitEnsembleSpec, ReportError> {
         crossing_times: o.crossing_times,
         tolerance: o.tolerance,
         sample_interval: o.sample_interval,
+        lead_in: o.lead_in,
     })
 }
 

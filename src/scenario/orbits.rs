@@ -10,7 +10,9 @@
 //! resonant star feels (docs/design.md 2.7) at a cost of about 1630 encounters per star over
 //! 8 Gyr (0.16 CPU s per star, docs/validation.md); K = 10 misses at most 1 - 10/sqrt(101) = 5.0e-3 of each kick; DOP853 at 1e-8 as
 //! `[kick_response]`; slow-angle samples every 5 Myr, far below the fastest change of a
-//! circulating star's slow angle near the resonance.
+//! circulating star's slow angle near the resonance; windows may open up to 2 Gyr before t = 0
+//! (the orbit before t = 0 integrated backwards), beyond which the orbits' <X^2> no longer
+//! changes (`montecarlo::orbits`, "Before t = 0").
 
 use super::error::{KeyError, positive};
 use crate::units;
@@ -32,6 +34,10 @@ pub struct RawOrbits {
     pub tolerance: Option<f64>,
     /// The longest gap between slow-angle samples (escape detection).
     pub sample_interval_myr: Option<f64>,
+    /// How long before t = 0 a window may open: the star's orbit is integrated backwards from
+    /// its initial state through the subhaloes already acting, so the encounters near t = 0
+    /// keep their whole window (0: every window is shortened to open at t = 0).
+    pub lead_in_gyr: Option<f64>,
 }
 
 /// Validated `[orbits]`, internal units.
@@ -43,7 +49,12 @@ pub struct OrbitsConfig {
     pub crossing_times: f64,
     pub tolerance: f64,
     pub sample_interval: f64,
+    /// Internal time.
+    pub lead_in: f64,
 }
+
+/// The default `lead_in_gyr` (module docs: why).
+pub const LEAD_IN_GYR: f64 = 2.0;
 
 /// The most stars an orbit ensemble may have (each costs about a second).
 pub const MAX_STARS: u64 = 10_000_000;
@@ -58,6 +69,7 @@ impl RawOrbits {
             crossing_times: Some(self.crossing_times.unwrap_or(10.0)),
             tolerance: Some(self.tolerance.unwrap_or(1e-8)),
             sample_interval_myr: Some(self.sample_interval_myr.unwrap_or(5.0)),
+            lead_in_gyr: Some(self.lead_in_gyr.unwrap_or(LEAD_IN_GYR)),
         }
     }
 
@@ -97,6 +109,14 @@ impl RawOrbits {
                 "a number of Myr in [0.01, 100] (the slow angle is unwrapped between samples)",
             ));
         }
+        let lead_in = get(d.lead_in_gyr);
+        if !(lead_in.is_finite() && (0.0..=100.0).contains(&lead_in)) {
+            return Err(KeyError::new(
+                "orbits.lead_in_gyr",
+                lead_in,
+                "a number of Gyr in [0, 100] (how long before t = 0 a window may open)",
+            ));
+        }
         Ok(OrbitsConfig {
             stars,
             mass_min: positive("orbits.mass_min_msun", get(d.mass_min_msun))?,
@@ -107,6 +127,7 @@ impl RawOrbits {
             crossing_times,
             tolerance,
             sample_interval: units::from_gyr(sample * 1e-3),
+            lead_in: units::from_gyr(lead_in),
         })
     }
 }

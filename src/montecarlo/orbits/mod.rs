@@ -30,8 +30,26 @@
 //! C-infinity step, where the kick response uses `Taper::CosSquared`, whose second derivative
 //! jumps at the taper's ends), so no switch kicks the star. (Measured before the step caps were
 //! thinned, when they set the step count, the two tapers cost the same: 78453 and 78307
-//! evaluations per star.) A window that would start before t = 0 is shortened symmetrically to
-//! start at t = 0 (the star starts in the host alone).
+//! evaluations per star.)
+//!
+//! Before t = 0 (`[orbits] lead_in_gyr`, default 2 Gyr). An encounter soon after t = 0 has a
+//! window opening before it (at density 10, 93% of those in the first Gyr: 2 K tau is 1.6 Gyr
+//! for b = 25 kpc at 300 km/s). Its window may open as early as t = -lead_in (it is shortened
+//! symmetrically only beyond that); such subhaloes are placed at t = 0 from the initial state,
+//! and the orbit through them before t = 0 is integrated backwards from that state, so the star
+//! is at its pendulum point at t = 0 and X counts every encounter's torque from its window's
+//! opening, each kick whole, as the pendulum counts it (L_z, the escape criterion and the aim
+//! are read from t = 0 on). Shortening every window to open at t = 0 instead (lead-in 0, as
+//! before) costs, measured with `cargo run --release --locked --example orbit_window_start --
+//! scenarios/orbit_comparison.toml 500 48`: in the impulse approximation (each kick times the
+//! share of its straight-line impulse its window keeps) 0.239 of the first Gyr's sum of squared
+//! kicks and 0.035 of the whole 8 Gyr's; from the orbits themselves (48 stars, the same draws)
+//! <X^2> is 1.32, 0.83, 0.95 and 0.99 times the lead-in-2 value at 0.25, 0.5, 0.75 and 1 Gyr:
+//! the slow encounters, switched on over a fraction of their crossing time, kick the star
+//! themselves, and it settles only after a Gyr. With lead-in 2 Gyr the impulse proxy loses 0.011
+//! of the first Gyr and 0.0025 of the run, and the orbits' <X^2> moves by at most 0.0014 of
+//! itself from lead-in 1 Gyr to 4 Gyr; it costs no measurable time (6 s for the 48 stars over the
+//! first Gyr at either).
 //!
 //! Truncation error. For a fixed point the perpendicular force of the line is
 //! F(t) ~ (1 + (t/tau)^2)^(-3/2); its integral beyond |t| > k tau is a fraction
@@ -115,6 +133,8 @@ pub struct OrbitEnsembleSpec {
     pub tolerance: f64,
     /// The longest gap between slow-angle samples, internal time.
     pub sample_interval: f64,
+    /// How long before t = 0 a window may open, internal time (module docs).
+    pub lead_in: f64,
 }
 
 impl OrbitEnsembleSpec {

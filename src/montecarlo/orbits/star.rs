@@ -91,9 +91,9 @@ pub fn plan_encounters(
             encounter_time: t,
             half_window: 0.0,
         };
-        // 2 K tau, shortened symmetrically so that the window starts at t >= 0: the star starts
-        // in the host alone, with no subhalo's force switched on abruptly at t = 0
-        e.half_window = (2.0 * spec.crossing_times * e.crossing_time()).min(t);
+        // 2 K tau, shortened symmetrically so that the window opens at t >= -lead_in (the
+        // orbit before t = 0 is integrated backwards from the initial state, `integrate_in`)
+        e.half_window = (2.0 * spec.crossing_times * e.crossing_time()).min(t + spec.lead_in);
         planned.push(e);
         let gap: f64 = Exp1.sample(rng);
         t += gap / rate;
@@ -196,7 +196,8 @@ pub struct OrbitStar {
     /// The pendulum point it started from (theta, x), the pendulum ensemble's star `index`'s.
     pub initial: (f64, f64),
     pub encounters: u64,
-    /// X, the subhaloes' integrated torque / n_phi, at each output time, kpc km/s.
+    /// X, the subhaloes' integrated torque / n_phi from the earliest window's opening (at most
+    /// `lead_in` before t = 0) to each output time, kpc km/s.
     pub torque_sums: Vec<f64>,
     /// (L_z(t) - L_z(0)) / n_phi at each output time, kpc km/s.
     pub action_changes: Vec<f64>,
@@ -323,6 +324,29 @@ fn integrate_in<P: Potential + WindowEnd>(
     outputs.extend(reached.iter().map(|&i| planned[i].encounter_time));
     let mut most_active = field.borrow().active.len();
     let integrator = Dop853::with_tolerance(spec.tolerance);
+    // The windows that open before t = 0 (`[orbits] lead_in_gyr`), placed at t = 0 from the
+    // initial state: the orbit through them is integrated backwards from that state, z(s) =
+    // y(-s) for s from 0 to the earliest opening, dz/ds = -f(-s, z), so that their torque
+    // before t = 0 counts in X and each encounter's kick is whole, as the pendulum's is. The
+    // star is at its pendulum point at t = 0 all the same.
+    let opening = planned
+        .iter()
+        .map(|e| e.encounter_time - e.half_window)
+        .fold(0.0, f64::min);
+    let (torque_before, evaluations_before) = if opening < 0.0 {
+        let back = integrator.integrate(
+            |s, z: &[f64; 7]| field.borrow().rhs(-s, z).map(|d| -d),
+            0.0,
+            y0,
+            -opening,
+            &[],
+            &[],
+        )?;
+        // X(opening) = -(the torque's integral from the opening to 0)
+        (-back.y[6], back.evaluations)
+    } else {
+        (0.0, 0)
+    };
     let sol = integrator.integrate_with_events(
         |t, y: &[f64; 7]| field.borrow().rhs(t, y),
         0.0,
@@ -363,7 +387,7 @@ fn integrate_in<P: Potential + WindowEnd>(
         }
         if next_output < output_times.len() && t == output_times[next_output] {
             at_output.push((
-                y[6],
+                y[6] + torque_before,
                 (lz(y) - lz0) / n_phi,
                 escape_time.is_some(),
                 outside(angle),
@@ -399,7 +423,7 @@ fn integrate_in<P: Potential + WindowEnd>(
         mismatch_sum_sq_kpc: sum_sq_kpc,
         placed: reached.len() as u64,
         most_active: most_active as u64,
-        evaluations: sol.evaluations as u64,
+        evaluations: (sol.evaluations + evaluations_before) as u64,
     })
 }
 

@@ -6,6 +6,7 @@
 //! are the caller's.
 
 pub mod checkpointed;
+pub mod orbits;
 pub mod part;
 
 /// What a drive tells its caller as it runs, and how the caller asks it to stop.

@@ -9,6 +9,7 @@ pub mod hdf5;
 pub mod kick_response_hdf5;
 pub mod kick_response_table;
 pub mod lock;
+pub mod orbit_checkpoint;
 pub mod orbit_ensemble;
 pub mod overwrite;
 pub mod partial;

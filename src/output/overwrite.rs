@@ -22,6 +22,7 @@
 
 use crate::output::checkpoint::CHECKPOINT_KIND;
 use crate::output::h5file;
+use crate::output::orbit_checkpoint::ORBIT_CHECKPOINT_KIND;
 use crate::output::partial::PART_KIND;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -57,8 +58,8 @@ impl Recognised {
     fn description(self) -> &'static str {
         match self {
             Recognised::Checkpoint => {
-                "an erasure checkpoint (`kind` = \"erasure run checkpoint\"; continue it with \
-                 `erasure resume`)"
+                "an erasure checkpoint (`kind` = \"erasure run checkpoint\" or \"erasure orbits \
+                 checkpoint\"; continue it with `erasure resume`)"
             }
             Recognised::Part => {
                 "a job-array part (`kind` = \"erasure run part\"; `erasure merge` reads it)"
@@ -82,7 +83,7 @@ fn recognise(path: &Path) -> Option<Recognised> {
     }
     let file = h5file::open_to_read(path).ok()?;
     match h5file::read_text_attr(&file, "kind").ok()?.as_str() {
-        CHECKPOINT_KIND => Some(Recognised::Checkpoint),
+        CHECKPOINT_KIND | ORBIT_CHECKPOINT_KIND => Some(Recognised::Checkpoint),
         PART_KIND => Some(Recognised::Part),
         _ => None,
     }

@@ -206,7 +206,7 @@ pub fn report(s: &Scenario, spec: &OrbitEnsembleSpec, stars: &[OrbitStar]) -> Or
 }
 
 /// A failed star's orbit as a report error, with the key that would help.
-fn star_error(s: &Scenario, failure: orbits::StarFailure) -> ReportError {
+pub fn star_error(s: &Scenario, failure: orbits::StarFailure) -> ReportError {
     ReportError::Invalid(format!(
         "the orbit of {} could not be integrated; try a looser orbits.tolerance (now {:e})",
         failure, s.orbits.tolerance

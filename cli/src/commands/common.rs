@@ -282,3 +282,65 @@ fn signal_name(signal: i32) -> String {
         s => format!("signal {s}"),
     }
 }
+
+/// Drive the orbit ensemble with checkpoints `pending` (`erasure orbits --checkpoint`, `erasure
+/// resume` of an orbit checkpoint) and print it, as [`drive_checkpointed`] does a run: a
+/// signal stops it once the stars in flight finish, with a final checkpoint, and ends the
+/// process with that signal; a complete run prints its table (or, with `json`, its JSON),
+/// writes its `--out` and removes the checkpoint.
+pub fn drive_orbits(
+    scenario: &Scenario,
+    pending: crate::drive::orbits::OrbitPending,
+    threads: usize,
+    json: bool,
+) -> anyhow::Result<()> {
+    use crate::drive::orbits::OrbitOutcome;
+    h5file::defer_termination_signals();
+    let terminal = Terminal::default();
+    let outcome = crate::drive::orbits::drive(scenario, pending, threads, &terminal)?;
+    let bar = terminal.into_bar();
+    let completed = match outcome {
+        OrbitOutcome::Stopped(stopped) => {
+            if let Some(b) = &bar {
+                b.abandon();
+            }
+            let signal = h5file::pending_signal().unwrap_or(libc::SIGTERM);
+            let path = stopped.path.display();
+            notice(&format!(
+                "interrupted by {}: checkpoint written to {path} ({} of {} stars finished); \
+                 continue with `erasure resume {path}`",
+                signal_name(signal),
+                stopped.done,
+                stopped.total
+            ));
+            let _ = signal_hook::low_level::emulate_default_handler(signal);
+            std::process::exit(128 + signal);
+        }
+        OrbitOutcome::Complete(completed) => completed,
+    };
+    clear(&bar);
+    let provenance = crate::provenance::Provenance::of(scenario);
+    let text = if json {
+        crate::provenance::json_with_provenance(&provenance, &completed.report)?
+    } else {
+        crate::output::orbit_ensemble::orbit_ensemble_text(&completed.report)
+    };
+    emit(&text)?;
+    if let Some(out) = &completed.flags().out {
+        crate::output::orbit_ensemble::write_orbit_ensemble(
+            out,
+            &completed.report,
+            &completed.stars,
+            &provenance,
+        )?;
+        if !json {
+            emit(&format!("written: {}\n", out.display()))?;
+        }
+    }
+    let path = completed.remove_checkpoint()?;
+    notice(&format!(
+        "orbits complete: checkpoint {} removed",
+        path.display()
+    ));
+    Ok(())
+}

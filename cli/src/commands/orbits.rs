@@ -8,8 +8,14 @@
 //! `--set orbits.stars=N`; `--threads` never changes a number; the output path is vetted (and
 //! an existing file refused unless --force) before any orbit, and the memory the run will hold
 //! is estimated and refused above what is available; results are printed before the file is
-//! written. No checkpoints: a run is restarted from the beginning (each star costs about 0.16
-//! CPU s over 8 Gyr with the default cuts, docs/validation.md).
+//! written.
+//!
+//! `--checkpoint FILE.h5 [--checkpoint-every-stars N]` (default 100) saves the finished stars
+//! after every N (`drive::orbits`, `output::orbit_checkpoint`); `erasure resume FILE.h5`
+//! continues, a signal (SIGINT, SIGTERM, SIGHUP) stops the run once the stars in flight finish
+//! and saves, and `orbits --checkpoint FILE` on an existing checkpoint of the same run
+//! continues it. The outputs are the uninterrupted run's bit for bit (provenance's command
+//! line aside; `cli/tests/cli/orbit_checkpoints.rs`).
 
 use super::common::{Counted, capped_threads, clear, progress_bar, tick};
 use crate::output::stdout::{emit, notice};
@@ -36,6 +42,16 @@ pub struct Args {
     /// Print one JSON object on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// Save the finished stars to this HDF5 file after every --checkpoint-every-stars stars
+    /// (atomically); `erasure resume FILE.h5` continues it, and the results are the
+    /// uninterrupted run's bit for bit. An existing checkpoint of the same run is continued;
+    /// any other existing file is refused unless --force, and a checkpoint of another run, a
+    /// part or a scenario file never.
+    #[arg(long, value_name = "FILE.h5")]
+    pub checkpoint: Option<PathBuf>,
+    /// Finished stars between checkpoints.
+    #[arg(long, value_name = "N", requires = "checkpoint", default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
+    pub checkpoint_every_stars: u64,
     #[command(flatten)]
     pub force: super::ForceArg,
 }
@@ -92,6 +108,16 @@ pub fn execute(args: Args) -> anyhow::Result<()> {
             spec.expected_encounters(),
             crate::output::h5file::human_bytes(needed)
         ));
+    }
+    if let Some(path) = &args.checkpoint {
+        let out = args.out.as_deref().map(std::path::absolute).transpose()?;
+        let flags = crate::output::orbit_checkpoint::OrbitFlags {
+            out,
+            json: args.json,
+            every_stars: args.checkpoint_every_stars,
+        };
+        let pending = crate::drive::orbits::start(&scenario, path, flags)?;
+        return super::common::drive_orbits(&scenario, pending, threads, args.json);
     }
     let bar = progress_bar(spec.stars, Counted::Stars);
     let progress = || tick(&bar);

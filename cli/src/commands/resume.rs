@@ -55,7 +55,7 @@ use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The checkpoint (`erasure run --checkpoint FILE.h5`).
+    /// The checkpoint (`erasure run --checkpoint FILE.h5` or `erasure orbits --checkpoint FILE.h5`).
     #[arg(value_name = "FILE.h5")]
     pub checkpoint: PathBuf,
     /// Worker threads (never changes a number in the results); at most the machine's cores.
@@ -72,12 +72,19 @@ pub struct Args {
 
 pub fn execute(args: Args) -> anyhow::Result<()> {
     args.force.apply();
+    let threads = super::common::capped_threads(args.threads);
+    // an orbit ensemble's checkpoint (`erasure orbits --checkpoint`, `drive::orbits`)
+    if crate::output::orbit_checkpoint::is_orbit_checkpoint(&args.checkpoint) {
+        let crate::drive::orbits::OrbitResumed { scenario, pending } =
+            crate::drive::orbits::resume(&args.checkpoint)?;
+        let json = pending.flags.json || args.json;
+        return super::common::drive_orbits(&scenario, pending, threads, json);
+    }
     let checkpointed::Resumed {
         scenario,
         setup,
         pending,
     } = checkpointed::resume(&args.checkpoint)?;
-    let threads = super::common::capped_threads(args.threads);
     // JSON: the run was started with --json, or `resume --json` asks for it (the checkpoint
     // keeps the flags the run was started with).
     let json = pending.flags.json || args.json;

@@ -9,6 +9,7 @@ mod checkpoints;
 mod faults;
 mod job_arrays;
 mod montecarlo_output;
+mod orbit_checkpoints;
 mod orbit_commands;
 mod provenance;
 mod rare_events;

@@ -195,21 +195,40 @@ pub fn run(
     threads: Option<usize>,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Result<Vec<OrbitStar>, StarFailure>, rayon::ThreadPoolBuildError> {
+    let indices: Vec<u64> = (0..spec.stars).collect();
+    run_indices(spec, &indices, threads, progress, &|| false)
+}
+
+/// The stars `indices` of `spec` on `threads` worker threads, in the order of `indices`;
+/// `progress` once per finished star. A star not yet started when `stop` returns true is left
+/// out (the checkpointed run saves the others and runs it later: a star's orbit depends only
+/// on the seed and its index).
+pub fn run_indices(
+    spec: &OrbitEnsembleSpec,
+    indices: &[u64],
+    threads: Option<usize>,
+    progress: &(dyn Fn() + Sync),
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Result<Result<Vec<OrbitStar>, StarFailure>, rayon::ThreadPoolBuildError> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
         builder = builder.num_threads(n.max(1));
     }
     let pool = builder.build()?;
-    Ok(pool.install(|| {
-        (0..spec.stars)
-            .into_par_iter()
-            .map(|index| {
+    let stars: Result<Vec<Option<OrbitStar>>, StarFailure> = pool.install(|| {
+        indices
+            .par_iter()
+            .map(|&index| {
+                if stop() {
+                    return Ok(None);
+                }
                 let star = run_star(spec, index).map_err(|error| StarFailure { index, error });
                 progress();
-                star
+                star.map(Some)
             })
             .collect()
-    }))
+    });
+    Ok(stars.map(|s| s.into_iter().flatten().collect()))
 }
 
 /// The ensemble reduced (internal units): the measurements at every output time and what the

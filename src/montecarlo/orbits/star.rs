@@ -190,7 +190,8 @@ fn place(
 }
 
 /// One star's orbit through its encounters, read at the sample times (`montecarlo::orbits`).
-#[derive(Clone, Debug, PartialEq)]
+/// Serialisable for the orbit checkpoint (`output::orbit_checkpoint`; JSON floats round-trip).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct OrbitStar {
     pub index: u64,
     /// The pendulum point it started from (theta, x), the pendulum ensemble's star `index`'s.

@@ -34,6 +34,7 @@ pub mod flyby;
 pub mod format;
 pub mod kick_response;
 pub mod na;
+pub mod orbit_comparison;
 pub mod orbit_ensemble;
 pub mod orbits;
 pub mod paper;

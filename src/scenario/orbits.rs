@@ -8,7 +8,7 @@
 //!
 //! Why the defaults: M >= 1e8 M_sun and b <= 50 kpc keep the subhaloes that carry the kicks a
 //! resonant star feels (docs/design.md 2.7) at a cost of about 1630 encounters per star over
-//! 8 Gyr (0.16 CPU s per star, docs/validation.md); K = 10 misses at most 1 - 10/sqrt(101) = 5.0e-3 of each kick; DOP853 at 1e-8 as
+//! 8 Gyr (0.17 CPU s per star, docs/validation.md); K = 10 misses at most 1 - 10/sqrt(101) = 5.0e-3 of each kick; DOP853 at 1e-8 as
 //! `[kick_response]`; slow-angle samples every 5 Myr, far below the fastest change of a
 //! circulating star's slow angle near the resonance; windows may open up to 2 Gyr before t = 0
 //! (the orbit before t = 0 integrated backwards), beyond which the orbits' <X^2> no longer

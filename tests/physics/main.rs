@@ -16,6 +16,7 @@ mod montecarlo_dynamics;
 mod montecarlo_hybrid;
 mod montecarlo_samplers;
 mod montecarlo_statistics;
+mod orbit_comparison;
 mod orbit_ensemble;
 mod orbit_flyby;
 mod orbit_integrator;

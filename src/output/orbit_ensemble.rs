@@ -37,8 +37,9 @@ pub fn orbit_ensemble_text(r: &OrbitEnsembleReport) -> String {
     );
     let _ = writeln!(
         t,
-        "windows: K = {} (full within K tau, off beyond 2K tau): each kick missed by {:.2e} to {:.2e}; at most {} subhaloes at once",
+        "windows: K = {} (full within K tau, off beyond 2K tau, opening at most {} Gyr before t = 0): each kick missed by {:.2e} to {:.2e}; at most {} subhaloes at once",
         r.crossing_times,
+        r.lead_in_gyr,
         r.missed_impulse_bounds[0],
         r.missed_impulse_bounds[1],
         r.most_subhaloes_at_once

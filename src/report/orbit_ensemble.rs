@@ -104,6 +104,8 @@ pub struct OrbitEnsembleReport {
     pub crossing_times: f64,
     /// The share of each straight-line kick the switched window misses: [lower, upper] bound.
     pub missed_impulse_bounds: [f64; 2],
+    /// How long before t = 0 a window may open (`[orbits] lead_in_gyr`), Gyr.
+    pub lead_in_gyr: f64,
     pub tolerance: f64,
     pub sample_interval_myr: f64,
     pub encounter_rate_per_gyr: f64,
@@ -180,6 +182,7 @@ pub fn report(s: &Scenario, spec: &OrbitEnsembleSpec, stars: &[OrbitStar]) -> Or
         impact_parameter_max_kpc: spec.population.max_impact_parameter,
         crossing_times: spec.crossing_times,
         missed_impulse_bounds: [lo, hi],
+        lead_in_gyr: units::to_gyr(spec.lead_in),
         tolerance: spec.tolerance,
         sample_interval_myr: units::to_gyr(spec.sample_interval) * 1e3,
         encounter_rate_per_gyr: spec.encounter_rate() * d_gyr,

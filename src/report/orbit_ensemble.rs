@@ -21,7 +21,7 @@ use serde::Serialize;
 
 /// What the orbit ensemble's outputs say about its approximations.
 pub const APPROXIMATIONS: &str = "straight-line subhaloes at constant w, each acting over t_enc +- 2K tau \
-(full strength within K tau, cos^2 taper beyond), aimed at the star's position predicted by co-rotation \
+(full strength within K tau, C-infinity taper beyond), aimed at the star's position predicted by co-rotation \
 with the bar from the window's opening; only subhaloes above the mass cut and encounters inside the \
 impact-parameter cut; rigid host (fixed centre, or freely falling as a whole in the Galactic-centre frame).";
 
@@ -54,6 +54,7 @@ pub fn spec(s: &Scenario) -> Result<OrbitEnsembleSpec, ReportError> {
         crossing_times: o.crossing_times,
         tolerance: o.tolerance,
         sample_interval: o.sample_interval,
+        lead_in: o.lead_in,
     })
 }
 
@@ -103,6 +104,8 @@ pub struct OrbitEnsembleReport {
     pub crossing_times: f64,
     /// The share of each straight-line kick the switched window misses: [lower, upper] bound.
     pub missed_impulse_bounds: [f64; 2],
+    /// How long before t = 0 a window may open (`[orbits] lead_in_gyr`), Gyr.
+    pub lead_in_gyr: f64,
     pub tolerance: f64,
     pub sample_interval_myr: f64,
     pub encounter_rate_per_gyr: f64,
@@ -179,6 +182,7 @@ pub fn report(s: &Scenario, spec: &OrbitEnsembleSpec, stars: &[OrbitStar]) -> Or
         impact_parameter_max_kpc: spec.population.max_impact_parameter,
         crossing_times: spec.crossing_times,
         missed_impulse_bounds: [lo, hi],
+        lead_in_gyr: units::to_gyr(spec.lead_in),
         tolerance: spec.tolerance,
         sample_interval_myr: units::to_gyr(spec.sample_interval) * 1e3,
         encounter_rate_per_gyr: spec.encounter_rate() * d_gyr,
@@ -205,7 +209,7 @@ pub fn report(s: &Scenario, spec: &OrbitEnsembleSpec, stars: &[OrbitStar]) -> Or
 }
 
 /// A failed star's orbit as a report error, with the key that would help.
-fn star_error(s: &Scenario, failure: orbits::StarFailure) -> ReportError {
+pub fn star_error(s: &Scenario, failure: orbits::StarFailure) -> ReportError {
     ReportError::Invalid(format!(
         "the orbit of {} could not be integrated; try a looser orbits.tolerance (now {:e})",
         failure, s.orbits.tolerance

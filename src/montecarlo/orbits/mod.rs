@@ -26,10 +26,30 @@
 //! Each subhalo is a straight-line Plummer (or Hernquist) sphere (`orbit::potential::
 //! MovingSubhalo`) acting over t_enc +- 2 K tau, tau = sqrt(b^2 + r_s^2)/u, K =
 //! `[orbits] crossing_times`: at full strength for |t - t_enc| <= K tau, switched off smoothly
-//! over K tau < |t - t_enc| < 2 K tau ([`Switched`]: as `orbit::kick_response::Switched`, with
-//! a C-infinity step instead of its cos^2, whose second derivative jumps at the taper's ends),
-//! so no switch kicks the star. A window that would start before t = 0 is shortened symmetrically to
-//! start at t = 0 (the star starts in the host alone).
+//! over K tau < |t - t_enc| < 2 K tau (`orbit::potential::Switched` with `Taper::Smooth`, a
+//! C-infinity step, where the kick response uses `Taper::CosSquared`, whose second derivative
+//! jumps at the taper's ends), so no switch kicks the star. (Measured before the step caps were
+//! thinned, when they set the step count, the two tapers cost the same: 78453 and 78307
+//! evaluations per star.)
+//!
+//! Before t = 0 (`[orbits] lead_in_gyr`, default 2 Gyr). An encounter soon after t = 0 has a
+//! window opening before it (at density 10, 93% of those in the first Gyr: 2 K tau is 1.6 Gyr
+//! for b = 25 kpc at 300 km/s). Its window may open as early as t = -lead_in (it is shortened
+//! symmetrically only beyond that); such subhaloes are placed at t = 0 from the initial state,
+//! and the orbit through them before t = 0 is integrated backwards from that state, so the star
+//! is at its pendulum point at t = 0 and X counts every encounter's torque from its window's
+//! opening, each kick whole, as the pendulum counts it (L_z, the escape criterion and the aim
+//! are read from t = 0 on). Shortening every window to open at t = 0 instead (lead-in 0, as
+//! before) costs, measured with `cargo run --release --locked --example orbit_window_start --
+//! scenarios/orbit_comparison.toml 500 48`: in the impulse approximation (each kick times the
+//! share of its straight-line impulse its window keeps) 0.239 of the first Gyr's sum of squared
+//! kicks and 0.035 of the whole 8 Gyr's; from the orbits themselves (48 stars, the same draws)
+//! <X^2> is 1.32, 0.83, 0.95 and 0.99 times the lead-in-2 value at 0.25, 0.5, 0.75 and 1 Gyr:
+//! the slow encounters, switched on over a fraction of their crossing time, kick the star
+//! themselves, and it settles only after a Gyr. With lead-in 2 Gyr the impulse proxy loses 0.011
+//! of the first Gyr and 0.0025 of the run, and the orbits' <X^2> moves by at most 0.0014 of
+//! itself from lead-in 1 Gyr to 4 Gyr; it costs no measurable time (6 s for the 48 stars over the
+//! first Gyr at either).
 //!
 //! Truncation error. For a fixed point the perpendicular force of the line is
 //! F(t) ~ (1 + (t/tau)^2)^(-3/2); its integral beyond |t| > k tau is a fraction
@@ -80,8 +100,8 @@
 pub mod star;
 
 pub use star::{
-    OrbitStar, PlannedEncounter, Switched, draw_star, integrate_star, phase_space_state,
-    plan_encounters, run_star,
+    OrbitStar, PlannedEncounter, draw_star, integrate_star, phase_space_state, plan_encounters,
+    run_star,
 };
 
 use crate::montecarlo::ensemble::output_times;
@@ -113,6 +133,8 @@ pub struct OrbitEnsembleSpec {
     pub tolerance: f64,
     /// The longest gap between slow-angle samples, internal time.
     pub sample_interval: f64,
+    /// How long before t = 0 a window may open, internal time (module docs).
+    pub lead_in: f64,
 }
 
 impl OrbitEnsembleSpec {
@@ -173,21 +195,40 @@ pub fn run(
     threads: Option<usize>,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Result<Vec<OrbitStar>, StarFailure>, rayon::ThreadPoolBuildError> {
+    let indices: Vec<u64> = (0..spec.stars).collect();
+    run_indices(spec, &indices, threads, progress, &|| false)
+}
+
+/// The stars `indices` of `spec` on `threads` worker threads, in the order of `indices`;
+/// `progress` once per finished star. A star not yet started when `stop` returns true is left
+/// out (the checkpointed run saves the others and runs it later: a star's orbit depends only
+/// on the seed and its index).
+pub fn run_indices(
+    spec: &OrbitEnsembleSpec,
+    indices: &[u64],
+    threads: Option<usize>,
+    progress: &(dyn Fn() + Sync),
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Result<Result<Vec<OrbitStar>, StarFailure>, rayon::ThreadPoolBuildError> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
         builder = builder.num_threads(n.max(1));
     }
     let pool = builder.build()?;
-    Ok(pool.install(|| {
-        (0..spec.stars)
-            .into_par_iter()
-            .map(|index| {
+    let stars: Result<Vec<Option<OrbitStar>>, StarFailure> = pool.install(|| {
+        indices
+            .par_iter()
+            .map(|&index| {
+                if stop() {
+                    return Ok(None);
+                }
                 let star = run_star(spec, index).map_err(|error| StarFailure { index, error });
                 progress();
-                star
+                star.map(Some)
             })
             .collect()
-    }))
+    });
+    Ok(stars.map(|s| s.into_iter().flatten().collect()))
 }
 
 /// The ensemble reduced (internal units): the measurements at every output time and what the

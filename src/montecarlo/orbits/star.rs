@@ -6,7 +6,7 @@ use crate::math::geometry::{perpendicular_basis, unit_disc_point};
 use crate::montecarlo::encounter::ExactSampler;
 use crate::montecarlo::star::{Mode, StarDynamics, StarState};
 use crate::orbit::dop853::{Dop853, IntegrationError, StepWindow};
-use crate::orbit::potential::{CentreFrame, HostGalaxy, MovingSubhalo, Potential};
+use crate::orbit::potential::{CentreFrame, HostGalaxy, MovingSubhalo, Potential, Switched, Taper};
 use crate::subhalo::KickFrame;
 use crate::subhalo::samplers::{FluxSpeedSampler, MassSampler};
 use crate::subhalo::velocity::relative_velocity_direction;
@@ -91,9 +91,9 @@ pub fn plan_encounters(
             encounter_time: t,
             half_window: 0.0,
         };
-        // 2 K tau, shortened symmetrically so that the window starts at t >= 0: the star starts
-        // in the host alone, with no subhalo's force switched on abruptly at t = 0
-        e.half_window = (2.0 * spec.crossing_times * e.crossing_time()).min(t);
+        // 2 K tau, shortened symmetrically so that the window opens at t >= -lead_in (the
+        // orbit before t = 0 is integrated backwards from the initial state, `integrate_in`)
+        e.half_window = (2.0 * spec.crossing_times * e.crossing_time()).min(t + spec.lead_in);
         planned.push(e);
         let gap: f64 = Exp1.sample(rng);
         t += gap / rate;
@@ -115,59 +115,6 @@ pub fn phase_space_state(spec: &OrbitEnsembleSpec, theta: f64, x: f64) -> [f64; 
     let phi = 0.5 * (theta + PI);
     let (s, c) = phi.sin_cos();
     [r * c, r * s, 0.0, -v * s, v * c, 0.0]
-}
-
-/// A subhalo switched on and off smoothly about closest approach: full strength for
-/// |t - centre| <= `full`, nothing beyond `zero`, and in between the C-infinity step
-/// 1 - S(s), S(s) = 1/(1 + exp(1/s - 1/(1 - s))), s = (|t - centre| - full)/(zero - full).
-/// As `orbit::kick_response::Switched` (whose cos^2 taper it replaces) it is symmetric, so the
-/// parallel force's impulse cancels, and smooth, so the switch does not kick the star; unlike
-/// the cos^2 taper, whose second derivative jumps at both ends of the taper, every derivative
-/// is continuous at the ~2 x 1600 taper ends a star meets over 8 Gyr. (Measured before the
-/// step caps were thinned, when they set the step count, the two tapers cost the same: 78453
-/// and 78307 evaluations per star; its effect at today's ~25000 has not been measured.)
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Switched<P> {
-    pub inner: P,
-    pub centre: f64,
-    pub full: f64,
-    pub zero: f64,
-}
-
-impl<P> Switched<P> {
-    /// The switch's factor at t, in [0, 1].
-    #[inline]
-    pub fn factor(&self, t: f64) -> f64 {
-        let d = (t - self.centre).abs();
-        if d <= self.full {
-            1.0
-        } else if d >= self.zero {
-            0.0
-        } else {
-            let s = (d - self.full) / (self.zero - self.full);
-            1.0 - 1.0 / (1.0 + (1.0 / s - 1.0 / (1.0 - s)).exp())
-        }
-    }
-}
-
-impl<P: Potential> Potential for Switched<P> {
-    fn potential(&self, x: &Vector3<f64>, t: f64) -> f64 {
-        let f = self.factor(t);
-        if f == 0.0 {
-            0.0
-        } else {
-            f * self.inner.potential(x, t)
-        }
-    }
-    #[inline]
-    fn acceleration(&self, x: &Vector3<f64>, t: f64) -> Vector3<f64> {
-        let f = self.factor(t);
-        if f == 0.0 {
-            Vector3::zeros()
-        } else {
-            f * self.inner.acceleration(x, t)
-        }
-    }
 }
 
 /// Where one placed subhalo's line was aimed and where the star really was at t_enc.
@@ -233,6 +180,7 @@ fn place(
             centre: e.encounter_time,
             full: 0.5 * e.half_window,
             zero: e.half_window,
+            taper: Taper::Smooth,
         },
         Placement {
             predicted: x,
@@ -242,13 +190,15 @@ fn place(
 }
 
 /// One star's orbit through its encounters, read at the sample times (`montecarlo::orbits`).
-#[derive(Clone, Debug, PartialEq)]
+/// Serialisable for the orbit checkpoint (`output::orbit_checkpoint`; JSON floats round-trip).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct OrbitStar {
     pub index: u64,
     /// The pendulum point it started from (theta, x), the pendulum ensemble's star `index`'s.
     pub initial: (f64, f64),
     pub encounters: u64,
-    /// X, the subhaloes' integrated torque / n_phi, at each output time, kpc km/s.
+    /// X, the subhaloes' integrated torque / n_phi from the earliest window's opening (at most
+    /// `lead_in` before t = 0) to each output time, kpc km/s.
     pub torque_sums: Vec<f64>,
     /// (L_z(t) - L_z(0)) / n_phi at each output time, kpc km/s.
     pub action_changes: Vec<f64>,
@@ -375,6 +325,29 @@ fn integrate_in<P: Potential + WindowEnd>(
     outputs.extend(reached.iter().map(|&i| planned[i].encounter_time));
     let mut most_active = field.borrow().active.len();
     let integrator = Dop853::with_tolerance(spec.tolerance);
+    // The windows that open before t = 0 (`[orbits] lead_in_gyr`), placed at t = 0 from the
+    // initial state: the orbit through them is integrated backwards from that state, z(s) =
+    // y(-s) for s from 0 to the earliest opening, dz/ds = -f(-s, z), so that their torque
+    // before t = 0 counts in X and each encounter's kick is whole, as the pendulum's is. The
+    // star is at its pendulum point at t = 0 all the same.
+    let opening = planned
+        .iter()
+        .map(|e| e.encounter_time - e.half_window)
+        .fold(0.0, f64::min);
+    let (torque_before, evaluations_before) = if opening < 0.0 {
+        let back = integrator.integrate(
+            |s, z: &[f64; 7]| field.borrow().rhs(-s, z).map(|d| -d),
+            0.0,
+            y0,
+            -opening,
+            &[],
+            &[],
+        )?;
+        // X(opening) = -(the torque's integral from the opening to 0)
+        (-back.y[6], back.evaluations)
+    } else {
+        (0.0, 0)
+    };
     let sol = integrator.integrate_with_events(
         |t, y: &[f64; 7]| field.borrow().rhs(t, y),
         0.0,
@@ -415,7 +388,7 @@ fn integrate_in<P: Potential + WindowEnd>(
         }
         if next_output < output_times.len() && t == output_times[next_output] {
             at_output.push((
-                y[6],
+                y[6] + torque_before,
                 (lz(y) - lz0) / n_phi,
                 escape_time.is_some(),
                 outside(angle),
@@ -451,7 +424,7 @@ fn integrate_in<P: Potential + WindowEnd>(
         mismatch_sum_sq_kpc: sum_sq_kpc,
         placed: reached.len() as u64,
         most_active: most_active as u64,
-        evaluations: sol.evaluations as u64,
+        evaluations: (sol.evaluations + evaluations_before) as u64,
     })
 }
 
@@ -462,7 +435,7 @@ trait WindowEnd {
 
 impl WindowEnd for Switched<MovingSubhalo> {
     fn end(&self) -> f64 {
-        self.centre + self.zero
+        Switched::end(self)
     }
 }
 

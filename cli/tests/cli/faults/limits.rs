@@ -174,7 +174,10 @@ fn a_memory_limit_is_named_before_the_run_instead_of_an_abort() {
         "--checkpoint-every-gyr",
         "1",
     ];
-    for limit in ["-v 120000", "-v 40000"] {
+    // the lower limit leaves the loader room for the binary and its libraries (the debug binary
+    // and its shared libraries map about 43 MB before main), so the refusal, not the loader,
+    // answers it
+    for limit in ["-v 120000", "-v 60000"] {
         let before = listing(dir.path());
         let out = erasure_limited(dir.path(), limit, &args);
         assert_refused(

@@ -162,22 +162,56 @@ struct Content {
     accumulator_json: String,
 }
 
-/// The CRC-32 of a checkpoint's content: every attribute as name, NUL, value (text bytes, or
-/// little-endian u64 / f64 bits), then the datasets' little-endian bytes in the order
-/// `star_f64`, `star_u64`, `star_bin_sums`, `accumulator_json`.
-fn content_crc(c: &Content) -> u64 {
-    let mut h = crc32fast::Hasher::new();
-    for (name, value) in &c.text_attrs {
+/// The text and u64 attributes of a checkpoint into its CRC, as name, NUL, value (text bytes
+/// then NUL, or little-endian u64): the part both checkpoint formats (a run's and an orbit
+/// ensemble's, `output::orbit_checkpoint`) hash alike.
+pub(super) fn hash_attributes(
+    h: &mut crc32fast::Hasher,
+    text_attrs: &[(&'static str, String)],
+    u64_attrs: &[(&'static str, u64)],
+) {
+    for (name, value) in text_attrs {
         h.update(name.as_bytes());
         h.update(&[0]);
         h.update(value.as_bytes());
         h.update(&[0]);
     }
-    for (name, value) in &c.u64_attrs {
+    for (name, value) in u64_attrs {
         h.update(name.as_bytes());
         h.update(&[0]);
         h.update(&value.to_le_bytes());
     }
+}
+
+/// The text attributes every checkpoint opens with, in this order: the provenance (command,
+/// version, git commit, scenario), its `kind`, the scenario's source and the run's `--out`
+/// (empty without one).
+pub(super) fn provenance_attributes(
+    provenance: &Provenance,
+    kind: &str,
+    scenario_source: &str,
+    out: Option<&PathBuf>,
+) -> Vec<(&'static str, String)> {
+    vec![
+        ("command", provenance.command.clone()),
+        ("version", provenance.version.to_string()),
+        ("git_commit", provenance.git_commit.to_string()),
+        ("scenario", provenance.scenario_toml.clone()),
+        ("kind", kind.to_string()),
+        ("scenario_source", scenario_source.to_string()),
+        (
+            "run_out",
+            out.map_or(String::new(), |p| p.display().to_string()),
+        ),
+    ]
+}
+
+/// The CRC-32 of a checkpoint's content: every attribute as name, NUL, value (text bytes, or
+/// little-endian u64 / f64 bits), then the datasets' little-endian bytes in the order
+/// `star_f64`, `star_u64`, `star_bin_sums`, `accumulator_json`.
+fn content_crc(c: &Content) -> u64 {
+    let mut h = crc32fast::Hasher::new();
+    hash_attributes(&mut h, &c.text_attrs, &c.u64_attrs);
     for (name, value) in &c.f64_attrs {
         h.update(name.as_bytes());
         h.update(&[0]);
@@ -242,21 +276,12 @@ pub fn write_checkpoint(
         crate::units::to_gyr(state.records.times[reached - 1])
     };
     let content = Content {
-        text_attrs: vec![
-            ("command", provenance.command.clone()),
-            ("version", provenance.version.to_string()),
-            ("git_commit", provenance.git_commit.to_string()),
-            ("scenario", provenance.scenario_toml.clone()),
-            ("kind", CHECKPOINT_KIND.to_string()),
-            ("scenario_source", scenario_source.to_string()),
-            (
-                "run_out",
-                flags
-                    .out
-                    .as_ref()
-                    .map_or(String::new(), |p| p.display().to_string()),
-            ),
-        ],
+        text_attrs: provenance_attributes(
+            provenance,
+            CHECKPOINT_KIND,
+            scenario_source,
+            flags.out.as_ref(),
+        ),
         u64_attrs: vec![
             ("seed", provenance.seed),
             ("checkpoint_format", CHECKPOINT_FORMAT),

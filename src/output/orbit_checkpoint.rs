@@ -23,7 +23,7 @@
 //! Size: about 60 bytes of JSON per star and output time (33 output times: ~2 kB a star).
 
 use crate::montecarlo::orbits::OrbitStar;
-use crate::output::checkpoint::CheckpointError;
+use crate::output::checkpoint::{CheckpointError, hash_attributes, provenance_attributes};
 use crate::output::h5file::{self, Hdf5WriteError, OutputKind, text, write_text_attr};
 use crate::provenance::Provenance;
 use hdf5::types::VarLenUnicode;
@@ -86,17 +86,7 @@ struct Content {
 
 fn content_crc(c: &Content) -> u64 {
     let mut h = crc32fast::Hasher::new();
-    for (name, value) in &c.text_attrs {
-        h.update(name.as_bytes());
-        h.update(&[0]);
-        h.update(value.as_bytes());
-        h.update(&[0]);
-    }
-    for (name, value) in &c.u64_attrs {
-        h.update(name.as_bytes());
-        h.update(&[0]);
-        h.update(&value.to_le_bytes());
-    }
+    hash_attributes(&mut h, &c.text_attrs, &c.u64_attrs);
     h.update(c.stars_json.as_bytes());
     u64::from(h.finalize())
 }
@@ -111,21 +101,12 @@ pub fn write_orbit_checkpoint(
     stars: &[OrbitStar],
 ) -> Result<(), Hdf5WriteError> {
     let content = Content {
-        text_attrs: vec![
-            ("command", provenance.command.clone()),
-            ("version", provenance.version.to_string()),
-            ("git_commit", provenance.git_commit.to_string()),
-            ("scenario", provenance.scenario_toml.clone()),
-            ("kind", ORBIT_CHECKPOINT_KIND.to_string()),
-            ("scenario_source", scenario_source.to_string()),
-            (
-                "run_out",
-                flags
-                    .out
-                    .as_ref()
-                    .map_or(String::new(), |p| p.display().to_string()),
-            ),
-        ],
+        text_attrs: provenance_attributes(
+            provenance,
+            ORBIT_CHECKPOINT_KIND,
+            scenario_source,
+            flags.out.as_ref(),
+        ),
         u64_attrs: vec![
             ("seed", provenance.seed),
             ("checkpoint_format", ORBIT_CHECKPOINT_FORMAT),
